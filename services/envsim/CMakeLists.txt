@@ -1,0 +1,15 @@
+# envsim_core: the simulator as a pure library (Eigen, yaml-cpp, nlohmann-json
+# and common only: no DDS, no protobuf, no LibTorch, no threads), unit-tested
+# and benchmarked alone.  The DDS node wraps it in a thin main.
+tag_cc_library(NAME envsim_core
+  HDRS sim_config.h network_env.h vector_env.h controllers.h snapshot.h run_record.h
+       baseline_runner.h
+       model/channel_model.h model/propulsion_model.h model/slot_evaluator.h
+       model/user_mobility.h model/uav_kinematics.h model/random.h
+  SRCS sim_config.cc network_env.cc vector_env.cc controllers.cc snapshot.cc run_record.cc
+       baseline_runner.cc
+       model/channel_model.cc model/propulsion_model.cc model/slot_evaluator.cc
+       model/user_mobility.cc model/uav_kinematics.cc
+  DEPS tag::common Eigen3::Eigen nlohmann_json::nlohmann_json)
+
+tag_cc_binary(NAME envsim SRCS tools/envsim_main.cc DEPS tag::envsim_core CLI11::CLI11)

@@ -1,0 +1,61 @@
+#include "services/envsim/baseline_runner.h"
+
+#include <chrono>
+
+#include "services/envsim/vector_env.h"
+
+namespace tag::envsim {
+
+StatusOr<MobilityPhase> ParsePhase(const std::string& name) {
+  if (name == "standard") return MobilityPhase::kStandard;
+  if (name == "merging") return MobilityPhase::kMerging;
+  if (name == "evacuation") return MobilityPhase::kEvacuation;
+  return Status::Error("unknown phase '" + name +
+                       "' (expected schedule, standard, merging or evacuation)");
+}
+
+Status RunBaseline(const SimConfig& cfg, const BaselineRunOptions& opt, RunFolder& run,
+                   const SlotCallback& on_slot, const EpisodeCallback& on_episode) {
+  StatusOr<std::unique_ptr<Controller>> controller = MakeController(opt.controller);
+  if (!controller.ok()) return controller.status();
+  std::optional<MobilityPhase> fixed_phase;
+  if (opt.phase != "schedule") {
+    StatusOr<MobilityPhase> p = ParsePhase(opt.phase);
+    if (!p.ok()) return p.status();
+    fixed_phase = *p;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  UavNetworkEnv env(cfg);
+  std::vector<int> actions;
+  for (int64_t ep = 0; ep < opt.episodes; ++ep) {
+    const MobilityPhase phase = fixed_phase ? *fixed_phase : PhaseForEpisode(ep, cfg.phase);
+    env.Reset(EpisodeSeed(opt.seed, ep), phase);
+    (*controller)->Reset(env, EpisodeSeed(opt.seed, ep) ^ 0xC0FFEEULL);
+    EpisodeAccumulator acc;
+    while (!env.IsDone()) {
+      (*controller)->Act(env, actions);
+      const StepResult r = env.Step(actions);
+      acc.Add(r);
+      if (opt.write_trace) {
+        Status s = run.AppendTrace(ep, opt.controller, cfg.scenario, opt.seed, r, env);
+        if (!s.ok()) return s;
+      }
+      if (on_slot) on_slot(ep, r, env);
+    }
+    EpisodeRow row = acc.Finish();
+    row.episode = ep;
+    row.method = opt.controller;
+    row.scenario = cfg.scenario;
+    row.phase = PhaseName(phase);
+    row.seed = opt.seed;
+    row.policy_version = 0;
+    row.wall_time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    Status s = run.AppendEpisode(row);
+    if (!s.ok()) return s;
+    if (on_episode) on_episode(row);
+  }
+  return Status::Ok();
+}
+
+}  // namespace tag::envsim

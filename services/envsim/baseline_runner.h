@@ -1,0 +1,38 @@
+// Runs a built-in controller (kmeans / hover / random) for whole episodes and
+// records them in a run folder, as every method's runs are recorded.
+#ifndef SERVICES_ENVSIM_BASELINE_RUNNER_H_
+#define SERVICES_ENVSIM_BASELINE_RUNNER_H_
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "common/status.h"
+#include "services/envsim/controllers.h"
+#include "services/envsim/run_record.h"
+#include "services/envsim/sim_config.h"
+
+namespace tag::envsim {
+
+struct BaselineRunOptions {
+  std::string controller = "kmeans";
+  int episodes = 1;
+  uint64_t seed = 0;
+  // "schedule": the phase of each episode index by config.phase; or a fixed phase.
+  std::string phase = "schedule";
+  bool write_trace = true;
+};
+
+// Called after every slot (for live printing); may be empty.
+using SlotCallback = std::function<void(int64_t episode, const StepResult&, const UavNetworkEnv&)>;
+using EpisodeCallback = std::function<void(const EpisodeRow&)>;
+
+Status RunBaseline(const SimConfig& cfg, const BaselineRunOptions& opt, RunFolder& run,
+                   const SlotCallback& on_slot, const EpisodeCallback& on_episode);
+
+// "standard", "merging", "evacuation"; error otherwise.
+StatusOr<MobilityPhase> ParsePhase(const std::string& name);
+
+}  // namespace tag::envsim
+
+#endif  // SERVICES_ENVSIM_BASELINE_RUNNER_H_

@@ -1,0 +1,70 @@
+// ChannelModel: received power from every serving node to every user.
+//
+// Sources: the GBS link is log-distance path loss with log-normal shadowing;
+// the UAV link is Al-Hourani et al., "Optimal LAP altitude for maximum
+// coverage", IEEE WCL 2014 (elevation-dependent LoS probability, mean excess
+// loss on top of free space), with a flat-top directional antenna pointing
+// straight down.  Formulas and defaults: ../shared/spec/system-model.md.
+//
+// Node index 0 is the GBS, 1..K_U the UAVs (the spec's numbering).  Powers are
+// computed in linear milliwatts; PL = P_tx + G - P_rx holds in dB.
+//
+//   ChannelModel ch(cfg);
+//   ch.ReceivedPowerMw(nodes, users, shadow_gain, rx);  // rx(m, k): user m, node k
+#ifndef SERVICES_ENVSIM_MODEL_CHANNEL_MODEL_H_
+#define SERVICES_ENVSIM_MODEL_CHANNEL_MODEL_H_
+
+#include <Eigen/Core>
+
+#include "services/envsim/sim_config.h"
+
+namespace tag::envsim {
+
+// The serving nodes of one slot: index 0 the GBS, 1..K_U the UAVs.
+struct NodePositions {
+  Eigen::ArrayXd x_m, y_m, z_m;  // size K_U + 1
+  int size() const { return static_cast<int>(x_m.size()); }
+};
+
+// Ground users (height 0).
+struct UserPositions {
+  Eigen::ArrayXd x_m, y_m;  // size M
+  int size() const { return static_cast<int>(x_m.size()); }
+};
+
+class ChannelModel {
+ public:
+  explicit ChannelModel(const SimConfig& cfg);
+
+  // GBS-to-user path loss (dB) at 3D distance d_m, without shadowing.
+  double GbsPathLossDb(double distance_m) const;
+  // Al-Hourani LoS probability at elevation angle theta (degrees).
+  double LosProbability(double elevation_deg) const;
+  // Mean UAV-to-user path loss (dB) for UAV altitude z_m and 3D distance d_m.
+  double AirToGroundPathLossDb(double altitude_m, double distance_m) const;
+  // Flat-top antenna gain (dBi) for a user seen at elevation theta (degrees).
+  double UavAntennaGainDbi(double elevation_deg) const;
+  // Thermal noise over the band, with the receiver noise figure (mW).
+  double NoisePowerMw() const { return noise_mw_; }
+
+  // rx(m, k) = received power (mW) of user m from node k, for every node
+  // (failed ones too: the caller masks them).  `gbs_shadow_gain` holds
+  // 10^(-chi_m / 10) per user (all ones without shadowing).
+  void ReceivedPowerMw(const NodePositions& nodes, const UserPositions& users,
+                       const Eigen::ArrayXd& gbs_shadow_gain, Eigen::ArrayXXd& rx) const;
+
+ private:
+  ChannelConfig ch_;
+  double gbs_tx_dbm_, gbs_gain_dbi_, uav_tx_dbm_, main_gain_dbi_, side_gain_dbi_;
+  double half_beamwidth_deg_;
+  double gbs_pl_d0_db_;    // PL(d0) = 20 log10(4 pi d0 f / c)
+  double fspl_const_db_;   // 20 log10(4 pi f / c)
+  double noise_mw_;
+  // Linear-domain constants of the hot loop.
+  double gbs_rx_at_d0_mw_;    // 10^((P_tx + G - PL(d0)) / 10) * d0^kappa
+  double fspl_lin_at_1m_;     // (c / (4 pi f))^2
+};
+
+}  // namespace tag::envsim
+
+#endif  // SERVICES_ENVSIM_MODEL_CHANNEL_MODEL_H_

@@ -1,0 +1,1 @@
+# The learning core (LibTorch) arrives with the learning issue.
