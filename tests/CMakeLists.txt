@@ -1,0 +1,32 @@
+# Unit tests (no DDS, milliseconds), integration tests (real processes),
+# reference checks against tests/reference/, and benchmarks.
+tag_cc_test(NAME common_test LABELS unit
+  SRCS unit/common/config_schema_test.cc
+  DEPS tag::common yaml-cpp)
+
+tag_cc_test(NAME envsim_test LABELS unit
+  SRCS unit/envsim/channel_model_test.cc
+       unit/envsim/propulsion_model_test.cc
+       unit/envsim/slot_evaluator_test.cc
+       unit/envsim/mobility_test.cc
+       unit/envsim/kinematics_test.cc
+       unit/envsim/network_env_test.cc
+       unit/envsim/controllers_test.cc
+       unit/envsim/sim_config_test.cc
+       unit/envsim/snapshot_test.cc
+  DEPS tag::envsim_core)
+
+# The C++ evaluator against the independent Python implementation of the spec.
+add_test(NAME envsim_evaluate_matches_reference
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reference/compare_evaluate.py
+          $<TARGET_FILE:envsim> 150)
+set_tests_properties(envsim_evaluate_matches_reference PROPERTIES LABELS "unit;reference" TIMEOUT 300)
+
+tag_cc_test(NAME envsim_cli_test LABELS integration
+  SRCS integration/envsim_cli_test.cc
+  DEPS tag::envsim_core)
+add_dependencies(envsim_cli_test envsim)
+
+tag_cc_benchmark(NAME envsim_benchmark
+  SRCS benchmark/envsim_benchmark.cc
+  DEPS tag::envsim_core)

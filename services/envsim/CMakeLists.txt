@@ -4,12 +4,17 @@
 tag_cc_library(NAME envsim_core
   HDRS sim_config.h network_env.h vector_env.h controllers.h snapshot.h run_record.h
        baseline_runner.h
-       model/channel_model.h model/propulsion_model.h model/slot_evaluator.h
+       model/channel_model.h model/channel_kernel.h model/propulsion_model.h model/slot_evaluator.h
        model/user_mobility.h model/uav_kinematics.h model/random.h
   SRCS sim_config.cc network_env.cc vector_env.cc controllers.cc snapshot.cc run_record.cc
        baseline_runner.cc
-       model/channel_model.cc model/propulsion_model.cc model/slot_evaluator.cc
-       model/user_mobility.cc model/uav_kinematics.cc
+       model/channel_model.cc model/channel_kernel.cc model/propulsion_model.cc model/slot_evaluator.cc
+       model/user_mobility.cc model/uav_kinematics.cc model/random.cc
   DEPS tag::common Eigen3::Eigen nlohmann_json::nlohmann_json)
 
 tag_cc_binary(NAME envsim SRCS tools/envsim_main.cc DEPS tag::envsim_core CLI11::CLI11)
+
+# The channel kernel alone is built with -ffast-math so GCC vectorises its
+# exp/asin/log through glibc's libmvec (see model/channel_kernel.h).
+set_source_files_properties(model/channel_kernel.cc PROPERTIES
+  COMPILE_OPTIONS "-O3;-ffast-math;-fopenmp-simd")

@@ -191,9 +191,10 @@ void UavNetworkEnv::Observation(int agent, float* out) const {
   const int node = agent + 1;
   double sx = 0, sy = 0;
   int served = 0;
+  constexpr double kInvCell = 1.0 / kObsGridCell_m;
   for (int m = 0; m < m_count; ++m) {
-    const double gx = (users.x_m[m] - x0) / kObsGridCell_m;
-    const double gy = (users.y_m[m] - y0) / kObsGridCell_m;
+    const double gx = (users.x_m[m] - x0) * kInvCell;
+    const double gy = (users.y_m[m] - y0) * kInvCell;
     if (gx >= 0 && gx < 3 && gy >= 0 && gy < 3)
       grid[static_cast<int>(gy) * 3 + static_cast<int>(gx)] += per_user;
     if (detail_.serving[m] == node) {

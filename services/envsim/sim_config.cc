@@ -182,6 +182,9 @@ StatusOr<SimConfig> LoadSimConfig(const std::string& path, const std::vector<std
     if (name.empty() && root.IsMap() && root["scenario"] && root["scenario"].IsScalar())
       name = root["scenario"].Scalar();
   }
+  // A `scenario=` override selects the preset too (the last one wins).
+  for (const auto& o : overrides)
+    if (o.rfind("scenario=", 0) == 0) name = o.substr(9);
   if (name.empty()) name = "urban";
   StatusOr<SimConfig> preset = ScenarioPreset(name);
   if (!preset.ok()) return preset.status();

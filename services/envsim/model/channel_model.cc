@@ -3,11 +3,12 @@
 #include <cmath>
 #include <numbers>
 
+#include "services/envsim/model/channel_kernel.h"
+
 namespace tag::envsim {
 
 namespace {
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
-constexpr double kLn10Over10 = std::numbers::ln10 / 10.0;  // 10^(x/10) = exp(x * this)
 }  // namespace
 
 ChannelModel::ChannelModel(const SimConfig& cfg)
@@ -56,41 +57,16 @@ void ChannelModel::ReceivedPowerMw(const NodePositions& nodes, const UserPositio
   const int m_count = users.size();
   const int k_count = nodes.size();
   rx.resize(m_count, k_count);
-  const double* ux = users.x_m.data();
-  const double* uy = users.y_m.data();
-
-  // GBS (node 0): P_rx = P_tx + G - PL(d0) - 10 kappa log10(d/d0) - chi, in
-  // linear form C * d^-kappa * 10^(-chi/10), with d^-kappa = exp(-kappa/2 ln d^2).
-  {
-    const double gx = nodes.x_m[0], gy = nodes.y_m[0], gz = nodes.z_m[0];
-    const double half_kappa = 0.5 * ch_.gbs_pathloss_exponent;
-    double* out = &rx(0, 0);
-    const double* shadow = gbs_shadow_gain.data();
-    for (int m = 0; m < m_count; ++m) {
-      const double dx = ux[m] - gx, dy = uy[m] - gy;
-      const double d2 = dx * dx + dy * dy + gz * gz;
-      out[m] = gbs_rx_at_d0_mw_ * shadow[m] * std::exp(-half_kappa * std::log(d2));
-    }
-  }
-  // UAVs: P_rx = P_tx + G(phi) - [P_LoS eta_LoS + (1 - P_LoS) eta_NLoS] - FSPL(d),
-  // with FSPL in linear form (c / 4 pi f)^2 / d^2.
-  const double off_axis_limit = half_beamwidth_deg_;
+  const kernel::GbsLink gbs{nodes.x_m[0], nodes.y_m[0], nodes.z_m[0], gbs_rx_at_d0_mw_,
+                            0.5 * ch_.gbs_pathloss_exponent};
+  kernel::GbsReceivedPowerMw(gbs, users.x_m.data(), users.y_m.data(), gbs_shadow_gain.data(),
+                             m_count, &rx(0, 0));
   for (int k = 1; k < k_count; ++k) {
-    const double kx = nodes.x_m[k], ky = nodes.y_m[k], kz = nodes.z_m[k];
-    double* out = &rx(0, k);
-    for (int m = 0; m < m_count; ++m) {
-      const double dx = ux[m] - kx, dy = uy[m] - ky;
-      const double d2 = dx * dx + dy * dy + kz * kz;
-      const double d = std::sqrt(d2);
-      const double theta_deg = kRadToDeg * std::asin(kz / d);
-      const double p_los =
-          1.0 / (1.0 + ch_.los_a * std::exp(-ch_.los_b * (theta_deg - ch_.los_a)));
-      const double excess_db = p_los * ch_.eta_los_db + (1.0 - p_los) * ch_.eta_nlos_db;
-      const double gain_dbi =
-          (90.0 - theta_deg) <= off_axis_limit ? main_gain_dbi_ : side_gain_dbi_;
-      out[m] = std::exp(kLn10Over10 * (uav_tx_dbm_ + gain_dbi - excess_db)) *
-               (fspl_lin_at_1m_ / d2);
-    }
+    const kernel::UavLink uav{nodes.x_m[k],    nodes.y_m[k],         nodes.z_m[k],
+                              ch_.los_a,       ch_.los_b,            ch_.eta_los_db,
+                              ch_.eta_nlos_db, uav_tx_dbm_,          main_gain_dbi_,
+                              side_gain_dbi_,  half_beamwidth_deg_,  fspl_lin_at_1m_};
+    kernel::UavReceivedPowerMw(uav, users.x_m.data(), users.y_m.data(), m_count, &rx(0, k));
   }
 }
 

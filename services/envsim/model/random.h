@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <random>
+#include <vector>
 
 namespace tag::envsim {
 
@@ -18,6 +19,19 @@ inline Rng MakeStream(uint64_t seed, RandomStream stream) {
                     static_cast<uint32_t>(stream)};
   return Rng(seq);
 }
+
+// Standard normal draws in batches: Box-Muller over the engine's 64-bit
+// words, vectorised (std::normal_distribution draws one at a time and was a
+// third of a slot's cost).  Same engine state, same draws.
+class NormalSampler {
+ public:
+  // n draws of N(0, 1); the pointer stays valid until the next call.
+  const double* Draw(Rng& rng, int n);
+
+ private:
+  std::vector<unsigned long long> bits_;
+  std::vector<double> normals_;
+};
 
 }  // namespace tag::envsim
 

@@ -4,6 +4,7 @@
 #include <cassert>
 #include <cmath>
 
+#include "services/envsim/model/channel_kernel.h"
 #include "services/envsim/model/channel_model.h"
 
 namespace tag::envsim {
@@ -40,38 +41,26 @@ SlotMetrics SlotEvaluator::Evaluate(const Eigen::ArrayXXd& rx, const std::vector
   d.load.assign(k_count, 0);
   d.uav_fly_power_w.assign(k_count - 1, 0.0);
 
-  // Max-RSSI over the active nodes; strict '>' keeps the lowest index on ties.
-  for (int m = 0; m < m_count; ++m) {
-    int best = 0;
-    double best_mw = rx(m, 0);
-    for (int k = 1; k < k_count; ++k) {
-      if (active[k] && rx(m, k) > best_mw) {
-        best = k;
-        best_mw = rx(m, k);
-      }
-    }
-    double interference_mw = 0.0;  // summed explicitly: no cancellation error
-    for (int k = 0; k < k_count; ++k)
-      if (active[k] && k != best) interference_mw += rx(m, k);
-    d.serving[m] = best;
-    d.sinr[m] = best_mw / (noise_mw_ + interference_mw);
-    ++d.load[best];
-  }
+  d.active.assign(active.begin(), active.end());
+  d.scratch.resize(2 * m_count);
+  kernel::AssociateMaxRssi(rx.data(), m_count, k_count, d.active.data(), noise_mw_,
+                           d.serving.data(), d.sinr.data(), d.scratch.data());
+  for (int m = 0; m < m_count; ++m) ++d.load[d.serving[m]];
+  kernel::ShannonRates(d.sinr.data(), d.serving.data(), d.load.data(), bandwidth_hz_, m_count,
+                       d.rate_bps.data());
 
   SlotMetrics out;
-  double sum = 0, sum_sq = 0, min_rate = 0;
+  double sum = 0, sum_sq = 0;
   int covered = 0;
   for (int m = 0; m < m_count; ++m) {
-    const double r = bandwidth_hz_ / d.load[d.serving[m]] * std::log2(1.0 + d.sinr[m]);
-    d.rate_bps[m] = r;
+    const double r = d.rate_bps[m];
     sum += r;
     sum_sq += r * r;
-    min_rate = (m == 0) ? r : std::min(min_rate, r);
     covered += (r >= reward_.rate_threshold_bps);
   }
   out.sum_rate_bps = sum;
   out.coverage = m_count ? static_cast<double>(covered) / m_count : 0.0;
-  out.min_rate_bps = min_rate;
+  out.min_rate_bps = m_count ? d.rate_bps.minCoeff() : 0.0;
   out.jain = (sum * sum) / (m_count * sum_sq + 1e-12);
 
   if (!prev_serving.empty()) {

@@ -38,6 +38,8 @@ struct SlotDetail {
   Eigen::ArrayXd rate_bps;           // per user
   std::vector<int> load;             // users per node, GBS first
   std::vector<double> uav_fly_power_w;  // per UAV, 0 if failed
+  std::vector<unsigned char> active;    // work buffers
+  std::vector<double> scratch;
 };
 
 class SlotEvaluator {

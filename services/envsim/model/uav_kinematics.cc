@@ -73,13 +73,14 @@ void UavKinematics::Predict(const UavState& u, int a, Eigen::Vector3d* pos,
 int UavKinematics::Move(std::vector<UavState>& uavs, const std::vector<int>& actions,
                         Rng& rng) const {
   assert(actions.size() == uavs.size());
-  std::normal_distribution<double> noise(0.0, noise_std_);
+  NormalSampler sampler;
+  const double* z = sampler.Draw(rng, 3 * static_cast<int>(uavs.size()));
   for (size_t k = 0; k < uavs.size(); ++k) {
     UavState& u = uavs[k];
     if (!u.alive) continue;  // a failed UAV ceases all locomotion
     const int a = actions[k];
     assert(a >= 0 && a < kNumActions);
-    Eigen::Vector3d eps(noise(rng), noise(rng), noise(rng));
+    const Eigen::Vector3d eps = noise_std_ * Eigen::Vector3d(z[3 * k], z[3 * k + 1], z[3 * k + 2]);
     u.vel_mps = inertia_ * u.vel_mps + (1.0 - inertia_) * targets_[a] + eps;
     const double speed = u.vel_mps.norm();
     if (speed > v_max_) u.vel_mps *= v_max_ / speed;

@@ -101,11 +101,14 @@ void UserMobility::Step(Rng& rng) {
 void UserMobility::StepGroups(Rng& rng) {
   const double cx = 0.5 * size_m_, cy = 0.5 * size_m_;
   const double heading_std = cfg_.heading_noise_deg * std::numbers::pi / 180.0;
+  const int m_count = cfg_.count;
+  // One batch a slot: group heading noise first, then two per user offset.
+  const double* z = noise_.Draw(rng, group_count_ + 2 * m_count);
   for (int j = 0; j < group_count_; ++j) {
     double& x = centre_(j, 0);
     double& y = centre_(j, 1);
     if (phase_ == MobilityPhase::kStandard) {
-      heading_rad_[j] += heading_std * normal_(rng);
+      heading_rad_[j] += heading_std * z[j];
       const double step = cfg_.group_speed_mps * slot_s_;
       x += step * std::cos(heading_rad_[j]);
       y += step * std::sin(heading_rad_[j]);
@@ -140,10 +143,10 @@ void UserMobility::StepGroups(Rng& rng) {
     }
   }
   const double limit = cfg_.offset_limit_sigmas * cfg_.cluster_sigma_m;
-  const int m_count = cfg_.count;
+  const double* walk = z + group_count_;
   for (int m = 0; m < m_count; ++m) {
-    double ox = offset_(m, 0) + cfg_.offset_walk_std_m * normal_(rng);
-    double oy = offset_(m, 1) + cfg_.offset_walk_std_m * normal_(rng);
+    double ox = offset_(m, 0) + cfg_.offset_walk_std_m * walk[2 * m];
+    double oy = offset_(m, 1) + cfg_.offset_walk_std_m * walk[2 * m + 1];
     const double r2 = ox * ox + oy * oy;
     if (r2 > limit * limit) {
       const double s = limit / std::sqrt(r2);
@@ -163,6 +166,7 @@ void UserMobility::StepGaussMarkov(Rng& rng) {
   const double noise_scale = std::sqrt(1.0 - a * a) * cfg_.gm_noise_std_mps;
   const double cx = 0.5 * size_m_, cy = 0.5 * size_m_;
   const int m_count = cfg_.count;
+  const double* z = noise_.Draw(rng, 2 * m_count);
   for (int m = 0; m < m_count; ++m) {
     double& x = pos_.x_m[m];
     double& y = pos_.y_m[m];
@@ -178,8 +182,8 @@ void UserMobility::StepGaussMarkov(Rng& rng) {
         mean_vel_(m, 1) = speed * dy / dist;
       }
     }
-    double vx = a * vel_(m, 0) + (1.0 - a) * mean_vel_(m, 0) + noise_scale * normal_(rng);
-    double vy = a * vel_(m, 1) + (1.0 - a) * mean_vel_(m, 1) + noise_scale * normal_(rng);
+    double vx = a * vel_(m, 0) + (1.0 - a) * mean_vel_(m, 0) + noise_scale * z[2 * m];
+    double vy = a * vel_(m, 1) + (1.0 - a) * mean_vel_(m, 1) + noise_scale * z[2 * m + 1];
     const double speed = std::hypot(vx, vy);
     if (speed > cfg_.max_speed_mps) {
       vx *= cfg_.max_speed_mps / speed;

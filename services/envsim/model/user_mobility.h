@@ -57,7 +57,8 @@ class UserMobility {
   std::vector<int> group_;
   // uniform (Gauss-Markov)
   Eigen::ArrayX2d vel_, mean_vel_;
-  std::normal_distribution<double> normal_{0.0, 1.0};
+  std::normal_distribution<double> normal_{0.0, 1.0};  // Reset only
+  NormalSampler noise_;
 };
 
 }  // namespace tag::envsim

@@ -1,0 +1,230 @@
+#include "services/envsim/network_env.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "services/envsim/vector_env.h"
+
+namespace tag::envsim {
+namespace {
+
+// Everything an episode produces, for bit-for-bit comparison.
+struct Trajectory {
+  std::vector<double> numbers;
+  std::vector<float> obs;
+  bool operator==(const Trajectory& o) const = default;
+};
+
+Trajectory Rollout(const SimConfig& cfg, uint64_t seed, MobilityPhase phase) {
+  UavNetworkEnv env(cfg);
+  env.Reset(seed, phase);
+  Trajectory t;
+  std::vector<float> obs(env.spec().num_agents * env.spec().obs_dim);
+  std::vector<float> state(env.spec().state_dim);
+  std::vector<int> actions(env.spec().num_agents);
+  for (int s = 0; !env.IsDone(); ++s) {
+    for (int k = 0; k < env.spec().num_agents; ++k) actions[k] = (s * 7 + k * 3) % kNumActions;
+    const StepResult r = env.Step(actions);
+    t.numbers.insert(t.numbers.end(), {r.metrics.reward, r.metrics.coverage, r.metrics.jain,
+                                       r.metrics.sum_rate_bps, double(r.metrics.handoffs)});
+    for (const UavState& u : env.uavs())
+      t.numbers.insert(t.numbers.end(), {u.pos_m.x(), u.pos_m.y(), u.pos_m.z(), double(u.alive)});
+    t.numbers.insert(t.numbers.end(), env.users().x_m.begin(), env.users().x_m.end());
+    env.Observations(obs.data());
+    env.GlobalState(state.data());
+    t.obs.insert(t.obs.end(), obs.begin(), obs.end());
+    t.obs.insert(t.obs.end(), state.begin(), state.end());
+  }
+  return t;
+}
+
+class DeterminismTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(DeterminismTest, SameSeedSameTrajectoryBitForBit) {
+  SimConfig cfg = *ScenarioPreset(GetParam());
+  cfg.failure.probability = 1.0;  // exercise the failure stream too
+  EXPECT_TRUE(Rollout(cfg, 11, MobilityPhase::kStandard) ==
+              Rollout(cfg, 11, MobilityPhase::kStandard));
+  EXPECT_TRUE(Rollout(cfg, 11, MobilityPhase::kEvacuation) ==
+              Rollout(cfg, 11, MobilityPhase::kEvacuation));
+}
+
+TEST_P(DeterminismTest, DifferentSeedsDiffer) {
+  const SimConfig cfg = *ScenarioPreset(GetParam());
+  EXPECT_FALSE(Rollout(cfg, 11, MobilityPhase::kStandard) ==
+               Rollout(cfg, 12, MobilityPhase::kStandard));
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenarios, DeterminismTest,
+                         ::testing::Values("urban", "suburban", "rural"));
+
+TEST(NetworkEnvTest, ResetIsIndependentOfHistory) {
+  // An env reused after other episodes gives the same episode as a fresh one.
+  const SimConfig cfg = *ScenarioPreset("urban");
+  UavNetworkEnv used(cfg);
+  used.Reset(3);
+  std::vector<int> hover(cfg.uav.count, 0);
+  for (int i = 0; i < 50; ++i) used.Step(hover);
+  used.Reset(5);
+  UavNetworkEnv fresh(cfg);
+  fresh.Reset(5);
+  for (int i = 0; i < 20; ++i) {
+    const StepResult a = used.Step(hover), b = fresh.Step(hover);
+    ASSERT_EQ(a.metrics.reward, b.metrics.reward);
+  }
+}
+
+TEST(NetworkEnvTest, SpecShapes) {
+  UavNetworkEnv env(*ScenarioPreset("urban"));
+  EXPECT_EQ(env.spec().num_agents, 4);
+  EXPECT_EQ(env.spec().num_users, 140);
+  EXPECT_EQ(env.spec().num_actions, 11);
+  EXPECT_EQ(env.spec().obs_dim, 4 + 3 + 3 * 7 + 9 + 3);
+  EXPECT_EQ(env.spec().episode_slots, 200);
+}
+
+TEST(NetworkEnvTest, TakeOffNearTheGbs) {
+  const SimConfig cfg = *ScenarioPreset("urban");
+  UavNetworkEnv env(cfg);
+  env.Reset(9);
+  for (const UavState& u : env.uavs()) {
+    EXPECT_LE(std::hypot(u.pos_m.x() - 500, u.pos_m.y() - 500), 100.0 + 10.0);
+    EXPECT_DOUBLE_EQ(u.pos_m.z(), 100.0);
+    EXPECT_TRUE(u.vel_mps.isZero());
+  }
+}
+
+TEST(NetworkEnvTest, ScheduledFailureAtSlot100) {
+  SimConfig cfg = *ScenarioPreset("urban");
+  cfg.failure.mode = "scheduled";
+  cfg.failure.uav = 2;
+  cfg.failure.slot = 100;
+  UavNetworkEnv env(cfg);
+  env.Reset(1);
+  std::vector<int> hover(4, 0);
+  while (!env.IsDone()) {
+    const StepResult r = env.Step(hover);
+    EXPECT_EQ(r.metrics.alive_uavs, r.slot < 100 ? 4 : 3) << "slot " << r.slot;
+    if (r.slot >= 100) {
+      for (int s : env.detail().serving) ASSERT_NE(s, 3);  // agent 2 is node 3
+    }
+  }
+  EXPECT_FALSE(env.UavAlive(2));
+  env.Reset(1);  // a failure lasts until the episode ends
+  EXPECT_TRUE(env.UavAlive(2));
+}
+
+TEST(NetworkEnvTest, RandomFailuresFollowTheSpec) {
+  SimConfig cfg = *ScenarioPreset("urban");
+  cfg.episode.slots = 160;
+  UavNetworkEnv env(cfg);
+  int failed_episodes = 0;
+  const int episodes = 400;
+  std::vector<int> hover(4, 0);
+  for (int e = 0; e < episodes; ++e) {
+    env.Reset(1000 + e);
+    int first_fail_slot = -1;
+    while (!env.IsDone()) {
+      const StepResult r = env.Step(hover);
+      if (first_fail_slot < 0 && r.metrics.alive_uavs < 4) first_fail_slot = r.slot;
+      EXPECT_GE(r.metrics.alive_uavs, 3);  // at most one failure an episode
+    }
+    if (first_fail_slot >= 0) {
+      ++failed_episodes;
+      EXPECT_GE(first_fail_slot, 50);
+      EXPECT_LE(first_fail_slot, 150);
+    }
+  }
+  // Binomial(400, 0.5): 6 sigma is 60.
+  EXPECT_NEAR(failed_episodes, episodes / 2, 60);
+}
+
+TEST(NetworkEnvTest, ExternalFailureZeroesObservationAndRemovesNeighbour) {
+  SimConfig cfg = *ScenarioPreset("urban");
+  cfg.failure.mode = "none";
+  UavNetworkEnv env(cfg);
+  env.Reset(4);
+  const int dim = env.spec().obs_dim;
+  std::vector<float> obs(4 * dim);
+  env.Observations(obs.data());
+  // Take-off: all four within R_comm of each other, so 3 present neighbours each.
+  for (int k = 0; k < 4; ++k)
+    for (int s = 0; s < 3; ++s)
+      EXPECT_EQ(obs[k * dim + ObservationLayout::kNeighbours + s * 7 + 6], 1.0f);
+  env.FailUav(1);
+  env.FailUav(1);  // idempotent
+  env.Observations(obs.data());
+  for (int d = 0; d < dim; ++d) EXPECT_EQ(obs[1 * dim + d], 0.0f);
+  for (int k : {0, 2, 3}) {
+    const float* o = &obs[k * dim + ObservationLayout::kNeighbours];
+    EXPECT_EQ(o[6], 1.0f);
+    EXPECT_EQ(o[7 + 6], 1.0f);
+    for (int i = 0; i < 7; ++i) EXPECT_EQ(o[14 + i], 0.0f);  // the absent slot is all zeros
+  }
+  std::vector<int> hover(4, 0);
+  const StepResult r = env.Step(hover);
+  EXPECT_EQ(r.metrics.alive_uavs, 3);
+}
+
+TEST(NetworkEnvTest, ObservationFollowsTheSpecLayout) {
+  SimConfig cfg = *ScenarioPreset("urban");
+  cfg.failure.mode = "none";
+  UavNetworkEnv env(cfg);
+  env.Reset(8);
+  std::vector<int> actions = {5, 6, 9, 0};
+  for (int i = 0; i < 3; ++i) env.Step(actions);
+  const int dim = env.spec().obs_dim;
+  std::vector<float> o(dim);
+  env.Observation(0, o.data());
+  const UavState& me = env.uavs()[0];
+  EXPECT_FLOAT_EQ(o[0], float((me.pos_m.z() - 80.0) / 40.0));
+  EXPECT_FLOAT_EQ(o[1], float(me.vel_mps.x() / 30.0));
+  EXPECT_FLOAT_EQ(o[4], float((500.0 - me.pos_m.x()) / 1000.0));
+  EXPECT_FLOAT_EQ(o[6], float((25.0 - me.pos_m.z()) / 1000.0));
+  // Neighbours nearest first.
+  double prev = 0;
+  for (int s = 0; s < 3; ++s) {
+    const float* n = &o[ObservationLayout::kNeighbours + s * 7];
+    const double d = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    EXPECT_GE(d, prev - 1e-7);
+    prev = d;
+  }
+  // The 3 x 3 grid counts at most every user once; the served share matches the load.
+  float grid_sum = 0;
+  for (int i = 0; i < 9; ++i) grid_sum += o[ObservationLayout::Grid(4) + i];
+  EXPECT_LE(grid_sum, 1.0f + 1e-5f);
+  EXPECT_FLOAT_EQ(o[ObservationLayout::Served(4)], env.detail().load[1] / 140.0f);
+}
+
+TEST(NetworkEnvTest, FirstSlotHasNoHandoffs) {
+  UavNetworkEnv env(*ScenarioPreset("urban"));
+  env.Reset(2);
+  std::vector<int> fast(4, 5);
+  EXPECT_EQ(env.Step(fast).metrics.handoffs, 0);
+}
+
+TEST(VectorEnvTest, BatchEqualsIndividualEnvironments) {
+  const SimConfig cfg = *ScenarioPreset("suburban");
+  VectorEnv batch(cfg, 3, 100);
+  batch.Reset(7, MobilityPhase::kStandard);
+  std::vector<UavNetworkEnv> single;
+  for (int i = 0; i < 3; ++i) {
+    single.emplace_back(cfg);
+    single.back().Reset(EpisodeSeed(100 + i, 7));
+  }
+  std::vector<int> actions(12);
+  std::vector<StepResult> results;
+  for (int s = 0; s < 30; ++s) {
+    for (int i = 0; i < 12; ++i) actions[i] = (s + i) % kNumActions;
+    batch.Step(actions, results);
+    for (int i = 0; i < 3; ++i) {
+      std::vector<int> a(actions.begin() + 4 * i, actions.begin() + 4 * i + 4);
+      ASSERT_EQ(single[i].Step(a).metrics.reward, results[i].metrics.reward);
+    }
+  }
+  EXPECT_NE(results[0].metrics.reward, results[1].metrics.reward);
+}
+
+}  // namespace
+}  // namespace tag::envsim

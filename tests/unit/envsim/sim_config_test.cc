@@ -1,0 +1,97 @@
+#include "services/envsim/sim_config.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace tag::envsim {
+namespace {
+
+std::string WriteTemp(const std::string& name, const std::string& text) {
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("tag_cfg_" + std::to_string(::getpid()) + "_" + name);
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+TEST(SimConfigTest, ScenarioPresetsOfTheSpec) {
+  const SimConfig u = *ScenarioPreset("urban");
+  EXPECT_EQ(u.channel.los_a, 12.08);
+  EXPECT_EQ(u.users.cluster_sigma_m, 50.0);
+  const SimConfig s = *ScenarioPreset("suburban");
+  EXPECT_EQ(s.channel.los_b, 0.16);
+  EXPECT_EQ(s.users.cluster_sigma_m, 100.0);
+  const SimConfig r = *ScenarioPreset("rural");
+  EXPECT_EQ(r.users.distribution, "uniform");
+  EXPECT_EQ(r.channel.eta_nlos_db, 21.0);
+  EXPECT_FALSE(ScenarioPreset("desert").ok());
+}
+
+TEST(SimConfigTest, FileScenarioSelectsPresetAndKeysOverride) {
+  const auto path = WriteTemp("a.yaml", "scenario: rural\nchannel:\n  eta_los_db: 0.5\n");
+  StatusOr<SimConfig> cfg = LoadSimConfig(path);
+  ASSERT_TRUE(cfg.ok()) << cfg.status().message();
+  EXPECT_EQ(cfg->channel.los_a, 4.88);
+  EXPECT_EQ(cfg->channel.eta_los_db, 0.5);
+  EXPECT_EQ(cfg->users.distribution, "uniform");
+}
+
+TEST(SimConfigTest, OverridesApplyLast) {
+  StatusOr<SimConfig> cfg = LoadSimConfig("", {"uav.count=6", "reward.handoff_weight=0.2"});
+  ASSERT_TRUE(cfg.ok());
+  EXPECT_EQ(cfg->uav.count, 6);
+  EXPECT_EQ(cfg->reward.handoff_weight, 0.2);
+}
+
+TEST(SimConfigTest, ScenarioOverrideSelectsThePreset) {
+  StatusOr<SimConfig> cfg = LoadSimConfig("", {"scenario=suburban"});
+  ASSERT_TRUE(cfg.ok()) << cfg.status().message();
+  EXPECT_EQ(cfg->scenario, "suburban");
+  EXPECT_EQ(cfg->channel.los_a, 9.61);
+}
+
+TEST(SimConfigTest, BadConfigsNameTheKey) {
+  struct Bad {
+    std::string yaml, key;
+  };
+  const std::vector<Bad> cases = {
+      {"uav:\n  cont: 4\n", "uav.cont"},                         // unknown key
+      {"uav:\n  count: four\n", "uav.count"},                    // wrong type
+      {"channel:\n  gbs_pathloss_exponent: 40\n", "channel.gbs_pathloss_exponent"},  // range
+      {"failure:\n  mode: sometimes\n", "failure.mode"},         // bad enum
+      {"uav:\n  min_altitude_m: 150\n", "uav.min_altitude_m"},   // cross-field
+      {"scenario: desert\n", "scenario"},
+      {"users: 140\n", "users"},                                  // section given as a value
+  };
+  for (const Bad& b : cases) {
+    const auto path = WriteTemp("bad.yaml", b.yaml);
+    StatusOr<SimConfig> cfg = LoadSimConfig(path);
+    ASSERT_FALSE(cfg.ok()) << b.yaml;
+    EXPECT_NE(cfg.status().message().find(b.key), std::string::npos)
+        << "'" << cfg.status().message() << "' does not name " << b.key;
+  }
+  EXPECT_FALSE(LoadSimConfig("/nonexistent/x.yaml").ok());
+  EXPECT_FALSE(LoadSimConfig(WriteTemp("broken.yaml", "uav: [1, 2\n")).ok());
+}
+
+TEST(SimConfigTest, ResolvedYamlLoadsBackIdentically) {
+  SimConfig cfg = *ScenarioPreset("suburban");
+  cfg.uav.count = 5;
+  const auto path = WriteTemp("round.yaml", SimConfigToYaml(cfg));
+  StatusOr<SimConfig> back = LoadSimConfig(path);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(SimConfigToYaml(*back), SimConfigToYaml(cfg));
+}
+
+TEST(SimConfigTest, ShippedScenarioFilesEqualThePresets) {
+  for (const std::string& name : ScenarioNames()) {
+    const std::string path = std::string(TAG_SOURCE_DIR) + "/deploy/configs/" + name + ".yaml";
+    StatusOr<SimConfig> cfg = LoadSimConfig(path);
+    ASSERT_TRUE(cfg.ok()) << path << ": " << cfg.status().message();
+    EXPECT_EQ(SimConfigToYaml(*cfg), SimConfigToYaml(*ScenarioPreset(name))) << path;
+  }
+}
+
+}  // namespace
+}  // namespace tag::envsim
