@@ -2,3 +2,9 @@ tag_cc_library(NAME common
   HDRS status.h config_schema.h
   SRCS config_schema.cc
   DEPS yaml-cpp)
+
+# The actor policy as UAVs run it (Eigen, no LibTorch) and its weight blob.
+tag_cc_library(NAME policy
+  HDRS policy.h
+  SRCS policy.cc
+  DEPS tag::common Eigen3::Eigen)

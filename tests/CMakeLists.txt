@@ -4,6 +4,14 @@ tag_cc_test(NAME common_test LABELS unit
   SRCS unit/common/config_schema_test.cc
   DEPS tag::common yaml-cpp)
 
+tag_cc_test(NAME policy_test LABELS unit
+  SRCS unit/common/policy_test.cc
+  DEPS tag::policy)
+
+tag_cc_test(NAME learner_test LABELS unit TIMEOUT 300
+  SRCS unit/learner/learner_test.cc
+  DEPS tag::learn)
+
 tag_cc_test(NAME envsim_test LABELS unit
   SRCS unit/envsim/channel_model_test.cc
        unit/envsim/propulsion_model_test.cc

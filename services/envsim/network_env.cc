@@ -63,6 +63,7 @@ void UavNetworkEnv::Reset(uint64_t seed, MobilityPhase phase) {
   PlanFailure();
   slot_ = 0;
   Associate(/*count_handoffs=*/false);
+  ApplyDueFailure();
 }
 
 void UavNetworkEnv::PlanFailure() {
@@ -94,18 +95,6 @@ void UavNetworkEnv::FailUav(int agent) {
 StepResult UavNetworkEnv::Step(const std::vector<int>& actions) {
   assert(static_cast<int>(actions.size()) == spec_.num_agents);
   assert(!IsDone());
-  if (slot_ == fail_slot_) {
-    int agent = fail_agent_;
-    if (agent < 0 && AliveCount() > 0) {  // a random alive UAV
-      std::vector<int> alive;
-      for (int k = 0; k < spec_.num_agents; ++k)
-        if (uavs_[k].alive) alive.push_back(k);
-      std::uniform_int_distribution<size_t> pick(0, alive.size() - 1);
-      agent = alive[pick(fail_rng_)];
-      fail_agent_ = agent;
-    }
-    if (agent >= 0) FailUav(agent);
-  }
   StepResult result;
   result.separations = kinematics_.Move(uavs_, actions, uav_rng_);
   mobility_.Step(user_rng_);
@@ -114,7 +103,24 @@ StepResult UavNetworkEnv::Step(const std::vector<int>& actions) {
   result.slot = slot_;
   ++slot_;
   result.done = IsDone();
+  ApplyDueFailure();
   return result;
+}
+
+void UavNetworkEnv::ApplyDueFailure() {
+  // A failure due at slot t happens as slot t begins, so slot t's
+  // observations already show it and the failed UAV takes no action.
+  if (slot_ != fail_slot_ || IsDone()) return;
+  int agent = fail_agent_;
+  if (agent < 0 && AliveCount() > 0) {  // a random alive UAV
+    std::vector<int> alive;
+    for (int k = 0; k < spec_.num_agents; ++k)
+      if (uavs_[k].alive) alive.push_back(k);
+    std::uniform_int_distribution<size_t> pick(0, alive.size() - 1);
+    agent = alive[pick(fail_rng_)];
+    fail_agent_ = agent;
+  }
+  if (agent >= 0) FailUav(agent);
 }
 
 void UavNetworkEnv::Associate(bool count_handoffs) {
@@ -223,6 +229,7 @@ void UavNetworkEnv::GlobalState(float* out) const {
   const int m_count = spec_.num_users;
   for (int k = 0; k < n; ++k) {
     const UavState& u = uavs_[k];
+    if (!u.alive) continue;  // zero padding
     float* f = out + k * GlobalStateLayout::kPerUav;
     f[0] = u.pos_m.x() / size;
     f[1] = u.pos_m.y() / size;
@@ -239,6 +246,60 @@ void UavNetworkEnv::GlobalState(float* out) const {
     const int gx = std::min(side - 1, static_cast<int>(users.x_m[m] / size * side));
     const int gy = std::min(side - 1, static_cast<int>(users.y_m[m] / size * side));
     grid[gy * side + gx] += 1.0f / m_count;
+  }
+}
+
+void UavNetworkEnv::CriticGraph(int agent, float* ego, float* neighbours, float* mask) const {
+  const int n = spec_.num_agents;
+  const int obs_dim = spec_.obs_dim;
+  const int ego_dim = CriticGraphLayout::EgoDim(n);
+  const int nd = CriticGraphLayout::kNeighbourDim;
+  std::fill(ego, ego + ego_dim, 0.0f);
+  std::fill(neighbours, neighbours + n * nd, 0.0f);
+  std::fill(mask, mask + n, 0.0f);
+  const UavState& me = uavs_[agent];
+  if (!me.alive) return;
+  Observation(agent, ego);
+  // The global user grid is the tail of the global state.
+  std::vector<float> state(spec_.state_dim);
+  GlobalState(state.data());
+  std::copy(state.end() - GlobalStateLayout::kGridOffsetFromEnd, state.end(), ego + obs_dim);
+  ego[obs_dim + 100] = static_cast<float>(AliveCount()) / n;
+  ego[obs_dim + 101] = static_cast<float>(detail_.load[0]) / spec_.num_users;
+
+  // Served-user centroids per node, for the neighbour features.
+  const UserPositions& users = mobility_.positions();
+  std::vector<double> cx(n + 1, 0.0), cy(n + 1, 0.0);
+  for (int m = 0; m < users.size(); ++m) {
+    cx[detail_.serving[m]] += users.x_m[m];
+    cy[detail_.serving[m]] += users.y_m[m];
+  }
+  auto fill = [&](float* f, const Eigen::Vector3d& pos, const Eigen::Vector3d& vel, int node,
+                  bool is_gbs) {
+    for (int i = 0; i < 3; ++i) {
+      f[i] = (pos[i] - me.pos_m[i]) / kObsDistanceScale_m;
+      f[3 + i] = vel[i] / cfg_.uav.max_speed_mps;
+    }
+    const int load = detail_.load[node];
+    f[6] = static_cast<float>(load) / spec_.num_users;
+    f[7] = is_gbs ? 1.0f : 0.0f;
+    if (load > 0) {
+      f[8] = (cx[node] / load - me.pos_m.x()) / kObsDistanceScale_m;
+      f[9] = (cy[node] / load - me.pos_m.y()) / kObsDistanceScale_m;
+    }
+  };
+  fill(neighbours, Eigen::Vector3d(cfg_.gbs.x_m, cfg_.gbs.y_m, cfg_.gbs.height_m),
+       Eigen::Vector3d::Zero(), 0, true);
+  mask[0] = 1.0f;
+  int slot = 1;
+  for (int j = 0; j < n; ++j) {
+    if (j == agent) continue;
+    const UavState& u = uavs_[j];
+    if (u.alive && (u.pos_m - me.pos_m).norm() <= cfg_.uav.comm_range_m) {
+      fill(neighbours + slot * nd, u.pos_m, u.vel_mps, j + 1, false);
+      mask[slot] = 1.0f;
+    }
+    ++slot;
   }
 }
 

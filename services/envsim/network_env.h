@@ -1,8 +1,8 @@
 // UavNetworkEnv: the 3D aerial-ground network of the paper as an environment.
 //
 // One GBS (node 0) and K_U UAV base stations (nodes 1..K_U; agent k is node
-// k + 1) serve M moving ground users.  Each Step is one slot: failures due at
-// this slot happen first, alive UAVs move by their actions, users move, then
+// k + 1) serve M moving ground users.  Each Step is one slot: alive UAVs move
+// by their actions (a failure due at slot t happened as slot t began), users move, then
 // association, SINR, rates, metrics and the shared reward are computed.
 // Everything random comes from streams derived from the Reset seed, so a seed
 // fixes the trajectory bit for bit.
@@ -51,12 +51,29 @@ struct ObservationLayout {
 };
 
 // Global state layout: per UAV [x/L, y/L, (z - H_min)/(H_max - H_min),
-// v/V_max (3), alive, load share] (8 each), the GBS load share (1), then a
-// 10 x 10 grid of user counts / M over the area (100), row-major in y.
+// v/V_max (3), alive, load share] (8 each; all zeros for a failed UAV: the
+// zero padding of an MLP critic), the GBS load share (1), then a 10 x 10 grid
+// of user counts / M over the area (100), row-major in y.
 struct GlobalStateLayout {
   static constexpr int kPerUav = 8;
   static constexpr int kGridSide = 10;
+  static constexpr int kGridOffsetFromEnd = kGridSide * kGridSide;
   static int Size(int num_agents) { return kPerUav * num_agents + 1 + kGridSide * kGridSide; }
+};
+
+// Ego-centric graph of agent k for a graph critic (paper section V-B):
+// - ego features: k's local observation, the global 10 x 10 user grid, the
+//   share of alive UAVs and the GBS load share (obs_dim + 102);
+// - K_U neighbour slots: the GBS first (always present), then the other UAVs
+//   by index, each [dp / 1000 (3), v / V_max (3), load share, is_gbs,
+//   served-centroid offset from the ego / 1000 (2)] (10);
+// - a mask: 1 where the slot is a present node (the GBS, or an alive UAV
+//   within R_comm of an alive ego), 0 otherwise (features all zero there).
+// A failed ego has zero ego features and an all-zero mask.
+struct CriticGraphLayout {
+  static constexpr int kNeighbourDim = 10;
+  static int EgoDim(int num_agents) { return ObservationLayout::Size(num_agents) + 102; }
+  static int Slots(int num_agents) { return num_agents; }
 };
 
 struct StepResult {
@@ -93,6 +110,9 @@ class UavNetworkEnv {
   void Observations(float* out) const;
   // Flat global state for centralised critics (state_dim floats).
   void GlobalState(float* out) const;
+  // Agent k's ego-centric graph (CriticGraphLayout): ego_dim, slots x 10 and
+  // slots floats.
+  void CriticGraph(int agent, float* ego, float* neighbours, float* mask) const;
 
   const std::vector<UavState>& uavs() const { return uavs_; }
   const UserPositions& users() const { return mobility_.positions(); }
@@ -107,6 +127,7 @@ class UavNetworkEnv {
  private:
   void Associate(bool count_handoffs);
   void PlanFailure();
+  void ApplyDueFailure();
 
   SimConfig cfg_;
   EnvSpec spec_;

@@ -111,6 +111,35 @@ Status RunFolder::AppendEpisode(const EpisodeRow& r) {
   return Status::Ok();
 }
 
+Status RunFolder::TruncateEpisodesFrom(int64_t from) {
+  const fs::path path = fs::path(dir_) / "metrics.csv";
+  const fs::path tmp = fs::path(dir_) / "metrics.csv.tmp";
+  metrics_.close();
+  {
+    std::ifstream in(path);
+    std::ofstream out(tmp, std::ios::trunc);
+    std::string line;
+    bool header = true;
+    while (std::getline(in, line)) {
+      if (header) {
+        out << line << "\n";
+        header = false;
+        continue;
+      }
+      const long long ep = std::atoll(line.substr(0, line.find(',')).c_str());
+      if (!line.empty() && ep < from) out << line << "\n";
+    }
+    if (header) out << MetricsHeader() << "\n";
+    if (!out) return Status::Error("cannot write '" + tmp.string() + "'");
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) return Status::Error("cannot rename '" + tmp.string() + "': " + ec.message());
+  metrics_.open(path, std::ios::app);
+  if (!metrics_) return Status::Error("cannot reopen '" + path.string() + "'");
+  return Status::Ok();
+}
+
 Status RunFolder::AppendTrace(int64_t episode, const std::string& method,
                               const std::string& scenario, uint64_t seed, const StepResult& r,
                               const UavNetworkEnv& env) {

@@ -54,6 +54,9 @@ class RunFolder {
   const std::string& dir() const { return dir_; }
   Status WriteConfig(const std::string& yaml) const;  // config.yaml, atomically
   Status AppendEpisode(const EpisodeRow& row);
+  // Drops metrics.csv rows of episode >= `from` (a resumed run redoes them),
+  // rewriting the file atomically.
+  Status TruncateEpisodesFrom(int64_t from);
   // One trace.csv row for a slot of `env` just stepped.
   Status AppendTrace(int64_t episode, const std::string& method, const std::string& scenario,
                      uint64_t seed, const StepResult& r, const UavNetworkEnv& env);

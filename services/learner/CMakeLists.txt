@@ -1,1 +1,10 @@
-# The learning core (LibTorch) arrives with the learning issue.
+# learn: the learning core (LibTorch, no DDS): networks, GAE, the MAPPO
+# update and the in-process trainer.  <torch/torch.h> is included only by
+# networks.h's users: networks.cc, mappo.cc, trainer.cc and the tests.
+tag_cc_library(NAME learn
+  HDRS gae.h mappo_config.h networks.h mappo.h trainer.h
+  SRCS gae.cc mappo_config.cc networks.cc mappo.cc trainer.cc
+  DEPS tag::common tag::policy tag::envsim_core ${TORCH_LIBRARIES})
+target_compile_options(tag_learn PUBLIC ${TORCH_CXX_FLAGS})
+
+tag_cc_binary(NAME learn_cli OUTPUT_NAME tag_learn SRCS tools/learn_main.cc DEPS tag::learn CLI11::CLI11)

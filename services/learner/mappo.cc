@@ -1,0 +1,275 @@
+#include "services/learner/mappo.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <numeric>
+#include <sstream>
+
+#include "services/learner/gae.h"
+
+namespace tag::learn {
+
+namespace {
+torch::Tensor FromVector(const float* data, int64_t rows, int64_t cols) {
+  return torch::from_blob(const_cast<float*>(data), {rows, cols}, torch::kFloat32);
+}
+}  // namespace
+
+torch::Tensor PpoClipLoss(const torch::Tensor& new_lp, const torch::Tensor& old_lp,
+                          const torch::Tensor& adv, double clip) {
+  const torch::Tensor ratio = torch::exp(new_lp - old_lp);
+  return -torch::min(ratio * adv, torch::clamp(ratio, 1.0 - clip, 1.0 + clip) * adv).mean();
+}
+
+void Rollout::Resize(int t, int e, int k) {
+  T = t;
+  E = e;
+  K = k;
+  const size_t n = static_cast<size_t>(T) * E * K, n1 = static_cast<size_t>(T + 1) * E * K;
+  obs.assign(n * obs_dim, 0.0f);
+  actions.assign(n, 0);
+  log_probs.assign(n, 0.0f);
+  rewards.assign(static_cast<size_t>(T) * E, 0.0f);
+  alive.assign(n1, 0);
+  ego.assign(ego_dim ? n1 * ego_dim : 0, 0.0f);
+  neighbours.assign(ego_dim ? n1 * slots * neighbour_dim : 0, 0.0f);
+  mask.assign(ego_dim ? n1 * slots : 0, 0.0f);
+  flat.assign(flat_dim ? n1 * flat_dim : 0, 0.0f);
+}
+
+void RunningMeanStd::Update(const std::vector<float>& x) {
+  if (x.empty()) return;
+  double m = 0;
+  for (float v : x) m += v;
+  m /= x.size();
+  double v2 = 0;
+  for (float v : x) v2 += (v - m) * (v - m);
+  v2 /= x.size();
+  const double n = static_cast<double>(x.size());
+  const double delta = m - mean;
+  const double total = count + n;
+  mean += delta * n / total;
+  var = (var * count + v2 * n + delta * delta * count * n / total) / total;
+  count = total;
+}
+
+double RunningMeanStd::std() const { return std::sqrt(std::max(var, 1e-8)); }
+
+MappoLearner::MappoLearner(const PpoConfig& cfg, const MlpArch& actor_arch, int ego_dim,
+                           int slots, int neighbour_dim, int flat_dim, uint64_t seed)
+    : cfg_(cfg), slots_(slots), rng_(seed) {
+  torch::manual_seed(static_cast<int64_t>(seed));
+  actor_ = ActorNet(actor_arch);
+  if (cfg.critic == "tag") {
+    TagCriticOptions o;
+    o.ego_dim = ego_dim;
+    o.neighbour_dim = neighbour_dim;
+    o.hidden = cfg.critic_hidden;
+    o.attn_dim = std::max(8, cfg.critic_hidden / 2);
+    critic_ = std::make_shared<TagCriticImpl>(o);
+  } else {
+    critic_ = std::make_shared<MlpCriticImpl>(flat_dim, 2 * cfg.critic_hidden);
+  }
+  actor_opt_ = std::make_unique<torch::optim::Adam>(actor_->parameters(),
+                                                    torch::optim::AdamOptions(cfg.actor_lr));
+  critic_opt_ = std::make_unique<torch::optim::Adam>(critic_->parameters(),
+                                                     torch::optim::AdamOptions(cfg.critic_lr));
+}
+
+CriticInput MappoLearner::Inputs(const Rollout& r, int begin, int rows) const {
+  CriticInput in;
+  if (cfg_.critic == "tag") {
+    in.ego = FromVector(r.ego.data() + static_cast<size_t>(begin) * r.ego_dim, rows, r.ego_dim);
+    in.neighbours = torch::from_blob(
+        const_cast<float*>(r.neighbours.data() +
+                           static_cast<size_t>(begin) * r.slots * r.neighbour_dim),
+        {rows, r.slots, r.neighbour_dim}, torch::kFloat32);
+    in.mask = FromVector(r.mask.data() + static_cast<size_t>(begin) * r.slots, rows, r.slots);
+  } else {
+    in.flat =
+        FromVector(r.flat.data() + static_cast<size_t>(begin) * r.flat_dim, rows, r.flat_dim);
+  }
+  return in;
+}
+
+std::vector<float> MappoLearner::Values(const Rollout& r) {
+  torch::NoGradGuard no_grad;
+  const int rows = (r.T + 1) * r.E * r.K;
+  torch::Tensor v = critic_->Forward(Inputs(r, 0, rows), torch::Tensor());
+  if (cfg_.value_norm) v = v * value_norm_.std() + value_norm_.mean;
+  v = v.contiguous();
+  return std::vector<float>(v.data_ptr<float>(), v.data_ptr<float>() + rows);
+}
+
+UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
+  UpdateStats st;
+  const int n = r.T * r.E * r.K;
+  const std::vector<float> values = Values(r);
+  std::vector<float> adv(n), ret(n);
+  ComputeGae(r.T, r.E, r.K, r.rewards.data(), values.data(), r.alive.data(),
+             static_cast<float>(cfg_.gamma), static_cast<float>(cfg_.gae_lambda), adv.data(), ret.data());
+
+  std::vector<int64_t> live;
+  std::vector<float> live_ret;
+  for (int i = 0; i < n; ++i)
+    if (r.alive[i]) {
+      live.push_back(i);
+      live_ret.push_back(ret[i]);
+    }
+  st.samples = static_cast<int>(live.size());
+  if (live.empty()) return st;
+  if (cfg_.value_norm) value_norm_.Update(live_ret);
+
+  // Normalised advantages over the live samples; normalised value targets.
+  double am = 0, as = 0;
+  for (int64_t i : live) am += adv[i];
+  am /= live.size();
+  for (int64_t i : live) as += (adv[i] - am) * (adv[i] - am);
+  as = std::sqrt(as / live.size()) + 1e-8;
+  std::vector<float> target(n, 0.0f);
+  for (int64_t i : live) {
+    adv[i] = static_cast<float>((adv[i] - am) / as);
+    target[i] = cfg_.value_norm
+                    ? static_cast<float>((ret[i] - value_norm_.mean) / value_norm_.std())
+                    : ret[i];
+  }
+
+  const torch::Tensor obs_all = FromVector(r.obs.data(), n, r.obs_dim);
+  const torch::Tensor act_all =
+      torch::from_blob(const_cast<int64_t*>(r.actions.data()), {n}, torch::kInt64);
+  const torch::Tensor old_lp_all = FromVector(r.log_probs.data(), n, 1).squeeze(1);
+  const torch::Tensor adv_all = FromVector(adv.data(), n, 1).squeeze(1);
+  const torch::Tensor target_all = FromVector(target.data(), n, 1).squeeze(1);
+  const CriticInput critic_all = Inputs(r, 0, n);
+
+  const double frac = std::clamp(progress, 0.0, 1.0);
+  st.entropy_coef = cfg_.entropy_start + (cfg_.entropy_end - cfg_.entropy_start) * frac;
+  const double lr_scale = cfg_.anneal_lr ? std::max(1.0 - frac, 0.0) : 1.0;
+  st.actor_lr = cfg_.actor_lr * lr_scale;
+  for (auto& g : actor_opt_->param_groups())
+    static_cast<torch::optim::AdamOptions&>(g.options()).lr(cfg_.actor_lr * lr_scale);
+  for (auto& g : critic_opt_->param_groups())
+    static_cast<torch::optim::AdamOptions&>(g.options()).lr(cfg_.critic_lr * lr_scale);
+
+  const bool ros = cfg_.ros && cfg_.critic == "tag";
+  std::vector<int64_t> perm_buf;
+  for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
+    std::shuffle(live.begin(), live.end(), rng_);
+    for (size_t b = 0; b < live.size(); b += cfg_.minibatch) {
+      const int64_t len = std::min<int64_t>(cfg_.minibatch, live.size() - b);
+      const torch::Tensor idx =
+          torch::from_blob(live.data() + b, {len}, torch::kInt64).clone();
+
+      // Actor: PPO-clip with an entropy bonus.
+      const torch::Tensor lp_all = actor_->LogProbs(obs_all.index_select(0, idx));
+      const torch::Tensor new_lp = lp_all.gather(1, act_all.index_select(0, idx).unsqueeze(1))
+                                       .squeeze(1);
+      const torch::Tensor old_lp = old_lp_all.index_select(0, idx);
+      const torch::Tensor a = adv_all.index_select(0, idx);
+      const torch::Tensor policy_loss = PpoClipLoss(new_lp, old_lp, a, cfg_.clip);
+      const torch::Tensor entropy = -(torch::exp(lp_all) * lp_all).sum(-1).mean();
+      const torch::Tensor actor_loss = policy_loss - st.entropy_coef * entropy;
+      actor_opt_->zero_grad();
+      actor_loss.backward();
+      torch::nn::utils::clip_grad_norm_(actor_->parameters(), cfg_.max_grad_norm);
+      actor_opt_->step();
+
+      // Critic: Huber loss on the normalised return, ROS on the neighbours.
+      torch::Tensor perm;
+      if (ros) {
+        perm_buf.resize(len * slots_);
+        for (int64_t s = 0; s < len; ++s) {
+          int64_t* p = perm_buf.data() + s * slots_;
+          std::iota(p, p + slots_, 0);
+          std::shuffle(p, p + slots_, rng_);
+        }
+        perm = torch::from_blob(perm_buf.data(), {len, slots_}, torch::kInt64);
+      }
+      const torch::Tensor v = critic_->Forward(critic_all.Index(idx), perm);
+      const torch::Tensor value_loss = torch::nn::functional::huber_loss(
+          v, target_all.index_select(0, idx),
+          torch::nn::functional::HuberLossFuncOptions().delta(cfg_.huber_delta));
+      critic_opt_->zero_grad();
+      value_loss.backward();
+      torch::nn::utils::clip_grad_norm_(critic_->parameters(), cfg_.max_grad_norm);
+      critic_opt_->step();
+
+      torch::NoGradGuard no_grad;
+      st.policy_loss += policy_loss.item<double>();
+      st.value_loss += value_loss.item<double>();
+      st.entropy += entropy.item<double>();
+      st.approx_kl += (old_lp - new_lp).mean().item<double>();
+      const torch::Tensor ratio = torch::exp(new_lp - old_lp);
+      st.clip_fraction += ((ratio - 1.0).abs() > cfg_.clip).to(torch::kFloat32).mean().item<double>();
+      ++st.minibatches;
+    }
+  }
+  if (st.minibatches) {
+    st.policy_loss /= st.minibatches;
+    st.value_loss /= st.minibatches;
+    st.entropy /= st.minibatches;
+    st.approx_kl /= st.minibatches;
+    st.clip_fraction /= st.minibatches;
+  }
+  ++policy_version_;
+  return st;
+}
+
+void MappoLearner::Save(const std::string& path, const std::string& extra_key,
+                        const std::string& extra_value) const {
+  torch::serialize::OutputArchive ar, actor_ar, critic_ar, aopt_ar, copt_ar;
+  actor_->save(actor_ar);
+  critic_->save(critic_ar);
+  actor_opt_->save(aopt_ar);
+  critic_opt_->save(copt_ar);
+  ar.write("actor", actor_ar);
+  ar.write("critic", critic_ar);
+  ar.write("actor_opt", aopt_ar);
+  ar.write("critic_opt", copt_ar);
+  ar.write("value_norm", torch::tensor({value_norm_.mean, value_norm_.var, value_norm_.count},
+                                       torch::kFloat64));
+  ar.write("policy_version", torch::tensor({static_cast<int64_t>(policy_version_)}));
+  std::ostringstream rng;
+  rng << rng_;
+  ar.write("rng", c10::IValue(rng.str()));
+  ar.write("critic_kind", c10::IValue(cfg_.critic));
+  if (!extra_key.empty()) ar.write(extra_key, c10::IValue(extra_value));
+  const std::string tmp = path + ".tmp";
+  ar.save_to(tmp);
+  std::filesystem::rename(tmp, path);  // a reader never sees a half-written checkpoint
+}
+
+std::string MappoLearner::Load(const std::string& path, const std::string& extra_key) {
+  torch::serialize::InputArchive ar, actor_ar, critic_ar, aopt_ar, copt_ar;
+  ar.load_from(path);
+  c10::IValue kind;
+  ar.read("critic_kind", kind);
+  TORCH_CHECK(kind.toStringRef() == cfg_.critic, "checkpoint ", path, " holds a '",
+              kind.toStringRef(), "' critic, not '", cfg_.critic, "'");
+  ar.read("actor", actor_ar);
+  ar.read("critic", critic_ar);
+  ar.read("actor_opt", aopt_ar);
+  ar.read("critic_opt", copt_ar);
+  actor_->load(actor_ar);
+  critic_->load(critic_ar);
+  actor_opt_->load(aopt_ar);
+  critic_opt_->load(copt_ar);
+  torch::Tensor vn, pv;
+  ar.read("value_norm", vn);
+  ar.read("policy_version", pv);
+  value_norm_.mean = vn[0].item<double>();
+  value_norm_.var = vn[1].item<double>();
+  value_norm_.count = vn[2].item<double>();
+  policy_version_ = static_cast<uint64_t>(pv[0].item<int64_t>());
+  c10::IValue rng;
+  ar.read("rng", rng);
+  std::istringstream in(rng.toStringRef());
+  in >> rng_;
+  if (extra_key.empty()) return "";
+  c10::IValue extra;
+  ar.read(extra_key, extra);
+  return extra.toStringRef();
+}
+
+}  // namespace tag::learn

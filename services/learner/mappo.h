@@ -1,0 +1,101 @@
+// MappoLearner: the MAPPO update of TAG-MAPPO (paper Algorithm 1) and of the
+// MLP-MAPPO baseline, which share everything but the critic.
+//
+// Per update: values of the whole rollout from the critic (denormalised),
+// GAE with death masking (gae.h), then `epochs` passes over random
+// minibatches of the alive agent-slots: PPO-clip actor loss with an entropy
+// bonus, Huber value loss on normalised returns (value normalisation: a
+// running mean/std of the returns, as in Yu et al.'s MAPPO; it keeps the
+// Huber threshold meaningful when returns are in the hundreds), gradient-norm
+// clipping, two Adam optimisers.  ROS permutes the TA-GAT critic's neighbour
+// slots per sample in every minibatch.  Entropy coefficient and learning
+// rates anneal linearly with the share of episodes done.
+#ifndef SERVICES_LEARNER_MAPPO_H_
+#define SERVICES_LEARNER_MAPPO_H_
+
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "services/learner/mappo_config.h"
+#include "common/policy.h"
+#include "services/learner/networks.h"
+
+namespace tag::learn {
+
+
+
+// One rollout of T slots x E envs x K agents (sample index (t*E + e)*K + k).
+// Critic inputs have T + 1 rows (the last: the state after slot T - 1).
+struct Rollout {
+  int T = 0, E = 0, K = 0;
+  int obs_dim = 0, ego_dim = 0, slots = 0, neighbour_dim = 0, flat_dim = 0;
+  std::vector<float> obs;          // T*E*K*obs_dim
+  std::vector<int64_t> actions;    // T*E*K
+  std::vector<float> log_probs;    // T*E*K (behaviour policy)
+  std::vector<float> rewards;      // T*E
+  std::vector<uint8_t> alive;      // (T+1)*E*K
+  std::vector<float> ego, neighbours, mask;  // (T+1)*E*K * (ego_dim | slots*nd | slots)
+  std::vector<float> flat;         // (T+1)*E*K*flat_dim
+  void Resize(int T, int E, int K);
+};
+
+struct UpdateStats {
+  double policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_fraction = 0;
+  double entropy_coef = 0, actor_lr = 0;
+  int samples = 0, minibatches = 0;
+};
+
+// Running mean and variance (Chan et al. parallel update).
+struct RunningMeanStd {
+  double mean = 0.0, var = 1.0, count = 1e-4;
+  void Update(const std::vector<float>& x);
+  double std() const;
+};
+
+// PPO-clip surrogate loss -mean(min(rho A, clip(rho, 1 - eps, 1 + eps) A)),
+// rho = exp(new_log_prob - old_log_prob).
+torch::Tensor PpoClipLoss(const torch::Tensor& new_log_prob, const torch::Tensor& old_log_prob,
+                          const torch::Tensor& advantage, double clip);
+
+class MappoLearner {
+ public:
+  // ego_dim/slots/flat_dim describe the critic input (envsim CriticGraphLayout).
+  MappoLearner(const PpoConfig& cfg, const MlpArch& actor_arch, int ego_dim, int slots,
+               int neighbour_dim, int flat_dim, uint64_t seed);
+
+  // One MAPPO update on `r`; `progress` in [0, 1] is the share of episodes done.
+  UpdateStats Update(const Rollout& r, double progress);
+  // Values (denormalised) of the T+1 critic rows of `r` [(T+1)*E*K].
+  std::vector<float> Values(const Rollout& r);
+
+  PolicyWeights ExportPolicy() const { return actor_->Export(policy_version_); }
+  uint64_t policy_version() const { return policy_version_; }
+  const PpoConfig& config() const { return cfg_; }
+  ActorNet& actor() { return actor_; }
+  std::shared_ptr<CriticImpl> critic() { return critic_; }
+  std::mt19937_64& rng() { return rng_; }
+
+  // Saves / restores networks, optimisers, value normaliser, policy version
+  // and the RNG into an archive file (written to a temp file, then renamed).
+  void Save(const std::string& path, const std::string& extra_key = "",
+            const std::string& extra_value = "") const;
+  std::string Load(const std::string& path, const std::string& extra_key = "");
+
+ private:
+  CriticInput Inputs(const Rollout& r, int row_begin, int rows) const;
+
+  PpoConfig cfg_;
+  ActorNet actor_{nullptr};
+  std::shared_ptr<CriticImpl> critic_;
+  std::unique_ptr<torch::optim::Adam> actor_opt_, critic_opt_;
+  RunningMeanStd value_norm_;
+  uint64_t policy_version_ = 0;
+  int slots_ = 0;
+  mutable std::mt19937_64 rng_;
+};
+
+}  // namespace tag::learn
+
+#endif  // SERVICES_LEARNER_MAPPO_H_

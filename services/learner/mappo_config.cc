@@ -1,0 +1,28 @@
+#include "services/learner/mappo_config.h"
+
+namespace tag::learn {
+
+ConfigSchema PpoConfigSchema(PpoConfig& c) {
+  ConfigSchema s;
+  s.AddEnum("critic", &c.critic, {"tag", "mlp"}, "tag: TA-GAT (TAG-MAPPO); mlp: MLP-MAPPO");
+  s.AddDouble("actor_lr", &c.actor_lr, 0, 1, "actor Adam learning rate");
+  s.AddDouble("critic_lr", &c.critic_lr, 0, 1, "critic Adam learning rate");
+  s.AddBool("anneal_lr", &c.anneal_lr, "anneal both learning rates linearly to 0");
+  s.AddInt("epochs", &c.epochs, 1, 1000, "PPO epochs per update");
+  s.AddInt("minibatch", &c.minibatch, 1, 1 << 20, "agent-slots per minibatch");
+  s.AddDouble("clip", &c.clip, 0, 1, "PPO clip epsilon");
+  s.AddDouble("entropy_start", &c.entropy_start, 0, 10, "entropy coefficient at the start");
+  s.AddDouble("entropy_end", &c.entropy_end, 0, 10, "entropy coefficient at the end");
+  s.AddDouble("huber_delta", &c.huber_delta, 1e-6, 1e6, "Huber loss threshold delta");
+  s.AddDouble("gamma", &c.gamma, 0, 1, "discount factor");
+  s.AddDouble("gae_lambda", &c.gae_lambda, 0, 1, "GAE lambda");
+  s.AddDouble("max_grad_norm", &c.max_grad_norm, 1e-6, 1e6, "gradient-norm clip");
+  s.AddBool("value_norm", &c.value_norm, "normalise value targets by running statistics");
+  s.AddBool("ros", &c.ros, "Random Observation Shuffling of the critic's neighbours");
+  s.AddInt("actor_hidden", &c.actor_hidden, 4, 4096, "actor hidden width");
+  s.AddInt("critic_hidden", &c.critic_hidden, 4, 4096, "critic hidden width");
+  s.AddInt("total_episodes", &c.total_episodes, 1, 100000000, "annealing horizon in episodes");
+  return s;
+}
+
+}  // namespace tag::learn

@@ -1,0 +1,109 @@
+#include "services/learner/networks.h"
+
+#include <cmath>
+
+namespace tag::learn {
+
+ActorNetImpl::ActorNetImpl(const MlpArch& arch) : arch_(arch) {
+  for (size_t l = 0; l + 1 < arch.dims.size(); ++l) {
+    layers_.push_back(register_module("fc" + std::to_string(l),
+                                      torch::nn::Linear(arch.dims[l], arch.dims[l + 1])));
+  }
+  // A small last layer starts the policy near uniform (PPO practice).
+  torch::NoGradGuard no_grad;
+  layers_.back()->weight.mul_(0.01);
+  layers_.back()->bias.zero_();
+}
+
+torch::Tensor ActorNetImpl::LogProbs(const torch::Tensor& obs) {
+  torch::Tensor x = obs;
+  for (size_t l = 0; l < layers_.size(); ++l) {
+    x = layers_[l]->forward(x);
+    if (l + 1 < layers_.size()) x = torch::tanh(x);
+  }
+  return torch::log_softmax(x, -1);
+}
+
+PolicyWeights ActorNetImpl::Export(uint64_t version) const {
+  PolicyWeights w;
+  w.arch = arch_;
+  w.version = version;
+  for (const auto& layer : layers_) {
+    const torch::Tensor wt = layer->weight.detach().contiguous();
+    const torch::Tensor bt = layer->bias.detach().contiguous();
+    // torch is row-major [out, in]; Eigen's default is column-major.
+    Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> m(
+        wt.data_ptr<float>(), wt.size(0), wt.size(1));
+    w.weight.emplace_back(m);
+    w.bias.emplace_back(Eigen::Map<const Eigen::VectorXf>(bt.data_ptr<float>(), bt.size(0)));
+  }
+  return w;
+}
+
+void ActorNetImpl::Import(const PolicyWeights& w) {
+  TORCH_CHECK(w.arch == arch_, "policy weights of ", w.arch.Name(), " do not fit ", arch_.Name());
+  torch::NoGradGuard no_grad;
+  for (size_t l = 0; l < layers_.size(); ++l) {
+    const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rm = w.weight[l];
+    layers_[l]->weight.copy_(torch::from_blob(const_cast<float*>(rm.data()),
+                                              {rm.rows(), rm.cols()}, torch::kFloat32));
+    layers_[l]->bias.copy_(torch::from_blob(const_cast<float*>(w.bias[l].data()),
+                                            {w.bias[l].size()}, torch::kFloat32));
+  }
+}
+
+CriticInput CriticInput::Index(const torch::Tensor& idx) const {
+  CriticInput out;
+  if (ego.defined()) out.ego = ego.index_select(0, idx);
+  if (neighbours.defined()) out.neighbours = neighbours.index_select(0, idx);
+  if (mask.defined()) out.mask = mask.index_select(0, idx);
+  if (flat.defined()) out.flat = flat.index_select(0, idx);
+  return out;
+}
+
+TagCriticImpl::TagCriticImpl(const TagCriticOptions& o) : o_(o) {
+  ego_enc_ = register_module("ego_enc", torch::nn::Linear(o.ego_dim, o.hidden));
+  neigh_enc_ = register_module("neigh_enc", torch::nn::Linear(o.neighbour_dim, o.hidden));
+  w_q_ = register_module("w_q", torch::nn::Linear(torch::nn::LinearOptions(o.hidden, o.attn_dim)));
+  w_k_ = register_module("w_k", torch::nn::Linear(torch::nn::LinearOptions(o.hidden, o.attn_dim)));
+  w_v_ = register_module("w_v", torch::nn::Linear(o.hidden, o.hidden));
+  w_self_ = register_module("w_self", torch::nn::Linear(o.hidden, o.hidden));
+  head1_ = register_module("head1", torch::nn::Linear(2 * o.hidden, o.hidden));
+  head2_ = register_module("head2", torch::nn::Linear(o.hidden, 1));
+}
+
+torch::Tensor TagCriticImpl::Forward(const CriticInput& in, const torch::Tensor& perm) {
+  torch::Tensor h_k = torch::relu(ego_enc_->forward(in.ego));             // [B, D]
+  torch::Tensor h_j = torch::relu(neigh_enc_->forward(in.neighbours));    // [B, S, D]
+  torch::Tensor mask = in.mask;                                           // [B, S]
+  if (perm.defined()) {  // ROS: the same permutation for a sample's features and mask
+    h_j = h_j.gather(1, perm.unsqueeze(-1).expand_as(h_j));
+    mask = mask.gather(1, perm);
+  }
+  const torch::Tensor q = w_q_->forward(h_k);                             // [B, d]
+  const torch::Tensor k = w_k_->forward(h_j);                             // [B, S, d]
+  torch::Tensor e = torch::matmul(k, q.unsqueeze(-1)).squeeze(-1) /
+                    std::sqrt(static_cast<double>(o_.attn_dim));          // [B, S]
+  // Topology mask: absent or failed nodes get no weight.  A large negative
+  // rather than -inf keeps an all-masked row (a failed ego) finite.
+  e = e.masked_fill(mask <= 0.5, -1e9);
+  const torch::Tensor alpha = torch::softmax(e, -1);
+  last_attention_ = alpha.detach();
+  const torch::Tensor c = (alpha.unsqueeze(-1) * w_v_->forward(h_j)).sum(1);  // [B, D]
+  const torch::Tensor g = torch::relu(head1_->forward(torch::cat({w_self_->forward(h_k), c}, -1)));
+  return head2_->forward(g).squeeze(-1);
+}
+
+MlpCriticImpl::MlpCriticImpl(int flat_dim, int hidden) {
+  l1_ = register_module("l1", torch::nn::Linear(flat_dim, hidden));
+  l2_ = register_module("l2", torch::nn::Linear(hidden, hidden));
+  l3_ = register_module("l3", torch::nn::Linear(hidden, 1));
+}
+
+torch::Tensor MlpCriticImpl::Forward(const CriticInput& in, const torch::Tensor&) {
+  torch::Tensor x = torch::relu(l1_->forward(in.flat));
+  x = torch::relu(l2_->forward(x));
+  return l3_->forward(x).squeeze(-1);
+}
+
+}  // namespace tag::learn

@@ -1,0 +1,94 @@
+// The TAG-MAPPO networks (paper section V), as LibTorch modules.
+//
+// ActorNet: the shared MLP policy (obs -> 64 -> 64 -> 11, tanh), the same
+// architecture as the Eigen MlpPolicy the actors run; weights move between
+// them as a PolicyBlob.
+//
+// TagCritic, the TA-GAT critic: for agent k, the ego features x_k and the
+// neighbour slots x_j (GBS and other UAVs, envsim's CriticGraphLayout) are
+// encoded to h_k, h_j; scaled dot-product attention
+//   e_kj = (W_Q h_k)^T (W_K h_j) / sqrt(d_attn),
+// masked to the present neighbours (topology mask) and softmax-normalised,
+// gives c_neigh = sum_j alpha_kj W_V h_j; the dual-path fusion with the ego
+// skip connection is g_k = MLP_head([W_self h_k || c_neigh]) -> V_k.
+// Random Observation Shuffling permutes the neighbour slots (and their mask)
+// per sample while the ego stays fixed.
+//
+// MlpCritic, the MLP-MAPPO baseline: a plain MLP over the concatenated
+// global input (all agents' observations, zero for failed UAVs; the flat
+// global state; the agent's one-hot id).
+#ifndef SERVICES_LEARNER_NETWORKS_H_
+#define SERVICES_LEARNER_NETWORKS_H_
+
+#include <torch/torch.h>
+
+#include "common/policy.h"
+
+namespace tag::learn {
+
+class ActorNetImpl : public torch::nn::Module {
+ public:
+  explicit ActorNetImpl(const MlpArch& arch);
+  // Log-probabilities [B, A] for observations [B, obs_dim].
+  torch::Tensor LogProbs(const torch::Tensor& obs);
+  PolicyWeights Export(uint64_t version) const;
+  void Import(const PolicyWeights& w);
+  const MlpArch& arch() const { return arch_; }
+
+ private:
+  MlpArch arch_;
+  std::vector<torch::nn::Linear> layers_;
+};
+TORCH_MODULE(ActorNet);
+
+// A batch of critic inputs; the fields a critic does not use stay undefined.
+struct CriticInput {
+  torch::Tensor ego;         // [B, ego_dim]      (TagCritic)
+  torch::Tensor neighbours;  // [B, S, 10]        (TagCritic)
+  torch::Tensor mask;        // [B, S], 1 present (TagCritic)
+  torch::Tensor flat;        // [B, flat_dim]     (MlpCritic)
+  CriticInput Index(const torch::Tensor& idx) const;
+};
+
+class CriticImpl : public torch::nn::Module {
+ public:
+  // Values [B].  `shuffle`: apply Random Observation Shuffling with the
+  // permutation `perm` [B, S] (TagCritic only; ignored by MlpCritic).
+  virtual torch::Tensor Forward(const CriticInput& in, const torch::Tensor& perm) = 0;
+  virtual ~CriticImpl() = default;
+};
+
+struct TagCriticOptions {
+  int ego_dim = 0;
+  int neighbour_dim = 10;
+  int hidden = 64;      // D, width of h
+  int attn_dim = 32;    // d_attn of queries and keys
+};
+
+class TagCriticImpl : public CriticImpl {
+ public:
+  explicit TagCriticImpl(const TagCriticOptions& o);
+  torch::Tensor Forward(const CriticInput& in, const torch::Tensor& perm) override;
+  // Attention weights alpha [B, S] of the last Forward (for tests and plots).
+  const torch::Tensor& last_attention() const { return last_attention_; }
+
+ private:
+  TagCriticOptions o_;
+  torch::nn::Linear ego_enc_{nullptr}, neigh_enc_{nullptr};
+  torch::nn::Linear w_q_{nullptr}, w_k_{nullptr}, w_v_{nullptr}, w_self_{nullptr};
+  torch::nn::Linear head1_{nullptr}, head2_{nullptr};
+  torch::Tensor last_attention_;
+};
+
+class MlpCriticImpl : public CriticImpl {
+ public:
+  MlpCriticImpl(int flat_dim, int hidden = 128);
+  torch::Tensor Forward(const CriticInput& in, const torch::Tensor& perm) override;
+
+ private:
+  torch::nn::Linear l1_{nullptr}, l2_{nullptr}, l3_{nullptr};
+};
+
+}  // namespace tag::learn
+
+#endif  // SERVICES_LEARNER_NETWORKS_H_

@@ -1,0 +1,94 @@
+#include "common/policy.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+namespace tag {
+namespace {
+
+PolicyWeights RandomWeights(const MlpArch& arch, uint64_t version) {
+  PolicyWeights w;
+  w.arch = arch;
+  w.version = version;
+  std::srand(7);
+  for (size_t l = 0; l + 1 < arch.dims.size(); ++l) {
+    w.weight.push_back(Eigen::MatrixXf::Random(arch.dims[l + 1], arch.dims[l]));
+    w.bias.push_back(Eigen::VectorXf::Random(arch.dims[l + 1]));
+  }
+  return w;
+}
+
+TEST(PolicyBlobTest, RoundTripIsBitForBit) {
+  const MlpArch arch = MlpArch::Actor(40, 11);
+  const PolicyWeights w = RandomWeights(arch, 42);
+  const std::string blob = EncodePolicyBlob(w);
+  StatusOr<PolicyWeights> back = DecodePolicyBlob(blob, arch);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->version, 42u);
+  for (size_t l = 0; l < w.weight.size(); ++l) {
+    EXPECT_EQ(0, std::memcmp(w.weight[l].data(), back->weight[l].data(),
+                             w.weight[l].size() * sizeof(float)));
+    EXPECT_TRUE(w.bias[l] == back->bias[l]);
+  }
+  EXPECT_EQ(EncodePolicyBlob(*back), blob);
+}
+
+TEST(PolicyBlobTest, RefusesAnotherArchitecture) {
+  const std::string blob = EncodePolicyBlob(RandomWeights(MlpArch::Actor(40, 11), 1));
+  StatusOr<PolicyWeights> r = DecodePolicyBlob(blob, MlpArch::Actor(47, 11));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("architecture"), std::string::npos);
+}
+
+TEST(PolicyBlobTest, RefusesTruncatedAndCorruptedBlobs) {
+  const MlpArch arch = MlpArch::Actor(40, 11);
+  const std::string blob = EncodePolicyBlob(RandomWeights(arch, 1));
+  for (size_t n : {size_t(0), size_t(3), size_t(20), blob.size() / 2, blob.size() - 1})
+    EXPECT_FALSE(DecodePolicyBlob(blob.substr(0, n), arch).ok()) << n;
+  std::string flipped = blob;
+  flipped[blob.size() / 2] ^= 0x10;
+  StatusOr<PolicyWeights> r = DecodePolicyBlob(flipped, arch);
+  EXPECT_FALSE(r.ok());
+  std::string magic = blob;
+  magic[0] = 'X';
+  EXPECT_FALSE(DecodePolicyBlob(magic, arch).ok());
+}
+
+TEST(PolicyBlobTest, RefusesNanAndInf) {
+  const MlpArch arch = MlpArch::Actor(40, 11);
+  PolicyWeights w = RandomWeights(arch, 1);
+  w.weight[1](3, 4) = std::numeric_limits<float>::quiet_NaN();
+  StatusOr<PolicyWeights> r = DecodePolicyBlob(EncodePolicyBlob(w), arch);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("NaN"), std::string::npos);
+  w = RandomWeights(arch, 1);
+  w.bias[2][0] = std::numeric_limits<float>::infinity();
+  EXPECT_FALSE(DecodePolicyBlob(EncodePolicyBlob(w), arch).ok());
+}
+
+TEST(MlpPolicyTest, SamplesFollowTheDistribution) {
+  const MlpArch arch = MlpArch::Actor(5, 3, 8);
+  MlpPolicy p(RandomWeights(arch, 1));
+  const float obs[5] = {0.1f, -0.2f, 0.3f, 0.0f, 1.0f};
+  float lp[3];
+  p.LogProbs(obs, lp);
+  EXPECT_NEAR(std::exp(lp[0]) + std::exp(lp[1]) + std::exp(lp[2]), 1.0, 1e-5);
+  std::mt19937_64 rng(3);
+  int count[3] = {0, 0, 0};
+  const int n = 30000;
+  for (int i = 0; i < n; ++i) {
+    float l;
+    const int a = p.Sample(obs, rng, &l);
+    EXPECT_FLOAT_EQ(l, lp[a]);
+    ++count[a];
+  }
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(count[a] / double(n), std::exp(lp[a]), 0.015);
+  float g;
+  const int greedy = p.Greedy(obs, &g);
+  for (int a = 0; a < 3; ++a) EXPECT_GE(lp[greedy], lp[a]);
+}
+
+}  // namespace
+}  // namespace tag

@@ -1,0 +1,262 @@
+// The learning core: networks, GAE, PPO losses, the update, checkpoints.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "services/envsim/network_env.h"
+#include "services/learner/gae.h"
+#include "services/learner/mappo.h"
+#include "services/learner/networks.h"
+#include "services/learner/trainer.h"
+
+namespace tag::learn {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(ActorNetTest, EigenPolicyMatchesTorch) {
+  torch::manual_seed(1);
+  const MlpArch arch = MlpArch::Actor(40, 11);
+  ActorNet net(arch);
+  {  // move away from the near-uniform start so the test means something
+    torch::NoGradGuard g;
+    for (auto& p : net->parameters()) p.add_(torch::randn_like(p) * 0.3);
+  }
+  const MlpPolicy policy(net->Export(5));
+  const torch::Tensor obs = torch::randn({16, 40});
+  const torch::Tensor lp = net->LogProbs(obs).contiguous();
+  for (int b = 0; b < 16; ++b) {
+    float out[11];
+    policy.LogProbs(obs[b].contiguous().data_ptr<float>(), out);
+    for (int a = 0; a < 11; ++a) EXPECT_NEAR(out[a], lp[b][a].item<float>(), 1e-5);
+  }
+  // Import is the inverse of Export.
+  ActorNet other(arch);
+  other->Import(policy.weights());
+  EXPECT_TRUE(torch::allclose(other->LogProbs(obs), lp));
+}
+
+class TagCriticTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    torch::manual_seed(2);
+    TagCriticOptions o;
+    o.ego_dim = 12;
+    critic_ = std::make_shared<TagCriticImpl>(o);
+    in_.ego = torch::randn({8, 12});
+    in_.neighbours = torch::randn({8, 4, 10});
+    in_.mask = torch::ones({8, 4});
+    in_.mask.index_put_({torch::indexing::Slice(), 3}, 0.0);  // slot 3 absent
+  }
+  std::shared_ptr<TagCriticImpl> critic_;
+  CriticInput in_;
+};
+
+TEST_F(TagCriticTest, PermutationOfNeighboursLeavesTheValue) {
+  const torch::Tensor v = critic_->Forward(in_, torch::Tensor());
+  const torch::Tensor perm = torch::stack({torch::tensor({2, 0, 3, 1}), torch::tensor({3, 2, 1, 0}),
+                                           torch::tensor({1, 3, 0, 2}), torch::tensor({0, 1, 2, 3}),
+                                           torch::tensor({2, 3, 1, 0}), torch::tensor({1, 0, 3, 2}),
+                                           torch::tensor({3, 0, 2, 1}), torch::tensor({0, 2, 1, 3})});
+  const torch::Tensor shuffled = critic_->Forward(in_, perm);
+  EXPECT_TRUE(torch::allclose(v, shuffled, 1e-5, 1e-5));
+  // Permuting the inputs themselves (as envsim would order them differently) too.
+  CriticInput p = in_;
+  p.neighbours = in_.neighbours.index_select(1, torch::tensor({3, 1, 0, 2}));
+  p.mask = in_.mask.index_select(1, torch::tensor({3, 1, 0, 2}));
+  EXPECT_TRUE(torch::allclose(v, critic_->Forward(p, torch::Tensor()), 1e-5, 1e-5));
+}
+
+TEST_F(TagCriticTest, MaskedNeighbourHasNoEffect) {
+  const torch::Tensor v = critic_->Forward(in_, torch::Tensor());
+  CriticInput changed = in_;
+  changed.neighbours = in_.neighbours.clone();
+  changed.neighbours.index_put_({torch::indexing::Slice(), 3}, torch::randn({8, 10}) * 100);
+  EXPECT_TRUE(torch::equal(v, critic_->Forward(changed, torch::Tensor())));
+  EXPECT_TRUE(torch::allclose(critic_->last_attention().select(1, 3), torch::zeros({8})));
+  // Unmasking it does change the value: the mask is what hides it.
+  changed.mask = torch::ones({8, 4});
+  EXPECT_FALSE(torch::allclose(v, critic_->Forward(changed, torch::Tensor())));
+}
+
+TEST_F(TagCriticTest, GradientReachesEveryParameter) {
+  critic_->Forward(in_, torch::Tensor()).sum().backward();
+  for (const auto& p : critic_->named_parameters()) {
+    ASSERT_TRUE(p.value().grad().defined()) << p.key();
+    EXPECT_GT(p.value().grad().abs().sum().item<double>(), 0.0) << p.key();
+  }
+}
+
+TEST(MlpCriticTest, GradientReachesEveryParameter) {
+  torch::manual_seed(3);
+  MlpCriticImpl critic(20);
+  CriticInput in;
+  in.flat = torch::randn({6, 20});
+  critic.Forward(in, torch::Tensor()).sum().backward();
+  for (const auto& p : critic.named_parameters())
+    EXPECT_GT(p.value().grad().abs().sum().item<double>(), 0.0) << p.key();
+}
+
+TEST(GaeTest, HandComputedTwoSlots) {
+  // T = 2, E = 1, K = 1; gamma 0.5, lambda 0.5.
+  const float rewards[2] = {1.0f, 2.0f};
+  const float values[3] = {0.5f, 1.0f, 4.0f};  // V_0, V_1, bootstrap V_2
+  const uint8_t alive[3] = {1, 1, 1};
+  float adv[2], ret[2];
+  ComputeGae(2, 1, 1, rewards, values, alive, 0.5f, 0.5f, adv, ret);
+  // delta_1 = 2 + 0.5 * 4 - 1 = 3;  A_1 = 3
+  // delta_0 = 1 + 0.5 * 1 - 0.5 = 1;  A_0 = 1 + 0.25 * 3 = 1.75
+  EXPECT_FLOAT_EQ(adv[1], 3.0f);
+  EXPECT_FLOAT_EQ(adv[0], 1.75f);
+  EXPECT_FLOAT_EQ(ret[0], 2.25f);
+  EXPECT_FLOAT_EQ(ret[1], 4.0f);
+}
+
+TEST(GaeTest, DeathMasking) {
+  // T = 3, E = 1, K = 2: agent 1 fails at slot 1 (acts at slot 0 only).
+  const float rewards[3] = {1.0f, 1.0f, 1.0f};
+  const float values[8] = {0.0f, 0.0f,   // t = 0
+                           2.0f, 9.0f,   // t = 1 (agent 1's value is ignored: dead)
+                           2.0f, 9.0f,   // t = 2
+                           2.0f, 9.0f};  // t = 3 bootstrap
+  const uint8_t alive[8] = {1, 1, 1, 0, 1, 0, 1, 0};
+  float adv[6], ret[6];
+  ComputeGae(3, 1, 2, rewards, values, alive, 1.0f, 1.0f, adv, ret);
+  // Dead slots give nothing.
+  EXPECT_EQ(adv[3], 0.0f);
+  EXPECT_EQ(adv[5], 0.0f);
+  // Agent 1 bootstraps from the survivors' mean at t = 1 (agent 0: 2), and
+  // its chain ends there: A = 1 + 2 - 0 = 3.
+  EXPECT_FLOAT_EQ(adv[1], 3.0f);
+  // Agent 0: deltas 1+2-0 = 3, 1+2-2 = 1, 1+2-2 = 1; A_0 = 5.
+  EXPECT_FLOAT_EQ(adv[0], 5.0f);
+}
+
+TEST(PpoLossTest, HandComputedClip) {
+  // ratios e^0.5 = 1.6487 (clipped to 1.2 for A > 0), e^-0.5 = 0.6065 (A < 0:
+  // min(0.6065 * -1, 0.8 * -1) = -0.8), 1 (A = 2).
+  const torch::Tensor old_lp = torch::tensor({0.0f, 0.0f, -1.0f});
+  const torch::Tensor new_lp = torch::tensor({0.5f, -0.5f, -1.0f});
+  const torch::Tensor adv = torch::tensor({1.0f, -1.0f, 2.0f});
+  const double loss = PpoClipLoss(new_lp, old_lp, adv, 0.2).item<double>();
+  EXPECT_NEAR(loss, -(1.2 - 0.8 + 2.0) / 3.0, 1e-6);
+}
+
+TEST(HuberLossTest, ThePapersDeltaTwo) {
+  const torch::Tensor v = torch::tensor({0.0f, 0.0f});
+  const torch::Tensor y = torch::tensor({1.0f, 5.0f});
+  const double loss =
+      torch::nn::functional::huber_loss(
+          v, y, torch::nn::functional::HuberLossFuncOptions().delta(2.0))
+          .item<double>();
+  // 0.5 * 1^2 = 0.5 (quadratic); 2 * (5 - 1) = 8 (linear); mean 4.25.
+  EXPECT_NEAR(loss, 4.25, 1e-6);
+}
+
+TEST(MappoLearnerTest, LearnsABandit) {
+  // One agent, gamma 0: reward 1 for action 3, else 0.  PPO must find it.
+  PpoConfig cfg;
+  cfg.critic = "mlp";
+  cfg.gamma = 0.0;
+  cfg.actor_lr = 3e-3;
+  cfg.entropy_start = cfg.entropy_end = 0.0;
+  cfg.anneal_lr = false;
+  cfg.epochs = 4;
+  cfg.minibatch = 64;
+  const MlpArch arch = MlpArch::Actor(4, 5, 16);
+  MappoLearner learner(cfg, arch, 0, 0, 0, 4, 11);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<float> noise(0.0f, 1.0f);
+  Rollout r;
+  r.obs_dim = 4;
+  r.flat_dim = 4;
+  double p3 = 0;
+  for (int it = 0; it < 30; ++it) {
+    r.Resize(64, 1, 1);
+    MlpPolicy policy(learner.ExportPolicy());
+    int hits = 0;
+    for (int t = 0; t < 64; ++t) {
+      for (int d = 0; d < 4; ++d) r.obs[t * 4 + d] = r.flat[t * 4 + d] = noise(rng);
+      float lp;
+      const int a = policy.Sample(&r.obs[t * 4], rng, &lp);
+      r.actions[t] = a;
+      r.log_probs[t] = lp;
+      r.rewards[t] = a == 3 ? 1.0f : 0.0f;
+      r.alive[t] = 1;
+      hits += a == 3;
+    }
+    r.alive[64] = 1;
+    learner.Update(r, 0.0);
+    p3 = hits / 64.0;
+  }
+  EXPECT_GT(p3, 0.8);
+  EXPECT_EQ(learner.policy_version(), 30u);
+}
+
+std::vector<std::string> MetricsRows(const fs::path& dir) {
+  std::ifstream in(dir / "metrics.csv");
+  std::vector<std::string> rows;
+  for (std::string l; std::getline(in, l);) {
+    // Drop wall_time_s (column 15), which differs between runs.
+    std::vector<std::string> cols;
+    std::stringstream ss(l);
+    for (std::string c; std::getline(ss, c, ',');) cols.push_back(c);
+    if (cols.size() > 14) cols.erase(cols.begin() + 14);
+    std::string joined;
+    for (auto& c : cols) joined += c + ",";
+    rows.push_back(joined);
+  }
+  return rows;
+}
+
+void TrainTiny(const std::string& method, const fs::path& dir, int stop_after) {
+  envsim::SimConfig sim = *envsim::ScenarioPreset("urban");
+  sim.episode.slots = 20;
+  sim.failure.earliest_slot = 5;
+  sim.failure.latest_slot = 15;
+  TrainerOptions opt;
+  opt.method = method;
+  opt.episodes = 8;
+  opt.num_envs = 2;
+  opt.seed = 4;
+  opt.run_dir = dir.string();
+  opt.checkpoint_every = 1;
+  opt.stop_after_updates = stop_after;
+  PpoConfig ppo;
+  ppo.epochs = 2;
+  ppo.minibatch = 32;
+  Trainer trainer(sim, opt, ppo);
+  ASSERT_TRUE(trainer.Run(nullptr).ok());
+}
+
+class ResumeTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ResumeTest, ResumedRunEqualsUninterruptedRun) {
+  const fs::path base = fs::temp_directory_path() / ("tag_resume_" + std::to_string(::getpid()) +
+                                                     "_" + GetParam());
+  fs::remove_all(base);
+  TrainTiny(GetParam(), base / "whole", -1);
+  TrainTiny(GetParam(), base / "cut", 2);  // stops after 2 of 4 updates
+  EXPECT_EQ(MetricsRows(base / "cut").size(), 1u + 4u);
+  // A stale row past the checkpoint (as if killed after writing it) is dropped on resume.
+  std::ofstream(base / "cut" / "metrics.csv", std::ios::app)
+      << "4,tag-mappo,urban,standard,4,0,0,0,0,0,0,0,4,2,0,20,0\n";
+  TrainTiny(GetParam(), base / "cut", -1);  // resumes
+  const auto whole = MetricsRows(base / "whole");
+  const auto cut = MetricsRows(base / "cut");
+  ASSERT_EQ(whole.size(), 1u + 8u);
+  EXPECT_EQ(whole, cut);
+  fs::remove_all(base);
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, ResumeTest, ::testing::Values("tag-mappo", "mlp-mappo"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           n.erase(std::remove(n.begin(), n.end(), '-'), n.end());
+                           return n;
+                         });
+
+}  // namespace
+}  // namespace tag::learn
