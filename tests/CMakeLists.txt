@@ -38,3 +38,7 @@ add_dependencies(envsim_cli_test envsim)
 tag_cc_benchmark(NAME envsim_benchmark
   SRCS benchmark/envsim_benchmark.cc
   DEPS tag::envsim_core)
+
+tag_cc_benchmark(NAME learner_benchmark
+  SRCS benchmark/learner_benchmark.cc
+  DEPS tag::learn)

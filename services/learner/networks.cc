@@ -1,8 +1,23 @@
 #include "services/learner/networks.h"
 
+#include <dlfcn.h>
+#include <malloc.h>
+
 #include <cmath>
 
 namespace tag::learn {
+
+void UseOneThread() {
+  // Tensors of a few hundred KB are allocated and freed every minibatch; above
+  // glibc's default mmap threshold each one is a fresh mmap that page-faults.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  torch::set_num_threads(1);
+  // Debian's LibTorch reaches OpenBLAS through the libblas.so.3 alternative,
+  // so look the call up instead of linking it (absent with another BLAS).
+  if (auto* set = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
+    set(1);
+}
 
 ActorNetImpl::ActorNetImpl(const MlpArch& arch) : arch_(arch) {
   for (size_t l = 0; l + 1 < arch.dims.size(); ++l) {
@@ -82,7 +97,9 @@ torch::Tensor TagCriticImpl::Forward(const CriticInput& in, const torch::Tensor&
   }
   const torch::Tensor q = w_q_->forward(h_k);                             // [B, d]
   const torch::Tensor k = w_k_->forward(h_j);                             // [B, S, d]
-  torch::Tensor e = torch::matmul(k, q.unsqueeze(-1)).squeeze(-1) /
+  // q . k_j as multiply-and-sum: a batched matmul of [S, d] x [d, 1] blocks
+  // is hundreds of tiny BLAS calls, many times slower here.
+  torch::Tensor e = (k * q.unsqueeze(1)).sum(-1) /
                     std::sqrt(static_cast<double>(o_.attn_dim));          // [B, S]
   // Topology mask: absent or failed nodes get no weight.  A large negative
   // rather than -inf keeps an all-masked row (a failed ego) finite.

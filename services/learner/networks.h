@@ -26,6 +26,11 @@
 
 namespace tag::learn {
 
+// One compute thread for LibTorch and for OpenBLAS: fastest at these sizes
+// (shared/notes/dependencies.md), and OpenBLAS's idle workers otherwise spin.
+// Also keeps freed tensor memory in the heap (see the .cc).
+void UseOneThread();
+
 class ActorNetImpl : public torch::nn::Module {
  public:
   explicit ActorNetImpl(const MlpArch& arch);

@@ -64,7 +64,7 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
   }
   if (opt.num_envs < 1) return Status::Error("num_envs must be at least 1");
   ppo.total_episodes = opt.episodes;
-  torch::set_num_threads(1);  // measured fastest on this size (shared/notes)
+  UseOneThread();
 
   const int E = opt.num_envs;
   envsim::VectorEnv venv(sim, E, opt.seed);
@@ -190,6 +190,7 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
     }
     record_critic_row(T);  // the bootstrap state
 
+    const auto t1 = std::chrono::steady_clock::now();
     const double progress = static_cast<double>(episodes_done) / opt.episodes;
     const UpdateStats st = learner.Update(r, progress);
     policy = MlpPolicy(learner.ExportPolicy());
@@ -222,6 +223,8 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
     rep.entropy = st.entropy;
     rep.env_steps_per_s = static_cast<double>(T) * E * K / dt;
     rep.seconds_per_episode = dt / E;
+    rep.rollout_s = std::chrono::duration<double>(t1 - t0).count();
+    rep.update_s = dt - rep.rollout_s;
     rep.wall_time_s = wall();
     rep.resumed = resumed && updates_this_run == 1;
     train << update << ',' << episodes_done << ',' << rep.policy_version << ','

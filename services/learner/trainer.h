@@ -41,6 +41,7 @@ struct TrainReport {
   double policy_loss = 0, value_loss = 0, entropy = 0;
   double env_steps_per_s = 0;        // agent-slots per second, this update
   double seconds_per_episode = 0;
+  double rollout_s = 0, update_s = 0;  // this update's two phases
   double wall_time_s = 0;
   bool resumed = false;              // the first report after a resume
 };

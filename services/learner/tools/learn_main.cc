@@ -60,10 +60,10 @@ int main(int argc, char** argv) {
     if (quiet) return;
     const double eta = (r.episodes_total - r.episodes_done) * r.seconds_per_episode;
     std::printf("episode %6lld/%lld  reward %7.2f  coverage %.3f  entropy %.3f  v_loss %.4f  "
-                "%.1f ms/episode  %.0f agent-steps/s  ETA %.0f s\n",
+                "%.1f ms/episode (rollout %.0f ms, update %.0f ms)  ETA %.0f s\n",
                 static_cast<long long>(r.episodes_done), static_cast<long long>(r.episodes_total),
                 r.reward, r.coverage, r.entropy, r.value_loss, 1e3 * r.seconds_per_episode,
-                r.env_steps_per_s, eta);
+                1e3 * r.rollout_s, 1e3 * r.update_s, eta);
     std::fflush(stdout);
   });
   if (!s.ok()) return fail(s.message());

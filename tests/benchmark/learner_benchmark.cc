@@ -1,0 +1,109 @@
+// The learning core's costs.  Run: build/tests/learner_benchmark
+//   BM_ActorStep/256       actor forward + backward + Adam on one minibatch
+//   BM_TagCriticStep/256   TA-GAT critic forward (with ROS) + Huber + backward + Adam
+//   BM_MlpCriticStep/256   MLP-MAPPO critic, same
+//   BM_PpoUpdate/E         one whole MAPPO update on E episodes (10 epochs, minibatch 256);
+//                          items_per_second = episodes per second
+#include <benchmark/benchmark.h>
+
+#include "services/envsim/network_env.h"
+#include "services/learner/mappo.h"
+
+namespace tag::learn {
+namespace {
+
+constexpr int kObs = 40, kEgo = 142, kSlots = 4, kNd = 10, kFlat = 4 * 40 + 133 + 4;
+
+void BM_ActorStep(benchmark::State& state) {
+  UseOneThread();
+  ActorNet net(MlpArch::Actor(kObs, 11));
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(1e-4));
+  const int b = state.range(0);
+  const torch::Tensor obs = torch::randn({b, kObs});
+  const torch::Tensor act = torch::randint(0, 11, {b}, torch::kInt64);
+  const torch::Tensor adv = torch::randn({b});
+  const torch::Tensor old_lp = torch::full({b}, -2.4f);
+  for (auto _ : state) {
+    const torch::Tensor lp = net->LogProbs(obs);
+    const torch::Tensor loss = PpoClipLoss(lp.gather(1, act.unsqueeze(1)).squeeze(1), old_lp,
+                                           adv, 0.2) -
+                               0.1 * (-(torch::exp(lp) * lp).sum(-1).mean());
+    opt.zero_grad();
+    loss.backward();
+    opt.step();
+  }
+}
+BENCHMARK(BM_ActorStep)->Arg(256)->Unit(benchmark::kMicrosecond);
+
+void CriticStep(benchmark::State& state, const std::string& kind) {
+  UseOneThread();
+  const int b = state.range(0);
+  std::shared_ptr<CriticImpl> critic;
+  CriticInput in;
+  torch::Tensor perm;
+  if (kind == "tag") {
+    TagCriticOptions o;
+    o.ego_dim = kEgo;
+    o.attn_dim = 32;
+    critic = std::make_shared<TagCriticImpl>(o);
+    in.ego = torch::randn({b, kEgo});
+    in.neighbours = torch::randn({b, kSlots, kNd});
+    in.mask = torch::ones({b, kSlots});
+    perm = std::get<1>(torch::sort(torch::rand({b, kSlots}), 1));
+  } else {
+    critic = std::make_shared<MlpCriticImpl>(kFlat, 128);
+    in.flat = torch::randn({b, kFlat});
+  }
+  torch::optim::Adam opt(critic->parameters(), torch::optim::AdamOptions(5e-4));
+  const torch::Tensor target = torch::randn({b});
+  for (auto _ : state) {
+    const torch::Tensor loss = torch::nn::functional::huber_loss(
+        critic->Forward(in, perm), target,
+        torch::nn::functional::HuberLossFuncOptions().delta(2.0));
+    opt.zero_grad();
+    loss.backward();
+    opt.step();
+  }
+}
+void BM_TagCriticStep(benchmark::State& s) { CriticStep(s, "tag"); }
+void BM_MlpCriticStep(benchmark::State& s) { CriticStep(s, "mlp"); }
+BENCHMARK(BM_TagCriticStep)->Arg(256)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_MlpCriticStep)->Arg(256)->Unit(benchmark::kMicrosecond);
+
+void BM_PpoUpdate(benchmark::State& state) {
+  UseOneThread();
+  const int e = state.range(0);
+  const std::string kind = state.range(1) ? "tag" : "mlp";
+  PpoConfig cfg;
+  cfg.critic = kind;
+  MappoLearner learner(cfg, MlpArch::Actor(kObs, 11), kEgo, kSlots, kNd, kFlat, 1);
+  Rollout r;
+  r.obs_dim = kObs;
+  if (kind == "tag") {
+    r.ego_dim = kEgo;
+    r.slots = kSlots;
+    r.neighbour_dim = kNd;
+  } else {
+    r.flat_dim = kFlat;
+  }
+  r.Resize(200, e, 4);
+  std::mt19937_64 rng(1);
+  std::normal_distribution<float> n(0, 1);
+  for (auto& x : r.obs) x = n(rng);
+  for (auto& x : r.ego) x = n(rng);
+  for (auto& x : r.neighbours) x = n(rng);
+  for (auto& x : r.mask) x = 1.0f;
+  for (auto& x : r.flat) x = n(rng);
+  for (auto& x : r.rewards) x = n(rng);
+  for (auto& x : r.alive) x = 1;
+  for (auto& x : r.log_probs) x = -2.4f;
+  for (auto& a : r.actions) a = rng() % 11;
+  for (auto _ : state) benchmark::DoNotOptimize(learner.Update(r, 0.0));
+  state.SetItemsProcessed(state.iterations() * e);  // items/s = episodes updated per second
+}
+BENCHMARK(BM_PpoUpdate)->Args({1, 1})->Args({8, 1})->Args({8, 0})->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace tag::learn
+
+BENCHMARK_MAIN();
