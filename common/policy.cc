@@ -52,7 +52,10 @@ class Reader {
 
 std::string MlpArch::Name() const {
   std::string s = "mlp-tanh:";
-  for (size_t i = 0; i < dims.size(); ++i) s += (i ? "-" : "") + std::to_string(dims[i]);
+  for (size_t i = 0; i < dims.size(); ++i) {
+    if (i) s += '-';
+    s += std::to_string(dims[i]);
+  }
   return s;
 }
 
