@@ -239,8 +239,14 @@ void UavNetworkEnv::GlobalState(float* out) const {
     f[7] = static_cast<float>(detail_.load[k + 1]) / m_count;
   }
   out[GlobalStateLayout::kPerUav * n] = static_cast<float>(detail_.load[0]) / m_count;
-  float* grid = out + GlobalStateLayout::kPerUav * n + 1;
+  UserGrid(out + GlobalStateLayout::kPerUav * n + 1);
+}
+
+void UavNetworkEnv::UserGrid(float* grid) const {
   const int side = GlobalStateLayout::kGridSide;
+  const double size = cfg_.area.size_m;
+  const int m_count = spec_.num_users;
+  std::fill(grid, grid + side * side, 0.0f);
   const UserPositions& users = mobility_.positions();
   for (int m = 0; m < m_count; ++m) {
     const int gx = std::min(side - 1, static_cast<int>(users.x_m[m] / size * side));
@@ -260,10 +266,7 @@ void UavNetworkEnv::CriticGraph(int agent, float* ego, float* neighbours, float*
   const UavState& me = uavs_[agent];
   if (!me.alive) return;
   Observation(agent, ego);
-  // The global user grid is the tail of the global state.
-  std::vector<float> state(spec_.state_dim);
-  GlobalState(state.data());
-  std::copy(state.end() - GlobalStateLayout::kGridOffsetFromEnd, state.end(), ego + obs_dim);
+  UserGrid(ego + obs_dim);
   ego[obs_dim + 100] = static_cast<float>(AliveCount()) / n;
   ego[obs_dim + 101] = static_cast<float>(detail_.load[0]) / spec_.num_users;
 

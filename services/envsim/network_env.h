@@ -57,7 +57,6 @@ struct ObservationLayout {
 struct GlobalStateLayout {
   static constexpr int kPerUav = 8;
   static constexpr int kGridSide = 10;
-  static constexpr int kGridOffsetFromEnd = kGridSide * kGridSide;
   static int Size(int num_agents) { return kPerUav * num_agents + 1 + kGridSide * kGridSide; }
 };
 
@@ -126,6 +125,8 @@ class UavNetworkEnv {
 
  private:
   void Associate(bool count_handoffs);
+  // The 10 x 10 grid of user counts / M over the area (GlobalStateLayout).
+  void UserGrid(float* out) const;
   void PlanFailure();
   void ApplyDueFailure();
 

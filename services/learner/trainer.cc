@@ -146,9 +146,14 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
           env.CriticGraph(k, &r.ego[i * ego_dim], &r.neighbours[i * slots * nd],
                           &r.mask[i * slots]);
         } else {
+          // [all observations | global state | one-hot k]: the shared part once per env.
           float* f = &r.flat[i * flat_dim];
-          env.Observations(f);
-          env.GlobalState(f + K * obs_dim);
+          if (k == 0) {
+            env.Observations(f);
+            env.GlobalState(f + K * obs_dim);
+          } else {
+            std::copy_n(f - flat_dim, K * obs_dim + spec.state_dim, f);
+          }
           std::fill(f + K * obs_dim + spec.state_dim, f + flat_dim, 0.0f);
           f[K * obs_dim + spec.state_dim + k] = 1.0f;
         }
