@@ -195,6 +195,7 @@ UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
       torch::nn::utils::clip_grad_norm_(critic_->parameters(), cfg_.max_grad_norm);
       critic_opt_->step();
 
+      if (epoch + 1 < cfg_.epochs) continue;  // statistics of the last epoch only
       torch::NoGradGuard no_grad;
       st.policy_loss += policy_loss.item<double>();
       st.value_loss += value_loss.item<double>();

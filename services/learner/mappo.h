@@ -41,6 +41,7 @@ struct Rollout {
   void Resize(int T, int E, int K);
 };
 
+// Losses and diagnostics are means over the last epoch's minibatches.
 struct UpdateStats {
   double policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_fraction = 0;
   double entropy_coef = 0, actor_lr = 0;

@@ -26,7 +26,7 @@ struct PpoConfig {
   bool value_norm = true;
   bool ros = true;                 // Random Observation Shuffling (TA-GAT only)
   int actor_hidden = 64;
-  int critic_hidden = 64;
+  int critic_hidden = 32;          // the paper gives no width; 32 meets the speed target
   int total_episodes = 5000;       // the annealing horizon
 };
 

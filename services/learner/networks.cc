@@ -88,13 +88,20 @@ TagCriticImpl::TagCriticImpl(const TagCriticOptions& o) : o_(o) {
 }
 
 torch::Tensor TagCriticImpl::Forward(const CriticInput& in, const torch::Tensor& perm) {
-  torch::Tensor h_k = torch::relu(ego_enc_->forward(in.ego));             // [B, D]
-  torch::Tensor h_j = torch::relu(neigh_enc_->forward(in.neighbours));    // [B, S, D]
+  torch::Tensor neighbours = in.neighbours;                               // [B, S, nd]
   torch::Tensor mask = in.mask;                                           // [B, S]
-  if (perm.defined()) {  // ROS: the same permutation for a sample's features and mask
-    h_j = h_j.gather(1, perm.unsqueeze(-1).expand_as(h_j));
-    mask = mask.gather(1, perm);
+  if (perm.defined()) {
+    // ROS: one permutation per sample for its neighbour features and mask.
+    // The encoder is shared across slots, so permuting the raw inputs equals
+    // permuting h_j, and costs one index_select with no gradient.
+    const int64_t b = neighbours.size(0), s = neighbours.size(1);
+    const torch::Tensor flat =
+        (perm + torch::arange(b, perm.options()).unsqueeze(1) * s).reshape({-1});
+    neighbours = neighbours.reshape({b * s, -1}).index_select(0, flat).view({b, s, -1});
+    mask = mask.reshape({-1}).index_select(0, flat).view({b, s});
   }
+  const torch::Tensor h_k = torch::relu(ego_enc_->forward(in.ego));      // [B, D]
+  const torch::Tensor h_j = torch::relu(neigh_enc_->forward(neighbours)); // [B, S, D]
   const torch::Tensor q = w_q_->forward(h_k);                             // [B, d]
   const torch::Tensor k = w_k_->forward(h_j);                             // [B, S, d]
   // q . k_j as multiply-and-sum: a batched matmul of [S, d] x [d, 1] blocks

@@ -44,7 +44,8 @@ void CriticStep(benchmark::State& state, const std::string& kind) {
   if (kind == "tag") {
     TagCriticOptions o;
     o.ego_dim = kEgo;
-    o.attn_dim = 32;
+    o.hidden = state.range(1);
+    o.attn_dim = std::max<int>(8, o.hidden / 2);
     critic = std::make_shared<TagCriticImpl>(o);
     in.ego = torch::randn({b, kEgo});
     in.neighbours = torch::randn({b, kSlots, kNd});
@@ -67,8 +68,8 @@ void CriticStep(benchmark::State& state, const std::string& kind) {
 }
 void BM_TagCriticStep(benchmark::State& s) { CriticStep(s, "tag"); }
 void BM_MlpCriticStep(benchmark::State& s) { CriticStep(s, "mlp"); }
-BENCHMARK(BM_TagCriticStep)->Arg(256)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_MlpCriticStep)->Arg(256)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_TagCriticStep)->Args({256, 64})->Args({256, 32})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_MlpCriticStep)->Args({256, 0})->Unit(benchmark::kMicrosecond);
 
 void BM_PpoUpdate(benchmark::State& state) {
   UseOneThread();
@@ -76,6 +77,7 @@ void BM_PpoUpdate(benchmark::State& state) {
   const std::string kind = state.range(1) ? "tag" : "mlp";
   PpoConfig cfg;
   cfg.critic = kind;
+  cfg.critic_hidden = state.range(2);
   MappoLearner learner(cfg, MlpArch::Actor(kObs, 11), kEgo, kSlots, kNd, kFlat, 1);
   Rollout r;
   r.obs_dim = kObs;
@@ -101,7 +103,13 @@ void BM_PpoUpdate(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(learner.Update(r, 0.0));
   state.SetItemsProcessed(state.iterations() * e);  // items/s = episodes updated per second
 }
-BENCHMARK(BM_PpoUpdate)->Args({1, 1})->Args({8, 1})->Args({8, 0})->Unit(benchmark::kMillisecond);
+// Args: E, critic (1 tag, 0 mlp), critic_hidden.
+BENCHMARK(BM_PpoUpdate)
+    ->Args({8, 1, 64})
+    ->Args({8, 1, 32})
+    ->Args({8, 0, 64})
+    ->Args({8, 0, 32})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace tag::learn
