@@ -2,11 +2,11 @@
 # and common only: no DDS, no protobuf, no LibTorch, no threads), unit-tested
 # and benchmarked alone.  The DDS node wraps it in a thin main.
 tag_cc_library(NAME envsim_core
-  HDRS sim_config.h network_env.h vector_env.h controllers.h snapshot.h run_record.h
+  HDRS sim_config.h network_env.h vector_env.h step_record.h controllers.h snapshot.h run_record.h
        baseline_runner.h
        model/channel_model.h model/channel_kernel.h model/propulsion_model.h model/slot_evaluator.h
        model/user_mobility.h model/uav_kinematics.h model/random.h
-  SRCS sim_config.cc network_env.cc vector_env.cc controllers.cc snapshot.cc run_record.cc
+  SRCS sim_config.cc network_env.cc vector_env.cc step_record.cc controllers.cc snapshot.cc run_record.cc
        baseline_runner.cc
        model/channel_model.cc model/channel_kernel.cc model/propulsion_model.cc model/slot_evaluator.cc
        model/user_mobility.cc model/uav_kinematics.cc model/random.cc

@@ -255,20 +255,13 @@ void UavNetworkEnv::UserGrid(float* grid) const {
   }
 }
 
-void UavNetworkEnv::CriticGraph(int agent, float* ego, float* neighbours, float* mask) const {
+void UavNetworkEnv::CriticNeighbours(int agent, float* neighbours, float* mask) const {
   const int n = spec_.num_agents;
-  const int obs_dim = spec_.obs_dim;
-  const int ego_dim = CriticGraphLayout::EgoDim(n);
   const int nd = CriticGraphLayout::kNeighbourDim;
-  std::fill(ego, ego + ego_dim, 0.0f);
   std::fill(neighbours, neighbours + n * nd, 0.0f);
   std::fill(mask, mask + n, 0.0f);
   const UavState& me = uavs_[agent];
   if (!me.alive) return;
-  Observation(agent, ego);
-  UserGrid(ego + obs_dim);
-  ego[obs_dim + 100] = static_cast<float>(AliveCount()) / n;
-  ego[obs_dim + 101] = static_cast<float>(detail_.load[0]) / spec_.num_users;
 
   // Served-user centroids per node, for the neighbour features.
   const UserPositions& users = mobility_.positions();

@@ -60,18 +60,16 @@ struct GlobalStateLayout {
   static int Size(int num_agents) { return kPerUav * num_agents + 1 + kGridSide * kGridSide; }
 };
 
-// Ego-centric graph of agent k for a graph critic (paper section V-B):
-// - ego features: k's local observation, the global 10 x 10 user grid, the
-//   share of alive UAVs and the GBS load share (obs_dim + 102);
-// - K_U neighbour slots: the GBS first (always present), then the other UAVs
-//   by index, each [dp / 1000 (3), v / V_max (3), load share, is_gbs,
-//   served-centroid offset from the ego / 1000 (2)] (10);
-// - a mask: 1 where the slot is a present node (the GBS, or an alive UAV
-//   within R_comm of an alive ego), 0 otherwise (features all zero there).
-// A failed ego has zero ego features and an all-zero mask.
+// Neighbour slots of agent k's ego-centric graph for a graph critic (paper
+// section V-B): K_U slots, the GBS first (always present), then the other
+// UAVs by index, each [dp / 1000 (3), v / V_max (3), load share, is_gbs,
+// served-centroid offset from the ego / 1000 (2)]; a mask is 1 where the slot
+// is a present node (the GBS, or an alive UAV within R_comm of an alive ego).
+// Absent slots are all zeros; a failed ego has an all-zero mask.  The ego's
+// own features (its observation and the global state) are the learner's to
+// assemble (services/learner/rollout.h).
 struct CriticGraphLayout {
   static constexpr int kNeighbourDim = 10;
-  static int EgoDim(int num_agents) { return ObservationLayout::Size(num_agents) + 102; }
   static int Slots(int num_agents) { return num_agents; }
 };
 
@@ -109,9 +107,9 @@ class UavNetworkEnv {
   void Observations(float* out) const;
   // Flat global state for centralised critics (state_dim floats).
   void GlobalState(float* out) const;
-  // Agent k's ego-centric graph (CriticGraphLayout): ego_dim, slots x 10 and
+  // Agent k's neighbour slots and mask (CriticGraphLayout): slots x 10 and
   // slots floats.
-  void CriticGraph(int agent, float* ego, float* neighbours, float* mask) const;
+  void CriticNeighbours(int agent, float* neighbours, float* mask) const;
 
   const std::vector<UavState>& uavs() const { return uavs_; }
   const UserPositions& users() const { return mobility_.positions(); }

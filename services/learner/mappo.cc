@@ -22,22 +22,6 @@ torch::Tensor PpoClipLoss(const torch::Tensor& new_lp, const torch::Tensor& old_
   return -torch::min(ratio * adv, torch::clamp(ratio, 1.0 - clip, 1.0 + clip) * adv).mean();
 }
 
-void Rollout::Resize(int t, int e, int k) {
-  T = t;
-  E = e;
-  K = k;
-  const size_t n = static_cast<size_t>(T) * E * K, n1 = static_cast<size_t>(T + 1) * E * K;
-  obs.assign(n * obs_dim, 0.0f);
-  actions.assign(n, 0);
-  log_probs.assign(n, 0.0f);
-  rewards.assign(static_cast<size_t>(T) * E, 0.0f);
-  alive.assign(n1, 0);
-  ego.assign(ego_dim ? n1 * ego_dim : 0, 0.0f);
-  neighbours.assign(ego_dim ? n1 * slots * neighbour_dim : 0, 0.0f);
-  mask.assign(ego_dim ? n1 * slots : 0, 0.0f);
-  flat.assign(flat_dim ? n1 * flat_dim : 0, 0.0f);
-}
-
 void RunningMeanStd::Update(const std::vector<float>& x) {
   if (x.empty()) return;
   double m = 0;

@@ -19,27 +19,13 @@
 #include <vector>
 
 #include "services/learner/mappo_config.h"
+#include "services/learner/rollout.h"
 #include "common/policy.h"
 #include "services/learner/networks.h"
 
 namespace tag::learn {
 
 
-
-// One rollout of T slots x E envs x K agents (sample index (t*E + e)*K + k).
-// Critic inputs have T + 1 rows (the last: the state after slot T - 1).
-struct Rollout {
-  int T = 0, E = 0, K = 0;
-  int obs_dim = 0, ego_dim = 0, slots = 0, neighbour_dim = 0, flat_dim = 0;
-  std::vector<float> obs;          // T*E*K*obs_dim
-  std::vector<int64_t> actions;    // T*E*K
-  std::vector<float> log_probs;    // T*E*K (behaviour policy)
-  std::vector<float> rewards;      // T*E
-  std::vector<uint8_t> alive;      // (T+1)*E*K
-  std::vector<float> ego, neighbours, mask;  // (T+1)*E*K * (ego_dim | slots*nd | slots)
-  std::vector<float> flat;         // (T+1)*E*K*flat_dim
-  void Resize(int T, int E, int K);
-};
 
 // Losses and diagnostics are means over the last epoch's minibatches.
 struct UpdateStats {

@@ -56,7 +56,6 @@ int main(int argc, char** argv) {
   tag::learn::TrainReport last;
   tag::Status s = trainer.Run([&](const tag::learn::TrainReport& r) {
     last = r;
-    if (r.resumed) std::printf("resumed at episode %lld\n", static_cast<long long>(r.episodes_done - opt.num_envs));
     if (quiet) return;
     const double eta = (r.episodes_total - r.episodes_done) * r.seconds_per_episode;
     std::printf("episode %6lld/%lld  reward %7.2f  coverage %.3f  entropy %.3f  v_loss %.4f  "

@@ -1,0 +1,36 @@
+// StepRecord: one slot of a VectorEnv as a learner needs it, the payload of a
+// rollout fragment.  The in-process trainer and the envsim service fill it
+// the same way (CaptureState), and the learner turns records into a Rollout
+// (services/learner/rollout.h), so both paths train on identical data.
+//
+// Layout (E environments, K agents): obs[(e*K + k)*obs_dim], global_state
+// [e*state_dim], neighbours[((e*K + k)*K + s)*10], mask[(e*K + k)*K + s],
+// alive[e*K + k] (the agent acts at this slot), actions/log_probs[e*K + k],
+// rewards[e] (the shared reward of the slot just stepped).
+#ifndef SERVICES_ENVSIM_STEP_RECORD_H_
+#define SERVICES_ENVSIM_STEP_RECORD_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "services/envsim/vector_env.h"
+
+namespace tag::envsim {
+
+struct StepRecord {
+  int num_envs = 0, num_agents = 0, obs_dim = 0, state_dim = 0;
+  int neighbour_dim = CriticGraphLayout::kNeighbourDim;
+  std::vector<float> obs, global_state, neighbours, mask;
+  std::vector<uint8_t> alive;
+  std::vector<int> actions;
+  std::vector<float> log_probs;
+  std::vector<float> rewards;
+};
+
+// Fills obs, global_state, neighbours, mask and alive from the current state
+// of `venv` (actions, log_probs and rewards are sized, not filled).
+void CaptureState(const VectorEnv& venv, StepRecord& rec);
+
+}  // namespace tag::envsim
+
+#endif  // SERVICES_ENVSIM_STEP_RECORD_H_

@@ -1,0 +1,83 @@
+#include "services/learner/rollout.h"
+
+#include <algorithm>
+
+namespace tag::learn {
+
+void Rollout::Resize(int t, int e, int k) {
+  T = t;
+  E = e;
+  K = k;
+  const size_t n = static_cast<size_t>(T) * E * K, n1 = static_cast<size_t>(T + 1) * E * K;
+  obs.assign(n * obs_dim, 0.0f);
+  actions.assign(n, 0);
+  log_probs.assign(n, 0.0f);
+  rewards.assign(static_cast<size_t>(T) * E, 0.0f);
+  alive.assign(n1, 0);
+  ego.assign(ego_dim ? n1 * ego_dim : 0, 0.0f);
+  neighbours.assign(ego_dim ? n1 * slots * neighbour_dim : 0, 0.0f);
+  mask.assign(ego_dim ? n1 * slots : 0, 0.0f);
+  flat.assign(flat_dim ? n1 * flat_dim : 0, 0.0f);
+}
+
+RolloutBuilder::RolloutBuilder(const std::string& critic, int T, int E, int K, int obs_dim,
+                               int state_dim)
+    : tag_(critic == "tag"), state_dim_(state_dim) {
+  r_.obs_dim = obs_dim;
+  if (tag_) {
+    r_.ego_dim = EgoDim(obs_dim);
+    r_.slots = envsim::CriticGraphLayout::Slots(K);
+    r_.neighbour_dim = envsim::CriticGraphLayout::kNeighbourDim;
+  } else {
+    r_.flat_dim = FlatDim(K, obs_dim, state_dim);
+  }
+  r_.Resize(T, E, K);
+}
+
+void RolloutBuilder::Reset() { r_.Resize(r_.T, r_.E, r_.K); }
+
+void RolloutBuilder::AddRow(int t, int env_offset, const envsim::StepRecord& rec) {
+  Rollout& r = r_;
+  const int K = r.K, od = r.obs_dim, sd = state_dim_;
+  const int grid = envsim::GlobalStateLayout::kGridSide * envsim::GlobalStateLayout::kGridSide;
+  for (int e = 0; e < rec.num_envs; ++e) {
+    const int ge = env_offset + e;
+    const float* state = &rec.global_state[static_cast<size_t>(e) * sd];
+    const float* env_obs = &rec.obs[static_cast<size_t>(e) * K * od];
+    int alive_count = 0;
+    for (int k = 0; k < K; ++k) alive_count += rec.alive[e * K + k];
+    if (t < r.T) r.rewards[static_cast<size_t>(t) * r.E + ge] = rec.rewards[e];
+    for (int k = 0; k < K; ++k) {
+      const size_t i = (static_cast<size_t>(t) * r.E + ge) * K + k;
+      const size_t src = static_cast<size_t>(e) * K + k;
+      r.alive[i] = rec.alive[src];
+      if (t < r.T) {
+        std::copy_n(env_obs + k * od, od, &r.obs[i * od]);
+        r.actions[i] = rec.actions[src];
+        r.log_probs[i] = rec.log_probs[src];
+      }
+      if (tag_) {
+        float* ego = &r.ego[i * r.ego_dim];
+        if (rec.alive[src]) {
+          std::copy_n(env_obs + k * od, od, ego);
+          std::copy_n(state + sd - grid, grid, ego + od);
+          ego[od + grid] = static_cast<float>(alive_count) / K;
+          ego[od + grid + 1] = state[envsim::GlobalStateLayout::kPerUav * K];  // GBS load
+        } else {
+          std::fill_n(ego, r.ego_dim, 0.0f);
+        }
+        std::copy_n(&rec.neighbours[src * K * r.neighbour_dim], K * r.neighbour_dim,
+                    &r.neighbours[i * r.slots * r.neighbour_dim]);
+        std::copy_n(&rec.mask[src * K], K, &r.mask[i * r.slots]);
+      } else {
+        float* f = &r.flat[i * r.flat_dim];
+        std::copy_n(env_obs, K * od, f);
+        std::copy_n(state, sd, f + K * od);
+        std::fill_n(f + K * od + sd, K, 0.0f);
+        f[K * od + sd + k] = 1.0f;
+      }
+    }
+  }
+}
+
+}  // namespace tag::learn

@@ -1,0 +1,61 @@
+// Rollout: what one MAPPO update consumes, and RolloutBuilder, which fills it
+// from envsim StepRecords (from the in-process VectorEnv or from DDS rollout
+// fragments alike).  No LibTorch here.
+//
+// Sample index (t*E + e)*K + k over T slots, E environments, K agents.
+// Critic inputs have T + 1 rows (row T: the state after the last slot).
+//  - TA-GAT ego features: [obs (obs_dim), the global user grid (100), share of
+//    alive UAVs, GBS load share]; all zero for a failed ego.
+//  - MLP critic input: [every agent's obs (K * obs_dim, zeros for the failed),
+//    the flat global state (zero-padded for failed UAVs), one-hot agent id].
+#ifndef SERVICES_LEARNER_ROLLOUT_H_
+#define SERVICES_LEARNER_ROLLOUT_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "services/envsim/step_record.h"
+
+namespace tag::learn {
+
+struct Rollout {
+  int T = 0, E = 0, K = 0;
+  int obs_dim = 0, ego_dim = 0, slots = 0, neighbour_dim = 0, flat_dim = 0;
+  std::vector<float> obs;          // T*E*K*obs_dim
+  std::vector<int64_t> actions;    // T*E*K
+  std::vector<float> log_probs;    // T*E*K (behaviour policy)
+  std::vector<float> rewards;      // T*E
+  std::vector<uint8_t> alive;      // (T+1)*E*K
+  std::vector<float> ego, neighbours, mask;  // (T+1)*E*K * (ego_dim | slots*nd | slots)
+  std::vector<float> flat;         // (T+1)*E*K*flat_dim
+  void Resize(int T, int E, int K);
+};
+
+// Critic input sizes for K agents.
+inline int EgoDim(int obs_dim) { return obs_dim + 102; }
+inline int FlatDim(int num_agents, int obs_dim, int state_dim) {
+  return num_agents * obs_dim + state_dim + num_agents;
+}
+
+class RolloutBuilder {
+ public:
+  // `critic`: "tag" or "mlp"; E is the total over all envsims.
+  RolloutBuilder(const std::string& critic, int T, int E, int K, int obs_dim, int state_dim);
+
+  // Starts a new rollout (keeps the buffers).
+  void Reset();
+  // Row t (0..T) for environments [env_offset, env_offset + rec.num_envs).
+  // Rows t < T carry actions, log-probs and rewards; row T is the bootstrap.
+  void AddRow(int t, int env_offset, const envsim::StepRecord& rec);
+  Rollout& rollout() { return r_; }
+
+ private:
+  bool tag_;
+  int state_dim_;
+  Rollout r_;
+};
+
+}  // namespace tag::learn
+
+#endif  // SERVICES_LEARNER_ROLLOUT_H_
