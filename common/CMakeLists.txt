@@ -8,3 +8,10 @@ tag_cc_library(NAME policy
   HDRS policy.h
   SRCS policy.cc
   DEPS tag::common Eigen3::Eigen)
+
+# DDS helpers (Fast DDS participant from XML profiles, envelope writers and
+# readers with drop counters); used by the service nodes only.
+tag_cc_library(NAME dds
+  HDRS dds/dds.h dds/topics.h
+  SRCS dds/dds.cc
+  DEPS tag::common tag::idl spdlog::spdlog)

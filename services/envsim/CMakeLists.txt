@@ -18,3 +18,17 @@ tag_cc_binary(NAME envsim SRCS tools/envsim_main.cc DEPS tag::envsim_core CLI11:
 # exp/asin/log through glibc's libmvec (see model/channel_kernel.h).
 set_source_files_properties(model/channel_kernel.cc PROPERTIES
   COMPILE_OPTIONS "-O3;-ffast-math;-fopenmp-simd")
+
+# The rollout fragment codec (envsim and learner services share it).
+tag_cc_library(NAME rollout_codec
+  HDRS rollout_codec.h
+  SRCS rollout_codec.cc
+  DEPS tag::envsim_core tag::idl)
+
+# envsim_node: the simulator wired to DDS topics.
+tag_cc_library(NAME envsim_node
+  HDRS envsim_node.h
+  SRCS envsim_node.cc
+  DEPS tag::envsim_core tag::rollout_codec tag::dds)
+tag_cc_binary(NAME envsim_node_cli OUTPUT_NAME envsim_node SRCS tools/envsim_node_main.cc
+  DEPS tag::envsim_node CLI11::CLI11)

@@ -8,3 +8,11 @@ tag_cc_library(NAME learn
 target_compile_options(tag_learn PUBLIC ${TORCH_CXX_FLAGS})
 
 tag_cc_binary(NAME learn_cli OUTPUT_NAME tag_learn SRCS tools/learn_main.cc DEPS tag::learn CLI11::CLI11)
+
+# learner_node: the learning core wired to DDS topics.
+tag_cc_library(NAME learner_node
+  HDRS learner_node.h
+  SRCS learner_node.cc
+  DEPS tag::learn tag::rollout_codec tag::dds)
+tag_cc_binary(NAME learner_cli OUTPUT_NAME learner SRCS tools/learner_main.cc
+  DEPS tag::learner_node CLI11::CLI11)

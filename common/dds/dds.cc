@@ -1,0 +1,242 @@
+#include "common/dds/dds.h"
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <spdlog/spdlog.h>
+
+#include "envelopePubSubTypes.h"
+
+namespace tag::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::Duration_t;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+uint64_t WriterId(const unsigned char* b, size_t n) {
+  uint64_t h = 1469598103934665603ULL;
+  for (size_t i = 0; i < n; ++i) {
+    h ^= b[i];
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+namespace {
+
+uint64_t HandleId(const fdds::InstanceHandle_t& h) { return WriterId(h.value, sizeof(h.value)); }
+
+template <typename Qos>
+void ApplyKind(Qos& q, QosKind kind, double lease_s) {
+  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  q.endpoint().history_memory_policy =
+      eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;  // payloads vary in size
+  if (kind == QosKind::kLatched) {
+    q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+    q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    q.history().depth = 1;
+  } else {
+    q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+    q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+  }
+  if (kind == QosKind::kLiveStream) {
+    q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+    q.liveliness().lease_duration = Duration_t(lease_s);
+  }
+}
+
+}  // namespace
+
+class EnvelopeReader::Listener : public fdds::DataReaderListener {
+ public:
+  explicit Listener(EnvelopeReader* owner) : owner_(owner) {}
+  void on_data_available(fdds::DataReader* reader) override {
+    tag::wire::Envelope e;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&e, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      Sample s;
+      s.key = e.key();
+      s.schema_version = e.schema_version();
+      s.seq = e.seq();
+      s.payload.assign(e.payload().begin(), e.payload().end());
+      s.writer = HandleId(info.publication_handle);
+      owner_->Push(std::move(s));
+    }
+  }
+  void on_liveliness_changed(fdds::DataReader*,
+                             const fdds::LivelinessChangedStatus& st) override {
+    // A writer that stops asserting liveliness moves from alive to not-alive;
+    // one that is unmatched while alive (its participant's lease ran out)
+    // only leaves the alive count.  Both are a loss.
+    const uint64_t w = HandleId(st.last_publication_handle);
+    if (st.not_alive_count_change > 0 || st.alive_count_change < 0)
+      owner_->PushLiveliness({w, false});
+    else if (st.alive_count_change > 0)
+      owner_->PushLiveliness({w, true});
+  }
+
+ private:
+  EnvelopeReader* owner_;
+};
+
+EnvelopeWriter::~EnvelopeWriter() {
+  if (publisher_ && writer_) publisher_->delete_datawriter(writer_);
+}
+
+bool EnvelopeWriter::WriteRaw(uint32_t key, uint32_t schema_version, const std::string& payload) {
+  tag::wire::Envelope e;
+  e.key(key);
+  e.schema_version(schema_version);
+  e.seq(++seq_);
+  e.payload(std::vector<uint8_t>(payload.begin(), payload.end()));
+  return writer_->write(&e);
+}
+
+bool EnvelopeWriter::Write(uint32_t key, const google::protobuf::MessageLite& msg) {
+  return WriteRaw(key, kSchemaVersion, msg.SerializeAsString());
+}
+
+int EnvelopeWriter::Matched() const {
+  fdds::PublicationMatchedStatus st;
+  writer_->get_publication_matched_status(st);
+  return st.current_count;
+}
+
+EnvelopeReader::~EnvelopeReader() {
+  if (subscriber_ && reader_) {
+    reader_->set_listener(nullptr);
+    subscriber_->delete_datareader(reader_);
+  }
+}
+
+void EnvelopeReader::Push(Sample s) {
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    queue_.push_back(std::move(s));
+  }
+  cv_.notify_all();
+}
+
+void EnvelopeReader::PushLiveliness(LivelinessEvent e) {
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    liveliness_.push_back(e);
+  }
+  cv_.notify_all();
+}
+
+std::optional<Sample> EnvelopeReader::Take(std::chrono::steady_clock::duration timeout) {
+  std::unique_lock<std::mutex> lk(mu_);
+  cv_.wait_for(lk, timeout, [&] { return !queue_.empty() || interrupted_ || !liveliness_.empty(); });
+  if (queue_.empty()) return std::nullopt;
+  Sample s = std::move(queue_.front());
+  queue_.pop_front();
+  return s;
+}
+
+std::deque<LivelinessEvent> EnvelopeReader::TakeLiveliness() {
+  std::lock_guard<std::mutex> lk(mu_);
+  std::deque<LivelinessEvent> out;
+  out.swap(liveliness_);
+  return out;
+}
+
+void EnvelopeReader::Interrupt() {
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    interrupted_ = true;
+  }
+  cv_.notify_all();
+}
+
+int EnvelopeReader::Matched() const {
+  fdds::SubscriptionMatchedStatus st;
+  reader_->get_subscription_matched_status(st);
+  return st.current_count;
+}
+
+bool EnvelopeReader::Drop(std::atomic<uint64_t>* counter, const std::string& why) {
+  ++*counter;
+  std::lock_guard<std::mutex> lk(log_mu_);
+  if (!logged_[why]) {
+    logged_[why] = true;
+    spdlog::warn("{}: dropped a message ({}); further drops of this kind are only counted",
+                 topic_, why);
+  }
+  return false;
+}
+
+DdsContext::~DdsContext() {
+  if (participant_) {
+    participant_->delete_contained_entities();
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  }
+}
+
+Status DdsContext::Init(int domain, const std::string& profile_file, const std::string& name,
+                        double liveliness_lease_s) {
+  lease_s_ = liveliness_lease_s;
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  if (profile_file.empty())
+    return Status::Error("a Fast DDS profile file is required (deploy/qos/local.xml keeps "
+                         "traffic on this machine)");
+  if (factory->load_XML_profiles_file(profile_file) != ReturnCode_t::RETCODE_OK)
+    return Status::Error("cannot load Fast DDS profiles from '" + profile_file + "'");
+  fdds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile("tag_participant", qos) !=
+      ReturnCode_t::RETCODE_OK)
+    return Status::Error("'" + profile_file + "' has no participant profile 'tag_participant'");
+  qos.name(name);
+  participant_ = factory->create_participant(domain, qos);
+  if (!participant_) return Status::Error("cannot create a DDS participant on domain " +
+                                          std::to_string(domain));
+  fdds::TypeSupport type(new tag::wire::EnvelopePubSubType());
+  if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK)
+    return Status::Error("cannot register the Envelope type");
+  return Status::Ok();
+}
+
+fdds::Topic* DdsContext::TopicFor(const std::string& name) {
+  auto it = topics_.find(name);
+  if (it != topics_.end()) return it->second;
+  fdds::Topic* t =
+      participant_->create_topic(name, "tag::wire::Envelope", fdds::TOPIC_QOS_DEFAULT);
+  topics_[name] = t;
+  return t;
+}
+
+std::unique_ptr<EnvelopeWriter> DdsContext::Writer(const std::string& topic, QosKind kind) {
+  auto w = std::make_unique<EnvelopeWriter>();
+  w->publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
+  ApplyKind(q, kind, lease_s_);
+  if (kind == QosKind::kLiveStream)
+    q.liveliness().announcement_period = Duration_t(lease_s_ * 0.3);
+  w->writer_ = w->publisher_->create_datawriter(TopicFor(topic), q);
+  if (!w->writer_) return nullptr;
+  return w;
+}
+
+std::unique_ptr<EnvelopeReader> DdsContext::Reader(const std::string& topic, QosKind kind) {
+  auto r = std::make_unique<EnvelopeReader>();
+  r->topic_ = topic;
+  r->subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
+  ApplyKind(q, kind, lease_s_);
+  r->listener_ = std::make_unique<EnvelopeReader::Listener>(r.get());
+  r->reader_ = r->subscriber_->create_datareader(TopicFor(topic), q, r->listener_.get(),
+                                                  fdds::StatusMask::all());
+  if (!r->reader_) return nullptr;
+  return r;
+}
+
+}  // namespace tag::dds

@@ -1,0 +1,161 @@
+// Thin Fast DDS 2.9 helpers shared by the services: a participant made from
+// the project's XML profile (deploy/qos/*.xml: transports, discovery,
+// leases), and writers/readers of the one topic type, tag::wire::Envelope,
+// whose payload is a protobuf message (idl/).
+//
+// Readers never do work on middleware threads: their listener only queues
+// samples and liveliness events; the service's own thread takes them.
+// Every received envelope is checked by Decode(): a wrong schema version or a
+// payload that does not parse is dropped and counted per kind.
+//
+//   DdsContext dds;
+//   Status s = dds.Init(domain_id, "deploy/qos/local.xml", "tag-envsim");
+//   auto obs = dds.Writer(topics::kObservations, QosKind::kStream);
+//   obs->Write(agent, msg);                      // msg: any protobuf message
+#ifndef COMMON_DDS_DDS_H_
+#define COMMON_DDS_DDS_H_
+
+#include <google/protobuf/message_lite.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "common/status.h"
+
+namespace eprosima::fastdds::dds {
+class DomainParticipant;
+class Publisher;
+class Subscriber;
+class Topic;
+class DataWriter;
+class DataReader;
+}  // namespace eprosima::fastdds::dds
+
+namespace tag::dds {
+
+// Bumped whenever idl/ changes incompatibly.
+inline constexpr uint32_t kSchemaVersion = 1;
+
+enum class QosKind {
+  kStream,     // reliable, volatile, keep-all (obs, rollout)
+  kLatched,    // reliable, transient-local, keep-last-1 (policy, control)
+  kLiveStream, // kStream plus AUTOMATIC liveliness with the context's lease (actions)
+};
+
+// A received envelope: its key, the writer it came from, and the payload.
+struct Sample {
+  uint32_t key = 0;
+  uint32_t schema_version = 0;
+  uint64_t seq = 0;
+  std::string payload;
+  uint64_t writer = 0;  // hash of the publication handle: identifies the sender
+};
+
+// A change of a remote writer's liveliness, seen by a reader.
+struct LivelinessEvent {
+  uint64_t writer = 0;
+  bool alive = false;
+};
+
+// Counts of dropped messages, by reason; logged once per reason and topic.
+struct DropCounters {
+  std::atomic<uint64_t> bad_version{0}, bad_payload{0}, bad_content{0};
+};
+
+class EnvelopeWriter {
+ public:
+  ~EnvelopeWriter();
+  // Serialises `msg` into an envelope with key `key`; false if DDS refused.
+  bool Write(uint32_t key, const google::protobuf::MessageLite& msg);
+  bool WriteRaw(uint32_t key, uint32_t schema_version, const std::string& payload);
+  // Number of matched readers.
+  int Matched() const;
+
+ private:
+  friend class DdsContext;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+  uint64_t seq_ = 0;
+};
+
+class EnvelopeReader {
+ public:
+  ~EnvelopeReader();
+  // Waits up to `timeout` for the next sample.
+  std::optional<Sample> Take(std::chrono::steady_clock::duration timeout);
+  // Liveliness changes since the last call.
+  std::deque<LivelinessEvent> TakeLiveliness();
+  // Wakes a waiting Take (e.g. to stop).
+  void Interrupt();
+  int Matched() const;
+  const std::string& topic() const { return topic_; }
+  DropCounters& drops() { return drops_; }
+
+  // Decodes a sample's payload into `msg`, counting and logging (once per
+  // reason) what it drops.  `what` names the message kind in the log.
+  template <typename Msg>
+  bool Decode(const Sample& s, Msg* msg) {
+    if (s.schema_version != kSchemaVersion) return Drop(&drops_.bad_version, "schema version");
+    if (!msg->ParseFromString(s.payload)) return Drop(&drops_.bad_payload, "unparsable payload");
+    return true;
+  }
+  // Counts a message whose content is inconsistent (wrong sizes, indices).
+  bool DropBadContent(const std::string& why) { return Drop(&drops_.bad_content, why); }
+
+ private:
+  friend class DdsContext;
+  class Listener;
+  bool Drop(std::atomic<uint64_t>* counter, const std::string& why);
+  void Push(Sample s);
+  void PushLiveliness(LivelinessEvent e);
+
+  std::string topic_;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  std::unique_ptr<Listener> listener_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<Sample> queue_;
+  std::deque<LivelinessEvent> liveliness_;
+  bool interrupted_ = false;
+  std::mutex log_mu_;
+  std::map<std::string, bool> logged_;
+  DropCounters drops_;
+};
+
+class DdsContext {
+ public:
+  DdsContext() = default;
+  ~DdsContext();
+  DdsContext(const DdsContext&) = delete;
+  DdsContext& operator=(const DdsContext&) = delete;
+
+  // Loads `profile_file` (a Fast DDS XML profiles file; empty: Fast DDS
+  // defaults, which multicast on every interface - the services refuse that)
+  // and creates a participant named `name` on `domain`.
+  Status Init(int domain, const std::string& profile_file, const std::string& name,
+              double liveliness_lease_s = 0.5);
+  std::unique_ptr<EnvelopeWriter> Writer(const std::string& topic, QosKind kind);
+  std::unique_ptr<EnvelopeReader> Reader(const std::string& topic, QosKind kind);
+
+ private:
+  eprosima::fastdds::dds::Topic* TopicFor(const std::string& name);
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  double lease_s_ = 0.5;
+};
+
+// Hash of a publication handle, the `writer` of Sample and LivelinessEvent.
+uint64_t WriterId(const unsigned char* handle_bytes, size_t n);
+
+}  // namespace tag::dds
+
+#endif  // COMMON_DDS_DDS_H_

@@ -1,0 +1,201 @@
+#!/usr/bin/python3
+"""The one-command local deployment: learner + envsim(s) + one actor per UAV.
+
+    deploy/run_local.py [--method tag-mappo|mlp-mappo] [--scenario urban]
+                        [--episodes 5000] [--envs 8] [--envsims 1] [--seed 0]
+                        [--run-dir runs/NAME] [--kill-actor K:EPISODE:SLOT]...
+                        [--restart-after SECONDS] [--set key=value]... [--ppo key=value]...
+
+Every process runs on this machine with deploy/qos/local.xml (shared memory
+and loopback UDP only) on a DDS domain of its own. Logs go to
+<run-dir>/logs/<process>.log, and the learner's progress is printed live. On
+Ctrl-C or SIGTERM every started process gets SIGTERM (the learner writes a
+final checkpoint), then SIGKILL after a grace period; leftover shared-memory
+segments are removed with `fastdds shm clean`. --kill-actor makes envsim
+announce the slot, and this launcher then SIGKILLs that actor, a real node
+failure. --restart-after starts it again that many seconds later.
+"""
+import argparse
+import datetime
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def parse_args():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--method", default="tag-mappo", choices=["tag-mappo", "mlp-mappo"])
+    p.add_argument("--scenario", default="urban", choices=["urban", "suburban", "rural"])
+    p.add_argument("--episodes", type=int, default=5000)
+    p.add_argument("--envs", type=int, default=8, help="environments per envsim")
+    p.add_argument("--envsims", type=int, default=1)
+    p.add_argument("--agents", type=int, default=4, help="UAVs (must match uav.count)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--run-dir")
+    p.add_argument("--domain", type=int, help="DDS domain (default: derived from the PID)")
+    p.add_argument("--profile", default=os.path.join(ROOT, "deploy", "qos", "local.xml"))
+    p.add_argument("--bin-dir", default=os.path.join(ROOT, "build"))
+    p.add_argument("--kill-actor", action="append", default=[], metavar="K:EPISODE:SLOT")
+    p.add_argument("--restart-after", type=float, help="restart a killed actor after S seconds")
+    p.add_argument("--set", action="append", default=[], help="simulator override key=value")
+    p.add_argument("--ppo", action="append", default=[], help="MAPPO override key=value")
+    p.add_argument("--checkpoint-every", type=int, default=10)
+    a = p.parse_args()
+    for f in a.kill_actor:
+        parts = f.split(":")
+        if len(parts) != 3 or not all(x.isdigit() for x in parts) or int(parts[0]) >= a.agents:
+            p.error(f"--kill-actor {f!r} is not K:EPISODE:SLOT with K < {a.agents}")
+    if a.episodes < 1 or a.envs < 1 or a.envsims < 1:
+        p.error("--episodes, --envs and --envsims must be positive")
+    return a
+
+
+class Launcher:
+    def __init__(self, args):
+        self.a = args
+        stamp = datetime.datetime.utcnow().strftime("%Y%m%d-%H%M%S")
+        self.run_dir = args.run_dir or os.path.join(
+            "runs", f"{args.method}-{args.scenario}-s{args.seed}-{stamp}")
+        self.logs = os.path.join(self.run_dir, "logs")
+        os.makedirs(self.logs, exist_ok=True)
+        self.domain = args.domain if args.domain is not None else os.getpid() % 200 + 10
+        self.procs = {}   # name -> Popen
+        self.lock = threading.Lock()
+        self.stopping = False
+        self.kills = 0
+
+    def common(self):
+        sim = []
+        for s in self.a.set:
+            sim += ["--set", s]
+        return ["--domain", str(self.domain), "--profile", self.a.profile], sim
+
+    def start(self, name, cmd, on_line=None):
+        log = open(os.path.join(self.logs, f"{name}.log"), "a")
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                text=True, bufsize=1, start_new_session=True)
+        with self.lock:
+            self.procs[name] = proc
+
+        def pump():
+            for line in proc.stdout:
+                log.write(line)
+                log.flush()
+                if on_line:
+                    on_line(line)
+            log.close()
+        threading.Thread(target=pump, daemon=True).start()
+        return proc
+
+    def start_actor(self, k):
+        dds, _ = self.common()
+        b = os.path.join(self.a.bin_dir, "services", "actor", "actor")
+        self.start(f"actor{k}", [b, "--agent", str(k), "--agents", str(self.a.agents),
+                                 "--seed", str(self.a.seed)] + dds)
+
+    def on_envsim_line(self, line):
+        if not line.startswith("FAULT kill-actor"):
+            return
+        k = int(line.split()[2])
+        with self.lock:
+            proc = self.procs.get(f"actor{k}")
+        if proc and proc.poll() is None:
+            os.kill(proc.pid, signal.SIGKILL)  # a real node failure
+            self.kills += 1
+            print(f"[launcher] SIGKILL actor {k} (pid {proc.pid}): {line.strip()}", flush=True)
+            if self.a.restart_after is not None:
+                def restart():
+                    time.sleep(self.a.restart_after)
+                    if not self.stopping:
+                        print(f"[launcher] restarting actor {k}", flush=True)
+                        self.start_actor(k)
+                threading.Thread(target=restart, daemon=True).start()
+
+    @staticmethod
+    def on_learner_line(line):
+        if line.startswith("episode") or line.startswith("learner:") or "error" in line:
+            print(line.rstrip(), flush=True)
+
+    def run(self):
+        a = self.a
+        dds, sim = self.common()
+        scenario = ["--scenario", a.scenario]
+        ppo = []
+        for s in a.ppo:
+            ppo += ["--ppo", s]
+        bl = os.path.join(a.bin_dir, "services", "learner", "learner")
+        be = os.path.join(a.bin_dir, "services", "envsim", "envsim_node")
+        print(f"[launcher] {a.method} on {a.scenario}: {a.episodes} episodes, {a.envsims} envsim(s) "
+              f"x {a.envs} envs, {a.agents} actors, DDS domain {self.domain} -> {self.run_dir}",
+              flush=True)
+        learner = self.start("learner", [bl, "--method", a.method, "--episodes", str(a.episodes),
+                                         "--seed", str(a.seed), "--run-dir", self.run_dir,
+                                         "--envsims", str(a.envsims), "--envs", str(a.envs),
+                                         "--checkpoint-every", str(a.checkpoint_every)]
+                             + scenario + sim + ppo + dds, self.on_learner_line)
+        for i in range(a.envsims):
+            faults = []
+            for f in a.kill_actor:
+                faults += ["--fault", f]
+            self.start(f"envsim{i}", [be, "--id", str(i), "--envs", str(a.envs), "--seed",
+                                      str(a.seed)] + scenario + sim + faults + dds,
+                       self.on_envsim_line)
+        for k in range(a.agents):
+            self.start_actor(k)
+        code = learner.wait()
+        # The learner told the envsims to shut down; give them a moment.
+        deadline = time.time() + 5
+        for name, p in list(self.procs.items()):
+            if name.startswith("envsim"):
+                p.wait(timeout=max(0.1, deadline - time.time())) if p.poll() is None else None
+        return code
+
+    def stop_all(self, grace=10.0):
+        self.stopping = True
+        with self.lock:
+            procs = dict(self.procs)
+        # The learner first (it checkpoints), then everyone else.
+        order = sorted(procs.items(), key=lambda kv: kv[0] != "learner")
+        for _, p in order:
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        deadline = time.time() + grace
+        for name, p in order:
+            try:
+                p.wait(timeout=max(0.1, deadline - time.time()))
+            except subprocess.TimeoutExpired:
+                print(f"[launcher] {name} ignored SIGTERM: SIGKILL", flush=True)
+                p.kill()
+                p.wait()
+        subprocess.run(["fastdds", "shm", "clean"], stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL)
+
+
+def main():
+    args = parse_args()
+    launcher = Launcher(args)
+
+    def on_signal(signum, _frame):
+        print(f"[launcher] signal {signum}: stopping every process", flush=True)
+        launcher.stop_all()
+        sys.exit(128 + signum)
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    try:
+        code = launcher.run()
+    except subprocess.TimeoutExpired:
+        code = 1
+    finally:
+        launcher.stop_all()
+    print(f"[launcher] done (learner exit {code}, {launcher.kills} actor kill(s)); "
+          f"run folder {launcher.run_dir}", flush=True)
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,275 @@
+#include "services/envsim/envsim_node.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <sstream>
+
+#include "common/dds/topics.h"
+#include "messages.pb.h"
+#include "services/envsim/baseline_runner.h"
+#include "services/envsim/rollout_codec.h"
+
+namespace tag::envsim {
+
+using Clock = std::chrono::steady_clock;
+constexpr auto kResendInterval = std::chrono::milliseconds(500);
+
+StatusOr<FaultSpec> ParseFaultSpec(const std::string& text) {
+  FaultSpec f;
+  char c1 = 0, c2 = 0;
+  std::istringstream in(text);
+  if (!(in >> f.agent >> c1 >> f.episode >> c2 >> f.slot) || c1 != ':' || c2 != ':' ||
+      f.agent < 0 || f.episode < 0 || f.slot < 0)
+    return Status::Error("fault '" + text + "' is not agent:episode:slot (non-negative)");
+  return f;
+}
+
+Status EnvSimNode::Configure(const EnvSimOptions& opt) {
+  opt_ = opt;
+  if (Status s = ValidateSimConfig(opt.sim); !s.ok()) return s;
+  if (opt.num_envs < 1) return Status::Error("num_envs must be at least 1");
+  for (const FaultSpec& f : opt.faults)
+    if (f.agent >= opt.sim.uav.count)
+      return Status::Error("fault names agent " + std::to_string(f.agent) + " of " +
+                           std::to_string(opt.sim.uav.count));
+  venv_ = std::make_unique<VectorEnv>(opt.sim, opt.num_envs, opt.seed);
+  present_.assign(opt.sim.uav.count, true);
+  Status s = dds_.Init(opt.domain, opt.profile_file, "tag-envsim-" + std::to_string(opt.envsim_id),
+                       opt.liveliness_lease_s);
+  if (!s.ok()) return s;
+  obs_writer_ = dds_.Writer(topics::kObservations, dds::QosKind::kStream);
+  rollout_writer_ = dds_.Writer(topics::kRollout, dds::QosKind::kStream);
+  action_reader_ = dds_.Reader(topics::kActions, dds::QosKind::kLiveStream);
+  control_reader_ = dds_.Reader(topics::kControl, dds::QosKind::kLatched);
+  if (!obs_writer_ || !rollout_writer_ || !action_reader_ || !control_reader_)
+    return Status::Error("cannot create the envsim's DDS readers and writers");
+  return Status::Ok();
+}
+
+void EnvSimNode::DrainLiveliness(StepRecord* rec) {
+  for (const dds::LivelinessEvent& ev : action_reader_->TakeLiveliness()) {
+    if (ev.alive) continue;  // a writer is known by its first actions, not its match
+    auto it = writer_agent_.find(ev.writer);
+    if (it == writer_agent_.end()) continue;
+    const int k = it->second;
+    writer_agent_.erase(it);
+    if (!present_[k]) continue;
+    present_[k] = false;
+    venv_->FailUav(k);  // in every environment at once
+    ++counters_.liveliness_failures;
+    if (rec) {  // it no longer acts in this slot either
+      for (int e = 0; e < rec->num_envs; ++e) rec->alive[e * rec->num_agents + k] = 0;
+    }
+    spdlog::warn("envsim {}: actor {} lost liveliness: UAV {} failed in all {} environments",
+                 opt_.envsim_id, k, k, venv_->size());
+  }
+}
+
+Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_t first_episode,
+                                MobilityPhase phase, bool greedy, uint64_t learner_instance) {
+  const int E = venv_->size(), K = venv_->spec().num_agents, T = venv_->spec().episode_slots;
+  const int obs_dim = venv_->spec().obs_dim;
+  const int64_t base = first_episode + static_cast<int64_t>(opt_.envsim_id) * E;
+  for (int e = 0; e < E; ++e) venv_->env(e).Reset(EpisodeSeed(opt_.seed, base + e), phase);
+  DrainLiveliness(nullptr);
+  for (int k = 0; k < K; ++k)
+    if (!present_[k]) venv_->FailUav(k);  // no live actor: the UAV is down from the start
+
+  std::vector<EpisodeAccumulator> acc(E);
+  int64_t missed_this_episode = 0;
+  StepRecord rec;
+  std::vector<int> actions(E * K);
+  std::vector<StepResult> results;
+  msg::Observations obs_msg;
+  msg::RolloutStep step_msg;
+  for (int t = 0; t < T; ++t) {
+    if (stop_) return Status::Ok();
+    for (const FaultSpec& f : opt_.faults)
+      if (f.episode == base && f.slot == t) {
+        std::printf("FAULT kill-actor %d episode %lld slot %d\n", f.agent,
+                    static_cast<long long>(f.episode), f.slot);
+        std::fflush(stdout);
+      }
+    DrainLiveliness(nullptr);
+    CaptureState(*venv_, rec);
+    std::vector<bool> waiting(K, false);
+    std::vector<msg::Observations> sent(K);
+    int outstanding = 0;
+    for (int k = 0; k < K; ++k) {
+      bool any = false;
+      obs_msg.Clear();
+      obs_msg.set_envsim_id(opt_.envsim_id);
+      obs_msg.set_iteration(iteration);
+      obs_msg.set_slot(t);
+      obs_msg.set_agent(k);
+      obs_msg.set_num_envs(E);
+      obs_msg.set_obs_dim(obs_dim);
+      obs_msg.set_min_policy_version(min_version);
+      obs_msg.set_greedy(greedy);
+      for (int e = 0; e < E; ++e) {
+        const size_t i = static_cast<size_t>(e) * K + k;
+        obs_msg.mutable_obs()->Add(&rec.obs[i * obs_dim], &rec.obs[i * obs_dim] + obs_dim);
+        obs_msg.add_alive(rec.alive[i] != 0);
+        any |= rec.alive[i] != 0;
+      }
+      if (!any) {
+        // An absent agent is probed every slot (all environments dead): a
+        // restarted actor answers, is recognised by its writer, and its UAV
+        // serves from the next episode.
+        if (!present_[k]) obs_writer_->Write(k, obs_msg);
+        continue;
+      }
+      obs_writer_->Write(k, obs_msg);
+      sent[k] = obs_msg;
+      waiting[k] = true;
+      ++outstanding;
+    }
+    const auto deadline =
+        Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                           t == 0 ? opt_.first_slot_timeout_s : opt_.action_timeout_s));
+    auto next_resend = Clock::now() + kResendInterval;
+    while (outstanding > 0 && !stop_) {
+      const auto now = Clock::now();
+      if (now >= deadline) break;
+      if (now >= next_resend) {
+        // The first exchange after a peer's death was seen to vanish without
+        // a trace; asking again is harmless (an actor's answer to a slot is
+        // the same every time, and a duplicate is counted stale).
+        for (int k = 0; k < K; ++k)
+          if (waiting[k]) obs_writer_->Write(k, sent[k]);
+        ++counters_.resent_observations;
+        next_resend = now + kResendInterval;
+      }
+      auto s = action_reader_->Take(std::min<Clock::duration>(deadline - now,
+                                                               std::chrono::milliseconds(50)));
+      DrainLiveliness(&rec);
+      for (int k = 0; k < K; ++k)
+        if (waiting[k] && !present_[k]) {
+          waiting[k] = false;
+          --outstanding;
+        }
+      if (!s) continue;
+      msg::Actions a;
+      if (!action_reader_->Decode(*s, &a)) continue;
+      if (a.agent() >= static_cast<uint32_t>(K) || s->key != a.agent() ||
+          a.actions_size() != E || a.log_probs_size() != E) {
+        ++counters_.bad_actions;
+        action_reader_->DropBadContent("actions of wrong agent or sizes");
+        continue;
+      }
+      const int k = static_cast<int>(a.agent());
+      bool valid = true;
+      for (int e = 0; e < E; ++e)
+        valid &= a.actions(e) >= 0 && a.actions(e) < kNumActions && std::isfinite(a.log_probs(e));
+      if (!valid) {
+        ++counters_.bad_actions;
+        action_reader_->DropBadContent("action out of range or non-finite log-probability");
+        continue;
+      }
+      writer_agent_[s->writer] = k;
+      if (!present_[k]) {
+        present_[k] = true;  // a restarted actor: it serves from the next episode
+        spdlog::info("envsim {}: actor {} is back; its UAV serves from the next episode",
+                     opt_.envsim_id, k);
+      }
+      if (a.envsim_id() != static_cast<uint32_t>(opt_.envsim_id) || a.iteration() != iteration ||
+          a.slot() != static_cast<uint32_t>(t) || a.policy_version() < min_version ||
+          !waiting[k]) {
+        ++counters_.stale_actions;
+        continue;
+      }
+      for (int e = 0; e < E; ++e) {
+        const size_t i = static_cast<size_t>(e) * K + k;
+        if (!rec.alive[i]) continue;
+        rec.actions[i] = a.actions(e);
+        rec.log_probs[i] = a.log_probs(e);
+      }
+      waiting[k] = false;
+      --outstanding;
+    }
+    for (int k = 0; k < K; ++k) {
+      if (!waiting[k]) continue;
+      // Alive but late: hover this slot, and keep the sample out of learning
+      // (its action was not drawn from the policy).
+      ++counters_.missed_actions;
+      ++missed_this_episode;
+      if (t == 0 || counters_.missed_actions % 100 == 1)
+        spdlog::warn("envsim {}: actor {} missed the deadline of slot {} (iteration {})",
+                     opt_.envsim_id, k, t, iteration);
+      for (int e = 0; e < E; ++e) rec.alive[e * K + k] = 0;
+    }
+    for (int i = 0; i < E * K; ++i) actions[i] = rec.actions[i];
+    venv_->Step(actions, results);
+    ++counters_.slots;
+    for (int e = 0; e < E; ++e) {
+      rec.rewards[e] = static_cast<float>(results[e].metrics.reward);
+      acc[e].Add(results[e]);
+    }
+    step_msg.Clear();
+    step_msg.set_envsim_id(opt_.envsim_id);
+    step_msg.set_iteration(iteration);
+    step_msg.set_slot(t);
+    step_msg.set_policy_version(min_version);
+    step_msg.set_learner_instance(learner_instance);
+    EncodeStep(rec, /*final=*/false, &step_msg);
+    rollout_writer_->Write(opt_.envsim_id, step_msg);
+  }
+  CaptureState(*venv_, rec);  // the bootstrap state
+  step_msg.Clear();
+  step_msg.set_envsim_id(opt_.envsim_id);
+  step_msg.set_iteration(iteration);
+  step_msg.set_slot(T);
+  step_msg.set_policy_version(min_version);
+  step_msg.set_learner_instance(learner_instance);
+  EncodeStep(rec, /*final=*/true, &step_msg);
+  for (int e = 0; e < E; ++e) {
+    EpisodeRow row = acc[e].Finish();
+    row.episode = base + e;
+    row.phase = PhaseName(phase);
+    EncodeEpisode(row, missed_this_episode, step_msg.add_episodes());
+  }
+  rollout_writer_->Write(opt_.envsim_id, step_msg);
+  return Status::Ok();
+}
+
+Status EnvSimNode::Run() {
+  spdlog::info("envsim {}: {} environments, waiting for the learner", opt_.envsim_id,
+               venv_->size());
+  int64_t last_iteration = -1;
+  uint64_t last_instance = 0;
+  while (!stop_) {
+    auto s = control_reader_->Take(std::chrono::milliseconds(50));
+    DrainLiveliness(nullptr);
+    if (!s) continue;
+    msg::Control c;
+    if (!control_reader_->Decode(*s, &c)) continue;
+    if (c.command() == msg::Control::SHUTDOWN) {
+      spdlog::info("envsim {}: shutdown by the learner", opt_.envsim_id);
+      break;
+    }
+    if (c.learner_instance() != last_instance) {  // a (re)started learner
+      last_instance = c.learner_instance();
+      last_iteration = -1;
+    }
+    if (static_cast<int64_t>(c.iteration()) <= last_iteration) continue;  // already ran
+    StatusOr<MobilityPhase> phase = ParsePhase(c.phase());
+    if (!phase.ok()) {
+      control_reader_->DropBadContent("unknown phase");
+      continue;
+    }
+    const auto t_start = Clock::now();
+    const uint64_t missed_before = counters_.missed_actions;
+    Status st = RunIteration(c.iteration(), c.policy_version(),
+                             static_cast<int64_t>(c.first_episode()), *phase, c.greedy(),
+                             c.learner_instance());
+    if (!st.ok()) return st;
+    spdlog::info("envsim {}: iteration {} done in {:.2f} s ({} missed actions)", opt_.envsim_id,
+                 c.iteration(), std::chrono::duration<double>(Clock::now() - t_start).count(),
+                 counters_.missed_actions - missed_before);
+    last_iteration = static_cast<int64_t>(c.iteration());
+  }
+  return Status::Ok();
+}
+
+}  // namespace tag::envsim

@@ -1,0 +1,88 @@
+// EnvSimNode: a batch of E environments as a DDS service.
+//
+// On each RUN_ITERATION command of the learner (tag/v1/learner/control) it
+// resets its environments for the iteration's episodes and runs them in
+// lockstep: every slot it publishes each agent's observations for all E
+// environments in one message (tag/v1/env/obs), waits for the actions
+// (tag/v1/actor/action; a live actor that misses the deadline gets hover for
+// that slot, counted), steps, and streams the slot to the learner
+// (tag/v1/env/rollout), then the bootstrap state with the episodes' metrics.
+//
+// Node failure: each actor's action writer asserts liveliness.  When it is
+// lost (the actor process died, SIGKILL included) the agent's UAV fails in
+// every environment at once (FailUav: it stops serving and interfering) and
+// the episode goes on; an actor seen again rejoins from the next episode.
+#ifndef SERVICES_ENVSIM_ENVSIM_NODE_H_
+#define SERVICES_ENVSIM_ENVSIM_NODE_H_
+
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/dds/dds.h"
+#include "common/status.h"
+#include "services/envsim/sim_config.h"
+#include "services/envsim/step_record.h"
+#include "services/envsim/vector_env.h"
+
+namespace tag::envsim {
+
+// Scripted fault injection: when env 0 of this envsim is at episode
+// `episode`, slot `slot`, print "FAULT kill-actor <agent>" on stdout (the
+// launcher, which owns the actor processes, then SIGKILLs that actor).
+struct FaultSpec {
+  int agent = 0;
+  int64_t episode = 0;
+  int slot = 0;
+};
+// Parses "agent:episode:slot".
+StatusOr<FaultSpec> ParseFaultSpec(const std::string& text);
+
+struct EnvSimOptions {
+  int envsim_id = 0;
+  int num_envs = 8;
+  uint64_t seed = 0;
+  SimConfig sim;
+  int domain = 0;
+  std::string profile_file;
+  double liveliness_lease_s = 0.5;
+  double action_timeout_s = 0.25;      // a slot's deadline for the actions
+  double first_slot_timeout_s = 30.0;  // slot 0: actors may still be loading weights
+  std::vector<FaultSpec> faults;
+};
+
+struct EnvSimCounters {
+  uint64_t slots = 0, missed_actions = 0, stale_actions = 0, bad_actions = 0;
+  uint64_t liveliness_failures = 0, resent_observations = 0;
+};
+
+class EnvSimNode {
+ public:
+  Status Configure(const EnvSimOptions& opt);
+  // Serves iterations until SHUTDOWN or Stop().
+  Status Run();
+  void Stop() { stop_ = true; }
+  const EnvSimCounters& counters() const { return counters_; }
+
+ private:
+  Status RunIteration(uint64_t iteration, uint64_t min_version, int64_t first_episode,
+                      MobilityPhase phase, bool greedy, uint64_t learner_instance);
+  void DrainLiveliness(StepRecord* rec);
+
+  EnvSimOptions opt_;
+  std::unique_ptr<VectorEnv> venv_;
+  dds::DdsContext dds_;
+  std::unique_ptr<dds::EnvelopeWriter> obs_writer_, rollout_writer_;
+  std::unique_ptr<dds::EnvelopeReader> action_reader_, control_reader_;
+  std::map<uint64_t, int> writer_agent_;  // action writer -> agent
+  std::vector<bool> present_;             // agent has a live actor
+  std::atomic<bool> stop_{false};
+  EnvSimCounters counters_;
+};
+
+}  // namespace tag::envsim
+
+#endif  // SERVICES_ENVSIM_ENVSIM_NODE_H_

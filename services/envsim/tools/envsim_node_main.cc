@@ -1,0 +1,70 @@
+// envsim_node: the simulator as a DDS service.  Stops on SIGINT/SIGTERM or
+// when the learner says SHUTDOWN.
+#include <CLI/CLI.hpp>
+#include <csignal>
+#include <spdlog/spdlog.h>
+
+#include "services/envsim/envsim_node.h"
+
+namespace {
+tag::envsim::EnvSimNode* g_node = nullptr;
+void OnSignal(int) {
+  if (g_node) g_node->Stop();
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"envsim_node: E environments in lockstep over DDS"};
+  tag::envsim::EnvSimOptions opt;
+  std::string scenario, config_path;
+  std::vector<std::string> overrides, faults;
+  app.add_option("--id", opt.envsim_id, "envsim id (0..N-1)")->check(CLI::Range(0, 1023));
+  app.add_option("--envs", opt.num_envs, "environments")->check(CLI::Range(1, 4096));
+  app.add_option("--seed", opt.seed, "run seed");
+  app.add_option("--scenario", scenario, "urban, suburban or rural")
+      ->check(CLI::IsMember(tag::envsim::ScenarioNames()));
+  app.add_option("--config", config_path, "simulator YAML config");
+  app.add_option("--set", overrides, "simulator override key=value (repeatable)");
+  app.add_option("--domain", opt.domain, "DDS domain id")->check(CLI::Range(0, 232));
+  app.add_option("--profile", opt.profile_file, "Fast DDS XML profiles")->required();
+  app.add_option("--lease", opt.liveliness_lease_s, "actor liveliness lease (s)")
+      ->check(CLI::Range(0.05, 60.0));
+  app.add_option("--action-timeout", opt.action_timeout_s, "per-slot action deadline (s)")
+      ->check(CLI::Range(0.001, 600.0));
+  app.add_option("--fault", faults, "print FAULT kill-actor at agent:episode:slot (repeatable)");
+  CLI11_PARSE(app, argc, argv);
+  spdlog::flush_on(spdlog::level::info);  // logs are read live (launcher, tests)
+  auto sim = tag::envsim::LoadSimConfig(config_path, overrides, scenario);
+  if (!sim.ok()) {
+    spdlog::error("envsim_node: {}", sim.status().message());
+    return EXIT_FAILURE;
+  }
+  opt.sim = *sim;
+  for (const auto& f : faults) {
+    auto spec = tag::envsim::ParseFaultSpec(f);
+    if (!spec.ok()) {
+      spdlog::error("envsim_node: {}", spec.status().message());
+      return EXIT_FAILURE;
+    }
+    opt.faults.push_back(*spec);
+  }
+  tag::envsim::EnvSimNode node;
+  if (tag::Status s = node.Configure(opt); !s.ok()) {
+    spdlog::error("envsim_node: {}", s.message());
+    return EXIT_FAILURE;
+  }
+  g_node = &node;
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  tag::Status s = node.Run();
+  const auto& c = node.counters();
+  spdlog::info("envsim {}: {} slots, {} missed actions, {} stale, {} bad, {} liveliness failures, "
+               "{} re-sent observation rounds",
+               opt.envsim_id, c.slots, c.missed_actions, c.stale_actions, c.bad_actions,
+               c.liveliness_failures, c.resent_observations);
+  if (!s.ok()) {
+    spdlog::error("envsim_node: {}", s.message());
+    return EXIT_FAILURE;
+  }
+  return EXIT_SUCCESS;
+}

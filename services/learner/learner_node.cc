@@ -1,0 +1,137 @@
+#include "services/learner/learner_node.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <random>
+#include <thread>
+
+#include "common/dds/topics.h"
+#include "messages.pb.h"
+#include "services/envsim/rollout_codec.h"
+#include "services/envsim/model/user_mobility.h"
+
+namespace tag::learn {
+
+using Clock = std::chrono::steady_clock;
+
+Status LearnerNode::Configure(const LearnerOptions& opt) {
+  opt_ = opt;
+  if (opt.num_envsims < 1 || opt.envs_per_envsim < 1)
+    return Status::Error("need at least one envsim with one environment");
+  if (Status s = envsim::ValidateSimConfig(opt.sim); !s.ok()) return s;
+  spec_ = envsim::UavNetworkEnv(opt.sim).spec();
+  StatusOr<std::unique_ptr<TrainingSession>> s =
+      TrainingSession::Open(opt.session, spec_, opt.ppo);
+  if (!s.ok()) return s.status();
+  session_ = std::move(*s);
+  Status d = dds_.Init(opt.domain, opt.profile_file, "tag-learner");
+  if (!d.ok()) return d;
+  policy_writer_ = dds_.Writer(topics::kPolicy, dds::QosKind::kLatched);
+  control_writer_ = dds_.Writer(topics::kControl, dds::QosKind::kLatched);
+  rollout_reader_ = dds_.Reader(topics::kRollout, dds::QosKind::kStream);
+  if (!policy_writer_ || !control_writer_ || !rollout_reader_)
+    return Status::Error("cannot create the learner's DDS readers and writers");
+  instance_ = std::random_device{}() * 4294967296ULL + std::random_device{}() + 1;
+  if (session_->resumed())
+    spdlog::info("learner: resumed at episode {} (policy version {})",
+                 session_->episodes_done(), session_->policy_version());
+  return Status::Ok();
+}
+
+void LearnerNode::PublishPolicy() {
+  msg::Policy p;
+  const PolicyWeights w = session_->Policy();
+  p.set_version(w.version);
+  p.set_blob(EncodePolicyBlob(w));
+  policy_writer_->Write(0, p);
+}
+
+Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update) {
+  const int N = opt_.num_envsims, Ee = opt_.envs_per_envsim, E = N * Ee;
+  const int K = spec_.num_agents, T = spec_.episode_slots;
+  RolloutBuilder builder(session_->critic(), T, E, K, spec_.obs_dim, spec_.state_dim);
+  envsim::StepRecord rec;
+  PublishPolicy();
+  while (session_->episodes_done() < opt_.session.episodes && !stop_) {
+    const auto t0 = Clock::now();
+    const uint64_t iteration = static_cast<uint64_t>(session_->update());
+    const uint64_t version = session_->policy_version();
+    const int64_t first = session_->episodes_done();
+    const envsim::MobilityPhase phase = envsim::PhaseForEpisode(first, opt_.sim.phase);
+    msg::Control c;
+    c.set_command(msg::Control::RUN_ITERATION);
+    c.set_iteration(iteration);
+    c.set_policy_version(version);
+    c.set_first_episode(first);
+    c.set_phase(envsim::PhaseName(phase));
+    c.set_learner_instance(instance_);
+    control_writer_->Write(0, c);
+
+    builder.Reset();
+    std::vector<int> rows_seen(N, 0);
+    std::vector<std::vector<envsim::EpisodeRow>> rows(N);
+    int finals = 0;
+    auto last_step = Clock::now();
+    while (finals < N && !stop_) {
+      auto s = rollout_reader_->Take(std::chrono::milliseconds(100));
+      if (!s) {
+        if (Clock::now() - last_step > std::chrono::duration<double>(opt_.iteration_timeout_s))
+          return Status::Error("no rollout step for " +
+                               std::to_string(opt_.iteration_timeout_s) + " s");
+        continue;
+      }
+      msg::RolloutStep step;
+      if (!rollout_reader_->Decode(*s, &step)) {
+        ++dropped_steps_;
+        continue;
+      }
+      // A late step of an old iteration, or one made for a learner before a restart.
+      if (step.iteration() != iteration || step.learner_instance() != instance_) continue;
+      const int id = static_cast<int>(step.envsim_id());
+      const bool final = step.final();
+      Status ok = (id < 0 || id >= N || s->key != step.envsim_id() ||
+                   step.slot() != static_cast<uint32_t>(final ? T : rows_seen[id]) ||
+                   (final && step.episodes_size() != Ee))
+                      ? Status::Error("rollout step out of order or of an unknown envsim")
+                      : envsim::DecodeStep(step, Ee, K, spec_.obs_dim, spec_.state_dim, &rec);
+      if (!ok.ok()) {
+        ++dropped_steps_;
+        rollout_reader_->DropBadContent(ok.message());
+        continue;
+      }
+      last_step = Clock::now();
+      builder.AddRow(static_cast<int>(step.slot()), id * Ee, rec);
+      ++rows_seen[id];
+      if (final) {
+        for (const auto& m : step.episodes()) rows[id].push_back(envsim::DecodeEpisode(m));
+        ++finals;
+      }
+    }
+    if (stop_) break;
+    std::vector<envsim::EpisodeRow> all;
+    for (auto& r : rows) all.insert(all.end(), r.begin(), r.end());
+    const double rollout_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    StatusOr<TrainReport> rep = session_->Update(builder.rollout(), std::move(all), version,
+                                                 rollout_s);
+    if (!rep.ok()) return rep.status();
+    PublishPolicy();
+    if (on_update) on_update(*rep);
+  }
+  if (stop_) {
+    spdlog::info("learner: stopping; writing a final checkpoint at episode {}",
+                 session_->episodes_done());
+    return session_->Checkpoint();
+  }
+  msg::Control c;
+  c.set_command(msg::Control::SHUTDOWN);
+  c.set_iteration(session_->update());
+  control_writer_->Write(0, c);
+  // Give the latched SHUTDOWN time to reach every envsim before we leave.
+  const auto until = Clock::now() + std::chrono::seconds(2);
+  while (Clock::now() < until && control_writer_->Matched() > 0)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  return Status::Ok();
+}
+
+}  // namespace tag::learn

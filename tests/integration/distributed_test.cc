@@ -1,0 +1,218 @@
+// The distributed service as users run it: real learner, envsim and actor
+// processes over real Fast DDS (deploy/qos/local.xml: shared memory and
+// loopback only), each test on its own DDS domain.  Every process a test
+// starts, it stops by its PID.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+extern char** environ;
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+const std::string kBin = TAG_BINARY_DIR;
+const std::string kProfile = std::string(TAG_SOURCE_DIR) + "/deploy/qos/local.xml";
+
+class Processes {
+ public:
+  ~Processes() {
+    for (auto& [name, pid] : pids_) Kill(name, SIGKILL);
+  }
+  pid_t Start(const std::string& name, const std::vector<std::string>& args,
+              const fs::path& log) {
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    std::vector<char*> argv;
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    pid_t pid = -1;
+    const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&fa);
+    EXPECT_EQ(rc, 0) << "cannot start " << args[0];
+    pids_[name] = pid;
+    return pid;
+  }
+  // Waits for `name` to exit; its exit code, or -1 on timeout.
+  int Wait(const std::string& name, double timeout_s) {
+    const pid_t pid = pids_.at(name);
+    const auto until = Clock::now() + std::chrono::duration<double>(timeout_s);
+    while (Clock::now() < until) {
+      int status = 0;
+      if (waitpid(pid, &status, WNOHANG) == pid) {
+        pids_.erase(name);
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return -1;
+  }
+  void Kill(const std::string& name, int sig) {
+    auto it = pids_.find(name);
+    if (it == pids_.end()) return;
+    kill(it->second, sig);
+    int status;
+    waitpid(it->second, &status, 0);
+    pids_.erase(it);
+  }
+
+ private:
+  std::map<std::string, pid_t> pids_;
+};
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+bool WaitFor(const fs::path& log, const std::string& needle, double timeout_s) {
+  const auto until = Clock::now() + std::chrono::duration<double>(timeout_s);
+  while (Clock::now() < until) {
+    if (Slurp(log).find(needle) != std::string::npos) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+
+// metrics.csv rows as column maps.
+std::vector<std::map<std::string, std::string>> Metrics(const fs::path& run) {
+  std::ifstream in(run / "metrics.csv");
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  std::stringstream hs(line);
+  for (std::string c; std::getline(hs, c, ',');) header.push_back(c);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    std::map<std::string, std::string> row;
+    size_t i = 0;
+    for (std::string c; std::getline(ls, c, ',') && i < header.size(); ++i) row[header[i]] = c;
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+class DistributedTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() / ("tag_dist_" + std::to_string(getpid()) + "_" + info->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    // A domain of this test alone (Fast DDS blackbox tests' GET_PID() % 230 idea).
+    domain_ = std::to_string(static_cast<int>((getpid() + counter_++ * 37) % 200) + 20);
+  }
+  std::vector<std::string> Dds() const { return {"--domain", domain_, "--profile", kProfile}; }
+  std::vector<std::string> With(std::vector<std::string> a, const std::vector<std::string>& b) {
+    a.insert(a.end(), b.begin(), b.end());
+    return a;
+  }
+  void StartLearner(int episodes, const std::vector<std::string>& sim) {
+    procs_.Start("learner",
+                 With(With({kBin + "/services/learner/learner", "--run-dir", (dir_ / "run").string(),
+                            "--episodes", std::to_string(episodes), "--envs", "2",
+                            "--checkpoint-every", "1"},
+                           sim),
+                      Dds()),
+                 dir_ / "learner.log");
+  }
+  void StartEnvsim(const std::vector<std::string>& sim, const std::vector<std::string>& extra = {}) {
+    procs_.Start("envsim",
+                 With(With(With({kBin + "/services/envsim/envsim_node", "--envs", "2"}, sim), extra),
+                      Dds()),
+                 dir_ / "envsim.log");
+  }
+  void StartActor(int k) {
+    procs_.Start("actor" + std::to_string(k),
+                 With({kBin + "/services/actor/actor", "--agent", std::to_string(k)}, Dds()),
+                 dir_ / ("actor" + std::to_string(k) + ".log"));
+  }
+  void TearDown() override {
+    for (int k = 0; k < 4; ++k) procs_.Kill("actor" + std::to_string(k), SIGTERM);
+    procs_.Kill("envsim", SIGTERM);
+    procs_.Kill("learner", SIGTERM);
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+
+  static inline int counter_ = 0;
+  fs::path dir_;
+  std::string domain_;
+  Processes procs_;
+};
+
+TEST_F(DistributedTest, ShortTrainingRunCompletesAndTheWeightsVersionRises) {
+  const std::vector<std::string> sim = {"--set", "episode.slots=20"};
+  StartLearner(8, sim);
+  StartEnvsim(sim);
+  for (int k = 0; k < 4; ++k) StartActor(k);
+  ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
+  EXPECT_EQ(procs_.Wait("envsim", 10), 0) << "envsim did not shut down with the learner";
+  const auto rows = Metrics(dir_ / "run");
+  ASSERT_EQ(rows.size(), 8u);
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].at("episode"), std::to_string(i));
+    EXPECT_EQ(rows[i].at("policy_version"), std::to_string(i / 2));  // one update per 2 episodes
+  }
+  for (int k = 0; k < 4; ++k)
+    EXPECT_TRUE(WaitFor(dir_ / ("actor" + std::to_string(k) + ".log"), "runs policy version 4", 5))
+        << "actor " << k;
+}
+
+TEST_F(DistributedTest, KilledActorFailsItsUavAndARestartedOneServesAgain) {
+  // No random failures, so every missing UAV is the killed actor's.
+  const std::vector<std::string> sim = {"--set", "episode.slots=60", "--set", "failure.mode=none"};
+  StartLearner(24, sim);
+  StartEnvsim(sim, {"--fault", "2:2:20"});  // announce episode 2, slot 20
+  for (int k = 0; k < 4; ++k) StartActor(k);
+  ASSERT_TRUE(WaitFor(dir_ / "envsim.log", "FAULT kill-actor 2", 60)) << Slurp(dir_ / "envsim.log");
+  const auto killed = Clock::now();
+  procs_.Kill("actor2", SIGKILL);
+  ASSERT_TRUE(WaitFor(dir_ / "envsim.log", "actor 2 lost liveliness", 10));
+  const double detect_s = std::chrono::duration<double>(Clock::now() - killed).count();
+  EXPECT_LT(detect_s, 3.0);  // participant lease 1 s; a generous bound for a loaded machine
+  // Stay dead for the rest of this iteration and the next, then come back.
+  ASSERT_TRUE(WaitFor(dir_ / "learner.log", "episode      6/24", 60));
+  StartActor(2);
+  ASSERT_EQ(procs_.Wait("learner", 180), 0) << Slurp(dir_ / "learner.log");
+  const auto rows = Metrics(dir_ / "run");
+  ASSERT_EQ(rows.size(), 24u);
+  EXPECT_EQ(rows[0].at("alive_uavs_end"), "4");
+  EXPECT_EQ(rows[1].at("alive_uavs_end"), "4");
+  EXPECT_EQ(rows[2].at("alive_uavs_end"), "3");  // killed mid-episode; the episode went on
+  EXPECT_EQ(rows[3].at("alive_uavs_end"), "3");
+  EXPECT_EQ(rows[23].at("alive_uavs_end"), "4") << "the restarted actor serves again";
+  EXPECT_NE(Slurp(dir_ / "envsim.log").find("actor 2 is back"), std::string::npos);
+}
+
+TEST_F(DistributedTest, KilledLearnerResumesFromItsCheckpoint) {
+  const std::vector<std::string> sim = {"--set", "episode.slots=20"};
+  StartLearner(16, sim);
+  StartEnvsim(sim);
+  for (int k = 0; k < 4; ++k) StartActor(k);
+  ASSERT_TRUE(WaitFor(dir_ / "learner.log", "episode      6/16", 60)) << Slurp(dir_ / "learner.log");
+  procs_.Kill("learner", SIGKILL);
+  StartLearner(16, sim);
+  ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
+  EXPECT_NE(Slurp(dir_ / "learner.log").find("resumed at episode"), std::string::npos);
+  const auto rows = Metrics(dir_ / "run");
+  ASSERT_EQ(rows.size(), 16u);  // never repeated, never going back
+  for (size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(rows[i].at("episode"), std::to_string(i));
+}
+
+}  // namespace
