@@ -53,9 +53,10 @@ case "$cmd" in
   run)
     install_packages; build
     cd "$ROOT"
-    # The main job (for now): one urban episode of the K-Means baseline,
-    # per-slot metrics on stdout, the run recorded under runs/.
-    "$BUILD/services/envsim/envsim" run --scenario urban --controller kmeans --episodes 1 "$@" ;;
+    # The main job: TAG-MAPPO trained by the distributed service on this
+    # machine (learner + envsim + 4 actors over DDS on loopback / shared
+    # memory), the paper's 5000 episodes, recorded under runs/.
+    /usr/bin/python3 "$ROOT/deploy/run_local.py" --bin-dir "$BUILD" "$@" ;;
   *)
     echo "usage: bash deploy/setup.sh [run|test|build] [args...]" >&2; exit 2 ;;
 esac

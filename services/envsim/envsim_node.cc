@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 
@@ -14,6 +15,14 @@ namespace tag::envsim {
 
 using Clock = std::chrono::steady_clock;
 constexpr auto kResendInterval = std::chrono::milliseconds(500);
+
+double EnvSimCounters::RoundTripQuantileUs(double q) const {
+  if (round_trip_us.empty()) return 0.0;
+  std::vector<double> v = round_trip_us;
+  const size_t i = std::min(v.size() - 1, static_cast<size_t>(q * v.size()));
+  std::nth_element(v.begin(), v.begin() + i, v.end());
+  return v[i];
+}
 
 StatusOr<FaultSpec> ParseFaultSpec(const std::string& text) {
   FaultSpec f;
@@ -93,6 +102,7 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
       }
     DrainLiveliness(nullptr);
     CaptureState(*venv_, rec);
+    const auto published = Clock::now();
     std::vector<bool> waiting(K, false);
     std::vector<msg::Observations> sent(K);
     int outstanding = 0;
@@ -188,6 +198,9 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
       waiting[k] = false;
       --outstanding;
     }
+    if (outstanding == 0 && t > 0)  // slot 0 also waits for new weights: not a round trip
+      counters_.round_trip_us.push_back(
+          std::chrono::duration<double, std::micro>(Clock::now() - published).count());
     for (int k = 0; k < K; ++k) {
       if (!waiting[k]) continue;
       // Alive but late: hover this slot, and keep the sample out of learning

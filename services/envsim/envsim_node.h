@@ -57,6 +57,9 @@ struct EnvSimOptions {
 struct EnvSimCounters {
   uint64_t slots = 0, missed_actions = 0, stale_actions = 0, bad_actions = 0;
   uint64_t liveliness_failures = 0, resent_observations = 0;
+  std::vector<double> round_trip_us;  // obs published -> every action in, per complete slot
+  // The q-quantile (0..1) of round_trip_us, 0 if empty.
+  double RoundTripQuantileUs(double q) const;
 };
 
 class EnvSimNode {

@@ -14,7 +14,11 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <random>
 #include <thread>
+
+#include "common/dds/dds.h"
+#include "common/dds/topics.h"
 
 extern char** environ;
 
@@ -213,6 +217,50 @@ TEST_F(DistributedTest, KilledLearnerResumesFromItsCheckpoint) {
   const auto rows = Metrics(dir_ / "run");
   ASSERT_EQ(rows.size(), 16u);  // never repeated, never going back
   for (size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(rows[i].at("episode"), std::to_string(i));
+}
+
+TEST_F(DistributedTest, GarbageAndWrongVersionsOnEveryTopicOnlyCountAsDrops) {
+  const std::vector<std::string> sim = {"--set", "episode.slots=20"};
+  // A hostile publisher on the same domain, on every topic of the contract.
+  tag::dds::DdsContext evil;
+  ASSERT_TRUE(evil.Init(std::stoi(domain_), kProfile, "tag-test-garbage").ok());
+  std::vector<std::unique_ptr<tag::dds::EnvelopeWriter>> writers;
+  writers.push_back(evil.Writer(tag::topics::kObservations, tag::dds::QosKind::kStream));
+  writers.push_back(evil.Writer(tag::topics::kActions, tag::dds::QosKind::kLiveStream));
+  writers.push_back(evil.Writer(tag::topics::kRollout, tag::dds::QosKind::kStream));
+  writers.push_back(evil.Writer(tag::topics::kPolicy, tag::dds::QosKind::kLatched));
+  writers.push_back(evil.Writer(tag::topics::kControl, tag::dds::QosKind::kLatched));
+  for (auto& w : writers) ASSERT_NE(w, nullptr);
+  std::atomic<bool> done{false};
+  std::atomic<int> sent{0};
+  std::thread garbage([&] {
+    std::mt19937 rng(7);
+    while (!done) {
+      for (auto& w : writers) {
+        std::string junk(rng() % 300, '\0');
+        for (char& c : junk) c = static_cast<char>(rng());
+        w->WriteRaw(rng() % 4, tag::dds::kSchemaVersion, junk);  // does not parse
+        w->WriteRaw(rng() % 4, tag::dds::kSchemaVersion + 7, "");  // another schema version
+        sent += 2;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
+  StartLearner(8, sim);
+  StartEnvsim(sim);
+  for (int k = 0; k < 4; ++k) StartActor(k);
+  const int code = procs_.Wait("learner", 120);
+  done = true;
+  garbage.join();
+  ASSERT_EQ(code, 0) << Slurp(dir_ / "learner.log");
+  EXPECT_GT(sent.load(), 100);
+  const auto rows = Metrics(dir_ / "run");
+  ASSERT_EQ(rows.size(), 8u);
+  for (size_t i = 0; i < rows.size(); ++i)
+    EXPECT_EQ(rows[i].at("policy_version"), std::to_string(i / 2));
+  EXPECT_NE(Slurp(dir_ / "envsim.log").find("dropped a message"), std::string::npos);
+  EXPECT_NE(Slurp(dir_ / "actor0.log").find("dropped a message"), std::string::npos);
+  EXPECT_NE(Slurp(dir_ / "learner.log").find("dropped a message"), std::string::npos);
 }
 
 }  // namespace

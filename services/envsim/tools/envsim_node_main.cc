@@ -59,9 +59,10 @@ int main(int argc, char** argv) {
   tag::Status s = node.Run();
   const auto& c = node.counters();
   spdlog::info("envsim {}: {} slots, {} missed actions, {} stale, {} bad, {} liveliness failures, "
-               "{} re-sent observation rounds",
+               "{} re-sent observation rounds; obs->action round trip p50 {:.0f} us, p99 {:.0f} us",
                opt.envsim_id, c.slots, c.missed_actions, c.stale_actions, c.bad_actions,
-               c.liveliness_failures, c.resent_observations);
+               c.liveliness_failures, c.resent_observations, c.RoundTripQuantileUs(0.5),
+               c.RoundTripQuantileUs(0.99));
   if (!s.ok()) {
     spdlog::error("envsim_node: {}", s.message());
     return EXIT_FAILURE;
