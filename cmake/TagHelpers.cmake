@@ -33,12 +33,17 @@ function(tag_cc_binary)
   endif()
 endfunction()
 
-# tag_cc_test(NAME n SRCS x_test.cc DEPS ... LABELS unit|integration|system [TIMEOUT s])
+# tag_cc_test(NAME n SRCS x_test.cc DEPS ... LABELS unit|integration|system [TIMEOUT s]
+#             [SERIAL])   SERIAL: never alongside other tests (multi-process tests)
 function(tag_cc_test)
   if(NOT TAG_BUILD_TESTS)
     return()
   endif()
-  cmake_parse_arguments(TAG "" "NAME;TIMEOUT" "SRCS;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(TAG "SERIAL" "NAME;TIMEOUT" "SRCS;DEPS;LABELS" ${ARGN})
+  set(TAG_RUN_SERIAL FALSE)
+  if(TAG_SERIAL)
+    set(TAG_RUN_SERIAL TRUE)
+  endif()
   if(NOT TAG_TIMEOUT)
     set(TAG_TIMEOUT 120)
   endif()
@@ -49,7 +54,7 @@ function(tag_cc_test)
     TAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}" TAG_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${TAG_NAME}
     DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS "${TAG_LABELS}" TIMEOUT ${TAG_TIMEOUT})
+    PROPERTIES LABELS "${TAG_LABELS}" TIMEOUT ${TAG_TIMEOUT} RUN_SERIAL ${TAG_RUN_SERIAL})
 endfunction()
 
 # tag_cc_benchmark(NAME n SRCS x_benchmark.cc DEPS ...)

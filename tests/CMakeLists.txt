@@ -44,8 +44,7 @@ tag_cc_benchmark(NAME learner_benchmark
   DEPS tag::learn)
 
 # Real processes over real DDS (loopback / shared memory only).
-tag_cc_test(NAME distributed_test LABELS integration TIMEOUT 400
+tag_cc_test(NAME distributed_test LABELS integration TIMEOUT 400 SERIAL
   SRCS integration/distributed_test.cc
   DEPS tag::dds Threads::Threads)
 add_dependencies(distributed_test learner_cli envsim_node_cli actor_cli)
-set_tests_properties(${distributed_test_TESTS} PROPERTIES RUN_SERIAL TRUE)

@@ -1,19 +1,21 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!-- The local deployment and the tests: every byte stays on this machine.
-     Shared memory, and UDPv4 only on the loopback interface (whitelist
-     127.0.0.1: every UDP locator, multicast included, is bound to lo); the
-     initial peers on localhost find participants even where lo has no
-     multicast.  Fast DDS's default would multicast discovery on every
-     interface.  No locator lists are given, so each transport (SHM and
-     loopback UDP) contributes its own. -->
+     UDPv4 on the loopback interface only (whitelist 127.0.0.1: every UDP
+     locator, multicast included, is bound to lo); the initial peers on
+     localhost find participants even where lo has no multicast.  Fast DDS's
+     default would multicast discovery on every interface.
+
+     Why no shared memory here: with the SHM transport, a process started in
+     place of one that was SIGKILLed (a restarted learner or actor) was seen
+     to miss messages for a long time - a restarted learner never received
+     the envsim's data (tests/integration/distributed_test, 2 failures in
+     8 runs), and its SHM port, left by the dead process, is the likely
+     cause.  Loopback UDP passed the same tests 10 times in 10 at the same
+     speed (obs -> action round trip p50 1.2 ms either way).  local_shm.xml
+     keeps the SHM + loopback variant for runs without process kills. -->
 <dds>
   <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
     <transport_descriptors>
-      <transport_descriptor>
-        <transport_id>tag_shm</transport_id>
-        <type>SHM</type>
-        <segment_size>4194304</segment_size>  <!-- 4 MB: 3x the throughput of 512 KB -->
-      </transport_descriptor>
       <transport_descriptor>
         <transport_id>tag_udp_loopback</transport_id>
         <type>UDPv4</type>
@@ -28,7 +30,6 @@
       <rtps>
         <useBuiltinTransports>false</useBuiltinTransports>
         <userTransports>
-          <transport_id>tag_shm</transport_id>
           <transport_id>tag_udp_loopback</transport_id>
         </userTransports>
         <builtin>

@@ -181,7 +181,7 @@ TEST_F(DistributedTest, ShortTrainingRunCompletesAndTheWeightsVersionRises) {
 TEST_F(DistributedTest, KilledActorFailsItsUavAndARestartedOneServesAgain) {
   // No random failures, so every missing UAV is the killed actor's.
   const std::vector<std::string> sim = {"--set", "episode.slots=60", "--set", "failure.mode=none"};
-  StartLearner(24, sim);
+  StartLearner(40, sim);
   StartEnvsim(sim, {"--fault", "2:2:20"});  // announce episode 2, slot 20
   for (int k = 0; k < 4; ++k) StartActor(k);
   ASSERT_TRUE(WaitFor(dir_ / "envsim.log", "FAULT kill-actor 2", 60)) << Slurp(dir_ / "envsim.log");
@@ -191,16 +191,16 @@ TEST_F(DistributedTest, KilledActorFailsItsUavAndARestartedOneServesAgain) {
   const double detect_s = std::chrono::duration<double>(Clock::now() - killed).count();
   EXPECT_LT(detect_s, 3.0);  // participant lease 1 s; a generous bound for a loaded machine
   // Stay dead for the rest of this iteration and the next, then come back.
-  ASSERT_TRUE(WaitFor(dir_ / "learner.log", "episode      6/24", 60));
+  ASSERT_TRUE(WaitFor(dir_ / "learner.log", "episode      6/40", 60));
   StartActor(2);
   ASSERT_EQ(procs_.Wait("learner", 180), 0) << Slurp(dir_ / "learner.log");
   const auto rows = Metrics(dir_ / "run");
-  ASSERT_EQ(rows.size(), 24u);
+  ASSERT_EQ(rows.size(), 40u);
   EXPECT_EQ(rows[0].at("alive_uavs_end"), "4");
   EXPECT_EQ(rows[1].at("alive_uavs_end"), "4");
   EXPECT_EQ(rows[2].at("alive_uavs_end"), "3");  // killed mid-episode; the episode went on
   EXPECT_EQ(rows[3].at("alive_uavs_end"), "3");
-  EXPECT_EQ(rows[23].at("alive_uavs_end"), "4") << "the restarted actor serves again";
+  EXPECT_EQ(rows[39].at("alive_uavs_end"), "4") << "the restarted actor serves again";
   EXPECT_NE(Slurp(dir_ / "envsim.log").find("actor 2 is back"), std::string::npos);
 }
 

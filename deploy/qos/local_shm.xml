@@ -1,0 +1,49 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!-- Variant of local.xml with the shared-memory transport first (see the
+     caveat there: a process started in place of a SIGKILLed one may miss
+     messages).  Every byte stays on this machine.
+     Shared memory, and UDPv4 only on the loopback interface (whitelist
+     127.0.0.1: every UDP locator, multicast included, is bound to lo); the
+     initial peers on localhost find participants even where lo has no
+     multicast.  Fast DDS's default would multicast discovery on every
+     interface.  No locator lists are given, so each transport (SHM and
+     loopback UDP) contributes its own. -->
+<dds>
+  <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>tag_shm</transport_id>
+        <type>SHM</type>
+        <segment_size>4194304</segment_size>  <!-- 4 MB: 3x the throughput of 512 KB -->
+      </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>tag_udp_loopback</transport_id>
+        <type>UDPv4</type>
+        <interfaceWhiteList>
+          <address>127.0.0.1</address>
+        </interfaceWhiteList>
+        <maxInitialPeersRange>32</maxInitialPeersRange>  <!-- participants per host -->
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <participant profile_name="tag_participant">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>tag_shm</transport_id>
+          <transport_id>tag_udp_loopback</transport_id>
+        </userTransports>
+        <builtin>
+          <discovery_config>
+            <!-- A dead process is unmatched within about a second. -->
+            <leaseDuration><sec>1</sec></leaseDuration>
+            <leaseAnnouncement><sec>0</sec><nanosec>250000000</nanosec></leaseAnnouncement>
+          </discovery_config>
+          <initialPeersList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
+  </profiles>
+</dds>
