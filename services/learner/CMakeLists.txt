@@ -2,8 +2,8 @@
 # update and the in-process trainer.  <torch/torch.h> is included only by
 # networks.h's users: networks.cc, mappo.cc, trainer.cc and the tests.
 tag_cc_library(NAME learn
-  HDRS gae.h mappo_config.h rollout.h networks.h mappo.h session.h trainer.h
-  SRCS gae.cc mappo_config.cc rollout.cc networks.cc mappo.cc session.cc trainer.cc
+  HDRS gae.h mappo_config.h rollout.h networks.h flat_adam.h mappo.h session.h trainer.h
+  SRCS gae.cc mappo_config.cc rollout.cc networks.cc flat_adam.cc mappo.cc session.cc trainer.cc
   DEPS tag::common tag::policy tag::envsim_core ${TORCH_LIBRARIES})
 target_compile_options(tag_learn PUBLIC ${TORCH_CXX_FLAGS})
 

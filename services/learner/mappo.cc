@@ -55,10 +55,8 @@ MappoLearner::MappoLearner(const PpoConfig& cfg, const MlpArch& actor_arch, int 
   } else {
     critic_ = std::make_shared<MlpCriticImpl>(flat_dim, 2 * cfg.critic_hidden);
   }
-  actor_opt_ = std::make_unique<torch::optim::Adam>(actor_->parameters(),
-                                                    torch::optim::AdamOptions(cfg.actor_lr));
-  critic_opt_ = std::make_unique<torch::optim::Adam>(critic_->parameters(),
-                                                     torch::optim::AdamOptions(cfg.critic_lr));
+  actor_opt_ = std::make_unique<FlatAdam>(actor_->parameters(), cfg.actor_lr);
+  critic_opt_ = std::make_unique<FlatAdam>(critic_->parameters(), cfg.critic_lr);
 }
 
 CriticInput MappoLearner::Inputs(const Rollout& r, int begin, int rows) const {
@@ -131,10 +129,8 @@ UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
   st.entropy_coef = cfg_.entropy_start + (cfg_.entropy_end - cfg_.entropy_start) * frac;
   const double lr_scale = cfg_.anneal_lr ? std::max(1.0 - frac, 0.0) : 1.0;
   st.actor_lr = cfg_.actor_lr * lr_scale;
-  for (auto& g : actor_opt_->param_groups())
-    static_cast<torch::optim::AdamOptions&>(g.options()).lr(cfg_.actor_lr * lr_scale);
-  for (auto& g : critic_opt_->param_groups())
-    static_cast<torch::optim::AdamOptions&>(g.options()).lr(cfg_.critic_lr * lr_scale);
+  actor_opt_->set_lr(cfg_.actor_lr * lr_scale);
+  critic_opt_->set_lr(cfg_.critic_lr * lr_scale);
 
   const bool ros = cfg_.ros && cfg_.critic == "tag";
   std::vector<int64_t> perm_buf;
@@ -154,10 +150,6 @@ UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
       const torch::Tensor policy_loss = PpoClipLoss(new_lp, old_lp, a, cfg_.clip);
       const torch::Tensor entropy = -(torch::exp(lp_all) * lp_all).sum(-1).mean();
       const torch::Tensor actor_loss = policy_loss - st.entropy_coef * entropy;
-      actor_opt_->zero_grad();
-      actor_loss.backward();
-      torch::nn::utils::clip_grad_norm_(actor_->parameters(), cfg_.max_grad_norm);
-      actor_opt_->step();
 
       // Critic: Huber loss on the normalised return, ROS on the neighbours.
       torch::Tensor perm;
@@ -174,10 +166,15 @@ UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
       const torch::Tensor value_loss = torch::nn::functional::huber_loss(
           v, target_all.index_select(0, idx),
           torch::nn::functional::HuberLossFuncOptions().delta(cfg_.huber_delta));
-      critic_opt_->zero_grad();
-      value_loss.backward();
-      torch::nn::utils::clip_grad_norm_(critic_->parameters(), cfg_.max_grad_norm);
-      critic_opt_->step();
+      // One backward pass for both losses: their graphs share nothing, so
+      // each network gets exactly its own gradient.
+      actor_opt_->ZeroGrad();
+      critic_opt_->ZeroGrad();
+      (actor_loss + value_loss).backward();
+      actor_opt_->ClipGradNorm(cfg_.max_grad_norm);
+      critic_opt_->ClipGradNorm(cfg_.max_grad_norm);
+      actor_opt_->Step();
+      critic_opt_->Step();
 
       if (epoch + 1 < cfg_.epochs) continue;  // statistics of the last epoch only
       torch::NoGradGuard no_grad;
@@ -206,8 +203,8 @@ void MappoLearner::Save(const std::string& path, const std::string& extra_key,
   torch::serialize::OutputArchive ar, actor_ar, critic_ar, aopt_ar, copt_ar;
   actor_->save(actor_ar);
   critic_->save(critic_ar);
-  actor_opt_->save(aopt_ar);
-  critic_opt_->save(copt_ar);
+  actor_opt_->Save(aopt_ar);
+  critic_opt_->Save(copt_ar);
   ar.write("actor", actor_ar);
   ar.write("critic", critic_ar);
   ar.write("actor_opt", aopt_ar);
@@ -238,8 +235,10 @@ std::string MappoLearner::Load(const std::string& path, const std::string& extra
   ar.read("critic_opt", copt_ar);
   actor_->load(actor_ar);
   critic_->load(critic_ar);
-  actor_opt_->load(aopt_ar);
-  critic_opt_->load(copt_ar);
+  actor_opt_->Rebind();  // load replaced the parameters' storage
+  critic_opt_->Rebind();
+  actor_opt_->Load(aopt_ar);
+  critic_opt_->Load(copt_ar);
   torch::Tensor vn, pv;
   ar.read("value_norm", vn);
   ar.read("policy_version", pv);

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "services/learner/flat_adam.h"
 #include "services/learner/mappo_config.h"
 #include "services/learner/rollout.h"
 #include "common/policy.h"
@@ -76,7 +77,7 @@ class MappoLearner {
   PpoConfig cfg_;
   ActorNet actor_{nullptr};
   std::shared_ptr<CriticImpl> critic_;
-  std::unique_ptr<torch::optim::Adam> actor_opt_, critic_opt_;
+  std::unique_ptr<FlatAdam> actor_opt_, critic_opt_;
   RunningMeanStd value_norm_;
   uint64_t policy_version_ = 0;
   int slots_ = 0;

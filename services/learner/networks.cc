@@ -79,8 +79,12 @@ CriticInput CriticInput::Index(const torch::Tensor& idx) const {
 TagCriticImpl::TagCriticImpl(const TagCriticOptions& o) : o_(o) {
   ego_enc_ = register_module("ego_enc", torch::nn::Linear(o.ego_dim, o.hidden));
   neigh_enc_ = register_module("neigh_enc", torch::nn::Linear(o.neighbour_dim, o.hidden));
-  w_q_ = register_module("w_q", torch::nn::Linear(torch::nn::LinearOptions(o.hidden, o.attn_dim)));
-  w_k_ = register_module("w_k", torch::nn::Linear(torch::nn::LinearOptions(o.hidden, o.attn_dim)));
+  // W_Q and W_K are plain matrices, as in the paper: a key bias would shift
+  // every score of an ego equally, which the softmax cancels (no gradient).
+  w_q_ = register_module(
+      "w_q", torch::nn::Linear(torch::nn::LinearOptions(o.hidden, o.attn_dim).bias(false)));
+  w_k_ = register_module(
+      "w_k", torch::nn::Linear(torch::nn::LinearOptions(o.hidden, o.attn_dim).bias(false)));
   w_v_ = register_module("w_v", torch::nn::Linear(o.hidden, o.hidden));
   w_self_ = register_module("w_self", torch::nn::Linear(o.hidden, o.hidden));
   head1_ = register_module("head1", torch::nn::Linear(2 * o.hidden, o.hidden));

@@ -260,3 +260,44 @@ INSTANTIATE_TEST_SUITE_P(Methods, ResumeTest, ::testing::Values("tag-mappo", "ml
 
 }  // namespace
 }  // namespace tag::learn
+
+namespace tag::learn {
+namespace {
+
+TEST(FlatAdamTest, MatchesTorchAdamWithClipping) {
+  torch::manual_seed(9);
+  TagCriticOptions o;
+  o.ego_dim = 12;
+  auto a = std::make_shared<TagCriticImpl>(o);
+  auto b = std::make_shared<TagCriticImpl>(o);
+  {
+    torch::NoGradGuard g;
+    auto pa = a->parameters(), pb = b->parameters();
+    for (size_t i = 0; i < pa.size(); ++i) pb[i].copy_(pa[i]);
+  }
+  torch::optim::Adam ref(a->parameters(), torch::optim::AdamOptions(1e-2));
+  FlatAdam flat(b->parameters(), 1e-2);
+  CriticInput in;
+  in.ego = torch::randn({32, 12});
+  in.neighbours = torch::randn({32, 4, 10});
+  in.mask = torch::ones({32, 4});
+  const torch::Tensor y = torch::randn({32}) * 10;
+  for (int step = 0; step < 20; ++step) {
+    ref.zero_grad();
+    (a->Forward(in, torch::Tensor()) - y).pow(2).mean().backward();
+    torch::nn::utils::clip_grad_norm_(a->parameters(), 1.0);
+    ref.step();
+    flat.ZeroGrad();
+    (b->Forward(in, torch::Tensor()) - y).pow(2).mean().backward();
+    flat.ClipGradNorm(1.0);
+    flat.Step();
+  }
+  auto pa = a->parameters(), pb = b->parameters();
+  for (size_t i = 0; i < pa.size(); ++i)
+    EXPECT_TRUE(torch::allclose(pa[i], pb[i], 1e-5, 1e-6))
+        << i << ": max |diff| " << (pa[i] - pb[i]).abs().max().item<double>() << " of max |p| "
+        << pa[i].abs().max().item<double>();
+}
+
+}  // namespace
+}  // namespace tag::learn
