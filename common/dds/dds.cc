@@ -221,6 +221,9 @@ std::unique_ptr<EnvelopeWriter> DdsContext::Writer(const std::string& topic, Qos
   ApplyKind(q, kind, lease_s_);
   if (kind == QosKind::kLiveStream)
     q.liveliness().announcement_period = Duration_t(lease_s_ * 0.3);
+  // A lost datagram of a lone sample (a slot's observation) is only noticed
+  // at the writer's next heartbeat: 3 s by default, 50 ms here.
+  q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0.05);
   w->writer_ = w->publisher_->create_datawriter(TopicFor(topic), q);
   if (!w->writer_) return nullptr;
   return w;

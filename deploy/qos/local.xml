@@ -23,6 +23,10 @@
           <address>127.0.0.1</address>
         </interfaceWhiteList>
         <maxInitialPeersRange>32</maxInitialPeersRange>  <!-- participants per host -->
+        <!-- Rollout bursts are megabytes; small default buffers drop datagrams
+             (the kernel caps these at net.core.[rw]mem_max). -->
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>
 
