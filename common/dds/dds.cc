@@ -48,7 +48,7 @@ void ApplyKind(Qos& q, QosKind kind, double lease_s) {
     q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
   }
   if (kind == QosKind::kLiveStream) {
-    q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+    q.liveliness().kind = fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
     q.liveliness().lease_duration = Duration_t(lease_s);
   }
 }
@@ -104,6 +104,8 @@ bool EnvelopeWriter::WriteRaw(uint32_t key, uint32_t schema_version, const std::
 bool EnvelopeWriter::Write(uint32_t key, const google::protobuf::MessageLite& msg) {
   return WriteRaw(key, kSchemaVersion, msg.SerializeAsString());
 }
+
+void EnvelopeWriter::AssertLiveliness() { writer_->assert_liveliness(); }
 
 int EnvelopeWriter::Matched() const {
   fdds::PublicationMatchedStatus st;
@@ -219,8 +221,13 @@ std::unique_ptr<EnvelopeWriter> DdsContext::Writer(const std::string& topic, Qos
   w->publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
   ApplyKind(q, kind, lease_s_);
-  if (kind == QosKind::kLiveStream)
+  if (kind == QosKind::kLiveStream) {
+    // AUTOMATIC liveliness was only ever lost with the participant (its 1 s
+    // lease), never at the 0.5 s writer lease; asserted by the actor itself,
+    // it lapses one lease after the process stops.
+    q.liveliness().kind = fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
     q.liveliness().announcement_period = Duration_t(lease_s_ * 0.3);
+  }
   // A lost datagram of a lone sample (a slot's observation) is only noticed
   // at the writer's next heartbeat: 3 s by default, 50 ms here.
   q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0.05);

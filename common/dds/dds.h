@@ -47,7 +47,8 @@ inline constexpr uint32_t kSchemaVersion = 1;
 enum class QosKind {
   kStream,     // reliable, volatile, keep-all (obs, rollout)
   kLatched,    // reliable, transient-local, keep-last-1 (policy, control)
-  kLiveStream, // kStream plus AUTOMATIC liveliness with the context's lease (actions)
+  kLiveStream, // kStream plus liveliness with the context's lease (actions): the writer
+               // offers MANUAL_BY_TOPIC and its owner calls AssertLiveliness()
 };
 
 // A received envelope: its key, the writer it came from, and the payload.
@@ -78,6 +79,9 @@ class EnvelopeWriter {
   bool WriteRaw(uint32_t key, uint32_t schema_version, const std::string& payload);
   // Number of matched readers.
   int Matched() const;
+  // Asserts this writer's liveliness (kLiveStream): a process that stops
+  // doing so, dead or hung, is reported not alive one lease later.
+  void AssertLiveliness();
 
  private:
   friend class DdsContext;

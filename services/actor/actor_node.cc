@@ -82,7 +82,12 @@ void ActorNode::Answer(const msg::Observations& obs) {
 
 void ActorNode::Run() {
   spdlog::info("actor {}: serving", opt_.agent);
+  auto next_assert = std::chrono::steady_clock::now();
   while (!stop_) {
+    if (std::chrono::steady_clock::now() >= next_assert) {
+      action_writer_->AssertLiveliness();  // the heartbeat of this UAV's control process
+      next_assert = std::chrono::steady_clock::now() + std::chrono::milliseconds(100);
+    }
     while (auto s = policy_reader_->Take(std::chrono::milliseconds(0))) HandlePolicy(*s);
     // Observations held back for newer weights may be answerable now.
     for (auto it = pending_.begin(); it != pending_.end();) {

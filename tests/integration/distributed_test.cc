@@ -190,6 +190,8 @@ TEST_F(DistributedTest, KilledActorFailsItsUavAndARestartedOneServesAgain) {
   ASSERT_TRUE(WaitFor(dir_ / "envsim.log", "actor 2 lost liveliness", 10));
   const double detect_s = std::chrono::duration<double>(Clock::now() - killed).count();
   EXPECT_LT(detect_s, 3.0);  // participant lease 1 s; a generous bound for a loaded machine
+  RecordProperty("failure_detection_s", std::to_string(detect_s));
+  std::printf("failure detection after SIGKILL: %.3f s\n", detect_s);
   // Stay dead for the rest of this iteration and the next, then come back.
   ASSERT_TRUE(WaitFor(dir_ / "learner.log", "episode      6/40", 60));
   StartActor(2);
