@@ -45,6 +45,9 @@ def parse_args():
     p.add_argument("--set", action="append", default=[], help="simulator override key=value")
     p.add_argument("--ppo", action="append", default=[], help="MAPPO override key=value")
     p.add_argument("--checkpoint-every", type=int, default=10)
+    p.add_argument("--async", dest="async_mode", action="store_true",
+                   help="asynchronous training with a bounded policy lag")
+    p.add_argument("--max-policy-lag", type=int, default=2)
     a = p.parse_args()
     for f in a.kill_actor:
         parts = f.split(":")
@@ -136,7 +139,9 @@ class Launcher:
         learner = self.start("learner", [bl, "--method", a.method, "--episodes", str(a.episodes),
                                          "--seed", str(a.seed), "--run-dir", self.run_dir,
                                          "--envsims", str(a.envsims), "--envs", str(a.envs),
-                                         "--checkpoint-every", str(a.checkpoint_every)]
+                                         "--checkpoint-every", str(a.checkpoint_every),
+                                         "--max-policy-lag", str(a.max_policy_lag)]
+                             + (["--async"] if a.async_mode else [])
                              + scenario + sim + ppo + dds, self.on_learner_line)
         for i in range(a.envsims):
             faults = []

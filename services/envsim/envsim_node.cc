@@ -103,6 +103,7 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
     DrainLiveliness(nullptr);
     CaptureState(*venv_, rec);
     const auto published = Clock::now();
+    uint64_t oldest_version = UINT64_MAX;
     std::vector<bool> waiting(K, false);
     std::vector<msg::Observations> sent(K);
     int outstanding = 0;
@@ -195,6 +196,7 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
         rec.actions[i] = a.actions(e);
         rec.log_probs[i] = a.log_probs(e);
       }
+      oldest_version = std::min<uint64_t>(oldest_version, a.policy_version());
       waiting[k] = false;
       --outstanding;
     }
@@ -223,7 +225,7 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
     step_msg.set_envsim_id(opt_.envsim_id);
     step_msg.set_iteration(iteration);
     step_msg.set_slot(t);
-    step_msg.set_policy_version(min_version);
+    step_msg.set_policy_version(oldest_version == UINT64_MAX ? min_version : oldest_version);
     step_msg.set_learner_instance(learner_instance);
     EncodeStep(rec, /*final=*/false, &step_msg);
     rollout_writer_->Write(opt_.envsim_id, step_msg);

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <random>
 #include <thread>
@@ -53,25 +54,33 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
   RolloutBuilder builder(session_->critic(), T, E, K, spec_.obs_dim, spec_.state_dim);
   envsim::StepRecord rec;
   PublishPolicy();
-  while (session_->episodes_done() < opt_.session.episodes && !stop_) {
-    const auto t0 = Clock::now();
-    const uint64_t iteration = static_cast<uint64_t>(session_->update());
-    const uint64_t version = session_->policy_version();
-    const int64_t first = session_->episodes_done();
-    const envsim::MobilityPhase phase = envsim::PhaseForEpisode(first, opt_.sim.phase);
+  // Iteration commands: synchronous runs send each one after the update
+  // (minimum version = the new weights); asynchronous runs send the next one
+  // as soon as a rollout is complete, before updating on it.
+  auto send_iteration = [&](uint64_t iteration, int64_t first) {
     msg::Control c;
     c.set_command(msg::Control::RUN_ITERATION);
     c.set_iteration(iteration);
-    c.set_policy_version(version);
+    c.set_policy_version(opt_.async ? 0 : session_->policy_version());
     c.set_first_episode(first);
-    c.set_phase(envsim::PhaseName(phase));
+    c.set_phase(envsim::PhaseName(envsim::PhaseForEpisode(first, opt_.sim.phase)));
     c.set_learner_instance(instance_);
     control_writer_->Write(0, c);
+  };
+  const int64_t episodes = opt_.session.episodes;
+  bool next_sent = false;
+  while (session_->episodes_done() < episodes && !stop_) {
+    const auto t0 = Clock::now();
+    const uint64_t iteration = static_cast<uint64_t>(session_->update());
+    const uint64_t version = session_->policy_version();
+    if (!next_sent) send_iteration(iteration, session_->episodes_done());
+    next_sent = false;
 
     builder.Reset();
     std::vector<int> rows_seen(N, 0);
     std::vector<std::vector<envsim::EpisodeRow>> rows(N);
     int finals = 0;
+    uint64_t oldest_version = version;  // async: the oldest weights that acted
     auto last_step = Clock::now();
     while (finals < N && !stop_) {
       auto s = rollout_reader_->Take(std::chrono::milliseconds(100));
@@ -101,6 +110,13 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
         continue;
       }
       last_step = Clock::now();
+      if (!final) oldest_version = std::min<uint64_t>(oldest_version, step.policy_version());
+      if (opt_.async && !final &&
+          step.policy_version() + static_cast<uint64_t>(opt_.max_policy_lag) < version) {
+        // Acted with weights too old: keep the slot out of learning.
+        std::fill(rec.alive.begin(), rec.alive.end(), 0);
+        ++stale_slots_;
+      }
       builder.AddRow(static_cast<int>(step.slot()), id * Ee, rec);
       ++rows_seen[id];
       if (final) {
@@ -109,11 +125,16 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
       }
     }
     if (stop_) break;
+    const int64_t next_first = session_->episodes_done() + E;
+    if (opt_.async && next_first < episodes) {  // collect the next rollout meanwhile
+      send_iteration(iteration + 1, next_first);
+      next_sent = true;
+    }
     std::vector<envsim::EpisodeRow> all;
     for (auto& r : rows) all.insert(all.end(), r.begin(), r.end());
     const double rollout_s = std::chrono::duration<double>(Clock::now() - t0).count();
-    StatusOr<TrainReport> rep = session_->Update(builder.rollout(), std::move(all), version,
-                                                 rollout_s);
+    StatusOr<TrainReport> rep = session_->Update(
+        builder.rollout(), std::move(all), opt_.async ? oldest_version : version, rollout_s);
     if (!rep.ok()) return rep.status();
     PublishPolicy();
     if (on_update) on_update(*rep);

@@ -32,6 +32,12 @@ struct LearnerOptions {
   int domain = 0;
   std::string profile_file;
   double iteration_timeout_s = 600;  // no rollout step for this long: give up
+  // Asynchronous mode: envsims collect the next rollout while the learner
+  // updates, actors answer with whatever weights they run, and slots acted
+  // with weights more than `max_policy_lag` versions old are dropped from
+  // learning (counted).  Synchronous (default): exactly on-policy.
+  bool async = false;
+  int max_policy_lag = 2;
 };
 
 class LearnerNode {
@@ -42,6 +48,7 @@ class LearnerNode {
   Status Run(const std::function<void(const TrainReport&)>& on_update);
   void Stop() { stop_ = true; }
   uint64_t dropped_steps() const { return dropped_steps_; }
+  uint64_t stale_slots() const { return stale_slots_; }
 
  private:
   void PublishPolicy();
@@ -53,7 +60,7 @@ class LearnerNode {
   std::unique_ptr<dds::EnvelopeWriter> policy_writer_, control_writer_;
   std::unique_ptr<dds::EnvelopeReader> rollout_reader_;
   std::atomic<bool> stop_{false};
-  uint64_t dropped_steps_ = 0;
+  uint64_t dropped_steps_ = 0, stale_slots_ = 0;
   uint64_t instance_ = 0;  // random per start (Control.learner_instance)
 };
 

@@ -127,12 +127,13 @@ class DistributedTest : public ::testing::Test {
     a.insert(a.end(), b.begin(), b.end());
     return a;
   }
-  void StartLearner(int episodes, const std::vector<std::string>& sim) {
+  void StartLearner(int episodes, const std::vector<std::string>& sim,
+                    const std::vector<std::string>& extra = {}) {
     procs_.Start("learner",
                  With(With({kBin + "/services/learner/learner", "--run-dir", (dir_ / "run").string(),
                             "--episodes", std::to_string(episodes), "--envs", "2",
                             "--checkpoint-every", "1"},
-                           sim),
+                           With(sim, extra)),
                       Dds()),
                  dir_ / "learner.log");
   }
@@ -219,6 +220,33 @@ TEST_F(DistributedTest, KilledLearnerResumesFromItsCheckpoint) {
   const auto rows = Metrics(dir_ / "run");
   ASSERT_EQ(rows.size(), 16u);  // never repeated, never going back
   for (size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(rows[i].at("episode"), std::to_string(i));
+}
+
+TEST_F(DistributedTest, AsynchronousModeKeepsThePolicyLagBounded) {
+  const std::vector<std::string> sim = {"--set", "episode.slots=20"};
+  StartLearner(12, sim, {"--async", "--max-policy-lag", "1"});
+  StartEnvsim(sim);
+  for (int k = 0; k < 4; ++k) StartActor(k);
+  ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
+  const auto rows = Metrics(dir_ / "run");
+  ASSERT_EQ(rows.size(), 12u);
+  // Iteration i (2 episodes) is collected while the learner makes version i,
+  // so its actions come from weights <= i, never going back; slots acted
+  // with weights more than one version behind are left out of learning and
+  // counted as stale.
+  long last = 0;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const long v = std::stol(rows[i].at("policy_version"));
+    EXPECT_LE(v, static_cast<long>(i / 2)) << "episode " << i;
+    EXPECT_GE(v, last) << "episode " << i;
+    last = v;
+  }
+  const std::string log = Slurp(dir_ / "learner.log");
+  const auto at = log.find("stale slots");
+  ASSERT_NE(at, std::string::npos);
+  const long stale = std::stol(log.substr(log.rfind(", ", at) + 2));
+  RecordProperty("stale_slots", std::to_string(stale));
+  std::printf("asynchronous run: %ld stale slots dropped\n", stale);
 }
 
 TEST_F(DistributedTest, GarbageAndWrongVersionsOnEveryTopicOnlyCountAsDrops) {

@@ -38,6 +38,9 @@ int main(int argc, char** argv) {
   app.add_option("--envs", opt.envs_per_envsim, "environments per envsim")
       ->check(CLI::Range(1, 4096));
   app.add_option("--domain", opt.domain, "DDS domain id")->check(CLI::Range(0, 232));
+  app.add_flag("--async", opt.async, "asynchronous: collect while updating, bounded policy lag");
+  app.add_option("--max-policy-lag", opt.max_policy_lag, "async: oldest usable weights (versions)")
+      ->check(CLI::Range(0, 1000));
   app.add_option("--profile", opt.profile_file, "Fast DDS XML profiles")->required();
   CLI11_PARSE(app, argc, argv);
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launcher, tests)
@@ -81,7 +84,8 @@ int main(int argc, char** argv) {
     spdlog::error("learner: {}", s.message());
     return EXIT_FAILURE;
   }
-  std::printf("learner: done; dropped %llu malformed rollout steps\n",
-              static_cast<unsigned long long>(node.dropped_steps()));
+  std::printf("learner: done; dropped %llu malformed rollout steps, %llu stale slots\n",
+              static_cast<unsigned long long>(node.dropped_steps()),
+              static_cast<unsigned long long>(node.stale_slots()));
   return EXIT_SUCCESS;
 }
