@@ -18,7 +18,7 @@ PACKAGES=(
   libprotobuf-dev protobuf-compiler
   libtorch-dev libopenblas0-pthread
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-numpy python3-matplotlib
+  python3 python3-numpy python3-matplotlib python3-yaml
   iproute2 procps
 )
 

@@ -48,3 +48,14 @@ tag_cc_test(NAME distributed_test LABELS integration TIMEOUT 400 SERIAL
   SRCS integration/distributed_test.cc
   DEPS tag::dds Threads::Threads)
 add_dependencies(distributed_test learner_cli envsim_node_cli actor_cli)
+
+# Three hosts from network namespaces the test creates and removes (needs
+# root and iproute2): initial peers and Discovery Server, a kill on a host.
+add_test(NAME multihost_namespaces
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/system/multihost_test.sh
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(multihost_namespaces PROPERTIES LABELS system TIMEOUT 400 RUN_SERIAL TRUE)
+
+add_test(NAME deploy_files
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/deploy_files_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(deploy_files PROPERTIES LABELS system TIMEOUT 60)

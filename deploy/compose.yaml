@@ -1,0 +1,51 @@
+# The multi-host deployment as containers: the topology that
+# tests/system/multihost_test.sh runs in network namespaces (learner, envsim
+# and the 4 actors on three hosts, Discovery Server discovery), plus the
+# discovery server itself.  No container engine runs on the development
+# machines; the test checks that this file parses and names real roles.
+#   docker compose -f deploy/compose.yaml up --build
+name: tag-mappo
+
+x-service: &service
+  image: tag-mappo:latest
+  environment:
+    TAG_DISCOVERY_SERVER: "10.231.0.10:11811"
+  restart: "no"
+
+services:
+  discovery:
+    <<: *service
+    build:
+      context: ..
+      dockerfile: deploy/Dockerfile
+    command: ["discovery-server", "10.231.0.10", "11811"]
+    networks:
+      tagnet: {ipv4_address: 10.231.0.10}
+  learner:
+    <<: *service
+    command: ["learner", "--run-dir", "/runs/compose", "--episodes", "5000", "--envs", "8"]
+    volumes: ["runs:/runs"]
+    depends_on: [discovery]
+    networks:
+      tagnet: {ipv4_address: 10.231.0.1}
+  envsim:
+    <<: *service
+    command: ["envsim", "--envs", "8"]
+    depends_on: [discovery]
+    networks:
+      tagnet: {ipv4_address: 10.231.0.2}
+  actors:
+    <<: *service
+    command: ["actors", "4"]
+    depends_on: [discovery]
+    networks:
+      tagnet: {ipv4_address: 10.231.0.3}
+
+networks:
+  tagnet:
+    ipam:
+      config:
+        - subnet: 10.231.0.0/24
+
+volumes:
+  runs: {}

@@ -1,0 +1,74 @@
+#!/usr/bin/python3
+"""Checks what can be checked here of the container deployment (no engine
+runs on this machine): the compose file parses and its topology is the one
+the namespace test runs, every service runs a role the entry point knows,
+the image is built by the project's own setup script, and both generated
+multi-host profiles are valid Fast DDS XML.
+
+    deploy_files_test.py SOURCE_DIR
+"""
+import ipaddress
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import xml.etree.ElementTree as ET
+
+import yaml
+
+SRC = sys.argv[1]
+failures = []
+
+
+checks = []
+
+
+def check(cond, what):
+    print(("ok   " if cond else "FAIL ") + what)
+    checks.append(what)
+    if not cond:
+        failures.append(what)
+
+
+compose = yaml.safe_load(open(os.path.join(SRC, "deploy", "compose.yaml")))
+services = compose["services"]
+check(set(services) == {"discovery", "learner", "envsim", "actors"},
+      "compose: discovery, learner, envsim and actors services")
+entry = open(os.path.join(SRC, "deploy", "container_entry.sh")).read()
+roles = set(re.findall(r"^\s+([a-z-]+)\)", entry, re.M)) | {"discovery-server"}
+for name, svc in services.items():
+    check(svc["command"][0] in roles, f"compose: {name} runs a known role ({svc['command'][0]})")
+subnet = ipaddress.ip_network(compose["networks"]["tagnet"]["ipam"]["config"][0]["subnet"])
+addrs = {n: ipaddress.ip_address(s["networks"]["tagnet"]["ipv4_address"]) for n, s in services.items()}
+check(all(a in subnet for a in addrs.values()), "compose: every address is in the network")
+server = services["learner"]["environment"]["TAG_DISCOVERY_SERVER"].split(":")[0]
+check(ipaddress.ip_address(server) == addrs["discovery"], "compose: clients point at the discovery service")
+check(services["discovery"]["command"][1] == server, "compose: the server listens on its address")
+check(any("/runs" in v for v in services["learner"].get("volumes", [])), "compose: the run folder is a volume")
+
+docker = open(os.path.join(SRC, "deploy", "Dockerfile")).read()
+check(re.search(r"^FROM debian:12", docker, re.M) is not None, "Dockerfile: Debian 12 base")
+check("bash deploy/setup.sh build" in docker, "Dockerfile: installs and builds with deploy/setup.sh")
+check(os.access(os.path.join(SRC, "deploy", "container_entry.sh"), os.X_OK), "entry point is executable")
+
+with tempfile.TemporaryDirectory() as d:
+    for args in (["--peers", "10.231.0.1,10.231.0.2,10.231.0.3"],
+                 ["--discovery-server", "10.231.0.10:11811"]):
+        out = os.path.join(d, "p.xml")
+        rc = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "deploy", "make_profile.py"),
+                             *args, "-o", out]).returncode
+        ok = rc == 0
+        if ok:
+            root = ET.parse(out).getroot()
+            ns = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+            ok = root.find(".//f:participant[@profile_name='tag_participant']", ns) is not None
+        check(ok, f"make_profile {args[0]}: valid profile with tag_participant")
+    bad = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "deploy", "make_profile.py"),
+                          "--peers", "not-an-address", "-o", os.path.join(d, "x.xml")],
+                         capture_output=True, text=True)
+    check(bad.returncode != 0 and "not an IPv4 address" in bad.stderr,
+          "make_profile: a bad address is refused by name")
+
+print(f"{len(checks) - len(failures)} passed, {len(failures)} failed")
+sys.exit(1 if failures else 0)
