@@ -68,6 +68,7 @@ class Launcher:
         os.makedirs(self.logs, exist_ok=True)
         self.domain = args.domain if args.domain is not None else os.getpid() % 200 + 10
         self.procs = {}   # name -> Popen
+        self.cmds = {}    # name -> (command, line handler): restart() starts it again
         self.lock = threading.Lock()
         self.stopping = False
         self.kills = 0
@@ -79,6 +80,7 @@ class Launcher:
         return ["--domain", str(self.domain), "--profile", self.a.profile], sim
 
     def start(self, name, cmd, on_line=None):
+        self.cmds[name] = (cmd, on_line)
         log = open(os.path.join(self.logs, f"{name}.log"), "a")
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 text=True, bufsize=1, start_new_session=True)
@@ -94,6 +96,10 @@ class Launcher:
             log.close()
         threading.Thread(target=pump, daemon=True).start()
         return proc
+
+    def restart(self, name):
+        cmd, on_line = self.cmds[name]
+        return self.start(name, cmd, on_line)
 
     def start_actor(self, k):
         dds, _ = self.common()
@@ -125,6 +131,16 @@ class Launcher:
             print(line.rstrip(), flush=True)
 
     def run(self):
+        learner = self.start_all()
+        code = learner.wait()
+        # The learner told the envsims to shut down; give them a moment.
+        deadline = time.time() + 5
+        for name, p in list(self.procs.items()):
+            if name.startswith("envsim"):
+                p.wait(timeout=max(0.1, deadline - time.time())) if p.poll() is None else None
+        return code
+
+    def start_all(self):
         a = self.a
         dds, sim = self.common()
         scenario = ["--scenario", a.scenario]
@@ -152,13 +168,7 @@ class Launcher:
                        self.on_envsim_line)
         for k in range(a.agents):
             self.start_actor(k)
-        code = learner.wait()
-        # The learner told the envsims to shut down; give them a moment.
-        deadline = time.time() + 5
-        for name, p in list(self.procs.items()):
-            if name.startswith("envsim"):
-                p.wait(timeout=max(0.1, deadline - time.time())) if p.poll() is None else None
-        return code
+        return learner
 
     def stop_all(self, grace=10.0):
         self.stopping = True

@@ -59,3 +59,11 @@ set_tests_properties(multihost_namespaces PROPERTIES LABELS system TIMEOUT 400 R
 add_test(NAME deploy_files
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/deploy_files_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(deploy_files PROPERTIES LABELS system TIMEOUT 60)
+
+# The fault-injection suite: random SIGKILL/SIGTERM of actors, envsim and
+# learner, each restarted; the run must complete intact (deploy/fault_soak.py;
+# longer soaks: more --kills and --episodes).
+set(TAG_SOAK_DIR ${PROJECT_BINARY_DIR}/test_runs/fault_soak)
+add_test(NAME fault_injection_soak
+  COMMAND bash -c "rm -rf '${TAG_SOAK_DIR}' && /usr/bin/python3 '${PROJECT_SOURCE_DIR}/deploy/fault_soak.py' --kills 12 --episodes 200 --envs 2 --set episode.slots=100 --min-gap 0.5 --max-gap 1.5 --seed 3 --run-dir '${TAG_SOAK_DIR}'")
+set_tests_properties(fault_injection_soak PROPERTIES LABELS integration TIMEOUT 600 RUN_SERIAL TRUE)

@@ -99,6 +99,14 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
       if (step.iteration() != iteration || step.learner_instance() != instance_) continue;
       const int id = static_cast<int>(step.envsim_id());
       const bool final = step.final();
+      if (!final && step.slot() == 0 && id >= 0 && id < N && rows_seen[id] > 0 &&
+          rows[id].empty()) {
+        // The envsim restarted and runs this iteration again from its start:
+        // its rows so far are replaced as they come.
+        spdlog::warn("learner: envsim {} restarted iteration {}; taking its rollout anew", id,
+                     iteration);
+        rows_seen[id] = 0;
+      }
       Status ok = (id < 0 || id >= N || s->key != step.envsim_id() ||
                    step.slot() != static_cast<uint32_t>(final ? T : rows_seen[id]) ||
                    (final && step.episodes_size() != Ee))
