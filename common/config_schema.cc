@@ -71,7 +71,10 @@ Status ConfigSchema::CheckField(const Field& f) const {
 }
 
 Status ConfigSchema::SetField(const Field& f, const std::string& text) const {
-  const YAML::Node node = YAML::Load(text.empty() ? std::string("''") : text);
+  // The text is already one scalar: wrap it, never re-parse it as a YAML
+  // document (a stray escape there threw out of the loader: found by
+  // tests/fuzz/config_fuzz).
+  const YAML::Node node(text);
   try {
     std::visit(
         [&](auto* p) {

@@ -19,6 +19,7 @@ PACKAGES=(
   libtorch-dev libopenblas0-pthread
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-numpy python3-matplotlib python3-yaml
+  clang libclang-rt-14-dev
   iproute2 procps
 )
 

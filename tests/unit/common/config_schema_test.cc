@@ -61,6 +61,19 @@ TEST(ConfigSchemaTest, OutOfRangeIsNamed) {
   EXPECT_FALSE(DemoSchema(d).ApplyYaml(YAML::Load("group: {rate: .nan}")).ok());
 }
 
+TEST(ConfigSchemaTest, ValuesThatAreNotValidYamlAreErrorsNotCrashes) {
+  // A double-quoted scalar with an unknown escape (a config_fuzz find).
+  Demo d;
+  ConfigSchema s = DemoSchema(d);
+  Status st = s.Override("group.rate=\"\\q\"");
+  EXPECT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("'group.rate'"), std::string::npos) << st.message();
+  st = s.Override("mode='b");
+  EXPECT_FALSE(st.ok());
+  EXPECT_TRUE(DemoSchema(d).ApplyYaml(YAML::Load("mode: \"b\"")).ok());
+  EXPECT_EQ(d.mode, "b");
+}
+
 TEST(ConfigSchemaTest, OverridesAndValidate) {
   Demo d;
   ConfigSchema s = DemoSchema(d);
