@@ -122,13 +122,16 @@ class DistributedTest : public ::testing::Test {
     // A domain of this test alone (Fast DDS blackbox tests' GET_PID() % 230 idea).
     domain_ = std::to_string(static_cast<int>((getpid() + counter_++ * 37) % 200) + 20);
   }
-  std::vector<std::string> Dds() const { return {"--domain", domain_, "--profile", kProfile}; }
+  std::vector<std::string> Dds() const {
+    return {"--domain", domain_, "--profile", profiles_.empty() ? kProfile : profiles_.at(role_)};
+  }
   std::vector<std::string> With(std::vector<std::string> a, const std::vector<std::string>& b) {
     a.insert(a.end(), b.begin(), b.end());
     return a;
   }
   void StartLearner(int episodes, const std::vector<std::string>& sim,
                     const std::vector<std::string>& extra = {}) {
+    role_ = "learner";
     procs_.Start("learner",
                  With(With({kBin + "/services/learner/learner", "--run-dir", (dir_ / "run").string(),
                             "--episodes", std::to_string(episodes), "--envs", "2",
@@ -138,12 +141,14 @@ class DistributedTest : public ::testing::Test {
                  dir_ / "learner.log");
   }
   void StartEnvsim(const std::vector<std::string>& sim, const std::vector<std::string>& extra = {}) {
+    role_ = "envsim";
     procs_.Start("envsim",
                  With(With(With({kBin + "/services/envsim/envsim_node", "--envs", "2"}, sim), extra),
                       Dds()),
                  dir_ / "envsim.log");
   }
   void StartActor(int k) {
+    role_ = "actor";
     procs_.Start("actor" + std::to_string(k),
                  With({kBin + "/services/actor/actor", "--agent", std::to_string(k)}, Dds()),
                  dir_ / ("actor" + std::to_string(k) + ".log"));
@@ -155,6 +160,9 @@ class DistributedTest : public ::testing::Test {
     if (!HasFailure()) fs::remove_all(dir_);
   }
 
+  // Security: per-role profiles (empty: the plain local profile).
+  std::map<std::string, std::string> profiles_;
+  mutable std::string role_;
   static inline int counter_ = 0;
   fs::path dir_;
   std::string domain_;
@@ -291,6 +299,41 @@ TEST_F(DistributedTest, GarbageAndWrongVersionsOnEveryTopicOnlyCountAsDrops) {
   EXPECT_NE(Slurp(dir_ / "envsim.log").find("dropped a message"), std::string::npos);
   EXPECT_NE(Slurp(dir_ / "actor0.log").find("dropped a message"), std::string::npos);
   EXPECT_NE(Slurp(dir_ / "learner.log").find("dropped a message"), std::string::npos);
+}
+
+TEST_F(DistributedTest, SecurityTrainsAndKeepsStrangersAndWrongRolesOut) {
+  const fs::path sec = dir_ / "security";
+  ASSERT_EQ(std::system(("bash " + std::string(TAG_SOURCE_DIR) +
+                         "/deploy/security/make_security.sh " + sec.string() + " >/dev/null")
+                            .c_str()),
+            0);
+  for (const char* role : {"learner", "envsim", "actor"})
+    profiles_[role] = (sec / ("profile_" + std::string(role) + ".xml")).string();
+  const std::vector<std::string> sim = {"--set", "episode.slots=40"};
+  StartLearner(12, sim);
+  StartEnvsim(sim);
+  for (int k = 0; k < 4; ++k) StartActor(k);
+  const std::string probe = kBin + "/tests/dds_probe";
+  // A participant without an identity of this CA, listening for 4 s.
+  procs_.Start("stranger", {probe, "--profile", kProfile, "--domain", domain_, "--listen", "4"},
+               dir_ / "stranger.log");
+  // An actor's identity trying to publish weights.
+  procs_.Start("impostor",
+               {probe, "--profile", profiles_["actor"], "--domain", domain_, "--publish-policy", "4"},
+               dir_ / "impostor.log");
+  ASSERT_EQ(procs_.Wait("stranger", 30), 0);
+  ASSERT_EQ(procs_.Wait("impostor", 30), 0);
+  ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
+  EXPECT_EQ(Metrics(dir_ / "run").size(), 12u);
+  const std::string stranger = Slurp(dir_ / "stranger.log");
+  EXPECT_NE(stranger.find("received 0 samples"), std::string::npos) << stranger;
+  const std::string impostor = Slurp(dir_ / "impostor.log");
+  EXPECT_TRUE(impostor.find("policy writer refused") != std::string::npos ||
+              impostor.find("matched at most 0 readers") != std::string::npos)
+      << impostor;
+  for (int k = 0; k < 4; ++k)
+    EXPECT_EQ(Slurp(dir_ / ("actor" + std::to_string(k) + ".log")).find("refused policy"),
+              std::string::npos) << "an actor saw the impostor's weights";
 }
 
 }  // namespace
