@@ -1,5 +1,5 @@
 tag_cc_library(NAME common
-  HDRS status.h config_schema.h
+  HDRS status.h config_schema.h signals.h
   SRCS config_schema.cc
   DEPS yaml-cpp)
 

@@ -117,7 +117,11 @@ Status ConfigSchema::ApplyNode(const YAML::Node& node, const std::string& prefix
     return Status::Error(where + " must be a mapping");
   }
   for (const auto& kv : node) {
-    const std::string name = kv.first.as<std::string>();
+    if (!kv.first.IsScalar()) {  // `? [a, b]: 1` and the like
+      const std::string where = prefix.empty() ? "the config root" : "config key '" + prefix + "'";
+      return Status::Error(where + " has a key that is not a plain name");
+    }
+    const std::string name = kv.first.Scalar();
     const std::string key = prefix.empty() ? name : prefix + "." + name;
     if (kv.second.IsMap()) {
       Status s = ApplyNode(kv.second, key);
@@ -134,7 +138,13 @@ Status ConfigSchema::ApplyNode(const YAML::Node& node, const std::string& prefix
   return Status::Ok();
 }
 
-Status ConfigSchema::ApplyYaml(const YAML::Node& root) { return ApplyNode(root, ""); }
+Status ConfigSchema::ApplyYaml(const YAML::Node& root) {
+  try {
+    return ApplyNode(root, "");
+  } catch (const YAML::Exception& e) {  // a backstop: no yaml-cpp error escapes a loader
+    return Status::Error(std::string("config is not a mapping of plain keys: ") + e.what());
+  }
+}
 
 Status ConfigSchema::ApplyYamlFile(const std::string& path) {
   YAML::Node root;

@@ -73,5 +73,5 @@ set_tests_properties(fault_injection_soak PROPERTIES LABELS integration TIMEOUT 
 # libFuzzer targets for every decoder (policy blob, snapshot, config, wire),
 # 20 s each; longer: tests/fuzz/run_fuzz.sh build . 600
 add_test(NAME fuzz_decoders
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} 20)
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} 20 1234)
 set_tests_properties(fuzz_decoders PROPERTIES LABELS fuzz TIMEOUT 900 RUN_SERIAL TRUE)

@@ -1,17 +1,10 @@
 // actor: one UAV agent's policy service.  Stops on SIGINT/SIGTERM.
 //   actor --agent K [--agents 4] [--domain D] [--profile deploy/qos/local.xml]
 #include <CLI/CLI.hpp>
-#include <csignal>
 #include <spdlog/spdlog.h>
 
+#include "common/signals.h"
 #include "services/actor/actor_node.h"
-
-namespace {
-tag::actor::ActorNode* g_node = nullptr;
-void OnSignal(int) {
-  if (g_node) g_node->Stop();
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"actor: a UAV agent's policy over DDS"};
@@ -30,9 +23,7 @@ int main(int argc, char** argv) {
     spdlog::error("actor: {}", s.message());
     return EXIT_FAILURE;
   }
-  g_node = &node;
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  tag::StopOnSignals(&node);
   node.Run();
   spdlog::info("actor {}: stopped after {} answers ({} policies adopted, {} refused)", opt.agent,
                node.counters().answered, node.counters().policies_adopted,

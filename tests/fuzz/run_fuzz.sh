@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (ASan + UBSan, coverage over the
 # decoders themselves) and runs each for SECONDS from its seed corpus.
-#   tests/fuzz/run_fuzz.sh BUILD_DIR SOURCE_DIR [SECONDS=20]
-# CTest runs it for 20 s a target; a longer soak: run_fuzz.sh build . 600
+#   tests/fuzz/run_fuzz.sh BUILD_DIR SOURCE_DIR [SECONDS=20] [SEED]
+# CTest runs it for 20 s a target with a fixed SEED, so CI is reproducible;
+# a longer, exploring run: run_fuzz.sh build . 600   (a new seed each time)
 set -euo pipefail
 BUILD=$(cd "$1" && pwd)
 SRC=$(cd "$2" && pwd)
 SECONDS_EACH=${3:-20}
+SEED=${4:-0}  # 0: libFuzzer picks one
 OUT=$BUILD/fuzz
 mkdir -p "$OUT"
 CXX=${FUZZ_CXX:-clang++}
@@ -44,7 +46,7 @@ for t in policy_blob snapshot config wire; do
   mkdir -p "$corpus"
   cp -n "$SRC/tests/fuzz/corpus/$t/"* "$corpus/" 2>/dev/null || true
   log=$OUT/$t.log
-  if "$OUT/${t}_fuzz" -max_total_time="$SECONDS_EACH" -rss_limit_mb=2048 -max_len=65536 \
+  if "$OUT/${t}_fuzz" -max_total_time="$SECONDS_EACH" -seed="$SEED" -rss_limit_mb=2048 -max_len=65536 \
        -print_final_stats=1 -artifact_prefix="$OUT/crash_${t}_" "$corpus" >"$log" 2>&1; then
     runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
     echo "fuzz $t: $runs executions in ${SECONDS_EACH} s, 0 crashes"

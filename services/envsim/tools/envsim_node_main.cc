@@ -1,17 +1,10 @@
 // envsim_node: the simulator as a DDS service.  Stops on SIGINT/SIGTERM or
 // when the learner says SHUTDOWN.
 #include <CLI/CLI.hpp>
-#include <csignal>
 #include <spdlog/spdlog.h>
 
+#include "common/signals.h"
 #include "services/envsim/envsim_node.h"
-
-namespace {
-tag::envsim::EnvSimNode* g_node = nullptr;
-void OnSignal(int) {
-  if (g_node) g_node->Stop();
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"envsim_node: E environments in lockstep over DDS"};
@@ -53,9 +46,7 @@ int main(int argc, char** argv) {
     spdlog::error("envsim_node: {}", s.message());
     return EXIT_FAILURE;
   }
-  g_node = &node;
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  tag::StopOnSignals(&node);
   tag::Status s = node.Run();
   const auto& c = node.counters();
   spdlog::info("envsim {}: {} slots, {} missed actions, {} stale, {} bad, {} liveliness failures, "

@@ -1,20 +1,13 @@
 // learner: TAG-MAPPO / MLP-MAPPO training as a DDS service (the GBS control
 // plane).  SIGINT/SIGTERM: a final checkpoint, then exit.
 #include <CLI/CLI.hpp>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
 #include <spdlog/spdlog.h>
 
+#include "common/signals.h"
 #include "services/learner/learner_node.h"
-
-namespace {
-tag::learn::LearnerNode* g_node = nullptr;
-void OnSignal(int) {
-  if (g_node) g_node->Stop();
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"learner: MAPPO training over DDS"};
@@ -68,9 +61,7 @@ int main(int argc, char** argv) {
     spdlog::error("learner: {}", s.message());
     return EXIT_FAILURE;
   }
-  g_node = &node;
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  tag::StopOnSignals(&node);
   tag::Status s = node.Run([&](const tag::learn::TrainReport& r) {
     const double eta = (r.episodes_total - r.episodes_done) * r.seconds_per_episode;
     std::printf("episode %6lld/%lld  reward %7.2f  coverage %.3f  entropy %.3f  policy v%llu  "

@@ -74,6 +74,13 @@ TEST(ConfigSchemaTest, ValuesThatAreNotValidYamlAreErrorsNotCrashes) {
   EXPECT_EQ(d.mode, "b");
 }
 
+TEST(ConfigSchemaTest, NonScalarKeysAreErrorsNotCrashes) {
+  // ":\n ? :" - a complex key inside a mapping (a config_fuzz find).
+  Demo d;
+  EXPECT_FALSE(DemoSchema(d).ApplyYaml(YAML::Load(":\n ? :")).ok());
+  EXPECT_FALSE(DemoSchema(d).ApplyYaml(YAML::Load("group:\n  ? [a, b]\n  : 1")).ok());
+}
+
 TEST(ConfigSchemaTest, OverridesAndValidate) {
   Demo d;
   ConfigSchema s = DemoSchema(d);
