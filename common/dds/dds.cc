@@ -129,16 +129,17 @@ void EnvelopeReader::Push(Sample s) {
 }
 
 void EnvelopeReader::PushLiveliness(LivelinessEvent e) {
-  {
-    std::lock_guard<std::mutex> lk(mu_);
-    liveliness_.push_back(e);
-  }
-  cv_.notify_all();
+  // Only readers that watch liveliness keep events; others would collect
+  // them unread (every writer's match and unmatch is a liveliness change).
+  std::lock_guard<std::mutex> lk(mu_);
+  if (watch_liveliness_) liveliness_.push_back(e);
 }
 
 std::optional<Sample> EnvelopeReader::Take(std::chrono::steady_clock::duration timeout) {
   std::unique_lock<std::mutex> lk(mu_);
-  cv_.wait_for(lk, timeout, [&] { return !queue_.empty() || interrupted_ || !liveliness_.empty(); });
+  // Not woken by liveliness events: a reader that never drains them (an
+  // actor's observations, after an envsim restart) spun here at full CPU.
+  cv_.wait_for(lk, timeout, [&] { return !queue_.empty() || interrupted_; });
   if (queue_.empty()) return std::nullopt;
   Sample s = std::move(queue_.front());
   queue_.pop_front();
@@ -239,6 +240,7 @@ std::unique_ptr<EnvelopeWriter> DdsContext::Writer(const std::string& topic, Qos
 std::unique_ptr<EnvelopeReader> DdsContext::Reader(const std::string& topic, QosKind kind) {
   auto r = std::make_unique<EnvelopeReader>();
   r->topic_ = topic;
+  r->watch_liveliness_ = kind == QosKind::kLiveStream;
   r->subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
   ApplyKind(q, kind, lease_s_);

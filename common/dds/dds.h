@@ -93,7 +93,8 @@ class EnvelopeWriter {
 class EnvelopeReader {
  public:
   ~EnvelopeReader();
-  // Waits up to `timeout` for the next sample.
+  // Waits up to `timeout` for the next sample (liveliness events do not wake
+  // it: callers that watch liveliness poll TakeLiveliness between takes).
   std::optional<Sample> Take(std::chrono::steady_clock::duration timeout);
   // Liveliness changes since the last call.
   std::deque<LivelinessEvent> TakeLiveliness();
@@ -129,6 +130,7 @@ class EnvelopeReader {
   std::condition_variable cv_;
   std::deque<Sample> queue_;
   std::deque<LivelinessEvent> liveliness_;
+  bool watch_liveliness_ = false;  // kLiveStream readers only
   bool interrupted_ = false;
   std::mutex log_mu_;
   std::map<std::string, bool> logged_;
