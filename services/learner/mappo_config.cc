@@ -1,5 +1,7 @@
 #include "services/learner/mappo_config.h"
 
+#include <sstream>
+
 namespace tag::learn {
 
 ConfigSchema PpoConfigSchema(PpoConfig& c) {
@@ -23,6 +25,14 @@ ConfigSchema PpoConfigSchema(PpoConfig& c) {
   s.AddInt("critic_hidden", &c.critic_hidden, 4, 4096, "critic hidden width");
   s.AddInt("total_episodes", &c.total_episodes, 1, 100000000, "annealing horizon in episodes");
   return s;
+}
+
+std::string PpoConfigYaml(const PpoConfig& cfg) {
+  PpoConfig copy = cfg;  // the schema binds to a mutable struct
+  std::string out = "ppo:\n";
+  std::istringstream lines(PpoConfigSchema(copy).ToYaml());
+  for (std::string l; std::getline(lines, l);) out += "  " + l + "\n";
+  return out;
 }
 
 }  // namespace tag::learn

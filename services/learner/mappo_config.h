@@ -32,6 +32,9 @@ struct PpoConfig {
 
 ConfigSchema PpoConfigSchema(PpoConfig& cfg);
 
+// The resolved MAPPO settings as a YAML `ppo:` section (for config.yaml).
+std::string PpoConfigYaml(const PpoConfig& cfg);
+
 }  // namespace tag::learn
 
 #endif  // SERVICES_LEARNER_MAPPO_CONFIG_H_

@@ -34,12 +34,7 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
   so.seed = opt.seed;
   so.run_dir = opt.run_dir;
   so.checkpoint_every = opt.checkpoint_every;
-  PpoConfig ppo_copy = impl_->ppo;
-  so.config_yaml = envsim::SimConfigToYaml(sim) + "# learner\nppo:\n";
-  {
-    std::istringstream lines(PpoConfigSchema(ppo_copy).ToYaml());
-    for (std::string l; std::getline(lines, l);) so.config_yaml += "  " + l + "\n";
-  }
+  so.config_yaml = envsim::SimConfigToYaml(sim) + "# learner\n" + PpoConfigYaml(impl_->ppo);
   so.config_yaml += "trainer:\n  method: " + opt.method + "\n  episodes: " +
                     std::to_string(opt.episodes) + "\n  num_envs: " + std::to_string(E) +
                     "\n  seed: " + std::to_string(opt.seed) + "\n";

@@ -50,12 +50,8 @@ int main(int argc, char** argv) {
       spdlog::error("learner: --ppo: {}", s.message());
       return EXIT_FAILURE;
     }
-  tag::learn::PpoConfig ppo_copy = opt.ppo;
-  opt.session.config_yaml = tag::envsim::SimConfigToYaml(*sim) + "# learner\nppo:\n";
-  {
-    std::istringstream lines(tag::learn::PpoConfigSchema(ppo_copy).ToYaml());
-    for (std::string l; std::getline(lines, l);) opt.session.config_yaml += "  " + l + "\n";
-  }
+  opt.session.config_yaml =
+      tag::envsim::SimConfigToYaml(*sim) + "# learner\n" + tag::learn::PpoConfigYaml(opt.ppo);
   tag::learn::LearnerNode node;
   if (tag::Status s = node.Configure(opt); !s.ok()) {
     spdlog::error("learner: {}", s.message());
