@@ -188,6 +188,13 @@ std::string ValueText(const auto& ptr) {
 }
 }  // namespace
 
+std::string ConfigSchema::ToYamlSection(const std::string& section) const {
+  std::string out = section + ":\n";
+  std::istringstream lines(ToYaml());
+  for (std::string l; std::getline(lines, l);) out += "  " + l + "\n";
+  return out;
+}
+
 std::string ConfigSchema::ToYaml() const {
   // Keys are emitted in registration order, grouped by their dotted prefix.
   std::ostringstream os;

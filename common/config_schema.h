@@ -46,6 +46,8 @@ class ConfigSchema {
   Status Validate() const;
   // The resolved values as nested YAML, each with its doc as a comment.
   std::string ToYaml() const;
+  // The same, nested under a top-level `section:` key.
+  std::string ToYamlSection(const std::string& section) const;
   // Markdown table of every key, its range and doc (for the README).
   std::string HelpTable() const;
   bool Has(const std::string& key) const;

@@ -1,5 +1,5 @@
 # envsim_core: the simulator as a pure library (Eigen, yaml-cpp, nlohmann-json
-# and common only: no DDS, no protobuf, no LibTorch, no threads), unit-tested
+# and common (incl. the Eigen policy) only: no DDS, no protobuf, no LibTorch, no threads), unit-tested
 # and benchmarked alone.  The DDS node wraps it in a thin main.
 tag_cc_library(NAME envsim_core
   HDRS sim_config.h network_env.h vector_env.h step_record.h controllers.h snapshot.h run_record.h
@@ -10,7 +10,7 @@ tag_cc_library(NAME envsim_core
        baseline_runner.cc
        model/channel_model.cc model/channel_kernel.cc model/propulsion_model.cc model/slot_evaluator.cc
        model/user_mobility.cc model/uav_kinematics.cc model/random.cc
-  DEPS tag::common Eigen3::Eigen nlohmann_json::nlohmann_json)
+  DEPS tag::common tag::policy Eigen3::Eigen nlohmann_json::nlohmann_json)
 
 tag_cc_binary(NAME envsim SRCS tools/envsim_main.cc DEPS tag::envsim_core CLI11::CLI11)
 

@@ -1,5 +1,6 @@
 #include "services/envsim/baseline_runner.h"
 
+#include <algorithm>
 #include <chrono>
 
 #include "services/envsim/vector_env.h"
@@ -16,8 +17,14 @@ StatusOr<MobilityPhase> ParsePhase(const std::string& name) {
 
 Status RunBaseline(const SimConfig& cfg, const BaselineRunOptions& opt, RunFolder& run,
                    const SlotCallback& on_slot, const EpisodeCallback& on_episode) {
-  StatusOr<std::unique_ptr<Controller>> controller = MakeController(opt.controller);
+  StatusOr<std::unique_ptr<Controller>> controller =
+      opt.controller == "policy"
+          ? (opt.policy ? StatusOr<std::unique_ptr<Controller>>(std::make_unique<PolicyController>(
+                              *opt.policy, opt.method.empty() ? "policy" : opt.method))
+                        : Status::Error("controller 'policy' needs policy weights"))
+          : MakeController(opt.controller);
   if (!controller.ok()) return controller.status();
+  const std::string method = opt.method.empty() ? opt.controller : opt.method;
   std::optional<MobilityPhase> fixed_phase;
   if (opt.phase != "schedule") {
     StatusOr<MobilityPhase> p = ParsePhase(opt.phase);
@@ -37,14 +44,16 @@ Status RunBaseline(const SimConfig& cfg, const BaselineRunOptions& opt, RunFolde
       const StepResult r = env.Step(actions);
       acc.Add(r);
       if (opt.write_trace) {
-        Status s = run.AppendTrace(ep, opt.controller, cfg.scenario, opt.seed, r, env);
+        Status s = run.AppendTrace(ep, method, cfg.scenario, opt.seed, r, env);
         if (!s.ok()) return s;
       }
+      if (std::find(opt.user_slots.begin(), opt.user_slots.end(), r.slot) != opt.user_slots.end())
+        if (Status s = run.AppendUsers(ep, r.slot, env); !s.ok()) return s;
       if (on_slot) on_slot(ep, r, env);
     }
     EpisodeRow row = acc.Finish();
     row.episode = ep;
-    row.method = opt.controller;
+    row.method = method;
     row.scenario = cfg.scenario;
     row.phase = PhaseName(phase);
     row.seed = opt.seed;

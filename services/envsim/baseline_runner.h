@@ -1,10 +1,13 @@
-// Runs a built-in controller (kmeans / hover / random) for whole episodes and
-// records them in a run folder, as every method's runs are recorded.
+// Runs a controller for whole episodes and records them in a run folder, as
+// every method's runs are recorded: a built-in one (kmeans / hover / random)
+// or a trained policy run greedily (the resilience test of trained methods).
 #ifndef SERVICES_ENVSIM_BASELINE_RUNNER_H_
 #define SERVICES_ENVSIM_BASELINE_RUNNER_H_
 
 #include <cstdint>
 #include <functional>
+#include <optional>
+#include <vector>
 #include <string>
 
 #include "common/status.h"
@@ -15,7 +18,10 @@
 namespace tag::envsim {
 
 struct BaselineRunOptions {
-  std::string controller = "kmeans";
+  std::string controller = "kmeans";  // kmeans, hover, random or policy
+  std::optional<PolicyWeights> policy;  // controller "policy": the weights
+  std::string method;                   // the CSVs' method (default: the controller)
+  std::vector<int> user_slots;          // slots whose users go to users.csv
   int episodes = 1;
   uint64_t seed = 0;
   // "schedule": the phase of each episode index by config.phase; or a fixed phase.

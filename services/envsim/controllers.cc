@@ -1,6 +1,7 @@
 #include "services/envsim/controllers.h"
 
 #include <algorithm>
+#include <fstream>
 #include <limits>
 #include <numeric>
 
@@ -8,6 +9,16 @@ namespace tag::envsim {
 
 void HoverController::Act(const UavNetworkEnv& env, std::vector<int>& actions) {
   actions.assign(env.spec().num_agents, kHoverAction);
+}
+
+void PolicyController::Act(const UavNetworkEnv& env, std::vector<int>& actions) {
+  const int K = env.spec().num_agents, dim = env.spec().obs_dim;
+  obs_.resize(static_cast<size_t>(K) * dim);
+  env.Observations(obs_.data());
+  actions.assign(K, kHoverAction);
+  float log_prob = 0;
+  for (int k = 0; k < K; ++k)
+    if (env.uavs()[k].alive) actions[k] = policy_.Greedy(&obs_[static_cast<size_t>(k) * dim], &log_prob);
 }
 
 void RandomController::Reset(const UavNetworkEnv&, uint64_t seed) {
@@ -206,6 +217,16 @@ StatusOr<std::unique_ptr<Controller>> MakeController(const std::string& name) {
   if (name == "hover") return std::unique_ptr<Controller>(new HoverController());
   if (name == "random") return std::unique_ptr<Controller>(new RandomController());
   return Status::Error("unknown controller '" + name + "' (expected kmeans, hover or random)");
+}
+
+StatusOr<PolicyWeights> ReadPolicyFile(const std::string& path, const EnvSpec& spec, int hidden) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::Error("cannot read policy file '" + path + "'");
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  StatusOr<PolicyWeights> w =
+      DecodePolicyBlob(bytes, MlpArch::Actor(spec.obs_dim, spec.num_actions, hidden));
+  if (!w.ok()) return Status::Error("policy file '" + path + "': " + w.status().message());
+  return w;
 }
 
 }  // namespace tag::envsim

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "common/policy.h"
 #include "common/status.h"
 #include "services/envsim/model/random.h"
 #include "services/envsim/network_env.h"
@@ -72,8 +73,30 @@ class KMeansController : public Controller {
   std::vector<int> label_;   // per user
 };
 
+// A trained policy (TAG-MAPPO, MLP-MAPPO or QMIX weights) run greedily on
+// each alive agent's local observation, as an actor does in evaluation mode:
+// the most probable action, or for QMIX the argmax Q.
+class PolicyController : public Controller {
+ public:
+  PolicyController(PolicyWeights weights, std::string method)
+      : policy_(std::move(weights)), method_(std::move(method)) {}
+  std::string name() const override { return method_; }
+  void Reset(const UavNetworkEnv&, uint64_t) override {}
+  void Act(const UavNetworkEnv& env, std::vector<int>& actions) override;
+
+ private:
+  MlpPolicy policy_;
+  std::string method_;
+  std::vector<float> obs_;
+};
+
 // `kmeans`, `hover` or `random`.
 StatusOr<std::unique_ptr<Controller>> MakeController(const std::string& name);
+
+// Reads a policy file (a PolicyBlob, e.g. <run>/policy.tagw) for `spec`'s
+// observation and action sizes and the given hidden width.
+StatusOr<PolicyWeights> ReadPolicyFile(const std::string& path, const EnvSpec& spec,
+                                       int hidden = 64);
 
 // Matches agents to targets minimising the summed distance; cost(a, t) is
 // agent a's distance to target t.  Returns the target per agent.  Exact for

@@ -113,6 +113,8 @@ class UavNetworkEnv {
 
   const std::vector<UavState>& uavs() const { return uavs_; }
   const UserPositions& users() const { return mobility_.positions(); }
+  // Each user's serving node in the last slot stepped (0: the GBS, k: UAV k).
+  const std::vector<int>& serving_nodes() const { return prev_serving_; }
   const UserMobility& mobility() const { return mobility_; }
   const SlotDetail& detail() const { return detail_; }  // of the last slot (or Reset)
   const SlotMetrics& last_metrics() const { return last_metrics_; }

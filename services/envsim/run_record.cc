@@ -164,6 +164,25 @@ Status RunFolder::AppendTrace(int64_t episode, const std::string& method,
   return Status::Ok();
 }
 
+Status RunFolder::AppendUsers(int64_t episode, int slot, const UavNetworkEnv& env) {
+  if (!users_.is_open()) {
+    const fs::path p = fs::path(dir_) / "users.csv";
+    const bool had = append_ && fs::exists(p) && fs::file_size(p) > 0;
+    users_.open(p, append_ ? std::ios::app : std::ios::trunc);
+    if (!users_) return Status::Error("cannot write '" + p.string() + "'");
+    if (!had) users_ << "episode,slot,user,x_m,y_m,serving_node\n";
+  }
+  const UserPositions& u = env.users();
+  const std::vector<int>& serving = env.serving_nodes();
+  for (int i = 0; i < u.size(); ++i)
+    users_ << episode << ',' << slot << ',' << i << ',' << Plain(u.x_m[i]) << ','
+           << Plain(u.y_m[i]) << ',' << (i < static_cast<int>(serving.size()) ? serving[i] : -1)
+           << '\n';
+  users_.flush();
+  if (!users_) return Status::Error("cannot append to " + dir_ + "/users.csv");
+  return Status::Ok();
+}
+
 std::string DefaultRunName(const std::string& method, const std::string& scenario,
                            uint64_t seed) {
   const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());

@@ -61,13 +61,17 @@ class RunFolder {
   Status AppendTrace(int64_t episode, const std::string& method, const std::string& scenario,
                      uint64_t seed, const StepResult& r, const UavNetworkEnv& env);
 
+  // users.csv rows (episode, slot, user, x_m, y_m, serving_node) of every
+  // user after a slot of `env` (the resilience map).
+  Status AppendUsers(int64_t episode, int slot, const UavNetworkEnv& env);
+
   static std::string MetricsHeader();
   static std::string TraceHeader(int num_uavs);
 
  private:
   std::string dir_;
   bool append_ = false;
-  std::ofstream metrics_, trace_;
+  std::ofstream metrics_, trace_, users_;
   int trace_uavs_ = -1;
 };
 

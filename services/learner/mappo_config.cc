@@ -1,7 +1,5 @@
 #include "services/learner/mappo_config.h"
 
-#include <sstream>
-
 namespace tag::learn {
 
 ConfigSchema PpoConfigSchema(PpoConfig& c) {
@@ -29,10 +27,7 @@ ConfigSchema PpoConfigSchema(PpoConfig& c) {
 
 std::string PpoConfigYaml(const PpoConfig& cfg) {
   PpoConfig copy = cfg;  // the schema binds to a mutable struct
-  std::string out = "ppo:\n";
-  std::istringstream lines(PpoConfigSchema(copy).ToYaml());
-  for (std::string l; std::getline(lines, l);) out += "  " + l + "\n";
-  return out;
+  return PpoConfigSchema(copy).ToYamlSection("ppo");
 }
 
 }  // namespace tag::learn

@@ -30,13 +30,13 @@ ActorNetImpl::ActorNetImpl(const MlpArch& arch) : arch_(arch) {
   layers_.back()->bias.zero_();
 }
 
-torch::Tensor ActorNetImpl::LogProbs(const torch::Tensor& obs) {
+torch::Tensor ActorNetImpl::Outputs(const torch::Tensor& obs) {
   torch::Tensor x = obs;
   for (size_t l = 0; l < layers_.size(); ++l) {
     x = layers_[l]->forward(x);
     if (l + 1 < layers_.size()) x = torch::tanh(x);
   }
-  return torch::log_softmax(x, -1);
+  return x;
 }
 
 PolicyWeights ActorNetImpl::Export(uint64_t version) const {

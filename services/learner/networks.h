@@ -34,8 +34,11 @@ void UseOneThread();
 class ActorNetImpl : public torch::nn::Module {
  public:
   explicit ActorNetImpl(const MlpArch& arch);
-  // Log-probabilities [B, A] for observations [B, obs_dim].
-  torch::Tensor LogProbs(const torch::Tensor& obs);
+  // The last layer's outputs [B, A] for observations [B, obs_dim]: logits
+  // for the policy, Q-values when QMIX uses the architecture as its agent net.
+  torch::Tensor Outputs(const torch::Tensor& obs);
+  // Log-probabilities [B, A].
+  torch::Tensor LogProbs(const torch::Tensor& obs) { return torch::log_softmax(Outputs(obs), -1); }
   PolicyWeights Export(uint64_t version) const;
   void Import(const PolicyWeights& w);
   const MlpArch& arch() const { return arch_; }

@@ -4,34 +4,14 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <regex>
 #include <sstream>
 
+#include "services/learner/checkpoint_files.h"
 #include "services/learner/mappo.h"
 
 namespace tag::learn {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-// Checkpoint files in `dir`, newest (most episodes) first.
-std::vector<fs::path> CheckpointsNewestFirst(const fs::path& dir) {
-  std::vector<std::pair<long long, fs::path>> found;
-  const std::regex name("ckpt-([0-9]+)\\.pt");
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(dir, ec)) {
-    std::smatch m;
-    const std::string f = e.path().filename().string();
-    if (std::regex_match(f, m, name)) found.emplace_back(std::stoll(m[1]), e.path());
-  }
-  std::sort(found.rbegin(), found.rend());
-  std::vector<fs::path> out;
-  for (auto& [n, p] : found) out.push_back(p);
-  return out;
-}
-
-}  // namespace
 
 StatusOr<std::string> CriticForMethod(const std::string& method) {
   if (method == "tag-mappo") return std::string("tag");
@@ -91,8 +71,7 @@ StatusOr<std::unique_ptr<TrainingSession>> TrainingSession::Open(const SessionOp
       m.resumed = true;
       break;
     } catch (const std::exception&) {
-      std::error_code ec;
-      fs::rename(p, p.string() + ".bad", ec);
+      SetAsideCheckpoint(p);
     }
   }
   StatusOr<envsim::RunFolder> folder = envsim::RunFolder::Open(opt.run_dir, m.resumed);
@@ -133,15 +112,15 @@ Status TrainingSession::Checkpoint() {
                             {"method", m.opt.method}};
   std::error_code ec;
   fs::create_directories(m.CheckpointDir(), ec);
-  const fs::path p = m.CheckpointDir() / ("ckpt-" + std::to_string(m.episodes_done) + ".pt");
+  const fs::path p = CheckpointPath(m.CheckpointDir(), m.episodes_done);
   try {
     m.learner->Save(p.string(), "trainer", j.dump());
   } catch (const std::exception& e) {
     return Status::Error("cannot write checkpoint '" + p.string() + "': " + e.what());
   }
-  const auto all = CheckpointsNewestFirst(m.CheckpointDir());
-  for (size_t i = 3; i < all.size(); ++i) fs::remove(all[i], ec);  // keep the newest three
-  return Status::Ok();
+  KeepNewestCheckpoints(m.CheckpointDir(), 3);
+  // The weights alone, for evaluation runs (envsim run --policy).
+  return WritePolicyFile(m.opt.run_dir, m.learner->ExportPolicy());
 }
 
 StatusOr<TrainReport> TrainingSession::Update(const Rollout& rollout,

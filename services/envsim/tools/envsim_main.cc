@@ -1,6 +1,7 @@
 // envsim: the simulator's command line.
 //   envsim evaluate --snapshot FILE.json [--config FILE]   one slot, JSON to stdout
 //   envsim run [--scenario S] [--controller kmeans|hover|random] [--episodes N] ...
+//   envsim run --policy RUN/policy.tagw --method tag-mappo ...   a trained policy, greedy
 //   envsim config [--scenario S] [--config FILE] [--set k=v]...   resolved YAML
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -43,6 +44,15 @@ int main(int argc, char** argv) {
   run->add_option("--set", overrides, "override a config key: key=value (repeatable)");
   run->add_option("--controller", opt.controller, "kmeans, hover or random")
       ->check(CLI::IsMember({"kmeans", "hover", "random"}));
+  std::string policy_path;
+  int policy_hidden = 64;
+  run->add_option("--policy", policy_path, "run a trained policy file (greedy) instead");
+  run->add_option("--method", opt.method, "the method the policy was trained with (for the CSVs)")
+      ->check(CLI::IsMember({"tag-mappo", "mlp-mappo", "qmix"}));
+  run->add_option("--policy-hidden", policy_hidden, "the policy's hidden width")
+      ->check(CLI::Range(4, 4096));
+  run->add_option("--user-slots", opt.user_slots, "slots whose user positions go to users.csv")
+      ->delimiter(',');
   run->add_option("--episodes", opt.episodes, "episodes to run")->check(CLI::PositiveNumber);
   run->add_option("--seed", opt.seed, "run seed");
   run->add_option("--phase", opt.phase, "schedule (by episode), standard, merging or evacuation")
@@ -74,13 +84,25 @@ int main(int argc, char** argv) {
     return 0;
   }
 
+  if (!policy_path.empty()) {
+    if (run->count("--controller")) return Fail("give --controller or --policy, not both");
+    if (opt.method.empty()) return Fail("--policy needs --method (tag-mappo, mlp-mappo or qmix)");
+    StatusOr<tag::PolicyWeights> w = ReadPolicyFile(policy_path, UavNetworkEnv(*cfg).spec(),
+                                                    policy_hidden);
+    if (!w.ok()) return Fail(w.status().message());
+    opt.controller = "policy";
+    opt.policy = std::move(*w);
+  } else if (!opt.method.empty()) {
+    return Fail("--method is for --policy runs");
+  }
+  const std::string method = opt.method.empty() ? opt.controller : opt.method;
   if (run_dir.empty())
     run_dir = (std::filesystem::path(runs_root) /
-               DefaultRunName(opt.controller, cfg->scenario, opt.seed)).string();
+               DefaultRunName(method, cfg->scenario, opt.seed)).string();
   StatusOr<RunFolder> folder = RunFolder::Open(run_dir);
   if (!folder.ok()) return Fail(folder.status().message());
   if (Status s = folder->WriteConfig(SimConfigToYaml(*cfg)); !s.ok()) return Fail(s.message());
-  std::printf("envsim run: %s on %s, %d episode(s), seed %llu -> %s\n", opt.controller.c_str(),
+  std::printf("envsim run: %s on %s, %d episode(s), seed %llu -> %s\n", method.c_str(),
               cfg->scenario.c_str(), opt.episodes, static_cast<unsigned long long>(opt.seed),
               run_dir.c_str());
   if (!quiet)

@@ -1,24 +1,25 @@
 // tag_learn: the in-process trainer (simulator + MAPPO in one process).
-//   tag_learn train [--method tag-mappo|mlp-mappo] [--scenario S] [--episodes N]
+//   tag_learn train [--method tag-mappo|mlp-mappo|qmix] [--scenario S] [--episodes N]
 //                   [--envs E] [--seed S] [--run-dir DIR] [--config FILE]
-//                   [--set sim.key=v]... [--ppo key=v]...
+//                   [--set sim.key=v]... [--ppo key=v]... [--qmix key=v]...
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
 
 #include "services/envsim/run_record.h"
+#include "services/learner/qmix_trainer.h"
 #include "services/learner/trainer.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"tag_learn: train TAG-MAPPO or MLP-MAPPO in-process"};
+  CLI::App app{"tag_learn: train TAG-MAPPO, MLP-MAPPO or QMIX in-process"};
   app.require_subcommand(1);
   auto* train = app.add_subcommand("train", "train and record a run (resumes a cut-off run)");
   tag::learn::TrainerOptions opt;
   std::string scenario = "urban", config_path;
-  std::vector<std::string> sim_overrides, ppo_overrides;
+  std::vector<std::string> sim_overrides, ppo_overrides, qmix_overrides;
   bool quiet = false;
-  train->add_option("--method", opt.method, "tag-mappo or mlp-mappo")
-      ->check(CLI::IsMember({"tag-mappo", "mlp-mappo"}));
+  train->add_option("--method", opt.method, "tag-mappo, mlp-mappo or qmix")
+      ->check(CLI::IsMember({"tag-mappo", "mlp-mappo", "qmix"}));
   train->add_option("--scenario", scenario, "urban, suburban or rural")
       ->check(CLI::IsMember(tag::envsim::ScenarioNames()));
   train->add_option("--episodes", opt.episodes, "episodes to train")->check(CLI::PositiveNumber);
@@ -28,6 +29,7 @@ int main(int argc, char** argv) {
   train->add_option("--config", config_path, "simulator YAML config");
   train->add_option("--set", sim_overrides, "simulator override key=value (repeatable)");
   train->add_option("--ppo", ppo_overrides, "MAPPO override key=value (repeatable)");
+  train->add_option("--qmix", qmix_overrides, "QMIX override key=value (repeatable)");
   train->add_option("--checkpoint-every", opt.checkpoint_every, "updates between checkpoints")
       ->check(CLI::PositiveNumber);
   train->add_flag("--quiet", quiet, "print only the final line");
@@ -46,26 +48,51 @@ int main(int argc, char** argv) {
     tag::Status s = schema.Override(o);
     if (!s.ok()) return fail("--ppo: " + s.message());
   }
+  tag::learn::QmixConfig qmix;
+  tag::ConfigSchema qmix_schema = tag::learn::QmixConfigSchema(qmix);
+  for (const auto& o : qmix_overrides) {
+    tag::Status s = qmix_schema.Override(o);
+    if (!s.ok()) return fail("--qmix: " + s.message());
+  }
+  if (opt.method == "qmix" && !ppo_overrides.empty()) return fail("--ppo is for the MAPPO methods");
+  if (opt.method != "qmix" && !qmix_overrides.empty()) return fail("--qmix is for method qmix");
   if (opt.run_dir.empty())
     opt.run_dir = (std::filesystem::path("runs") /
                    tag::envsim::DefaultRunName(opt.method, sim->scenario, opt.seed)).string();
   std::printf("tag_learn train: %s on %s, %d episodes, %d envs per update, seed %llu -> %s\n",
               opt.method.c_str(), sim->scenario.c_str(), opt.episodes, opt.num_envs,
               static_cast<unsigned long long>(opt.seed), opt.run_dir.c_str());
-  tag::learn::Trainer trainer(*sim, opt, ppo);
   tag::learn::TrainReport last;
-  tag::Status s = trainer.Run([&](const tag::learn::TrainReport& r) {
-    last = r;
-    if (quiet) return;
-    const double eta = (r.episodes_total - r.episodes_done) * r.seconds_per_episode;
-    std::printf("episode %6lld/%lld  reward %7.2f  coverage %.3f  entropy %.3f  v_loss %.4f  "
-                "%.1f ms/episode (rollout %.0f ms, update %.0f ms)  ETA %.0f s\n",
-                static_cast<long long>(r.episodes_done), static_cast<long long>(r.episodes_total),
-                r.reward, r.coverage, r.entropy, r.value_loss, 1e3 * r.seconds_per_episode,
-                1e3 * r.rollout_s, 1e3 * r.update_s, eta);
-    std::fflush(stdout);
-  });
-  if (!s.ok()) return fail(s.message());
+  if (opt.method == "qmix") {
+    tag::learn::QmixTrainer trainer(*sim, opt, qmix);
+    tag::Status s = trainer.Run([&](const tag::learn::QmixReport& q) {
+      const tag::learn::TrainReport& r = q.base;
+      last = r;
+      if (quiet) return;
+      const double eta = (r.episodes_total - r.episodes_done) * r.seconds_per_episode;
+      std::printf("episode %6lld/%lld  reward %7.2f  coverage %.3f  epsilon %.3f  td_loss %.4f  "
+                  "replay %d ep  %.1f ms/episode (rollout %.0f ms, update %.0f ms)  ETA %.0f s\n",
+                  static_cast<long long>(r.episodes_done), static_cast<long long>(r.episodes_total),
+                  r.reward, r.coverage, q.epsilon, q.td_loss, q.replay_episodes,
+                  1e3 * r.seconds_per_episode, 1e3 * r.rollout_s, 1e3 * r.update_s, eta);
+      std::fflush(stdout);
+    });
+    if (!s.ok()) return fail(s.message());
+  } else {
+    tag::learn::Trainer trainer(*sim, opt, ppo);
+    tag::Status s = trainer.Run([&](const tag::learn::TrainReport& r) {
+      last = r;
+      if (quiet) return;
+      const double eta = (r.episodes_total - r.episodes_done) * r.seconds_per_episode;
+      std::printf("episode %6lld/%lld  reward %7.2f  coverage %.3f  entropy %.3f  v_loss %.4f  "
+                  "%.1f ms/episode (rollout %.0f ms, update %.0f ms)  ETA %.0f s\n",
+                  static_cast<long long>(r.episodes_done), static_cast<long long>(r.episodes_total),
+                  r.reward, r.coverage, r.entropy, r.value_loss, 1e3 * r.seconds_per_episode,
+                  1e3 * r.rollout_s, 1e3 * r.update_s, eta);
+      std::fflush(stdout);
+    });
+    if (!s.ok()) return fail(s.message());
+  }
   std::printf("done: %lld episodes, policy version %llu, %.1f s; wrote %s/metrics.csv\n",
               static_cast<long long>(last.episodes_done),
               static_cast<unsigned long long>(last.policy_version), last.wall_time_s,
