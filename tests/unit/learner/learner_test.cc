@@ -9,6 +9,7 @@
 #include "services/learner/gae.h"
 #include "services/learner/mappo.h"
 #include "services/learner/networks.h"
+#include "services/learner/qmix_trainer.h"
 #include "services/learner/trainer.h"
 
 namespace tag::learn {
@@ -224,6 +225,16 @@ void TrainTiny(const std::string& method, const fs::path& dir, int stop_after) {
   opt.run_dir = dir.string();
   opt.checkpoint_every = 1;
   opt.stop_after_updates = stop_after;
+  if (method == "qmix") {
+    QmixConfig qmix;
+    qmix.gradient_steps = 3;
+    qmix.batch_size = 32;
+    qmix.warmup_episodes = 2;
+    qmix.replay_episodes = 6;  // wraps around during the run
+    QmixTrainer trainer(sim, opt, qmix);
+    ASSERT_TRUE(trainer.Run(nullptr).ok());
+    return;
+  }
   PpoConfig ppo;
   ppo.epochs = 2;
   ppo.minibatch = 32;
@@ -248,10 +259,11 @@ TEST_P(ResumeTest, ResumedRunEqualsUninterruptedRun) {
   const auto cut = MetricsRows(base / "cut");
   ASSERT_EQ(whole.size(), 1u + 8u);
   EXPECT_EQ(whole, cut);
+  EXPECT_TRUE(fs::exists(base / "cut" / "policy.tagw"));
   fs::remove_all(base);
 }
 
-INSTANTIATE_TEST_SUITE_P(Methods, ResumeTest, ::testing::Values("tag-mappo", "mlp-mappo"),
+INSTANTIATE_TEST_SUITE_P(Methods, ResumeTest, ::testing::Values("tag-mappo", "mlp-mappo", "qmix"),
                          [](const auto& info) {
                            std::string n = info.param;
                            n.erase(std::remove(n.begin(), n.end(), '-'), n.end());
