@@ -17,7 +17,7 @@ struct QmixConfig {
   double gamma = 0.99;
   double max_grad_norm = 10.0;
   int batch_size = 256;           // transitions per gradient step
-  int gradient_steps = 40;        // per iteration of E episodes
+  int gradient_steps = 100;       // per iteration of E episodes (40: no learning in 400)
   int replay_episodes = 64;       // replay buffer capacity, in episodes
   int warmup_episodes = 16;       // no gradient step before the buffer holds these
   double epsilon_start = 1.0;     // epsilon-greedy exploration, annealed linearly

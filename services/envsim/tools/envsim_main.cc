@@ -59,6 +59,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"schedule", "standard", "merging", "evacuation"}));
   run->add_option("--run-dir", run_dir, "run folder (default: runs/<method-scenario-seed-time>)");
   run->add_flag("--quiet", quiet, "print one line per episode instead of per slot");
+  bool no_trace = false;
+  run->add_flag("--no-trace", no_trace, "write no trace.csv (long runs)");
 
   auto* config = app.add_subcommand("config", "print the resolved configuration as YAML");
   config->add_option("--scenario", scenario, "urban, suburban or rural")
@@ -125,8 +127,12 @@ int main(int argc, char** argv) {
         row.sum_rate_bps / 1e6, row.min_rate_bps / 1e6, row.alive_uavs_end);
     std::fflush(stdout);
   };
+  opt.write_trace = !no_trace;
   Status s = RunBaseline(*cfg, opt, *folder, on_slot, on_episode);
   if (!s.ok()) return Fail(s.message());
-  std::printf("wrote %s/metrics.csv and %s/trace.csv\n", run_dir.c_str(), run_dir.c_str());
+  if (no_trace)
+    std::printf("wrote %s/metrics.csv\n", run_dir.c_str());
+  else
+    std::printf("wrote %s/metrics.csv and %s/trace.csv\n", run_dir.c_str(), run_dir.c_str());
   return 0;
 }

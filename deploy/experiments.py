@@ -1,0 +1,392 @@
+#!/usr/bin/python3
+"""The paper's study (section VI) as one command: training, resilience test,
+figures and the claims table, from a plan.
+
+    deploy/experiments.py run quick           # the quick plan (deploy/plans/quick.yaml)
+    deploy/experiments.py run paper --jobs 2  # the paper's schedule, two runs at a time
+    deploy/experiments.py run my_plan.yaml --mode distributed
+    deploy/experiments.py status quick        # what is done, cut off, missing
+    deploy/experiments.py figures quick       # only the figures (from the CSVs)
+    deploy/experiments.py claims quick        # only the claims table
+
+A plan (YAML; deploy/plans/*.yaml) names methods x scenarios x seeds and the
+episodes. `run` trains every (method, scenario, seed) of the plan, then runs
+the resilience test of every trained policy (and the geometric baselines),
+then writes the figures and the claims table under <runs-root>/<plan>/:
+
+    train/<method>-<scenario>-s<seed>/       a run folder (metrics.csv, ...)
+    resilience/<method>-<scenario>-s<seed>/  trace.csv, users.csv, metrics.csv
+    figures/*.png, claims.md
+
+A run whose folder holds a `complete.json` for the same settings is skipped;
+a learned run that was cut off is started again on its folder and resumes
+from its newest checkpoint (episodes continue, none is repeated); an
+unfinished baseline or resilience run is simply redone (they are
+deterministic and short). A complete run made with other settings is never
+overwritten: the runner stops and says so.
+
+--mode inprocess (the default) trains with `tag_learn train`, the simulator
+and learner in one process; --mode distributed trains the MAPPO methods
+through the DDS deployment (deploy/run_local.py: learner, envsim, 4 actors),
+the very same library code. QMIX has no DDS learner service: it is always
+trained in-process, and the runner says so.
+"""
+import argparse
+import concurrent.futures
+import csv
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import yaml
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+LEARNED = ("tag-mappo", "mlp-mappo", "qmix")
+BASELINES = ("kmeans", "hover", "random")
+SCENARIOS = ("urban", "suburban", "rural")
+PLAN_KEYS = {"name", "description", "methods", "scenarios", "seeds", "episodes", "envs",
+             "checkpoint_every", "set", "ppo", "qmix", "resilience"}
+RESILIENCE_KEYS = {"methods", "runs", "slots", "fail_slot", "phase", "seed_offset", "user_slots"}
+
+
+class PlanError(Exception):
+    pass
+
+
+def load_plan(name_or_path):
+    path = name_or_path
+    if not os.path.exists(path):
+        path = os.path.join(ROOT, "deploy", "plans", name_or_path + ".yaml")
+    if not os.path.exists(path):
+        raise PlanError(f"no plan '{name_or_path}' (neither a file nor deploy/plans/{name_or_path}.yaml)")
+    try:
+        with open(path) as f:
+            plan = yaml.safe_load(f)
+    except yaml.YAMLError as e:
+        raise PlanError(f"{path}: not valid YAML: {e}")
+    if not isinstance(plan, dict):
+        raise PlanError(f"{path}: a plan is a mapping of keys")
+    unknown = set(plan) - PLAN_KEYS
+    if unknown:
+        raise PlanError(f"{path}: unknown key(s) {sorted(unknown)}; known: {sorted(PLAN_KEYS)}")
+    plan.setdefault("name", os.path.splitext(os.path.basename(path))[0])
+    plan.setdefault("envs", 8)
+    plan.setdefault("checkpoint_every", 10)
+    for key in ("set", "ppo", "qmix"):
+        plan.setdefault(key, [])
+        if not isinstance(plan[key], list) or not all(isinstance(x, str) and "=" in x for x in plan[key]):
+            raise PlanError(f"{path}: '{key}' must be a list of key=value strings")
+    for key, allowed in (("methods", LEARNED + BASELINES), ("scenarios", SCENARIOS)):
+        vals = plan.get(key)
+        if not isinstance(vals, list) or not vals:
+            raise PlanError(f"{path}: '{key}' must be a non-empty list")
+        bad = [v for v in vals if v not in allowed]
+        if bad:
+            raise PlanError(f"{path}: {key} {bad} not among {list(allowed)}")
+    seeds = plan.get("seeds")
+    if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) and s >= 0 for s in seeds):
+        raise PlanError(f"{path}: 'seeds' must be a non-empty list of non-negative integers")
+    for key in ("episodes", "envs", "checkpoint_every"):
+        if not isinstance(plan.get(key), int) or plan[key] < 1:
+            raise PlanError(f"{path}: '{key}' must be a positive integer")
+    res = plan.setdefault("resilience", {})
+    if not isinstance(res, dict):
+        raise PlanError(f"{path}: 'resilience' must be a mapping")
+    unknown = set(res) - RESILIENCE_KEYS
+    if unknown:
+        raise PlanError(f"{path}: unknown resilience key(s) {sorted(unknown)}; known: {sorted(RESILIENCE_KEYS)}")
+    res.setdefault("methods", [m for m in plan["methods"] if m in LEARNED or m == "kmeans"])
+    res.setdefault("runs", 5)
+    res.setdefault("slots", 200)
+    res.setdefault("fail_slot", 100)
+    res.setdefault("phase", "standard")
+    res.setdefault("seed_offset", 1000)
+    res.setdefault("user_slots", [0, res["fail_slot"] - 1, res["fail_slot"], res["slots"] - 1])
+    bad = [m for m in res["methods"] if m not in plan["methods"]]
+    if bad:
+        raise PlanError(f"{path}: resilience methods {bad} are not trained or run by the plan")
+    if not 0 < res["fail_slot"] < res["slots"]:
+        raise PlanError(f"{path}: resilience fail_slot must lie inside the {res['slots']} slots")
+    if res["phase"] not in ("standard", "merging", "evacuation"):
+        raise PlanError(f"{path}: resilience phase must be standard, merging or evacuation")
+    return plan
+
+
+class Run:
+    """One unit of work: a command that fills a run folder."""
+
+    def __init__(self, root, stage, method, scenario, seed, folder, cmd, expected_rows, resumable,
+                 note=""):
+        self.stage, self.method, self.scenario, self.seed = stage, method, scenario, seed
+        self.folder, self.cmd, self.expected_rows = folder, cmd, expected_rows
+        self.resumable, self.note = resumable, note
+        self.settings = {"stage": stage, "method": method, "scenario": scenario, "seed": seed,
+                         "cmd": [os.path.basename(cmd[0])] + cmd[1:]}
+        # The settings minus the paths (the runs may move with --runs-root).
+        flat = json.dumps(self.settings["cmd"], sort_keys=True).replace(root, "<root>")
+        self.key = hashlib.sha256(flat.encode()).hexdigest()[:16]
+
+    @property
+    def name(self):
+        return f"{self.stage}/{self.method}-{self.scenario}-s{self.seed}"
+
+    def rows_done(self):
+        try:
+            with open(os.path.join(self.folder, "metrics.csv")) as f:
+                return max(0, sum(1 for _ in f) - 1)
+        except OSError:
+            return 0
+
+    def state(self):
+        marker = os.path.join(self.folder, "complete.json")
+        if os.path.exists(marker):
+            try:
+                with open(marker) as f:
+                    done = json.load(f)
+            except (OSError, ValueError):
+                return "cut off"  # an unreadable marker: redo or resume
+            if done.get("key") != self.key:
+                return "conflict"
+            return "complete"
+        if os.path.exists(os.path.join(self.folder, "metrics.csv")):
+            return "cut off"
+        return "missing"
+
+
+def scenario_sets(plan, scenario):
+    return ["--scenario", scenario] + sum((["--set", s] for s in plan["set"]), [])
+
+
+def build_runs(plan, root, bin_dir, mode):
+    runs = []
+    learn = os.path.join(bin_dir, "services", "learner", "tag_learn")
+    envsim = os.path.join(bin_dir, "services", "envsim", "envsim")
+    for scenario in plan["scenarios"]:
+        for method in plan["methods"]:
+            for seed in plan["seeds"]:
+                folder = os.path.join(root, "train", f"{method}-{scenario}-s{seed}")
+                common = scenario_sets(plan, scenario) + ["--episodes", str(plan["episodes"]),
+                                                          "--seed", str(seed), "--run-dir", folder]
+                note = ""
+                if method in BASELINES:
+                    cmd = [envsim, "run", "--controller", method, "--quiet"] + common
+                    resumable = False
+                    # The trace of thousands of training episodes is not needed.
+                    cmd += ["--no-trace"]
+                elif mode == "distributed" and method != "qmix":
+                    cmd = [sys.executable, os.path.join(ROOT, "deploy", "run_local.py"),
+                           "--method", method, "--envs", str(plan["envs"]),
+                           "--checkpoint-every", str(plan["checkpoint_every"]),
+                           "--bin-dir", bin_dir] + common + sum((["--ppo", p] for p in plan["ppo"]), [])
+                    resumable = True
+                else:
+                    cmd = [learn, "train", "--method", method, "--envs", str(plan["envs"]),
+                           "--checkpoint-every", str(plan["checkpoint_every"]), "--quiet"] + common
+                    opts = plan["qmix"] if method == "qmix" else plan["ppo"]
+                    cmd += sum((["--qmix" if method == "qmix" else "--ppo", o] for o in opts), [])
+                    resumable = True
+                    if mode == "distributed" and method == "qmix":
+                        note = "qmix has no DDS learner service: trained in-process"
+                runs.append(Run(root, "train", method, scenario, seed, folder, cmd, plan["episodes"],
+                                resumable, note))
+    res = plan["resilience"]
+    for scenario in plan["scenarios"]:
+        for method in res["methods"]:
+            for seed in plan["seeds"]:
+                folder = os.path.join(root, "resilience", f"{method}-{scenario}-s{seed}")
+                cmd = [envsim, "run", "--quiet", "--episodes", str(res["runs"]),
+                       "--seed", str(seed + res["seed_offset"]), "--phase", res["phase"],
+                       "--run-dir", folder] + scenario_sets(plan, scenario)
+                cmd += ["--set", f"episode.slots={res['slots']}", "--set", "failure.mode=scheduled",
+                        "--set", "failure.uav=-1", "--set", f"failure.slot={res['fail_slot']}",
+                        "--user-slots", ",".join(str(s) for s in res["user_slots"])]
+                if method in LEARNED:
+                    policy = os.path.join(root, "train", f"{method}-{scenario}-s{seed}", "policy.tagw")
+                    cmd += ["--policy", policy, "--method", method]
+                else:
+                    cmd += ["--controller", method]
+                runs.append(Run(root, "resilience", method, scenario, seed, folder, cmd, res["runs"], False))
+    return runs
+
+
+class Runner:
+    def __init__(self, runs, jobs):
+        self.runs, self.jobs = runs, jobs
+        self.children = set()
+        self.lock = threading.Lock()
+        self.stopping = False
+
+    def execute(self, run):
+        if self.stopping:
+            return run, None
+        state = run.state()
+        if state == "complete":
+            return run, "skipped"
+        if state == "cut off" and not run.resumable:
+            # Deterministic and short: start it anew (the run folder is rewritten).
+            for f in ("metrics.csv", "trace.csv", "users.csv"):
+                try:
+                    os.remove(os.path.join(run.folder, f))
+                except OSError:
+                    pass
+        os.makedirs(os.path.join(run.folder, "logs"), exist_ok=True)
+        log_path = os.path.join(run.folder, "logs", "experiments.log")
+        start = time.time()
+        with open(log_path, "a") as log:
+            log.write(f"# {time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())} {' '.join(run.cmd)}\n")
+            log.flush()
+            proc = subprocess.Popen(run.cmd, stdout=log, stderr=subprocess.STDOUT,
+                                    start_new_session=True)
+            with self.lock:
+                self.children.add(proc)
+            code = proc.wait()
+            with self.lock:
+                self.children.discard(proc)
+        if code != 0:
+            return run, f"FAILED (exit {code}; see {log_path})"
+        rows = run.rows_done()
+        if rows != run.expected_rows:
+            return run, f"FAILED ({rows} of {run.expected_rows} episodes in metrics.csv)"
+        with open(os.path.join(run.folder, "complete.json.tmp"), "w") as f:
+            json.dump({"key": run.key, "settings": run.settings, "episodes": rows,
+                       "seconds": round(time.time() - start, 1),
+                       "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}, f, indent=1)
+        os.replace(os.path.join(run.folder, "complete.json.tmp"),
+                   os.path.join(run.folder, "complete.json"))
+        verb = "resumed and finished" if state == "cut off" and run.resumable else "finished"
+        return run, f"{verb} in {time.time() - start:.1f} s"
+
+    def stop(self, signum, _frame):
+        self.stopping = True
+        print(f"[experiments] signal {signum}: stopping the running runs (they resume next time)",
+              flush=True)
+        with self.lock:
+            for p in self.children:
+                try:
+                    os.killpg(p.pid, signal.SIGTERM)
+                except ProcessLookupError:
+                    pass
+
+    def run_stage(self, stage_runs):
+        failed = 0
+        start = time.time()
+        done = 0
+        with concurrent.futures.ThreadPoolExecutor(max_workers=self.jobs) as pool:
+            futures = [pool.submit(self.execute, r) for r in stage_runs]
+            for fut in concurrent.futures.as_completed(futures):
+                run, outcome = fut.result()
+                done += 1
+                if outcome is None:
+                    continue
+                if outcome.startswith("FAILED"):
+                    failed += 1
+                note = f" ({run.note})" if run.note and outcome != "skipped" else ""
+                print(f"[{done}/{len(stage_runs)}] {run.name}: {outcome}{note}  "
+                      f"[{time.time() - start:.0f} s]", flush=True)
+        return failed
+
+
+def check_conflicts(runs):
+    bad = [r for r in runs if r.state() == "conflict"]
+    if bad:
+        names = ", ".join(r.folder for r in bad[:5])
+        raise PlanError(f"{len(bad)} complete run(s) were made with other settings than the plan now "
+                        f"asks ({names}{' ...' if len(bad) > 5 else ''}); nothing was changed. "
+                        f"Use another --runs-root, or remove those folders to redo them.")
+
+
+def cmd_status(runs):
+    counts = {}
+    for r in runs:
+        s = r.state()
+        counts[s] = counts.get(s, 0) + 1
+        extra = f" ({r.rows_done()}/{r.expected_rows} episodes)" if s == "cut off" else ""
+        print(f"{s:9s} {r.name}{extra}")
+    print("; ".join(f"{n} {s}" for s, n in sorted(counts.items())))
+
+
+def post_process(root, plan, what):
+    ok = True
+    if what in ("figures", "all"):
+        code = subprocess.call([sys.executable, os.path.join(ROOT, "deploy", "plots.py"), root])
+        ok &= code == 0
+    if what in ("claims", "all"):
+        code = subprocess.call([sys.executable, os.path.join(ROOT, "deploy", "claims.py"), root,
+                                "--plan-name", plan["name"]])
+        ok &= code == 0
+    return ok
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("command", choices=["run", "status", "figures", "claims"])
+    p.add_argument("plan", help="a plan name in deploy/plans/ (quick, paper) or a YAML file")
+    p.add_argument("--runs-root", default=os.path.join(ROOT, "runs"),
+                   help="where <plan>/ goes (default: runs/)")
+    p.add_argument("--mode", choices=["inprocess", "distributed"], default="inprocess")
+    p.add_argument("--jobs", type=int, default=1, help="runs at a time (default 1)")
+    p.add_argument("--bin-dir", default=os.path.join(ROOT, "build"))
+    p.add_argument("--stage", choices=["train", "resilience", "all"], default="all",
+                   help="run only this stage (default: both, then figures and claims)")
+    args = p.parse_args()
+    if args.jobs < 1:
+        p.error("--jobs must be at least 1")
+    try:
+        plan = load_plan(args.plan)
+    except PlanError as e:
+        print(f"experiments: error: {e}", file=sys.stderr)
+        return 2
+    root = os.path.abspath(os.path.join(args.runs_root, plan["name"]))
+    runs = build_runs(plan, root, os.path.abspath(args.bin_dir), args.mode)
+    if args.command == "status":
+        cmd_status(runs)
+        return 0
+    if args.command in ("figures", "claims"):
+        return 0 if post_process(root, plan, args.command) else 1
+    try:
+        check_conflicts(runs)
+    except PlanError as e:
+        print(f"experiments: error: {e}", file=sys.stderr)
+        return 2
+    os.makedirs(root, exist_ok=True)
+    with open(os.path.join(root, "plan.yaml"), "w") as f:
+        yaml.safe_dump(plan, f, sort_keys=False)
+    runner = Runner(runs, args.jobs)
+    signal.signal(signal.SIGINT, runner.stop)
+    signal.signal(signal.SIGTERM, runner.stop)
+    n_train = sum(r.stage == "train" for r in runs)
+    print(f"[experiments] plan '{plan['name']}': {n_train} training runs "
+          f"({len(plan['methods'])} methods x {len(plan['scenarios'])} scenarios x "
+          f"{len(plan['seeds'])} seeds, {plan['episodes']} episodes), "
+          f"{len(runs) - n_train} resilience runs, mode {args.mode}, {args.jobs} at a time -> {root}",
+          flush=True)
+    failed = 0
+    for stage in ("train", "resilience"):
+        if args.stage not in (stage, "all") or runner.stopping:
+            continue
+        print(f"[experiments] stage {stage}", flush=True)
+        failed += runner.run_stage([r for r in runs if r.stage == stage])
+        if failed:
+            break  # resilience needs every trained policy
+    if runner.stopping:
+        return 130
+    if failed:
+        print(f"[experiments] {failed} run(s) failed; the others are kept (run again to retry)",
+              file=sys.stderr)
+        return 1
+    if args.stage != "all":
+        return 0
+    if not post_process(root, plan, "all"):
+        print("[experiments] the runs are complete, but the figures or claims failed", file=sys.stderr)
+        return 1
+    print(f"[experiments] done: figures in {root}/figures, claims in {root}/claims.md", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
