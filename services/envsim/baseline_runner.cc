@@ -34,6 +34,7 @@ Status RunBaseline(const SimConfig& cfg, const BaselineRunOptions& opt, RunFolde
   const auto start = std::chrono::steady_clock::now();
   UavNetworkEnv env(cfg);
   std::vector<int> actions;
+  std::vector<uint8_t> alive_in_slot;
   for (int64_t ep = 0; ep < opt.episodes; ++ep) {
     const MobilityPhase phase = fixed_phase ? *fixed_phase : PhaseForEpisode(ep, cfg.phase);
     env.Reset(EpisodeSeed(opt.seed, ep), phase);
@@ -41,10 +42,12 @@ Status RunBaseline(const SimConfig& cfg, const BaselineRunOptions& opt, RunFolde
     EpisodeAccumulator acc;
     while (!env.IsDone()) {
       (*controller)->Act(env, actions);
+      alive_in_slot.clear();
+      for (const UavState& u : env.uavs()) alive_in_slot.push_back(u.alive ? 1 : 0);
       const StepResult r = env.Step(actions);
       acc.Add(r);
       if (opt.write_trace) {
-        Status s = run.AppendTrace(ep, method, cfg.scenario, opt.seed, r, env);
+        Status s = run.AppendTrace(ep, method, cfg.scenario, opt.seed, r, env, alive_in_slot);
         if (!s.ok()) return s;
       }
       if (std::find(opt.user_slots.begin(), opt.user_slots.end(), r.slot) != opt.user_slots.end())

@@ -142,7 +142,8 @@ Status RunFolder::TruncateEpisodesFrom(int64_t from) {
 
 Status RunFolder::AppendTrace(int64_t episode, const std::string& method,
                               const std::string& scenario, uint64_t seed, const StepResult& r,
-                              const UavNetworkEnv& env) {
+                              const UavNetworkEnv& env,
+                              const std::vector<uint8_t>& alive_in_slot) {
   if (!trace_.is_open()) {
     const fs::path p = fs::path(dir_) / "trace.csv";
     const bool had = append_ && fs::exists(p) && fs::file_size(p) > 0;
@@ -155,9 +156,12 @@ Status RunFolder::AppendTrace(int64_t episode, const std::string& method,
          << Plain(m.coverage) << ',' << Plain(m.jain) << ',' << m.handoffs << ','
          << Plain(m.energy_efficiency_bps_per_w) << ',' << Plain(m.sum_rate_bps) << ','
          << Plain(m.min_rate_bps) << ',' << m.alive_uavs << ',' << Plain(m.reward);
-  for (const UavState& u : env.uavs())
+  for (size_t k = 0; k < env.uavs().size(); ++k) {
+    const UavState& u = env.uavs()[k];
+    const bool alive = k < alive_in_slot.size() ? alive_in_slot[k] != 0 : u.alive;
     trace_ << ',' << Plain(u.pos_m.x()) << ',' << Plain(u.pos_m.y()) << ',' << Plain(u.pos_m.z())
-           << ',' << (u.alive ? 1 : 0);
+           << ',' << (alive ? 1 : 0);
+  }
   trace_ << '\n';
   if (r.done) trace_.flush();
   if (!trace_) return Status::Error("cannot append to " + dir_ + "/trace.csv");

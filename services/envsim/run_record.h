@@ -57,9 +57,12 @@ class RunFolder {
   // Drops metrics.csv rows of episode >= `from` (a resumed run redoes them),
   // rewriting the file atomically.
   Status TruncateEpisodesFrom(int64_t from);
-  // One trace.csv row for a slot of `env` just stepped.
+  // One trace.csv row for a slot of `env` just stepped.  `alive_in_slot`
+  // (per UAV) is who served in that slot: after Step, env already shows a
+  // failure due at the next slot.
   Status AppendTrace(int64_t episode, const std::string& method, const std::string& scenario,
-                     uint64_t seed, const StepResult& r, const UavNetworkEnv& env);
+                     uint64_t seed, const StepResult& r, const UavNetworkEnv& env,
+                     const std::vector<uint8_t>& alive_in_slot);
 
   // users.csv rows (episode, slot, user, x_m, y_m, serving_node) of every
   // user after a slot of `env` (the resilience map).
