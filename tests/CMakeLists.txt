@@ -75,3 +75,11 @@ set_tests_properties(fault_injection_soak PROPERTIES LABELS integration TIMEOUT 
 add_test(NAME fuzz_decoders
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} 20 1234)
 set_tests_properties(fuzz_decoders PROPERTIES LABELS fuzz TIMEOUT 900 RUN_SERIAL TRUE)
+
+# The study pipeline: experiments.py on a tiny plan (run, skip, a SIGKILLed
+# run resumed, conflicting settings refused, distributed mode), plots.py and
+# claims.py on a fixture with known answers.
+add_test(NAME experiments_pipeline
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/experiments_test.py
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(experiments_pipeline PROPERTIES LABELS system TIMEOUT 600 RUN_SERIAL TRUE)
