@@ -1,16 +1,28 @@
 // Topic names of the wire contract: lower case, '/'-separated, one project
-// prefix and a version (ROS 2 naming style).  Per-agent data is one keyed
-// topic (key = agent index), not one topic per agent.
+// prefix and a version (ROS 2 naming style).
+//
+// Observations go on one topic per agent (tag/v1/env/obs/<k>), so an actor
+// receives and wakes for its own observations only: with the single keyed
+// topic every actor took all K agents' samples each slot, and four actors on
+// two cores made the obs -> action round trip's p99 about 2 ms (README,
+// issue 4).  Actions stay one keyed topic: only envsim reads them.
 #ifndef COMMON_DDS_TOPICS_H_
 #define COMMON_DDS_TOPICS_H_
 
+#include <string>
+
 namespace tag::topics {
 
-inline constexpr const char* kObservations = "tag/v1/env/obs";      // envsim -> actor, key agent
+inline constexpr const char* kObservationsPrefix = "tag/v1/env/obs/";  // + agent: envsim -> actor
 inline constexpr const char* kActions = "tag/v1/actor/action";      // actor -> envsim, key agent
 inline constexpr const char* kRollout = "tag/v1/env/rollout";       // envsim -> learner, key envsim
 inline constexpr const char* kPolicy = "tag/v1/learner/policy";     // learner -> actors, latched
 inline constexpr const char* kControl = "tag/v1/learner/control";   // learner -> envsims, latched
+
+// The observation topic of agent k (its envelopes' key is k as well).
+inline std::string ObservationTopic(int agent) {
+  return kObservationsPrefix + std::to_string(agent);
+}
 
 }  // namespace tag::topics
 

@@ -81,8 +81,8 @@ for role in learner envsim actor; do
     echo '<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"><permissions>'
     case $role in
       learner) grant learner tag/v1/learner/policy tag/v1/learner/control -- tag/v1/env/rollout ;;
-      envsim) grant envsim tag/v1/env/obs tag/v1/env/rollout -- tag/v1/actor/action tag/v1/learner/control ;;
-      actor) grant actor tag/v1/actor/action -- tag/v1/env/obs tag/v1/learner/policy ;;
+      envsim) grant envsim "tag/v1/env/obs/*" tag/v1/env/rollout -- tag/v1/actor/action tag/v1/learner/control ;;
+      actor) grant actor tag/v1/actor/action -- "tag/v1/env/obs/*" tag/v1/learner/policy ;;
     esac
     echo '</permissions></dds>'
   } > "permissions_$role.xml"

@@ -20,7 +20,7 @@ Status ActorNode::Configure(const ActorOptions& opt) {
   Status s = dds_.Init(opt.domain, opt.profile_file, "tag-actor-" + std::to_string(opt.agent),
                        opt.liveliness_lease_s);
   if (!s.ok()) return s;
-  obs_reader_ = dds_.Reader(topics::kObservations, dds::QosKind::kStream);
+  obs_reader_ = dds_.Reader(topics::ObservationTopic(opt.agent), dds::QosKind::kStream);
   policy_reader_ = dds_.Reader(topics::kPolicy, dds::QosKind::kLatched);
   action_writer_ = dds_.Writer(topics::kActions, dds::QosKind::kLiveStream);
   if (!obs_reader_ || !policy_reader_ || !action_writer_)

@@ -1,6 +1,6 @@
 // ActorNode: one UAV agent's policy as a DDS service.
 //
-// Subscribes to its agent's observations (tag/v1/env/obs, key = agent) and
+// Subscribes to its agent's observations (tag/v1/env/obs/<agent>, key = agent) and
 // answers each with an action per environment (tag/v1/actor/action), sampled
 // from the current weights (greedy when the envsim asks for evaluation).
 // Adopts weights from tag/v1/learner/policy (latched: a late or restarted

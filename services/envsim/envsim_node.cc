@@ -47,11 +47,16 @@ Status EnvSimNode::Configure(const EnvSimOptions& opt) {
   Status s = dds_.Init(opt.domain, opt.profile_file, "tag-envsim-" + std::to_string(opt.envsim_id),
                        opt.liveliness_lease_s);
   if (!s.ok()) return s;
-  obs_writer_ = dds_.Writer(topics::kObservations, dds::QosKind::kStream);
+  obs_writers_.clear();
+  for (int k = 0; k < opt.sim.uav.count; ++k) {
+    obs_writers_.push_back(dds_.Writer(topics::ObservationTopic(k), dds::QosKind::kStream));
+    if (!obs_writers_.back()) return Status::Error("cannot create the observation writer of agent " +
+                                                   std::to_string(k));
+  }
   rollout_writer_ = dds_.Writer(topics::kRollout, dds::QosKind::kStream);
   action_reader_ = dds_.Reader(topics::kActions, dds::QosKind::kLiveStream);
   control_reader_ = dds_.Reader(topics::kControl, dds::QosKind::kLatched);
-  if (!obs_writer_ || !rollout_writer_ || !action_reader_ || !control_reader_)
+  if (!rollout_writer_ || !action_reader_ || !control_reader_)
     return Status::Error("cannot create the envsim's DDS readers and writers");
   return Status::Ok();
 }
@@ -128,10 +133,10 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
         // An absent agent is probed every slot (all environments dead): a
         // restarted actor answers, is recognised by its writer, and its UAV
         // serves from the next episode.
-        if (!present_[k]) obs_writer_->Write(k, obs_msg);
+        if (!present_[k]) obs_writers_[k]->Write(k, obs_msg);
         continue;
       }
-      obs_writer_->Write(k, obs_msg);
+      obs_writers_[k]->Write(k, obs_msg);
       sent[k] = obs_msg;
       waiting[k] = true;
       ++outstanding;
@@ -148,7 +153,7 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
         // a trace; asking again is harmless (an actor's answer to a slot is
         // the same every time, and a duplicate is counted stale).
         for (int k = 0; k < K; ++k)
-          if (waiting[k]) obs_writer_->Write(k, sent[k]);
+          if (waiting[k]) obs_writers_[k]->Write(k, sent[k]);
         ++counters_.resent_observations;
         next_resend = now + kResendInterval;
       }

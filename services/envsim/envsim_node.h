@@ -3,7 +3,7 @@
 // On each RUN_ITERATION command of the learner (tag/v1/learner/control) it
 // resets its environments for the iteration's episodes and runs them in
 // lockstep: every slot it publishes each agent's observations for all E
-// environments in one message (tag/v1/env/obs), waits for the actions
+// environments in one message (tag/v1/env/obs/<k>), waits for the actions
 // (tag/v1/actor/action; a live actor that misses the deadline gets hover for
 // that slot, counted), steps, and streams the slot to the learner
 // (tag/v1/env/rollout), then the bootstrap state with the episodes' metrics.
@@ -78,7 +78,8 @@ class EnvSimNode {
   EnvSimOptions opt_;
   std::unique_ptr<VectorEnv> venv_;
   dds::DdsContext dds_;
-  std::unique_ptr<dds::EnvelopeWriter> obs_writer_, rollout_writer_;
+  std::vector<std::unique_ptr<dds::EnvelopeWriter>> obs_writers_;  // per agent
+  std::unique_ptr<dds::EnvelopeWriter> rollout_writer_;
   std::unique_ptr<dds::EnvelopeReader> action_reader_, control_reader_;
   std::map<uint64_t, int> writer_agent_;  // action writer -> agent
   std::vector<bool> present_;             // agent has a live actor

@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
   using namespace std::chrono;
   if (listen > 0) {
     auto policy = dds.Reader(tag::topics::kPolicy, tag::dds::QosKind::kLatched);
-    auto obs = dds.Reader(tag::topics::kObservations, tag::dds::QosKind::kStream);
+    auto obs = dds.Reader(tag::topics::ObservationTopic(0), tag::dds::QosKind::kStream);
     if (!policy || !obs) {
       std::printf("probe: readers refused\n");
       return 0;

@@ -263,7 +263,8 @@ TEST_F(DistributedTest, GarbageAndWrongVersionsOnEveryTopicOnlyCountAsDrops) {
   tag::dds::DdsContext evil;
   ASSERT_TRUE(evil.Init(std::stoi(domain_), kProfile, "tag-test-garbage").ok());
   std::vector<std::unique_ptr<tag::dds::EnvelopeWriter>> writers;
-  writers.push_back(evil.Writer(tag::topics::kObservations, tag::dds::QosKind::kStream));
+  for (int k = 0; k < 4; ++k)
+    writers.push_back(evil.Writer(tag::topics::ObservationTopic(k), tag::dds::QosKind::kStream));
   writers.push_back(evil.Writer(tag::topics::kActions, tag::dds::QosKind::kLiveStream));
   writers.push_back(evil.Writer(tag::topics::kRollout, tag::dds::QosKind::kStream));
   writers.push_back(evil.Writer(tag::topics::kPolicy, tag::dds::QosKind::kLatched));
