@@ -4,10 +4,13 @@
 //   BM_MlpCriticStep/256   MLP-MAPPO critic, same
 //   BM_PpoUpdate/E         one whole MAPPO update on E episodes (10 epochs, minibatch 256);
 //                          items_per_second = episodes per second
+//   BM_QmixTrain/B         one QMIX gradient step at batch B (sample from a full replay,
+//                          double-Q target, mixer, backward, Adam, Polyak targets)
 #include <benchmark/benchmark.h>
 
 #include "services/envsim/network_env.h"
 #include "services/learner/mappo.h"
+#include "services/learner/qmix.h"
 
 namespace tag::learn {
 namespace {
@@ -110,6 +113,33 @@ BENCHMARK(BM_PpoUpdate)
     ->Args({8, 0, 64})
     ->Args({8, 0, 32})
     ->Unit(benchmark::kMillisecond);
+
+void BM_QmixTrain(benchmark::State& state) {
+  UseOneThread();
+  QmixConfig cfg;
+  cfg.batch_size = static_cast<int>(state.range(0));
+  cfg.warmup_episodes = 1;
+  const int T = 200, E = 8, K = 4, state_dim = 133;
+  QmixLearner learner(cfg, K, kObs, 11, state_dim, T, 1);
+  envsim::StepRecord rec;
+  rec.num_envs = E;
+  rec.num_agents = K;
+  rec.obs_dim = kObs;
+  rec.state_dim = state_dim;
+  rec.obs.assign(E * K * kObs, 0.1f);
+  rec.global_state.assign(E * state_dim, 0.2f);
+  rec.alive.assign(E * K, 1);
+  rec.actions.assign(E * K, 3);
+  rec.log_probs.assign(E * K, 0.0f);
+  rec.rewards.assign(E, 1.0f);
+  for (int round = 0; round < cfg.replay_episodes / E; ++round) {
+    learner.replay().BeginEpisodes(E);
+    for (int t = 0; t <= T; ++t) learner.replay().AddRow(t, rec);
+  }
+  for (auto _ : state) benchmark::DoNotOptimize(learner.Train(1));
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_QmixTrain)->Arg(256)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace tag::learn
