@@ -22,7 +22,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from study_data import METHOD_LABEL, Study  # noqa: E402
+from study_data import METHOD_LABEL, open_study  # noqa: E402
 
 TAIL_SHARE = 0.2
 
@@ -78,6 +78,20 @@ def verdict(ok, partly=False):
     return "agrees" if ok else ("partly" if partly else "**disagrees**")
 
 
+def handoff_row(claim, tag, mlp):
+    reduction = 1 - np.mean(tag) / np.mean(mlp)
+    return (claim, "TAG-MAPPO up to 50 % fewer than MLP-MAPPO",
+            f"TAG {fmt(tag, digits=0)}, MLP {fmt(mlp, digits=0)}: {100 * reduction:.0f} % fewer",
+            verdict(reduction >= 0.45, reduction > 0))
+
+
+def ee_row(claim, tag, kmeans):
+    ratio = np.mean(tag) / np.mean(kmeans)
+    return (claim, "TAG-MAPPO about 5 vs K-Means 3.4 (1.47x)",
+            f"TAG {fmt(tag, 1e-6)}, K-Means {fmt(kmeans, 1e-6)}: {ratio:.2f}x",
+            verdict(ratio >= 1.3, ratio > 1.0))
+
+
 def build_table(study):
     rows = []  # (claim, paper, ours, verdict)
     scenarios = [s for s in ("urban", "suburban", "rural")
@@ -101,44 +115,26 @@ def build_table(study):
                          paper, ours, v))
 
     # 2. Handoffs, TAG-MAPPO against the MLP baseline.
-    best = None
     for scenario in scenarios:
         tag = end_of_training(study, scenario, "tag-mappo", "handoffs")
         mlp = end_of_training(study, scenario, "mlp-mappo", "handoffs")
         if not tag or not mlp:
             continue
-        red = 1 - np.mean(tag) / np.mean(mlp)
-        best = red if best is None else max(best, red)
-        rows.append((f"Handoffs per episode, end of training, {scenario}",
-                     "TAG-MAPPO up to 50 % fewer than MLP-MAPPO",
-                     f"TAG {fmt(tag, digits=0)}, MLP {fmt(mlp, digits=0)}: {100 * red:.0f} % fewer",
-                     verdict(red >= 0.45, red > 0)))
+        rows.append(handoff_row(f"Handoffs per episode, end of training, {scenario}", tag, mlp))
         rt = resilience_stats(study, scenario, "tag-mappo")["handoffs"]
         rm = resilience_stats(study, scenario, "mlp-mappo")["handoffs"]
         if rt and rm:
-            red_eval = 1 - np.mean(rt) / np.mean(rm)
-            rows.append((f"Handoffs per episode, greedy evaluation, {scenario}",
-                         "TAG-MAPPO up to 50 % fewer than MLP-MAPPO",
-                         f"TAG {fmt(rt, digits=0)}, MLP {fmt(rm, digits=0)}: {100 * red_eval:.0f} % fewer",
-                         verdict(red_eval >= 0.45, red_eval > 0)))
+            rows.append(handoff_row(f"Handoffs per episode, greedy evaluation, {scenario}", rt, rm))
 
     # 3. Energy efficiency against K-Means in urban.
     tag = end_of_training(study, "urban", "tag-mappo", "energy_efficiency_bps_per_w")
     km = end_of_training(study, "urban", "kmeans", "energy_efficiency_bps_per_w")
     if tag and km:
-        ratio = np.mean(tag) / np.mean(km)
-        rows.append(("Energy efficiency, urban, end of training (Mbit/J = Mbit/s/W)",
-                     "TAG-MAPPO about 5 vs K-Means 3.4 (1.47x)",
-                     f"TAG {fmt(tag, 1e-6)}, K-Means {fmt(km, 1e-6)}: {ratio:.2f}x",
-                     verdict(ratio >= 1.3, ratio > 1.0)))
+        rows.append(ee_row("Energy efficiency, urban, end of training (Mbit/J = Mbit/s/W)", tag, km))
     rt = resilience_stats(study, "urban", "tag-mappo")["ee"]
     rk = resilience_stats(study, "urban", "kmeans")["ee"]
     if rt and rk:
-        ratio = np.mean(rt) / np.mean(rk)
-        rows.append(("Energy efficiency, urban, greedy evaluation (Mbit/J)",
-                     "TAG-MAPPO about 5 vs K-Means 3.4 (1.47x)",
-                     f"TAG {fmt(rt, 1e-6)}, K-Means {fmt(rk, 1e-6)}: {ratio:.2f}x",
-                     verdict(ratio >= 1.3, ratio > 1.0)))
+        rows.append(ee_row("Energy efficiency, urban, greedy evaluation (Mbit/J)", rt, rk))
 
     # 4. Jain's index after the failure against before it, urban.
     r = resilience_stats(study, "urban", "tag-mappo")
@@ -174,13 +170,7 @@ def main():
     p.add_argument("--out", help="Markdown file (default: <study>/claims.md)")
     p.add_argument("--plan-name", default=None)
     args = p.parse_args()
-    if not os.path.isdir(args.study):
-        print(f"claims: error: no study folder '{args.study}'", file=sys.stderr)
-        return 2
-    study = Study(args.study)
-    if not study.training and not study.traces:
-        print(f"claims: error: '{args.study}' holds no runs", file=sys.stderr)
-        return 2
+    study = open_study(args.study, "claims")
     rows = build_table(study)
     seeds = sorted({s for sc in study.training.values() for m in sc.values() for s in m})
     episodes = max((len(c["episode"]) for sc in study.training.values() for m in sc.values()

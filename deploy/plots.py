@@ -26,7 +26,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from study_data import METHOD_LABEL, Study, mean_and_ci, smooth  # noqa: E402
+from study_data import METHOD_LABEL, mean_and_ci, open_study, smooth  # noqa: E402
 
 COLORS = {"tag-mappo": "#d62728", "mlp-mappo": "#1f77b4", "qmix": "#2ca02c",
           "kmeans": "#ff7f0e", "hover": "#7f7f7f", "random": "#9467bd"}
@@ -162,14 +162,7 @@ def main():
     p.add_argument("--out", help="output folder (default: <study>/figures)")
     p.add_argument("--smooth", type=int, help="moving-average window (default: episodes / 40)")
     args = p.parse_args()
-    if not os.path.isdir(args.study):
-        print(f"plots: error: no study folder '{args.study}'", file=sys.stderr)
-        return 2
-    study = Study(args.study)
-    if not study.training and not study.traces:
-        print(f"plots: error: '{args.study}' holds no train/*/metrics.csv nor "
-              "resilience/*/trace.csv", file=sys.stderr)
-        return 2
+    study = open_study(args.study, "plots")
     out = args.out or os.path.join(args.study, "figures")
     os.makedirs(out, exist_ok=True)
     longest = max((len(c["episode"]) for sc in study.training.values() for m in sc.values()

@@ -8,6 +8,7 @@ by deploy/plots.py and deploy/claims.py.
 import csv
 import glob
 import os
+import sys
 
 import numpy as np
 
@@ -51,22 +52,9 @@ class Study:
         self.training = {}   # scenario -> method -> seed -> columns
         self.traces = {}     # scenario -> method -> [episode columns]
         self.users = {}      # scenario -> method -> seed -> columns of users.csv
-        for folder in sorted(glob.glob(os.path.join(root, "train", "*"))):
-            path = os.path.join(folder, "metrics.csv")
-            if not os.path.exists(path):
-                continue
-            method, scenario, seed = _split_run_name(folder)
-            cols = read_csv(path)
-            if cols:
-                self.training.setdefault(scenario, {}).setdefault(method, {})[seed] = cols
-        for folder in sorted(glob.glob(os.path.join(root, "resilience", "*"))):
-            path = os.path.join(folder, "trace.csv")
-            if not os.path.exists(path):
-                continue
-            method, scenario, seed = _split_run_name(folder)
-            cols = read_csv(path)
-            if not cols:
-                continue
+        for method, scenario, seed, folder, cols in self._runs("train", "metrics.csv"):
+            self.training.setdefault(scenario, {}).setdefault(method, {})[seed] = cols
+        for method, scenario, seed, folder, cols in self._runs("resilience", "trace.csv"):
             episodes = self.traces.setdefault(scenario, {}).setdefault(method, [])
             for ep in np.unique(cols["episode"]):
                 sel = cols["episode"] == ep
@@ -77,6 +65,16 @@ class Study:
             upath = os.path.join(folder, "users.csv")
             if os.path.exists(upath):
                 self.users.setdefault(scenario, {}).setdefault(method, {})[seed] = read_csv(upath)
+
+    def _runs(self, stage, filename):
+        """(method, scenario, seed, folder, columns) of every run of `stage` with data."""
+        for folder in sorted(glob.glob(os.path.join(self.root, stage, "*"))):
+            path = os.path.join(folder, filename)
+            if not os.path.exists(path):
+                continue
+            cols = read_csv(path)
+            if cols:
+                yield (*_split_run_name(folder), folder, cols)
 
     def scenarios(self, data):
         return [s for s in SCENARIO_ORDER if s in data]
@@ -100,6 +98,19 @@ class Study:
         alive = episode["alive_uavs"]
         drops = np.nonzero(alive < alive[0])[0]
         return int(episode["slot"][drops[0]]) if len(drops) else None
+
+
+def open_study(path, tool):
+    """The Study at `path`, or exits 2 with an error naming what is missing."""
+    if not os.path.isdir(path):
+        print(f"{tool}: error: no study folder '{path}'", file=sys.stderr)
+        sys.exit(2)
+    study = Study(path)
+    if not study.training and not study.traces:
+        print(f"{tool}: error: '{path}' holds no train/*/metrics.csv nor resilience/*/trace.csv",
+              file=sys.stderr)
+        sys.exit(2)
+    return study
 
 
 def t_quantile_975(n):

@@ -27,6 +27,10 @@ struct StepRecord {
   std::vector<float> rewards;
 };
 
+// Sets the sizes and resizes every field for E environments of K agents
+// (zeros; alive 1; actions hover).
+void SizeStepRecord(StepRecord& rec, int num_envs, int num_agents, int obs_dim, int state_dim);
+
 // Fills obs, global_state, neighbours, mask and alive from the current state
 // of `venv` (actions, log_probs and rewards are sized, not filled).
 void CaptureState(const VectorEnv& venv, StepRecord& rec);

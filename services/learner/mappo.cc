@@ -1,5 +1,7 @@
 #include "services/learner/mappo.h"
 
+#include "services/learner/checkpoint_archive.h"
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -211,15 +213,9 @@ void MappoLearner::Save(const std::string& path, const std::string& extra_key,
   ar.write("critic_opt", copt_ar);
   ar.write("value_norm", torch::tensor({value_norm_.mean, value_norm_.var, value_norm_.count},
                                        torch::kFloat64));
-  ar.write("policy_version", torch::tensor({static_cast<int64_t>(policy_version_)}));
-  std::ostringstream rng;
-  rng << rng_;
-  ar.write("rng", c10::IValue(rng.str()));
   ar.write("critic_kind", c10::IValue(cfg_.critic));
-  if (!extra_key.empty()) ar.write(extra_key, c10::IValue(extra_value));
-  const std::string tmp = path + ".tmp";
-  ar.save_to(tmp);
-  std::filesystem::rename(tmp, path);  // a reader never sees a half-written checkpoint
+  WriteVersionAndRng(ar, policy_version_, rng_, extra_key, extra_value);
+  SaveArchiveAtomically(ar, path);
 }
 
 std::string MappoLearner::Load(const std::string& path, const std::string& extra_key) {
@@ -239,21 +235,12 @@ std::string MappoLearner::Load(const std::string& path, const std::string& extra
   critic_opt_->Rebind();
   actor_opt_->Load(aopt_ar);
   critic_opt_->Load(copt_ar);
-  torch::Tensor vn, pv;
+  torch::Tensor vn;
   ar.read("value_norm", vn);
-  ar.read("policy_version", pv);
   value_norm_.mean = vn[0].item<double>();
   value_norm_.var = vn[1].item<double>();
   value_norm_.count = vn[2].item<double>();
-  policy_version_ = static_cast<uint64_t>(pv[0].item<int64_t>());
-  c10::IValue rng;
-  ar.read("rng", rng);
-  std::istringstream in(rng.toStringRef());
-  in >> rng_;
-  if (extra_key.empty()) return "";
-  c10::IValue extra;
-  ar.read(extra_key, extra);
-  return extra.toStringRef();
+  return ReadVersionAndRng(ar, &policy_version_, &rng_, extra_key);
 }
 
 }  // namespace tag::learn

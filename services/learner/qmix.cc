@@ -1,8 +1,8 @@
 #include "services/learner/qmix.h"
 
+#include "services/learner/checkpoint_archive.h"
+
 #include <cstring>
-#include <filesystem>
-#include <sstream>
 
 namespace tag::learn {
 
@@ -250,10 +250,6 @@ void QmixLearner::Save(const std::string& path, const std::string& extra_key,
   ar.write("mixer", mixer_ar);
   ar.write("target_mixer", target_mixer_ar);
   ar.write("opt", opt_ar);
-  ar.write("policy_version", torch::tensor({static_cast<int64_t>(policy_version_)}));
-  std::ostringstream rng;
-  rng << rng_;
-  ar.write("rng", c10::IValue(rng.str()));
   ar.write("learner_kind", c10::IValue(std::string("qmix")));
   ar.write("has_replay", torch::tensor({with_replay ? int64_t{1} : int64_t{0}}));
   if (with_replay) {
@@ -261,10 +257,8 @@ void QmixLearner::Save(const std::string& path, const std::string& extra_key,
     replay_.Save(replay_ar);
     ar.write("replay", replay_ar);
   }
-  if (!extra_key.empty()) ar.write(extra_key, c10::IValue(extra_value));
-  const std::string tmp = path + ".tmp";
-  ar.save_to(tmp);
-  std::filesystem::rename(tmp, path);  // a reader never sees a half-written checkpoint
+  WriteVersionAndRng(ar, policy_version_, rng_, extra_key, extra_value);
+  SaveArchiveAtomically(ar, path);
 }
 
 std::string QmixLearner::Load(const std::string& path, const std::string& extra_key) {
@@ -284,23 +278,14 @@ std::string QmixLearner::Load(const std::string& path, const std::string& extra_
   target_mixer_->load(target_mixer_ar);
   opt_->Rebind();  // load replaced the parameters' storage
   opt_->Load(opt_ar);
-  torch::Tensor pv, has_replay;
-  ar.read("policy_version", pv);
-  policy_version_ = static_cast<uint64_t>(pv[0].item<int64_t>());
-  c10::IValue rng;
-  ar.read("rng", rng);
-  std::istringstream in(rng.toStringRef());
-  in >> rng_;
+  torch::Tensor has_replay;
   ar.read("has_replay", has_replay);
   if (has_replay[0].item<int64_t>() != 0) {
     torch::serialize::InputArchive replay_ar;
     ar.read("replay", replay_ar);
     replay_.Load(replay_ar);
   }
-  if (extra_key.empty()) return "";
-  c10::IValue extra;
-  ar.read(extra_key, extra);
-  return extra.toStringRef();
+  return ReadVersionAndRng(ar, &policy_version_, &rng_, extra_key);
 }
 
 }  // namespace tag::learn

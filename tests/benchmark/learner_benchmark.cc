@@ -122,15 +122,9 @@ void BM_QmixTrain(benchmark::State& state) {
   const int T = 200, E = 8, K = 4, state_dim = 133;
   QmixLearner learner(cfg, K, kObs, 11, state_dim, T, 1);
   envsim::StepRecord rec;
-  rec.num_envs = E;
-  rec.num_agents = K;
-  rec.obs_dim = kObs;
-  rec.state_dim = state_dim;
-  rec.obs.assign(E * K * kObs, 0.1f);
-  rec.global_state.assign(E * state_dim, 0.2f);
-  rec.alive.assign(E * K, 1);
-  rec.actions.assign(E * K, 3);
-  rec.log_probs.assign(E * K, 0.0f);
+  envsim::SizeStepRecord(rec, E, K, kObs, state_dim);
+  rec.obs.assign(rec.obs.size(), 0.1f);
+  rec.global_state.assign(rec.global_state.size(), 0.2f);
   rec.rewards.assign(E, 1.0f);
   for (int round = 0; round < cfg.replay_episodes / E; ++round) {
     learner.replay().BeginEpisodes(E);

@@ -10,6 +10,21 @@
 #include "services/learner/qmix_trainer.h"
 #include "services/learner/trainer.h"
 
+namespace {
+
+// One line per update: progress, the method's own numbers, timings, ETA.
+void PrintProgress(const tag::learn::TrainReport& r, const char* method_numbers) {
+  const double eta = (r.episodes_total - r.episodes_done) * r.seconds_per_episode;
+  std::printf("episode %6lld/%lld  reward %7.2f  coverage %.3f  %s  "
+              "%.1f ms/episode (rollout %.0f ms, update %.0f ms)  ETA %.0f s\n",
+              static_cast<long long>(r.episodes_done), static_cast<long long>(r.episodes_total),
+              r.reward, r.coverage, method_numbers, 1e3 * r.seconds_per_episode, 1e3 * r.rollout_s,
+              1e3 * r.update_s, eta);
+  std::fflush(stdout);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"tag_learn: train TAG-MAPPO, MLP-MAPPO or QMIX in-process"};
   app.require_subcommand(1);
@@ -69,13 +84,10 @@ int main(int argc, char** argv) {
       const tag::learn::TrainReport& r = q.base;
       last = r;
       if (quiet) return;
-      const double eta = (r.episodes_total - r.episodes_done) * r.seconds_per_episode;
-      std::printf("episode %6lld/%lld  reward %7.2f  coverage %.3f  epsilon %.3f  td_loss %.4f  "
-                  "replay %d ep  %.1f ms/episode (rollout %.0f ms, update %.0f ms)  ETA %.0f s\n",
-                  static_cast<long long>(r.episodes_done), static_cast<long long>(r.episodes_total),
-                  r.reward, r.coverage, q.epsilon, q.td_loss, q.replay_episodes,
-                  1e3 * r.seconds_per_episode, 1e3 * r.rollout_s, 1e3 * r.update_s, eta);
-      std::fflush(stdout);
+      char extra[96];
+      std::snprintf(extra, sizeof extra, "epsilon %.3f  td_loss %.4f  replay %d ep", q.epsilon,
+                    q.td_loss, q.replay_episodes);
+      PrintProgress(r, extra);
     });
     if (!s.ok()) return fail(s.message());
   } else {
@@ -83,13 +95,9 @@ int main(int argc, char** argv) {
     tag::Status s = trainer.Run([&](const tag::learn::TrainReport& r) {
       last = r;
       if (quiet) return;
-      const double eta = (r.episodes_total - r.episodes_done) * r.seconds_per_episode;
-      std::printf("episode %6lld/%lld  reward %7.2f  coverage %.3f  entropy %.3f  v_loss %.4f  "
-                  "%.1f ms/episode (rollout %.0f ms, update %.0f ms)  ETA %.0f s\n",
-                  static_cast<long long>(r.episodes_done), static_cast<long long>(r.episodes_total),
-                  r.reward, r.coverage, r.entropy, r.value_loss, 1e3 * r.seconds_per_episode,
-                  1e3 * r.rollout_s, 1e3 * r.update_s, eta);
-      std::fflush(stdout);
+      char extra[96];
+      std::snprintf(extra, sizeof extra, "entropy %.3f  v_loss %.4f", r.entropy, r.value_loss);
+      PrintProgress(r, extra);
     });
     if (!s.ok()) return fail(s.message());
   }

@@ -76,16 +76,7 @@ TEST(QmixMixerTest, MaskedAgentGetsNoGradient) {
 // A record of `envs` environments whose every value encodes (episode tag, slot).
 envsim::StepRecord Record(int envs, float tag, int t) {
   envsim::StepRecord rec;
-  rec.num_envs = envs;
-  rec.num_agents = kAgents;
-  rec.obs_dim = kObsDim;
-  rec.state_dim = kStateDim;
-  rec.obs.assign(envs * kAgents * kObsDim, 0);
-  rec.global_state.assign(envs * kStateDim, 0);
-  rec.alive.assign(envs * kAgents, 1);
-  rec.actions.assign(envs * kAgents, 0);
-  rec.log_probs.assign(envs * kAgents, 0);
-  rec.rewards.assign(envs, 0);
+  envsim::SizeStepRecord(rec, envs, kAgents, kObsDim, kStateDim);
   for (int e = 0; e < envs; ++e) {
     const float v = 1000 * (tag + e) + t;
     for (int i = 0; i < kAgents * kObsDim; ++i) rec.obs[e * kAgents * kObsDim + i] = v;

@@ -1,0 +1,53 @@
+// What every learner's checkpoint archive holds besides its networks: the
+// policy version, the RNG, an optional extra string (the session's JSON),
+// and the write-then-rename that keeps a half-written file out of sight.
+#ifndef SERVICES_LEARNER_CHECKPOINT_ARCHIVE_H_
+#define SERVICES_LEARNER_CHECKPOINT_ARCHIVE_H_
+
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <random>
+#include <sstream>
+#include <string>
+
+namespace tag::learn {
+
+inline void WriteVersionAndRng(torch::serialize::OutputArchive& ar, uint64_t policy_version,
+                               const std::mt19937_64& rng, const std::string& extra_key,
+                               const std::string& extra_value) {
+  ar.write("policy_version", torch::tensor({static_cast<int64_t>(policy_version)}));
+  std::ostringstream text;
+  text << rng;
+  ar.write("rng", c10::IValue(text.str()));
+  if (!extra_key.empty()) ar.write(extra_key, c10::IValue(extra_value));
+}
+
+// Restores what WriteVersionAndRng wrote; returns the extra value ("" without a key).
+inline std::string ReadVersionAndRng(torch::serialize::InputArchive& ar, uint64_t* policy_version,
+                                     std::mt19937_64* rng, const std::string& extra_key) {
+  torch::Tensor pv;
+  ar.read("policy_version", pv);
+  *policy_version = static_cast<uint64_t>(pv[0].item<int64_t>());
+  c10::IValue text;
+  ar.read("rng", text);
+  std::istringstream in(text.toStringRef());
+  in >> *rng;
+  if (extra_key.empty()) return "";
+  c10::IValue extra;
+  ar.read(extra_key, extra);
+  return extra.toStringRef();
+}
+
+// Writes `ar` to a temp file, then renames it: a reader never sees a
+// half-written checkpoint.
+inline void SaveArchiveAtomically(torch::serialize::OutputArchive& ar, const std::string& path) {
+  const std::string tmp = path + ".tmp";
+  ar.save_to(tmp);
+  std::filesystem::rename(tmp, path);
+}
+
+}  // namespace tag::learn
+
+#endif  // SERVICES_LEARNER_CHECKPOINT_ARCHIVE_H_
