@@ -62,10 +62,11 @@ def training_figure(study, column, filename, ylabel, scale, window, out_dir):
         ax.set_xlabel("episode")
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
-    axes[0][0].legend(fontsize=7, loc="best")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
     fig.suptitle(f"Training: {ylabel} (moving average of {window}; band: 95% CI over seeds)",
                  fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     path = os.path.join(out_dir, filename)
     fig.savefig(path, dpi=120)
     plt.close(fig)

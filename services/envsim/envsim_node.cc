@@ -97,6 +97,7 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
   std::vector<StepResult> results;
   msg::Observations obs_msg;
   msg::RolloutStep step_msg;
+  bool step_pending = false;  // step_msg holds a slot not yet sent
   for (int t = 0; t < T; ++t) {
     if (stop_) return Status::Ok();
     for (const FaultSpec& f : opt_.faults)
@@ -208,6 +209,12 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
     if (outstanding == 0 && t > 0)  // slot 0 also waits for new weights: not a round trip
       counters_.round_trip_us.push_back(
           std::chrono::duration<double, std::micro>(Clock::now() - published).count());
+    // The previous slot's rollout step goes out only now: the learner decodes
+    // it while this process steps, not while the actors compute (two cores).
+    if (step_pending) {
+      rollout_writer_->Write(opt_.envsim_id, step_msg);
+      step_pending = false;
+    }
     for (int k = 0; k < K; ++k) {
       if (!waiting[k]) continue;
       // Alive but late: hover this slot, and keep the sample out of learning
@@ -233,8 +240,9 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
     step_msg.set_policy_version(oldest_version == UINT64_MAX ? min_version : oldest_version);
     step_msg.set_learner_instance(learner_instance);
     EncodeStep(rec, /*final=*/false, &step_msg);
-    rollout_writer_->Write(opt_.envsim_id, step_msg);
+    step_pending = true;
   }
+  if (step_pending) rollout_writer_->Write(opt_.envsim_id, step_msg);
   CaptureState(*venv_, rec);  // the bootstrap state
   step_msg.Clear();
   step_msg.set_envsim_id(opt_.envsim_id);
