@@ -100,4 +100,24 @@ TEST(EnvsimCliTest, BadFlagsAndConfigKeysAreRefused) {
   EXPECT_NE(r.out.find("uav.cont"), std::string::npos) << r.out;
 }
 
+TEST(EnvsimCliTest, BadPolicyRunsAreRefusedBeforeAnythingIsWritten) {
+  const fs::path dir = TempDir();
+  const fs::path junk = dir / "junk.tagw";
+  std::ofstream(junk) << "not weights";
+  const std::string out = (dir / "policy_run").string();
+  Result r = RunEnvsim("run --policy " + junk.string() + " --run-dir " + out);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("--policy needs --method"), std::string::npos) << r.out;
+  r = RunEnvsim("run --policy " + junk.string() + " --method qmix --run-dir " + out);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("junk.tagw"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("policy blob: truncated"), std::string::npos) << r.out;
+  r = RunEnvsim("run --policy " + (dir / "missing.tagw").string() + " --method qmix --run-dir " + out);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("cannot read policy file"), std::string::npos) << r.out;
+  r = RunEnvsim("run --controller kmeans --method tag-mappo --run-dir " + out);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_FALSE(fs::exists(out));
+}
+
 }  // namespace
