@@ -285,21 +285,28 @@ TEST_F(DistributedTest, GarbageAndWrongVersionsOnEveryTopicOnlyCountAsDrops) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   });
-  StartLearner(8, sim);
+  // Every process must meet the garbage, and a short run can end before a
+  // loaded machine has matched the hostile writers: envsim first (it waits
+  // for the learner, reading control), until it has dropped a message; then
+  // the learner and the actors, each checked while the run goes on.
   StartEnvsim(sim);
+  EXPECT_TRUE(WaitFor(dir_ / "envsim.log", "dropped a message", 30)) << Slurp(dir_ / "envsim.log");
+  StartLearner(8, sim);
   for (int k = 0; k < 4; ++k) StartActor(k);
+  EXPECT_TRUE(WaitFor(dir_ / "learner.log", "dropped a message", 30)) << Slurp(dir_ / "learner.log");
+  EXPECT_TRUE(WaitFor(dir_ / "actor0.log", "dropped a message", 30)) << Slurp(dir_ / "actor0.log");
   const int code = procs_.Wait("learner", 120);
   done = true;
   garbage.join();
-  ASSERT_EQ(code, 0) << Slurp(dir_ / "learner.log");
+  const std::string logs = "--- learner\n" + Slurp(dir_ / "learner.log") + "--- envsim\n" +
+                           Slurp(dir_ / "envsim.log") + "--- actor0\n" +
+                           Slurp(dir_ / "actor0.log");
+  ASSERT_EQ(code, 0) << logs;
   EXPECT_GT(sent.load(), 100);
   const auto rows = Metrics(dir_ / "run");
-  ASSERT_EQ(rows.size(), 8u);
+  ASSERT_EQ(rows.size(), 8u) << logs;
   for (size_t i = 0; i < rows.size(); ++i)
-    EXPECT_EQ(rows[i].at("policy_version"), std::to_string(i / 2));
-  EXPECT_NE(Slurp(dir_ / "envsim.log").find("dropped a message"), std::string::npos);
-  EXPECT_NE(Slurp(dir_ / "actor0.log").find("dropped a message"), std::string::npos);
-  EXPECT_NE(Slurp(dir_ / "learner.log").find("dropped a message"), std::string::npos);
+    EXPECT_EQ(rows[i].at("policy_version"), std::to_string(i / 2)) << logs;
 }
 
 TEST_F(DistributedTest, SecurityTrainsAndKeepsStrangersAndWrongRolesOut) {
