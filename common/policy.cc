@@ -175,4 +175,11 @@ int MlpPolicy::Greedy(const float* obs, float* log_prob) const {
   return a;
 }
 
+int MlpPolicy::EpsilonGreedy(const float* obs, double epsilon, std::mt19937_64& rng) const {
+  if (std::uniform_real_distribution<double>(0.0, 1.0)(rng) < epsilon)
+    return std::uniform_int_distribution<int>(0, num_actions() - 1)(rng);
+  float unused = 0;
+  return Greedy(obs, &unused);
+}
+
 }  // namespace tag

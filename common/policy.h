@@ -65,6 +65,9 @@ class MlpPolicy {
   int Sample(const float* obs, std::mt19937_64& rng, float* log_prob) const;
   // The most probable action (evaluation); writes its log-probability.
   int Greedy(const float* obs, float* log_prob) const;
+  // Epsilon-greedy (QMIX's exploration, whose outputs are Q-values): a
+  // uniform action with probability `epsilon`, else the greedy one.
+  int EpsilonGreedy(const float* obs, double epsilon, std::mt19937_64& rng) const;
 
  private:
   PolicyWeights w_;

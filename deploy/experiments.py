@@ -26,10 +26,9 @@ deterministic and short). A complete run made with other settings is never
 overwritten: the runner stops and says so.
 
 --mode inprocess (the default) trains with `tag_learn train`, the simulator
-and learner in one process; --mode distributed trains the MAPPO methods
+and learner in one process; --mode distributed trains every learned method
 through the DDS deployment (deploy/run_local.py: learner, envsim, 4 actors),
-the very same library code. QMIX has no DDS learner service: it is always
-trained in-process, and the runner says so.
+the very same library code.
 """
 import argparse
 import concurrent.futures
@@ -120,11 +119,10 @@ def load_plan(name_or_path):
 class Run:
     """One unit of work: a command that fills a run folder."""
 
-    def __init__(self, root, stage, method, scenario, seed, folder, cmd, expected_rows, resumable,
-                 note=""):
+    def __init__(self, root, stage, method, scenario, seed, folder, cmd, expected_rows, resumable):
         self.stage, self.method, self.scenario, self.seed = stage, method, scenario, seed
         self.folder, self.cmd, self.expected_rows = folder, cmd, expected_rows
-        self.resumable, self.note = resumable, note
+        self.resumable = resumable
         self.settings = {"stage": stage, "method": method, "scenario": scenario, "seed": seed,
                          "cmd": [os.path.basename(cmd[0])] + cmd[1:]}
         # The settings minus the paths (the runs may move with --runs-root).
@@ -172,17 +170,18 @@ def build_runs(plan, root, bin_dir, mode):
                 folder = os.path.join(root, "train", f"{method}-{scenario}-s{seed}")
                 common = scenario_sets(plan, scenario) + ["--episodes", str(plan["episodes"]),
                                                           "--seed", str(seed), "--run-dir", folder]
-                note = ""
                 if method in BASELINES:
                     cmd = [envsim, "run", "--controller", method, "--quiet"] + common
                     resumable = False
                     # The trace of thousands of training episodes is not needed.
                     cmd += ["--no-trace"]
-                elif mode == "distributed" and method != "qmix":
+                elif mode == "distributed":
+                    opts = plan["qmix"] if method == "qmix" else plan["ppo"]
+                    flag = "--qmix" if method == "qmix" else "--ppo"
                     cmd = [sys.executable, os.path.join(ROOT, "deploy", "run_local.py"),
                            "--method", method, "--envs", str(plan["envs"]),
                            "--checkpoint-every", str(plan["checkpoint_every"]),
-                           "--bin-dir", bin_dir] + common + sum((["--ppo", p] for p in plan["ppo"]), [])
+                           "--bin-dir", bin_dir] + common + sum(([flag, o] for o in opts), [])
                     resumable = True
                 else:
                     cmd = [learn, "train", "--method", method, "--envs", str(plan["envs"]),
@@ -190,10 +189,8 @@ def build_runs(plan, root, bin_dir, mode):
                     opts = plan["qmix"] if method == "qmix" else plan["ppo"]
                     cmd += sum((["--qmix" if method == "qmix" else "--ppo", o] for o in opts), [])
                     resumable = True
-                    if mode == "distributed" and method == "qmix":
-                        note = "qmix has no DDS learner service: trained in-process"
                 runs.append(Run(root, "train", method, scenario, seed, folder, cmd, plan["episodes"],
-                                resumable, note))
+                                resumable))
     res = plan["resilience"]
     for scenario in plan["scenarios"]:
         for method in res["methods"]:
@@ -285,8 +282,7 @@ class Runner:
                     continue
                 if outcome.startswith("FAILED"):
                     failed += 1
-                note = f" ({run.note})" if run.note and outcome != "skipped" else ""
-                print(f"[{done}/{len(stage_runs)}] {run.name}: {outcome}{note}  "
+                print(f"[{done}/{len(stage_runs)}] {run.name}: {outcome}  "
                       f"[{time.time() - start:.0f} s]", flush=True)
         return failed
 

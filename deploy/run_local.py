@@ -1,10 +1,11 @@
 #!/usr/bin/python3
 """The one-command local deployment: learner + envsim(s) + one actor per UAV.
 
-    deploy/run_local.py [--method tag-mappo|mlp-mappo] [--scenario urban]
+    deploy/run_local.py [--method tag-mappo|mlp-mappo|qmix] [--scenario urban]
                         [--episodes 5000] [--envs 8] [--envsims 1] [--seed 0]
                         [--run-dir runs/NAME] [--kill-actor K:EPISODE:SLOT]...
                         [--restart-after SECONDS] [--set key=value]... [--ppo key=value]...
+                        [--qmix key=value]...
 
 Every process runs on this machine with deploy/qos/local.xml (shared memory
 and loopback UDP only) on a DDS domain of its own. Logs go to
@@ -29,7 +30,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 def parse_args():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--method", default="tag-mappo", choices=["tag-mappo", "mlp-mappo"])
+    p.add_argument("--method", default="tag-mappo", choices=["tag-mappo", "mlp-mappo", "qmix"])
     p.add_argument("--scenario", default="urban", choices=["urban", "suburban", "rural"])
     p.add_argument("--episodes", type=int, default=5000)
     p.add_argument("--envs", type=int, default=8, help="environments per envsim")
@@ -44,6 +45,7 @@ def parse_args():
     p.add_argument("--restart-after", type=float, help="restart a killed actor after S seconds")
     p.add_argument("--set", action="append", default=[], help="simulator override key=value")
     p.add_argument("--ppo", action="append", default=[], help="MAPPO override key=value")
+    p.add_argument("--qmix", action="append", default=[], help="QMIX override key=value")
     p.add_argument("--checkpoint-every", type=int, default=10)
     p.add_argument("--async", dest="async_mode", action="store_true",
                    help="asynchronous training with a bounded policy lag")
@@ -147,6 +149,8 @@ class Launcher:
         ppo = []
         for s in a.ppo:
             ppo += ["--ppo", s]
+        for s in a.qmix:
+            ppo += ["--qmix", s]
         bl = os.path.join(a.bin_dir, "services", "learner", "learner")
         be = os.path.join(a.bin_dir, "services", "envsim", "envsim_node")
         print(f"[launcher] {a.method} on {a.scenario}: {a.episodes} episodes, {a.envsims} envsim(s) "

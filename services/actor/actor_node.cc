@@ -49,8 +49,12 @@ void ActorNode::HandlePolicy(const dds::Sample& s) {
     return;
   }
   policy_ = MlpPolicy(std::move(*w));
+  // QMIX weights come with an exploration epsilon; NaN or out of [0, 1]: none.
+  const double eps = p.exploration_epsilon();
+  epsilon_ = (eps > 0.0 && eps <= 1.0) ? eps : 0.0;
   ++counters_.policies_adopted;
-  spdlog::info("actor {}: runs policy version {}", opt_.agent, policy_.version());
+  spdlog::info("actor {}: runs policy version {}{}", opt_.agent, policy_.version(),
+               epsilon_ > 0 ? fmt::format(" (epsilon-greedy, epsilon {:.3f})", epsilon_) : "");
 }
 
 void ActorNode::Answer(const msg::Observations& obs) {
@@ -71,7 +75,12 @@ void ActorNode::Answer(const msg::Observations& obs) {
     float lp = 0.0f;
     if (obs.alive(e)) {
       const float* o = obs.obs().data() + static_cast<size_t>(e) * obs.obs_dim();
-      a = obs.greedy() ? policy_.Greedy(o, &lp) : policy_.Sample(o, rng, &lp);
+      if (obs.greedy())
+        a = policy_.Greedy(o, &lp);
+      else if (epsilon_ > 0)
+        a = policy_.EpsilonGreedy(o, epsilon_, rng);  // QMIX: log-probabilities unused
+      else
+        a = policy_.Sample(o, rng, &lp);
     }
     out.add_actions(a);
     out.add_log_probs(lp);

@@ -58,6 +58,7 @@ class ActorNode {
   ActorOptions opt_;
   MlpArch arch_;
   MlpPolicy policy_;
+  double epsilon_ = 0.0;  // > 0: QMIX weights, acted epsilon-greedy
   dds::DdsContext dds_;
   std::unique_ptr<dds::EnvelopeReader> obs_reader_, policy_reader_;
   std::unique_ptr<dds::EnvelopeWriter> action_writer_;

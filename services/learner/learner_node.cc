@@ -22,8 +22,9 @@ Status LearnerNode::Configure(const LearnerOptions& opt) {
     return Status::Error("need at least one envsim with one environment");
   if (Status s = envsim::ValidateSimConfig(opt.sim); !s.ok()) return s;
   spec_ = envsim::UavNetworkEnv(opt.sim).spec();
-  StatusOr<std::unique_ptr<TrainingSession>> s =
-      TrainingSession::Open(opt.session, spec_, opt.ppo);
+  opt_.session.num_envs = opt.num_envsims * opt.envs_per_envsim;
+  StatusOr<std::unique_ptr<LearnerSession>> s =
+      OpenSession(opt_.session, spec_, opt.ppo, opt.qmix);
   if (!s.ok()) return s.status();
   session_ = std::move(*s);
   Status d = dds_.Init(opt.domain, opt.profile_file, "tag-learner");
@@ -45,13 +46,13 @@ void LearnerNode::PublishPolicy() {
   const PolicyWeights w = session_->Policy();
   p.set_version(w.version);
   p.set_blob(EncodePolicyBlob(w));
+  p.set_exploration_epsilon(session_->exploration_epsilon());
   policy_writer_->Write(0, p);
 }
 
 Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update) {
   const int N = opt_.num_envsims, Ee = opt_.envs_per_envsim, E = N * Ee;
   const int K = spec_.num_agents, T = spec_.episode_slots;
-  RolloutBuilder builder(session_->critic(), T, E, K, spec_.obs_dim, spec_.state_dim);
   envsim::StepRecord rec;
   PublishPolicy();
   // Iteration commands: synchronous runs send each one after the update
@@ -76,7 +77,7 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
     if (!next_sent) send_iteration(iteration, session_->episodes_done());
     next_sent = false;
 
-    builder.Reset();
+    session_->BeginRollout();
     std::vector<int> rows_seen(N, 0);
     std::vector<std::vector<envsim::EpisodeRow>> rows(N);
     int finals = 0;
@@ -125,7 +126,7 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
         std::fill(rec.alive.begin(), rec.alive.end(), 0);
         ++stale_slots_;
       }
-      builder.AddRow(static_cast<int>(step.slot()), id * Ee, rec);
+      session_->AddRow(static_cast<int>(step.slot()), id * Ee, rec);
       ++rows_seen[id];
       if (final) {
         for (const auto& m : step.episodes()) rows[id].push_back(envsim::DecodeEpisode(m));
@@ -141,8 +142,8 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
     std::vector<envsim::EpisodeRow> all;
     for (auto& r : rows) all.insert(all.end(), r.begin(), r.end());
     const double rollout_s = std::chrono::duration<double>(Clock::now() - t0).count();
-    StatusOr<TrainReport> rep = session_->Update(
-        builder.rollout(), std::move(all), opt_.async ? oldest_version : version, rollout_s);
+    StatusOr<TrainReport> rep =
+        session_->Update(std::move(all), opt_.async ? oldest_version : version, rollout_s);
     if (!rep.ok()) return rep.status();
     PublishPolicy();
     if (on_update) on_update(*rep);

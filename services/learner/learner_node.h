@@ -2,9 +2,10 @@
 //
 // It publishes the current policy (tag/v1/learner/policy, latched) and a
 // RUN_ITERATION command (tag/v1/learner/control), gathers the iteration's
-// rollout steps from every envsim (tag/v1/env/rollout), runs the MAPPO update
-// through the same TrainingSession as the in-process trainer (metrics.csv,
-// train.csv, atomic checkpoints, resume), and publishes the new weights.
+// rollout steps from every envsim (tag/v1/env/rollout), runs the update
+// (TAG-MAPPO, MLP-MAPPO or QMIX) through the same LearnerSession as the
+// in-process trainer (metrics.csv, train.csv, atomic checkpoints, resume),
+// and publishes the new weights (for QMIX with the exploration epsilon).
 // Synchronous: the next iteration asks for the new version, and actors answer
 // only once they run it, so training stays on-policy.  A message that does
 // not parse or does not fit the run's shape is dropped and counted.
@@ -26,6 +27,7 @@ namespace tag::learn {
 struct LearnerOptions {
   SessionOptions session;
   PpoConfig ppo;
+  QmixConfig qmix;
   envsim::SimConfig sim;
   int num_envsims = 1;
   int envs_per_envsim = 8;
@@ -55,7 +57,7 @@ class LearnerNode {
 
   LearnerOptions opt_;
   envsim::EnvSpec spec_;
-  std::unique_ptr<TrainingSession> session_;
+  std::unique_ptr<LearnerSession> session_;
   dds::DdsContext dds_;
   std::unique_ptr<dds::EnvelopeWriter> policy_writer_, control_writer_;
   std::unique_ptr<dds::EnvelopeReader> rollout_reader_;

@@ -49,6 +49,7 @@ void EpisodeReplay::BeginEpisodes(int count) {
   TORCH_CHECK(count <= capacity_, "replay of ", capacity_, " episodes cannot take ", count,
               " at once");
   open_.clear();
+  completed_ = 0;
   for (int i = 0; i < count; ++i) {
     open_.push_back(next_);
     next_ = (next_ + 1) % capacity_;
@@ -57,8 +58,9 @@ void EpisodeReplay::BeginEpisodes(int count) {
   stored_ = std::max(0, std::min(stored_, capacity_ - count));
 }
 
-void EpisodeReplay::AddRow(int t, const envsim::StepRecord& rec) {
-  TORCH_CHECK(rec.num_envs == static_cast<int>(open_.size()) && rec.num_agents == K_ &&
+void EpisodeReplay::AddRow(int t, int first_env, const envsim::StepRecord& rec) {
+  TORCH_CHECK(first_env >= 0 && first_env + rec.num_envs <= static_cast<int>(open_.size()) &&
+                  rec.num_agents == K_ &&
                   rec.obs_dim == obs_dim_ && rec.state_dim == state_dim_ && t >= 0 && t <= T_,
               "replay row does not fit the buffer");
   float* obs = obs_.data_ptr<float>();
@@ -67,7 +69,7 @@ void EpisodeReplay::AddRow(int t, const envsim::StepRecord& rec) {
   int64_t* actions = actions_.data_ptr<int64_t>();
   float* reward = reward_.data_ptr<float>();
   for (int e = 0; e < rec.num_envs; ++e) {
-    const int64_t row = static_cast<int64_t>(open_[e]) * (T_ + 1) + t;
+    const int64_t row = static_cast<int64_t>(open_[first_env + e]) * (T_ + 1) + t;
     std::memcpy(obs + row * K_ * obs_dim_, &rec.obs[size_t(e) * K_ * obs_dim_],
                 sizeof(float) * K_ * obs_dim_);
     std::memcpy(state + row * state_dim_, &rec.global_state[size_t(e) * state_dim_],
@@ -80,9 +82,13 @@ void EpisodeReplay::AddRow(int t, const envsim::StepRecord& rec) {
     }
     reward[row] = t < T_ ? rec.rewards[e] : 0.0f;
   }
-  if (t == T_) {  // the episodes are complete: they now end just before next_
-    stored_ = std::min(capacity_, stored_ + rec.num_envs);
+  if (t < T_) return;
+  completed_ += rec.num_envs;
+  if (completed_ == static_cast<int>(open_.size())) {
+    // All complete: they now end just before next_.
+    stored_ = std::min(capacity_, stored_ + completed_);
     open_.clear();
+    completed_ = 0;
   }
 }
 
@@ -138,6 +144,7 @@ void EpisodeReplay::Load(torch::serialize::InputArchive& ar) {
   next_ = static_cast<int>(ring[0].item<int64_t>());
   stored_ = static_cast<int>(ring[1].item<int64_t>());
   open_.clear();
+  completed_ = 0;
 }
 
 namespace {

@@ -67,10 +67,11 @@ class EpisodeReplay {
 
   // Starts `count` new episodes; AddRow then fills them.
   void BeginEpisodes(int count);
-  // Row t (0..T) of the episodes begun last, one per environment of `rec`:
-  // observations, state and alive flags; for t < T also the actions taken
-  // and the reward of the slot.  The episodes count once row T is added.
-  void AddRow(int t, const envsim::StepRecord& rec);
+  // Row t (0..T) of the episodes begun last, for environments first_env ..
+  // first_env + rec.num_envs - 1 (an envsim's share): observations, state
+  // and alive flags; for t < T also the actions taken and the slot's reward.
+  // The episodes count once every one of them has its row T.
+  void AddRow(int t, int first_env, const envsim::StepRecord& rec);
   int episodes() const { return stored_; }
   int capacity() const { return capacity_; }
   TransitionBatch Sample(int batch, std::mt19937_64& rng) const;
@@ -82,6 +83,7 @@ class EpisodeReplay {
   int capacity_, T_, K_, obs_dim_, state_dim_;
   int next_ = 0, stored_ = 0;      // ring position, complete episodes held
   std::vector<int> open_;          // buffer episodes of the current BeginEpisodes
+  int completed_ = 0;              // of them, how many have their row T
   torch::Tensor obs_, state_, alive_, actions_, reward_;  // rows: episode * (T+1) + t
 };
 

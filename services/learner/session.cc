@@ -8,10 +8,25 @@
 
 #include "services/learner/checkpoint_files.h"
 #include "services/learner/mappo.h"
+#include "services/learner/qmix_session.h"
 
 namespace tag::learn {
 
 namespace fs = std::filesystem;
+
+StatusOr<std::unique_ptr<LearnerSession>> OpenSession(const SessionOptions& opt,
+                                                      const envsim::EnvSpec& spec,
+                                                      const PpoConfig& ppo,
+                                                      const QmixConfig& qmix) {
+  if (opt.method == "qmix") {
+    StatusOr<std::unique_ptr<QmixSession>> s = QmixSession::Open(opt, spec, qmix);
+    if (!s.ok()) return s.status();
+    return std::unique_ptr<LearnerSession>(std::move(*s));
+  }
+  StatusOr<std::unique_ptr<TrainingSession>> s = TrainingSession::Open(opt, spec, ppo);
+  if (!s.ok()) return s.status();
+  return std::unique_ptr<LearnerSession>(std::move(*s));
+}
 
 StatusOr<std::string> CriticForMethod(const std::string& method) {
   if (method == "tag-mappo") return std::string("tag");
@@ -23,6 +38,7 @@ struct TrainingSession::Impl {
   SessionOptions opt;
   PpoConfig ppo;
   std::unique_ptr<MappoLearner> learner;
+  std::optional<RolloutBuilder> builder;
   std::optional<envsim::RunFolder> folder;
   std::ofstream train_csv;
   int64_t episodes_done = 0, update = 0;
@@ -59,6 +75,8 @@ StatusOr<std::unique_ptr<TrainingSession>> TrainingSession::Open(const SessionOp
       ppo, MlpArch::Actor(spec.obs_dim, spec.num_actions, ppo.actor_hidden), EgoDim(spec.obs_dim),
       envsim::CriticGraphLayout::Slots(K), envsim::CriticGraphLayout::kNeighbourDim,
       FlatDim(K, spec.obs_dim, spec.state_dim), opt.seed);
+  if (opt.num_envs < 1) return Status::Error("num_envs must be at least 1");
+  m.builder.emplace(ppo.critic, spec.episode_slots, opt.num_envs, K, spec.obs_dim, spec.state_dim);
 
   // Resume from the newest readable checkpoint; an unreadable one (never
   // ours: checkpoints are renamed into place) is set aside, not deleted.
@@ -123,10 +141,16 @@ Status TrainingSession::Checkpoint() {
   return WritePolicyFile(m.opt.run_dir, m.learner->ExportPolicy());
 }
 
-StatusOr<TrainReport> TrainingSession::Update(const Rollout& rollout,
-                                              std::vector<envsim::EpisodeRow> rows,
+void TrainingSession::BeginRollout() { impl_->builder->Reset(); }
+
+void TrainingSession::AddRow(int t, int first_env, const envsim::StepRecord& rec) {
+  impl_->builder->AddRow(t, first_env, rec);
+}
+
+StatusOr<TrainReport> TrainingSession::Update(std::vector<envsim::EpisodeRow> rows,
                                               uint64_t behaviour_version, double rollout_s) {
   Impl& m = *impl_;
+  const Rollout& rollout = m.builder->rollout();
   const auto t0 = std::chrono::steady_clock::now();
   const double progress = static_cast<double>(m.episodes_done) / m.opt.episodes;
   const UpdateStats st = m.learner->Update(rollout, progress);

@@ -1,8 +1,10 @@
-// TrainingSession: the learner's side of a training run, shared by the
-// in-process Trainer and the distributed LearnerNode.  It owns the MAPPO
-// learner, the run folder (config.yaml, metrics.csv, train.csv,
-// checkpoints/), resumes from the newest checkpoint, records finished
-// episodes, and checkpoints atomically.  LibTorch stays behind the pimpl.
+// LearnerSession: the learner's side of a training run, shared by the
+// in-process Trainer and the distributed LearnerNode.  A session owns the
+// learner (MAPPO: TrainingSession; QMIX: QmixSession, qmix_session.h), the
+// run folder (config.yaml, metrics.csv, train.csv, checkpoints/,
+// policy.tagw), resumes from the newest checkpoint, takes each iteration's
+// rollout row by row, records finished episodes, and checkpoints
+// atomically.  LibTorch stays behind the pimpls.
 #ifndef SERVICES_LEARNER_SESSION_H_
 #define SERVICES_LEARNER_SESSION_H_
 
@@ -16,7 +18,9 @@
 #include "common/status.h"
 #include "services/envsim/network_env.h"
 #include "services/envsim/run_record.h"
+#include "services/envsim/step_record.h"
 #include "services/learner/mappo_config.h"
+#include "services/learner/qmix_config.h"
 #include "services/learner/rollout.h"
 
 namespace tag::learn {
@@ -34,42 +38,75 @@ struct TrainReport {
 };
 
 struct SessionOptions {
-  std::string method = "tag-mappo";  // tag-mappo or mlp-mappo
+  std::string method = "tag-mappo";  // tag-mappo, mlp-mappo or qmix
   std::string scenario = "urban";
   int episodes = 5000;
   uint64_t seed = 0;
   std::string run_dir;
   int checkpoint_every = 10;         // updates
+  int num_envs = 8;                  // environments per iteration (all envsims)
   std::string config_yaml;           // written as config.yaml by a fresh run
 };
+
+class LearnerSession {
+ public:
+  virtual ~LearnerSession() = default;
+
+  virtual int64_t episodes_done() const = 0;
+  virtual int64_t update() const = 0;
+  virtual bool resumed() const = 0;
+  virtual uint64_t policy_version() const = 0;
+  virtual PolicyWeights Policy() const = 0;
+  // The checkpointed RNG (in-process action choices draw from it).
+  virtual std::mt19937_64& rng() = 0;
+  // > 0: the coming rollout explores epsilon-greedy on the policy's outputs
+  // (QMIX's Q-values); 0: it samples the policy (MAPPO).
+  virtual double exploration_epsilon() const { return 0.0; }
+
+  // An iteration's rollout: BeginRollout, then rows t = 0..T of every
+  // environment (row T: the bootstrap state), `first_env` = the envsim's
+  // first environment index.
+  virtual void BeginRollout() = 0;
+  virtual void AddRow(int t, int first_env, const envsim::StepRecord& rec) = 0;
+  // Learns from the rollout; `rows` are its episodes (in environment order;
+  // the session numbers them from episodes_done and stamps method, seed,
+  // policy_version and wall time).  Checkpoints when due or done.
+  virtual StatusOr<TrainReport> Update(std::vector<envsim::EpisodeRow> rows,
+                                       uint64_t behaviour_version, double rollout_s) = 0;
+  // Writes a checkpoint now (a clean shutdown).
+  virtual Status Checkpoint() = 0;
+};
+
+// A session of opt.method (`ppo` for the MAPPO methods, `qmix` for QMIX).
+StatusOr<std::unique_ptr<LearnerSession>> OpenSession(const SessionOptions& opt,
+                                                      const envsim::EnvSpec& spec,
+                                                      const PpoConfig& ppo,
+                                                      const QmixConfig& qmix);
 
 // "tag" for tag-mappo, "mlp" for mlp-mappo, error otherwise.
 StatusOr<std::string> CriticForMethod(const std::string& method);
 
-class TrainingSession {
+class TrainingSession : public LearnerSession {
  public:
   static StatusOr<std::unique_ptr<TrainingSession>> Open(const SessionOptions& opt,
                                                          const envsim::EnvSpec& spec,
                                                          PpoConfig ppo);
-  ~TrainingSession();
+  ~TrainingSession() override;
 
-  int64_t episodes_done() const;
-  int64_t update() const;
-  bool resumed() const;
+  int64_t episodes_done() const override;
+  int64_t update() const override;
+  bool resumed() const override;
+  uint64_t policy_version() const override;
+  PolicyWeights Policy() const override;
+  std::mt19937_64& rng() override;
   const std::string& critic() const;
-  uint64_t policy_version() const;
-  PolicyWeights Policy() const;
-  // The checkpointed RNG (in-process action sampling draws from it).
-  std::mt19937_64& rng();
   double wall_time_s() const;
 
-  // One update on `rollout`, whose episodes are `rows` (in environment
-  // order; the session numbers them from episodes_done and stamps method,
-  // seed, policy_version and wall time).  Checkpoints when due or done.
-  StatusOr<TrainReport> Update(const Rollout& rollout, std::vector<envsim::EpisodeRow> rows,
-                               uint64_t behaviour_version, double rollout_s);
-  // Writes a checkpoint now (a clean shutdown).
-  Status Checkpoint();
+  void BeginRollout() override;
+  void AddRow(int t, int first_env, const envsim::StepRecord& rec) override;
+  StatusOr<TrainReport> Update(std::vector<envsim::EpisodeRow> rows, uint64_t behaviour_version,
+                               double rollout_s) override;
+  Status Checkpoint() override;
 
  private:
   TrainingSession();

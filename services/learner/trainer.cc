@@ -12,10 +12,12 @@ struct Trainer::Impl {
   envsim::SimConfig sim;
   TrainerOptions opt;
   PpoConfig ppo;
+  QmixConfig qmix;
 };
 
-Trainer::Trainer(const envsim::SimConfig& sim, const TrainerOptions& opt, const PpoConfig& ppo)
-    : impl_(new Impl{sim, opt, ppo}) {}
+Trainer::Trainer(const envsim::SimConfig& sim, const TrainerOptions& opt, const PpoConfig& ppo,
+                 const QmixConfig& qmix)
+    : impl_(new Impl{sim, opt, ppo, qmix}) {}
 Trainer::~Trainer() = default;
 
 Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
@@ -34,16 +36,16 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
   so.seed = opt.seed;
   so.run_dir = opt.run_dir;
   so.checkpoint_every = opt.checkpoint_every;
-  so.config_yaml = envsim::SimConfigToYaml(sim) + "# learner\n" + PpoConfigYaml(impl_->ppo);
+  so.num_envs = E;
+  so.config_yaml = envsim::SimConfigToYaml(sim) + "# learner\n" +
+                   (opt.method == "qmix" ? QmixConfigYaml(impl_->qmix) : PpoConfigYaml(impl_->ppo));
   so.config_yaml += "trainer:\n  method: " + opt.method + "\n  episodes: " +
                     std::to_string(opt.episodes) + "\n  num_envs: " + std::to_string(E) +
                     "\n  seed: " + std::to_string(opt.seed) + "\n";
-  StatusOr<std::unique_ptr<TrainingSession>> opened =
-      TrainingSession::Open(so, spec, impl_->ppo);
+  StatusOr<std::unique_ptr<LearnerSession>> opened = OpenSession(so, spec, impl_->ppo, impl_->qmix);
   if (!opened.ok()) return opened.status();
-  TrainingSession& session = **opened;
+  LearnerSession& session = **opened;
 
-  RolloutBuilder builder(session.critic(), T, E, K, obs_dim, spec.state_dim);
   MlpPolicy policy(session.Policy());
   envsim::StepRecord rec;
   std::vector<int> actions(E * K);
@@ -55,14 +57,17 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
     const int64_t first = session.episodes_done();
     const envsim::MobilityPhase phase = envsim::PhaseForEpisode(first, sim.phase);
     for (int e = 0; e < E; ++e) venv.env(e).Reset(envsim::EpisodeSeed(opt.seed, first + e), phase);
-    builder.Reset();
+    session.BeginRollout();
     std::vector<envsim::EpisodeAccumulator> acc(E);
     const uint64_t behaviour_version = session.policy_version();
+    const double epsilon = session.exploration_epsilon();
     for (int t = 0; t < T; ++t) {
       envsim::CaptureState(venv, rec);
       for (int i = 0; i < E * K; ++i) {
-        if (rec.alive[i])
-          rec.actions[i] = policy.Sample(&rec.obs[i * obs_dim], session.rng(), &rec.log_probs[i]);
+        const float* obs = &rec.obs[i * obs_dim];
+        if (rec.alive[i])  // MAPPO samples its policy; QMIX explores epsilon-greedy
+          rec.actions[i] = epsilon > 0 ? policy.EpsilonGreedy(obs, epsilon, session.rng())
+                                       : policy.Sample(obs, session.rng(), &rec.log_probs[i]);
         actions[i] = rec.actions[i];
       }
       venv.Step(actions, results);
@@ -70,10 +75,10 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
         rec.rewards[e] = static_cast<float>(results[e].metrics.reward);
         acc[e].Add(results[e]);
       }
-      builder.AddRow(t, 0, rec);
+      session.AddRow(t, 0, rec);
     }
     envsim::CaptureState(venv, rec);  // the bootstrap state
-    builder.AddRow(T, 0, rec);
+    session.AddRow(T, 0, rec);
     const double rollout_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
@@ -82,8 +87,7 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
       rows.push_back(acc[e].Finish());
       rows.back().phase = envsim::PhaseName(phase);
     }
-    StatusOr<TrainReport> rep =
-        session.Update(builder.rollout(), std::move(rows), behaviour_version, rollout_s);
+    StatusOr<TrainReport> rep = session.Update(std::move(rows), behaviour_version, rollout_s);
     if (!rep.ok()) return rep.status();
     policy = MlpPolicy(session.Policy());
     ++updates_this_run;

@@ -1,9 +1,10 @@
-// Trainer: TAG-MAPPO (or MLP-MAPPO) trained in-process on a VectorEnv.
+// Trainer: TAG-MAPPO, MLP-MAPPO or QMIX trained in-process on a VectorEnv.
 //
 // Each iteration runs E environments for one episode each with the current
-// policy (the Eigen MlpPolicy the actor processes run), captures every slot
-// as the envsim service does (StepRecord), and hands the rollout to the same
-// TrainingSession the distributed learner uses: it updates, records the
+// policy (the Eigen MlpPolicy the actor processes run: sampled for MAPPO,
+// epsilon-greedy on the Q-values for QMIX), captures every slot as the
+// envsim service does (StepRecord), and hands the rollout to the same
+// LearnerSession the distributed learner uses: it updates, records the
 // episodes and checkpoints; a run started on a folder with a checkpoint
 // resumes with exactly the numbers an uninterrupted run would produce.
 #ifndef SERVICES_LEARNER_TRAINER_H_
@@ -18,12 +19,13 @@
 #include "services/envsim/run_record.h"
 #include "services/envsim/sim_config.h"
 #include "services/learner/mappo_config.h"
+#include "services/learner/qmix_config.h"
 #include "services/learner/session.h"
 
 namespace tag::learn {
 
 struct TrainerOptions {
-  std::string method = "tag-mappo";  // tag-mappo or mlp-mappo (sets the critic)
+  std::string method = "tag-mappo";  // tag-mappo, mlp-mappo or qmix
   int episodes = 5000;
   int num_envs = 8;                  // E environments per update
   uint64_t seed = 0;
@@ -34,7 +36,8 @@ struct TrainerOptions {
 
 class Trainer {
  public:
-  Trainer(const envsim::SimConfig& sim, const TrainerOptions& opt, const PpoConfig& ppo);
+  Trainer(const envsim::SimConfig& sim, const TrainerOptions& opt, const PpoConfig& ppo,
+          const QmixConfig& qmix = {});
   ~Trainer();
   Status Run(const std::function<void(const TrainReport&)>& on_update);
 

@@ -128,7 +128,7 @@ void BM_QmixTrain(benchmark::State& state) {
   rec.rewards.assign(E, 1.0f);
   for (int round = 0; round < cfg.replay_episodes / E; ++round) {
     learner.replay().BeginEpisodes(E);
-    for (int t = 0; t <= T; ++t) learner.replay().AddRow(t, rec);
+    for (int t = 0; t <= T; ++t) learner.replay().AddRow(t, 0, rec);
   }
   for (auto _ : state) benchmark::DoNotOptimize(learner.Train(1));
   state.SetItemsProcessed(state.iterations());

@@ -175,12 +175,16 @@ class RunnerTest(unittest.TestCase):
         root = os.path.join(self.tmp, "runs")
         res = run_runner(plan, root, "--mode", "distributed", "--stage", "train")
         self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
-        self.assertIn("qmix has no DDS learner service", res.stdout)
-        folder = os.path.join(root, "tiny", "train", "tag-mappo-urban-s1")
-        logs = os.listdir(os.path.join(folder, "logs"))
-        for proc in ("learner.log", "envsim0.log", "actor0.log", "actor3.log"):
-            self.assertIn(proc, logs)
-        self.assertEqual(len(metrics_rows(folder)), 8)
+        for method in ("tag-mappo", "qmix"):
+            folder = os.path.join(root, "tiny", "train", f"{method}-urban-s1")
+            logs = os.listdir(os.path.join(folder, "logs"))
+            for proc in ("learner.log", "envsim0.log", "actor0.log", "actor3.log"):
+                self.assertIn(proc, logs, method)
+            self.assertEqual(len(metrics_rows(folder)), 8, method)
+            with open(os.path.join(folder, "logs", "actor0.log")) as f:
+                actor = f.read()
+            # QMIX's actors act epsilon-greedy on the Q-network; MAPPO's sample.
+            self.assertEqual("epsilon-greedy" in actor, method == "qmix", actor)
 
     def test_bad_plans_get_clear_errors(self):
         cases = {"methods: [tag-mappo, dqn]": "dqn",

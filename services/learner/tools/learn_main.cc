@@ -7,7 +7,6 @@
 #include <filesystem>
 
 #include "services/envsim/run_record.h"
-#include "services/learner/qmix_trainer.h"
 #include "services/learner/trainer.h"
 
 namespace {
@@ -78,29 +77,18 @@ int main(int argc, char** argv) {
               opt.method.c_str(), sim->scenario.c_str(), opt.episodes, opt.num_envs,
               static_cast<unsigned long long>(opt.seed), opt.run_dir.c_str());
   tag::learn::TrainReport last;
-  if (opt.method == "qmix") {
-    tag::learn::QmixTrainer trainer(*sim, opt, qmix);
-    tag::Status s = trainer.Run([&](const tag::learn::QmixReport& q) {
-      const tag::learn::TrainReport& r = q.base;
-      last = r;
-      if (quiet) return;
-      char extra[96];
-      std::snprintf(extra, sizeof extra, "epsilon %.3f  td_loss %.4f  replay %d ep", q.epsilon,
-                    q.td_loss, q.replay_episodes);
-      PrintProgress(r, extra);
-    });
-    if (!s.ok()) return fail(s.message());
-  } else {
-    tag::learn::Trainer trainer(*sim, opt, ppo);
-    tag::Status s = trainer.Run([&](const tag::learn::TrainReport& r) {
-      last = r;
-      if (quiet) return;
-      char extra[96];
+  tag::learn::Trainer trainer(*sim, opt, ppo, qmix);
+  tag::Status s = trainer.Run([&](const tag::learn::TrainReport& r) {
+    last = r;
+    if (quiet) return;
+    char extra[96];
+    if (opt.method == "qmix")  // the session reports epsilon and the TD loss in these fields
+      std::snprintf(extra, sizeof extra, "epsilon %.3f  td_loss %.4f", r.entropy, r.value_loss);
+    else
       std::snprintf(extra, sizeof extra, "entropy %.3f  v_loss %.4f", r.entropy, r.value_loss);
-      PrintProgress(r, extra);
-    });
-    if (!s.ok()) return fail(s.message());
-  }
+    PrintProgress(r, extra);
+  });
+  if (!s.ok()) return fail(s.message());
   std::printf("done: %lld episodes, policy version %llu, %.1f s; wrote %s/metrics.csv\n",
               static_cast<long long>(last.episodes_done),
               static_cast<unsigned long long>(last.policy_version), last.wall_time_s,

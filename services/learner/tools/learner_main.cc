@@ -13,14 +13,15 @@ int main(int argc, char** argv) {
   CLI::App app{"learner: MAPPO training over DDS"};
   tag::learn::LearnerOptions opt;
   std::string scenario, config_path;
-  std::vector<std::string> overrides, ppo_overrides;
-  app.add_option("--method", opt.session.method, "tag-mappo or mlp-mappo")
-      ->check(CLI::IsMember({"tag-mappo", "mlp-mappo"}));
+  std::vector<std::string> overrides, ppo_overrides, qmix_overrides;
+  app.add_option("--method", opt.session.method, "tag-mappo, mlp-mappo or qmix")
+      ->check(CLI::IsMember({"tag-mappo", "mlp-mappo", "qmix"}));
   app.add_option("--scenario", scenario, "urban, suburban or rural")
       ->check(CLI::IsMember(tag::envsim::ScenarioNames()));
   app.add_option("--config", config_path, "simulator YAML config");
   app.add_option("--set", overrides, "simulator override key=value (repeatable)");
   app.add_option("--ppo", ppo_overrides, "MAPPO override key=value (repeatable)");
+  app.add_option("--qmix", qmix_overrides, "QMIX override key=value (repeatable)");
   app.add_option("--episodes", opt.session.episodes, "episodes to train")->check(CLI::PositiveNumber);
   app.add_option("--seed", opt.session.seed, "run seed");
   app.add_option("--run-dir", opt.session.run_dir, "run folder (an existing one is resumed)")
@@ -50,8 +51,20 @@ int main(int argc, char** argv) {
       spdlog::error("learner: --ppo: {}", s.message());
       return EXIT_FAILURE;
     }
-  opt.session.config_yaml =
-      tag::envsim::SimConfigToYaml(*sim) + "# learner\n" + tag::learn::PpoConfigYaml(opt.ppo);
+  tag::ConfigSchema qmix_schema = tag::learn::QmixConfigSchema(opt.qmix);
+  for (const auto& o : qmix_overrides)
+    if (tag::Status s = qmix_schema.Override(o); !s.ok()) {
+      spdlog::error("learner: --qmix: {}", s.message());
+      return EXIT_FAILURE;
+    }
+  const bool qmix = opt.session.method == "qmix";
+  if ((qmix && !ppo_overrides.empty()) || (!qmix && !qmix_overrides.empty())) {
+    spdlog::error("learner: --ppo is for the MAPPO methods, --qmix for method qmix");
+    return EXIT_FAILURE;
+  }
+  opt.session.config_yaml = tag::envsim::SimConfigToYaml(*sim) + "# learner\n" +
+                            (qmix ? tag::learn::QmixConfigYaml(opt.qmix)
+                                  : tag::learn::PpoConfigYaml(opt.ppo));
   tag::learn::LearnerNode node;
   if (tag::Status s = node.Configure(opt); !s.ok()) {
     spdlog::error("learner: {}", s.message());
@@ -60,10 +73,11 @@ int main(int argc, char** argv) {
   tag::StopOnSignals(&node);
   tag::Status s = node.Run([&](const tag::learn::TrainReport& r) {
     const double eta = (r.episodes_total - r.episodes_done) * r.seconds_per_episode;
-    std::printf("episode %6lld/%lld  reward %7.2f  coverage %.3f  entropy %.3f  policy v%llu  "
+    std::printf("episode %6lld/%lld  reward %7.2f  coverage %.3f  %s %.3f  policy v%llu  "
                 "%.1f ms/episode  %.0f agent-steps/s  ETA %.0f s\n",
                 static_cast<long long>(r.episodes_done), static_cast<long long>(r.episodes_total),
-                r.reward, r.coverage, r.entropy, static_cast<unsigned long long>(r.policy_version),
+                r.reward, r.coverage, qmix ? "epsilon" : "entropy", r.entropy,
+                static_cast<unsigned long long>(r.policy_version),
                 1e3 * r.seconds_per_episode, r.env_steps_per_s, eta);
     std::fflush(stdout);
   });

@@ -9,7 +9,6 @@
 #include "services/learner/gae.h"
 #include "services/learner/mappo.h"
 #include "services/learner/networks.h"
-#include "services/learner/qmix_trainer.h"
 #include "services/learner/trainer.h"
 
 namespace tag::learn {
@@ -225,20 +224,15 @@ void TrainTiny(const std::string& method, const fs::path& dir, int stop_after) {
   opt.run_dir = dir.string();
   opt.checkpoint_every = 1;
   opt.stop_after_updates = stop_after;
-  if (method == "qmix") {
-    QmixConfig qmix;
-    qmix.gradient_steps = 3;
-    qmix.batch_size = 32;
-    qmix.warmup_episodes = 2;
-    qmix.replay_episodes = 6;  // wraps around during the run
-    QmixTrainer trainer(sim, opt, qmix);
-    ASSERT_TRUE(trainer.Run(nullptr).ok());
-    return;
-  }
+  QmixConfig qmix;
+  qmix.gradient_steps = 3;
+  qmix.batch_size = 32;
+  qmix.warmup_episodes = 2;
+  qmix.replay_episodes = 6;  // wraps around during the run
   PpoConfig ppo;
   ppo.epochs = 2;
   ppo.minibatch = 32;
-  Trainer trainer(sim, opt, ppo);
+  Trainer trainer(sim, opt, ppo, qmix);
   ASSERT_TRUE(trainer.Run(nullptr).ok());
 }
 

@@ -95,7 +95,7 @@ TEST(EpisodeReplayTest, TransitionsPairEachSlotWithTheNextOfTheSameEpisode) {
   float tag = 0;
   for (int round = 0; round < 4; ++round, tag += 10) {  // 8 episodes into 3 slots
     replay.BeginEpisodes(2);
-    for (int t = 0; t <= T; ++t) replay.AddRow(t, Record(2, tag, t));
+    for (int t = 0; t <= T; ++t) replay.AddRow(t, 0, Record(2, tag, t));
     EXPECT_EQ(replay.episodes(), std::min(3, 2 * (round + 1)));
     const TransitionBatch b = replay.Sample(200, rng);
     const torch::Tensor obs = b.obs.select(2, 0).select(1, 0);
@@ -107,6 +107,24 @@ TEST(EpisodeReplayTest, TransitionsPairEachSlotWithTheNextOfTheSameEpisode) {
     const float oldest = 1000 * (tag - 10 + 1);
     EXPECT_GE(obs.min().item<float>(), round == 0 ? 0.0f : oldest);
   }
+}
+
+TEST(EpisodeReplayTest, EpisodesOfSeveralEnvsimsCountOnceAllAreComplete) {
+  const int T = 3;
+  EpisodeReplay replay(8, T, kAgents, kObsDim, kStateDim);
+  replay.BeginEpisodes(4);  // two envsims of two environments each
+  for (int t = 0; t <= T; ++t) replay.AddRow(t, 2, Record(2, 20, t));
+  EXPECT_EQ(replay.episodes(), 0);  // the first envsim has not finished yet
+  for (int t = 0; t <= T; ++t) replay.AddRow(t, 0, Record(2, 0, t));
+  EXPECT_EQ(replay.episodes(), 4);
+  std::mt19937_64 rng(1);
+  const TransitionBatch b = replay.Sample(400, rng);
+  const torch::Tensor obs = b.obs.select(2, 0).select(1, 0);
+  // Environments 0..3 hold tags 0, 1 (first envsim) and 20, 21 (second).
+  const torch::Tensor episode_tag = torch::floor(obs / 1000);
+  for (float tag : {0.0f, 1.0f, 20.0f, 21.0f})
+    EXPECT_TRUE((episode_tag == tag).any().item<bool>()) << tag;
+  EXPECT_TRUE(torch::equal(b.next_obs.select(2, 0).select(1, 0), obs + 1));
 }
 
 TEST(QmixLearnerTest, LearnsAnAdditiveBandit) {
@@ -135,7 +153,7 @@ TEST(QmixLearnerTest, LearnsAnAdditiveBandit) {
         r += rec.actions[k] == 3 ? 1.0f : 0.0f;
       }
       rec.rewards[0] = r;
-      learner.replay().AddRow(t, rec);
+      learner.replay().AddRow(t, 0, rec);
     }
   }
   const QmixStats first = learner.Train(1);
