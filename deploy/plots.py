@@ -113,7 +113,7 @@ def resilience_map(study, scenario, out_dir):
     seed = episode["seed"]
     k_count = sum(1 for key in episode if key.startswith("uav") and key.endswith("_alive"))
     fail_slot = study.failure_slot(episode)
-    fig, ax = plt.subplots(figsize=(6.4, 6.0))
+    fig, ax = plt.subplots(figsize=(9.0, 6.0))
     users = study.users.get(scenario, {}).get(method, {}).get(seed)
     if users:
         sel_ep = users["episode"] == episode["episode"][0]
@@ -147,7 +147,7 @@ def resilience_map(study, scenario, out_dir):
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=6, loc="upper right")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))  # off the map
     ax.set_title(f"{METHOD_LABEL[method]}, {scenario}, resilience episode (seed {seed}): "
                  "UAV tracks (^ start)", fontsize=9)
     fig.tight_layout()
