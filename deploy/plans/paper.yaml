@@ -1,8 +1,8 @@
 # The paper's training schedule (section VI): 5000 episodes with the mobility
 # phases standard (< 1600), merging (< 3300) and evacuation, random failures
 # during training as the spec says, 5 seeds, the Table II hyperparameters.
-# In-process on a 2-core machine: about 10 hours one run at a time
-# (tag_learn ~41 ms/episode, QMIX ~45, MLP-MAPPO ~30); --jobs 2 halves it.
+# In-process on a 2-core machine: about 3 hours one run at a time
+# (the quick plan took 1309 s: x5 episodes, x5/3 seeds); --jobs 2 may shorten it.
 name: paper
 description: the paper's schedule, 5000 episodes, 5 seeds, Table II hyperparameters
 methods: [tag-mappo, mlp-mappo, qmix, kmeans, hover, random]
