@@ -2,9 +2,9 @@
 # update, QMIX, and the in-process trainers.  <torch/torch.h> is included only by
 # networks.h's users: networks.cc, mappo.cc, trainer.cc and the tests.
 tag_cc_library(NAME learn
-  HDRS gae.h mappo_config.h rollout.h networks.h flat_adam.h mappo.h checkpoint_files.h checkpoint_archive.h session.h
+  HDRS gae.h mappo_config.h rollout.h networks.h flat_adam.h mappo.h checkpoint_files.h checkpoint_archive.h run_book.h session.h
        trainer.h qmix_config.h qmix.h qmix_session.h
-  SRCS gae.cc mappo_config.cc rollout.cc networks.cc flat_adam.cc mappo.cc checkpoint_files.cc
+  SRCS gae.cc mappo_config.cc rollout.cc networks.cc flat_adam.cc mappo.cc checkpoint_files.cc run_book.cc
        session.cc trainer.cc qmix_config.cc qmix.cc qmix_session.cc
   DEPS tag::common tag::policy tag::envsim_core ${TORCH_LIBRARIES})
 target_compile_options(tag_learn PUBLIC ${TORCH_CXX_FLAGS})

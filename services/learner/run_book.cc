@@ -1,0 +1,104 @@
+#include "services/learner/run_book.h"
+
+#include <nlohmann/json.hpp>
+
+#include "services/learner/checkpoint_files.h"
+#include "services/learner/session.h"
+
+namespace tag::learn {
+
+namespace fs = std::filesystem;
+
+Status RunBook::Open(const SessionOptions& opt,
+                     const std::function<std::string(const std::string& path)>& load,
+                     const std::string& train_header) {
+  method_ = opt.method;
+  scenario_ = opt.scenario;
+  run_dir_ = opt.run_dir;
+  seed_ = opt.seed;
+  total_episodes_ = opt.episodes;
+  checkpoint_every_ = opt.checkpoint_every;
+  if (run_dir_.empty()) return Status::Error("a run folder is needed");
+  // Resume from the newest readable checkpoint; an unreadable one (never
+  // ours: checkpoints are renamed into place) is set aside, not deleted.
+  for (const fs::path& p : CheckpointsNewestFirst(fs::path(run_dir_) / "checkpoints")) {
+    try {
+      const auto j = nlohmann::json::parse(load(p.string()));
+      episodes_done_ = j.at("episodes_done");
+      update_ = j.at("update");
+      wall_offset_ = j.at("wall_time_s");
+      resumed_ = true;
+      break;
+    } catch (const std::exception&) {
+      SetAsideCheckpoint(p);
+    }
+  }
+  StatusOr<envsim::RunFolder> folder = envsim::RunFolder::Open(run_dir_, resumed_);
+  if (!folder.ok()) return folder.status();
+  folder_.emplace(std::move(*folder));
+  if (resumed_) {
+    if (Status st = folder_->TruncateEpisodesFrom(episodes_done_); !st.ok()) return st;
+  } else if (!opt.config_yaml.empty()) {
+    if (Status st = folder_->WriteConfig(opt.config_yaml); !st.ok()) return st;
+  }
+  const fs::path train = fs::path(run_dir_) / "train.csv";
+  const bool header = !resumed_ || !fs::exists(train);
+  train_csv_.open(train, resumed_ ? std::ios::app : std::ios::trunc);
+  if (!train_csv_) return Status::Error("cannot write '" + train.string() + "'");
+  if (header) train_csv_ << train_header << "\n";
+  return Status::Ok();
+}
+
+double RunBook::Wall() const {
+  return wall_offset_ +
+         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+Status RunBook::RecordUpdate(std::vector<envsim::EpisodeRow>& rows, uint64_t behaviour_version,
+                             TrainReport* rep) {
+  const int n = static_cast<int>(rows.size());
+  for (int e = 0; e < n; ++e) {
+    envsim::EpisodeRow& row = rows[e];
+    row.episode = episodes_done_ + e;
+    row.method = method_;
+    row.scenario = scenario_;
+    row.seed = seed_;
+    row.policy_version = static_cast<int64_t>(behaviour_version);
+    row.wall_time_s = Wall();
+    if (Status s = folder_->AppendEpisode(row); !s.ok()) return s;
+    rep->reward += row.reward / n;
+    rep->coverage += row.coverage / n;
+  }
+  episodes_done_ += n;
+  ++update_;
+  rep->episodes_done = episodes_done_;
+  rep->episodes_total = total_episodes_;
+  rep->update = update_;
+  return Status::Ok();
+}
+
+bool RunBook::Done() const { return episodes_done_ >= total_episodes_; }
+bool RunBook::CheckpointDue() const { return Done() || update_ % checkpoint_every_ == 0; }
+
+Status RunBook::Checkpoint(
+    const std::function<void(const std::string& path, const std::string& json)>& save,
+    size_t keep, const PolicyWeights& policy) {
+  const fs::path dir = fs::path(run_dir_) / "checkpoints";
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  const nlohmann::json j = {{"episodes_done", episodes_done_},
+                            {"update", update_},
+                            {"wall_time_s", Wall()},
+                            {"method", method_}};
+  const fs::path p = CheckpointPath(dir, episodes_done_);
+  try {
+    save(p.string(), j.dump());
+  } catch (const std::exception& e) {
+    return Status::Error("cannot write checkpoint '" + p.string() + "': " + e.what());
+  }
+  KeepNewestCheckpoints(dir, keep);
+  // The weights alone, for evaluation runs (envsim run --policy).
+  return WritePolicyFile(run_dir_, policy);
+}
+
+}  // namespace tag::learn
