@@ -43,7 +43,8 @@ def training_figure(study, column, filename, ylabel, scale, window, out_dir):
     scenarios = study.scenarios(study.training)
     if not scenarios:
         return None
-    fig, axes = plt.subplots(1, len(scenarios), figsize=(5.2 * len(scenarios), 3.8), squeeze=False)
+    width = max(7.5, 5.2 * len(scenarios))  # room for the title over one panel
+    fig, axes = plt.subplots(1, len(scenarios), figsize=(width, 4.2), squeeze=False)
     for ax, scenario in zip(axes[0], scenarios):
         by_method = study.training[scenario]
         for method in study.methods(by_method):
@@ -63,10 +64,12 @@ def training_figure(study, column, filename, ylabel, scale, window, out_dir):
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
     handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
+    ncol = len(labels) if len(scenarios) > 1 else 3  # one panel: the legend wraps
+    rows = -(-len(labels) // ncol)
+    fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=8, frameon=False)
     fig.suptitle(f"Training: {ylabel} (moving average of {window}; band: 95% CI over seeds)",
                  fontsize=10)
-    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    fig.tight_layout(rect=(0, 0.065 * rows, 1, 1))
     path = os.path.join(out_dir, filename)
     fig.savefig(path, dpi=120)
     plt.close(fig)
