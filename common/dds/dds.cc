@@ -244,6 +244,12 @@ std::unique_ptr<EnvelopeReader> DdsContext::Reader(const std::string& topic, Qos
   r->subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
   ApplyKind(q, kind, lease_s_);
+  // A latched topic's writer keeps its last sample per key for late joiners,
+  // but its readers keep every sample until taken: with keep-last-1 readers,
+  // another writer's sample on the same key arriving in the same burst (a
+  // stray or hostile publisher; seen in the garbage test) replaced the
+  // learner's command before it was taken, and the run stalled.
+  if (kind == QosKind::kLatched) q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
   r->listener_ = std::make_unique<EnvelopeReader::Listener>(r.get());
   r->reader_ = r->subscriber_->create_datareader(TopicFor(topic), q, r->listener_.get(),
                                                   fdds::StatusMask::all());

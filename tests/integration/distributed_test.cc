@@ -286,15 +286,16 @@ TEST_F(DistributedTest, GarbageAndWrongVersionsOnEveryTopicOnlyCountAsDrops) {
     }
   });
   // Every process must meet the garbage, and a short run can end before a
-  // loaded machine has matched the hostile writers: envsim first (it waits
-  // for the learner, reading control), until it has dropped a message; then
-  // the learner and the actors, each checked while the run goes on.
-  StartEnvsim(sim);
-  EXPECT_TRUE(WaitFor(dir_ / "envsim.log", "dropped a message", 30)) << Slurp(dir_ / "envsim.log");
+  // loaded machine has matched the hostile writers.  So each process is
+  // started only once the one before it has dropped a message while it
+  // waits: the learner (reading rollouts, with no envsim yet), envsim
+  // (waiting for the first slot's actions, with no actor yet), the actors.
   StartLearner(8, sim);
+  EXPECT_TRUE(WaitFor(dir_ / "learner.log", "dropped a message", 60)) << Slurp(dir_ / "learner.log");
+  StartEnvsim(sim);
+  EXPECT_TRUE(WaitFor(dir_ / "envsim.log", "dropped a message", 25)) << Slurp(dir_ / "envsim.log");
   for (int k = 0; k < 4; ++k) StartActor(k);
-  EXPECT_TRUE(WaitFor(dir_ / "learner.log", "dropped a message", 30)) << Slurp(dir_ / "learner.log");
-  EXPECT_TRUE(WaitFor(dir_ / "actor0.log", "dropped a message", 30)) << Slurp(dir_ / "actor0.log");
+  EXPECT_TRUE(WaitFor(dir_ / "actor0.log", "dropped a message", 60)) << Slurp(dir_ / "actor0.log");
   const int code = procs_.Wait("learner", 120);
   done = true;
   garbage.join();
