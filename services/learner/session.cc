@@ -70,11 +70,9 @@ StatusOr<std::unique_ptr<TrainingSession>> TrainingSession::Open(const SessionOp
 int64_t TrainingSession::episodes_done() const { return impl_->book.episodes_done(); }
 int64_t TrainingSession::update() const { return impl_->book.update(); }
 bool TrainingSession::resumed() const { return impl_->book.resumed(); }
-const std::string& TrainingSession::critic() const { return impl_->ppo.critic; }
 uint64_t TrainingSession::policy_version() const { return impl_->learner->policy_version(); }
 PolicyWeights TrainingSession::Policy() const { return impl_->learner->ExportPolicy(); }
 std::mt19937_64& TrainingSession::rng() { return impl_->learner->rng(); }
-double TrainingSession::wall_time_s() const { return impl_->book.Wall(); }
 
 Status TrainingSession::Checkpoint() {
   Impl& m = *impl_;

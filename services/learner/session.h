@@ -99,8 +99,6 @@ class TrainingSession : public LearnerSession {
   uint64_t policy_version() const override;
   PolicyWeights Policy() const override;
   std::mt19937_64& rng() override;
-  const std::string& critic() const;
-  double wall_time_s() const;
 
   void BeginRollout() override;
   void AddRow(int t, int first_env, const envsim::StepRecord& rec) override;
