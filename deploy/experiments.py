@@ -119,14 +119,17 @@ def load_plan(name_or_path):
 class Run:
     """One unit of work: a command that fills a run folder."""
 
-    def __init__(self, root, stage, method, scenario, seed, folder, cmd, expected_rows, resumable):
+    def __init__(self, paths, stage, method, scenario, seed, folder, cmd, expected_rows, resumable):
         self.stage, self.method, self.scenario, self.seed = stage, method, scenario, seed
         self.folder, self.cmd, self.expected_rows = folder, cmd, expected_rows
         self.resumable = resumable
         self.settings = {"stage": stage, "method": method, "scenario": scenario, "seed": seed,
                          "cmd": [os.path.basename(cmd[0])] + cmd[1:]}
-        # The settings minus the paths (the runs may move with --runs-root).
-        flat = json.dumps(self.settings["cmd"], sort_keys=True).replace(root, "<root>")
+        # The settings minus the paths (runs root, binaries, source checkout),
+        # which may move without changing what a run computes.
+        flat = json.dumps(self.settings["cmd"], sort_keys=True)
+        for path, name in paths:
+            flat = flat.replace(path, name)
         self.key = hashlib.sha256(flat.encode()).hexdigest()[:16]
 
     @property
@@ -162,6 +165,7 @@ def scenario_sets(plan, scenario):
 
 def build_runs(plan, root, bin_dir, mode):
     runs = []
+    paths = [(root, "<root>"), (bin_dir, "<bin>"), (ROOT, "<src>")]  # most specific first
     learn = os.path.join(bin_dir, "services", "learner", "tag_learn")
     envsim = os.path.join(bin_dir, "services", "envsim", "envsim")
     for scenario in plan["scenarios"]:
@@ -189,7 +193,7 @@ def build_runs(plan, root, bin_dir, mode):
                     opts = plan["qmix"] if method == "qmix" else plan["ppo"]
                     cmd += sum((["--qmix" if method == "qmix" else "--ppo", o] for o in opts), [])
                     resumable = True
-                runs.append(Run(root, "train", method, scenario, seed, folder, cmd, plan["episodes"],
+                runs.append(Run(paths, "train", method, scenario, seed, folder, cmd, plan["episodes"],
                                 resumable))
     res = plan["resilience"]
     for scenario in plan["scenarios"]:
@@ -207,7 +211,7 @@ def build_runs(plan, root, bin_dir, mode):
                     cmd += ["--policy", policy, "--method", method]
                 else:
                     cmd += ["--controller", method]
-                runs.append(Run(root, "resilience", method, scenario, seed, folder, cmd, res["runs"], False))
+                runs.append(Run(paths, "resilience", method, scenario, seed, folder, cmd, res["runs"], False))
     return runs
 
 
