@@ -1,4 +1,5 @@
-// What every learner's checkpoint archive holds besides its networks: the
+// What every learner's checkpoint archive holds: its networks and optimisers
+// as named parts, and besides them the
 // policy version, the RNG, an optional extra string (the session's JSON),
 // and the write-then-rename that keeps a half-written file out of sight.
 #ifndef SERVICES_LEARNER_CHECKPOINT_ARCHIVE_H_
@@ -12,7 +13,35 @@
 #include <sstream>
 #include <string>
 
+#include "services/learner/flat_adam.h"
+
 namespace tag::learn {
+
+// A module's or an optimiser's state as the sub-archive `key` of `ar`.
+inline void WritePart(torch::serialize::OutputArchive& ar, const std::string& key,
+                      const torch::nn::Module& module) {
+  torch::serialize::OutputArchive part;
+  module.save(part);
+  ar.write(key, part);
+}
+inline void WritePart(torch::serialize::OutputArchive& ar, const std::string& key,
+                      const FlatAdam& opt) {
+  torch::serialize::OutputArchive part;
+  opt.Save(part);
+  ar.write(key, part);
+}
+inline void ReadPart(torch::serialize::InputArchive& ar, const std::string& key,
+                     torch::nn::Module& module) {
+  torch::serialize::InputArchive part;
+  ar.read(key, part);
+  module.load(part);
+}
+// After the modules it optimises were read (FlatAdam::Rebind first).
+inline void ReadPart(torch::serialize::InputArchive& ar, const std::string& key, FlatAdam& opt) {
+  torch::serialize::InputArchive part;
+  ar.read(key, part);
+  opt.Load(part);
+}
 
 inline void WriteVersionAndRng(torch::serialize::OutputArchive& ar, uint64_t policy_version,
                                const std::mt19937_64& rng, const std::string& extra_key,

@@ -202,15 +202,11 @@ UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
 
 void MappoLearner::Save(const std::string& path, const std::string& extra_key,
                         const std::string& extra_value) const {
-  torch::serialize::OutputArchive ar, actor_ar, critic_ar, aopt_ar, copt_ar;
-  actor_->save(actor_ar);
-  critic_->save(critic_ar);
-  actor_opt_->Save(aopt_ar);
-  critic_opt_->Save(copt_ar);
-  ar.write("actor", actor_ar);
-  ar.write("critic", critic_ar);
-  ar.write("actor_opt", aopt_ar);
-  ar.write("critic_opt", copt_ar);
+  torch::serialize::OutputArchive ar;
+  WritePart(ar, "actor", *actor_);
+  WritePart(ar, "critic", *critic_);
+  WritePart(ar, "actor_opt", *actor_opt_);
+  WritePart(ar, "critic_opt", *critic_opt_);
   ar.write("value_norm", torch::tensor({value_norm_.mean, value_norm_.var, value_norm_.count},
                                        torch::kFloat64));
   ar.write("critic_kind", c10::IValue(cfg_.critic));
@@ -219,22 +215,18 @@ void MappoLearner::Save(const std::string& path, const std::string& extra_key,
 }
 
 std::string MappoLearner::Load(const std::string& path, const std::string& extra_key) {
-  torch::serialize::InputArchive ar, actor_ar, critic_ar, aopt_ar, copt_ar;
+  torch::serialize::InputArchive ar;
   ar.load_from(path);
   c10::IValue kind;
   ar.read("critic_kind", kind);
   TORCH_CHECK(kind.toStringRef() == cfg_.critic, "checkpoint ", path, " holds a '",
               kind.toStringRef(), "' critic, not '", cfg_.critic, "'");
-  ar.read("actor", actor_ar);
-  ar.read("critic", critic_ar);
-  ar.read("actor_opt", aopt_ar);
-  ar.read("critic_opt", copt_ar);
-  actor_->load(actor_ar);
-  critic_->load(critic_ar);
+  ReadPart(ar, "actor", *actor_);
+  ReadPart(ar, "critic", *critic_);
   actor_opt_->Rebind();  // load replaced the parameters' storage
   critic_opt_->Rebind();
-  actor_opt_->Load(aopt_ar);
-  critic_opt_->Load(copt_ar);
+  ReadPart(ar, "actor_opt", *actor_opt_);
+  ReadPart(ar, "critic_opt", *critic_opt_);
   torch::Tensor vn;
   ar.read("value_norm", vn);
   value_norm_.mean = vn[0].item<double>();

@@ -246,17 +246,12 @@ void QmixLearner::UpdateTargets() {
 
 void QmixLearner::Save(const std::string& path, const std::string& extra_key,
                        const std::string& extra_value, bool with_replay) const {
-  torch::serialize::OutputArchive ar, agent_ar, target_agent_ar, mixer_ar, target_mixer_ar, opt_ar;
-  agent_->save(agent_ar);
-  target_agent_->save(target_agent_ar);
-  mixer_->save(mixer_ar);
-  target_mixer_->save(target_mixer_ar);
-  opt_->Save(opt_ar);
-  ar.write("agent", agent_ar);
-  ar.write("target_agent", target_agent_ar);
-  ar.write("mixer", mixer_ar);
-  ar.write("target_mixer", target_mixer_ar);
-  ar.write("opt", opt_ar);
+  torch::serialize::OutputArchive ar;
+  WritePart(ar, "agent", *agent_);
+  WritePart(ar, "target_agent", *target_agent_);
+  WritePart(ar, "mixer", *mixer_);
+  WritePart(ar, "target_mixer", *target_mixer_);
+  WritePart(ar, "opt", *opt_);
   ar.write("learner_kind", c10::IValue(std::string("qmix")));
   ar.write("has_replay", torch::tensor({with_replay ? int64_t{1} : int64_t{0}}));
   if (with_replay) {
@@ -269,22 +264,17 @@ void QmixLearner::Save(const std::string& path, const std::string& extra_key,
 }
 
 std::string QmixLearner::Load(const std::string& path, const std::string& extra_key) {
-  torch::serialize::InputArchive ar, agent_ar, target_agent_ar, mixer_ar, target_mixer_ar, opt_ar;
+  torch::serialize::InputArchive ar;
   ar.load_from(path);
   c10::IValue kind;
   ar.read("learner_kind", kind);
   TORCH_CHECK(kind.toStringRef() == "qmix", "checkpoint ", path, " is not a QMIX checkpoint");
-  ar.read("agent", agent_ar);
-  ar.read("target_agent", target_agent_ar);
-  ar.read("mixer", mixer_ar);
-  ar.read("target_mixer", target_mixer_ar);
-  ar.read("opt", opt_ar);
-  agent_->load(agent_ar);
-  target_agent_->load(target_agent_ar);
-  mixer_->load(mixer_ar);
-  target_mixer_->load(target_mixer_ar);
+  ReadPart(ar, "agent", *agent_);
+  ReadPart(ar, "target_agent", *target_agent_);
+  ReadPart(ar, "mixer", *mixer_);
+  ReadPart(ar, "target_mixer", *target_mixer_);
   opt_->Rebind();  // load replaced the parameters' storage
-  opt_->Load(opt_ar);
+  ReadPart(ar, "opt", *opt_);
   torch::Tensor has_replay;
   ar.read("has_replay", has_replay);
   if (has_replay[0].item<int64_t>() != 0) {
