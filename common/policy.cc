@@ -148,19 +148,52 @@ void MlpPolicy::LogProbs(const float* obs, float* log_probs) const {
   Eigen::Map<Eigen::VectorXf>(log_probs, num_actions()) = a_.array() - lse;
 }
 
+void MlpPolicy::LogProbsBatch(const float* obs, int n, float* log_probs) const {
+  // Row-major n x obs_dim is column-major obs_dim x n: a column per observation.
+  batch_a_ = Eigen::Map<const Eigen::MatrixXf>(obs, obs_dim(), n);
+  const size_t last = w_.weight.size() - 1;
+  for (size_t l = 0; l < w_.weight.size(); ++l) {
+    batch_b_.noalias() = w_.weight[l] * batch_a_;
+    batch_b_.colwise() += w_.bias[l];
+    if (l < last) batch_b_ = batch_b_.array().tanh();
+    batch_a_.swap(batch_b_);
+  }
+  Eigen::Map<Eigen::MatrixXf> out(log_probs, num_actions(), n);
+  for (int j = 0; j < n; ++j) {
+    const auto logits = batch_a_.col(j);
+    const float mx = logits.maxCoeff();
+    const float lse = mx + std::log((logits.array() - mx).exp().sum());
+    out.col(j) = logits.array() - lse;
+  }
+}
+
+int MlpPolicy::SampleFrom(const float* lp, std::mt19937_64& rng) const {
+  const double u = std::uniform_real_distribution<double>(0.0, 1.0)(rng);
+  double cum = 0;
+  for (int i = 0; i < num_actions(); ++i) {
+    cum += std::exp(static_cast<double>(lp[i]));
+    if (u < cum) return i;
+  }
+  return num_actions() - 1;
+}
+
+int MlpPolicy::GreedyFrom(const float* lp) const {
+  int a = 0;
+  for (int i = 1; i < num_actions(); ++i)
+    if (lp[i] > lp[a]) a = i;
+  return a;
+}
+
+int MlpPolicy::EpsilonGreedyFrom(const float* lp, double epsilon, std::mt19937_64& rng) const {
+  if (std::uniform_real_distribution<double>(0.0, 1.0)(rng) < epsilon)
+    return std::uniform_int_distribution<int>(0, num_actions() - 1)(rng);
+  return GreedyFrom(lp);
+}
+
 int MlpPolicy::Sample(const float* obs, std::mt19937_64& rng, float* log_prob) const {
   float lp[256];
   LogProbs(obs, lp);
-  const double u = std::uniform_real_distribution<double>(0.0, 1.0)(rng);
-  double cum = 0;
-  int a = num_actions() - 1;
-  for (int i = 0; i < num_actions(); ++i) {
-    cum += std::exp(static_cast<double>(lp[i]));
-    if (u < cum) {
-      a = i;
-      break;
-    }
-  }
+  const int a = SampleFrom(lp, rng);
   *log_prob = lp[a];
   return a;
 }
@@ -168,18 +201,15 @@ int MlpPolicy::Sample(const float* obs, std::mt19937_64& rng, float* log_prob) c
 int MlpPolicy::Greedy(const float* obs, float* log_prob) const {
   float lp[256];
   LogProbs(obs, lp);
-  int a = 0;
-  for (int i = 1; i < num_actions(); ++i)
-    if (lp[i] > lp[a]) a = i;
+  const int a = GreedyFrom(lp);
   *log_prob = lp[a];
   return a;
 }
 
 int MlpPolicy::EpsilonGreedy(const float* obs, double epsilon, std::mt19937_64& rng) const {
-  if (std::uniform_real_distribution<double>(0.0, 1.0)(rng) < epsilon)
-    return std::uniform_int_distribution<int>(0, num_actions() - 1)(rng);
-  float unused = 0;
-  return Greedy(obs, &unused);
+  float lp[256];
+  LogProbs(obs, lp);
+  return EpsilonGreedyFrom(lp, epsilon, rng);
 }
 
 }  // namespace tag

@@ -61,6 +61,10 @@ class MlpPolicy {
 
   // Log-probabilities of every action for one observation.
   void LogProbs(const float* obs, float* log_probs) const;
+  // The same for `n` observations at once: `obs` holds n rows of obs_dim,
+  // `log_probs` gets n rows of num_actions.  One matrix product per layer
+  // instead of n matrix-vector products: an actor answers E environments.
+  void LogProbsBatch(const float* obs, int n, float* log_probs) const;
   // Samples an action; writes its log-probability.
   int Sample(const float* obs, std::mt19937_64& rng, float* log_prob) const;
   // The most probable action (evaluation); writes its log-probability.
@@ -69,9 +73,16 @@ class MlpPolicy {
   // uniform action with probability `epsilon`, else the greedy one.
   int EpsilonGreedy(const float* obs, double epsilon, std::mt19937_64& rng) const;
 
+  // The three choices above, made from one observation's log-probabilities
+  // (a row of LogProbsBatch); they draw from `rng` exactly as those do.
+  int SampleFrom(const float* log_probs, std::mt19937_64& rng) const;
+  int GreedyFrom(const float* log_probs) const;
+  int EpsilonGreedyFrom(const float* log_probs, double epsilon, std::mt19937_64& rng) const;
+
  private:
   PolicyWeights w_;
   mutable Eigen::VectorXf a_, b_;  // activations, reused
+  mutable Eigen::MatrixXf batch_a_, batch_b_;
 };
 
 }  // namespace tag

@@ -39,6 +39,10 @@ tag_cc_benchmark(NAME envsim_benchmark
   SRCS benchmark/envsim_benchmark.cc
   DEPS tag::envsim_core)
 
+tag_cc_benchmark(NAME policy_benchmark
+  SRCS benchmark/policy_benchmark.cc
+  DEPS tag::policy)
+
 tag_cc_benchmark(NAME learner_benchmark
   SRCS benchmark/learner_benchmark.cc
   DEPS tag::learn)

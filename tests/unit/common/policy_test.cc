@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
+#include <vector>
 
 namespace tag {
 namespace {
@@ -88,6 +90,32 @@ TEST(MlpPolicyTest, SamplesFollowTheDistribution) {
   float g;
   const int greedy = p.Greedy(obs, &g);
   for (int a = 0; a < 3; ++a) EXPECT_GE(lp[greedy], lp[a]);
+}
+
+TEST(MlpPolicyTest, BatchMatchesOneByOneAndDrawsTheSameActions) {
+  const MlpArch arch = MlpArch::Actor(40, 11);
+  MlpPolicy p(RandomWeights(arch, 1));
+  const int n = 16;
+  std::vector<float> obs(n * 40);
+  std::mt19937 gen(5);
+  std::uniform_real_distribution<float> u(-1.f, 1.f);
+  for (float& x : obs) x = u(gen);
+  std::vector<float> batch(n * 11);
+  p.LogProbsBatch(obs.data(), n, batch.data());
+  std::mt19937_64 rng_one(9), rng_batch(9);
+  int same = 0;
+  for (int e = 0; e < n; ++e) {
+    float one[11];
+    p.LogProbs(&obs[e * 40], one);
+    for (int a = 0; a < 11; ++a) EXPECT_NEAR(batch[e * 11 + a], one[a], 1e-4) << e << " " << a;
+    float lp;
+    same += p.Sample(&obs[e * 40], rng_one, &lp) == p.SampleFrom(&batch[e * 11], rng_batch);
+    float g;
+    EXPECT_EQ(p.Greedy(&obs[e * 40], &g), p.GreedyFrom(&batch[e * 11])) << e;
+    EXPECT_EQ(p.EpsilonGreedy(&obs[e * 40], 0.5, rng_one),
+              p.EpsilonGreedyFrom(&batch[e * 11], 0.5, rng_batch)) << e;
+  }
+  EXPECT_EQ(same, n);  // same draws: the rng streams stay in step
 }
 
 }  // namespace
