@@ -43,9 +43,18 @@ tag_cc_benchmark(NAME policy_benchmark
   SRCS benchmark/policy_benchmark.cc
   DEPS tag::policy)
 
+tag_cc_benchmark(NAME dds_benchmark
+  SRCS benchmark/dds_benchmark.cc
+  DEPS tag::dds)
+target_compile_definitions(dds_benchmark PRIVATE TAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 tag_cc_benchmark(NAME learner_benchmark
   SRCS benchmark/learner_benchmark.cc
   DEPS tag::learn)
+
+tag_cc_test(NAME dds_helpers_test LABELS integration
+  SRCS integration/dds_helpers_test.cc
+  DEPS tag::dds)
 
 # Real processes over real DDS (loopback / shared memory only).
 tag_cc_test(NAME distributed_test LABELS integration TIMEOUT 400 SERIAL

@@ -1,5 +1,8 @@
 #include "common/dds/dds.h"
 
+#include <algorithm>
+#include <iterator>
+
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -69,6 +72,7 @@ class EnvelopeReader::Listener : public fdds::DataReaderListener {
       s.seq = e.seq();
       s.payload.assign(e.payload().begin(), e.payload().end());
       s.writer = HandleId(info.publication_handle);
+      s.received = std::chrono::steady_clock::now();
       owner_->Push(std::move(s));
     }
   }
@@ -121,11 +125,17 @@ EnvelopeReader::~EnvelopeReader() {
 }
 
 void EnvelopeReader::Push(Sample s) {
+  if (handler_) {
+    handler_(*this, std::move(s));
+    return;
+  }
+  bool wake;
   {
     std::lock_guard<std::mutex> lk(mu_);
     queue_.push_back(std::move(s));
+    wake = queue_.size() >= wake_at_;
   }
-  cv_.notify_all();
+  if (wake) cv_.notify_all();
 }
 
 void EnvelopeReader::PushLiveliness(LivelinessEvent e) {
@@ -139,11 +149,24 @@ std::optional<Sample> EnvelopeReader::Take(std::chrono::steady_clock::duration t
   std::unique_lock<std::mutex> lk(mu_);
   // Not woken by liveliness events: a reader that never drains them (an
   // actor's observations, after an envsim restart) spun here at full CPU.
+  wake_at_ = 1;
   cv_.wait_for(lk, timeout, [&] { return !queue_.empty() || interrupted_; });
   if (queue_.empty()) return std::nullopt;
   Sample s = std::move(queue_.front());
   queue_.pop_front();
   return s;
+}
+
+std::vector<Sample> EnvelopeReader::TakeAtLeast(size_t want,
+                                                std::chrono::steady_clock::duration timeout) {
+  std::unique_lock<std::mutex> lk(mu_);
+  wake_at_ = std::max<size_t>(want, 1);
+  cv_.wait_for(lk, timeout, [&] { return queue_.size() >= wake_at_ || interrupted_; });
+  wake_at_ = 1;
+  std::vector<Sample> out(std::make_move_iterator(queue_.begin()),
+                          std::make_move_iterator(queue_.end()));
+  queue_.clear();
+  return out;
 }
 
 std::deque<LivelinessEvent> EnvelopeReader::TakeLiveliness() {
@@ -237,9 +260,11 @@ std::unique_ptr<EnvelopeWriter> DdsContext::Writer(const std::string& topic, Qos
   return w;
 }
 
-std::unique_ptr<EnvelopeReader> DdsContext::Reader(const std::string& topic, QosKind kind) {
+std::unique_ptr<EnvelopeReader> DdsContext::Reader(const std::string& topic, QosKind kind,
+                                                   SampleHandler handler) {
   auto r = std::make_unique<EnvelopeReader>();
   r->topic_ = topic;
+  r->handler_ = std::move(handler);  // before the listener can see a sample
   r->watch_liveliness_ = kind == QosKind::kLiveStream;
   r->subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;

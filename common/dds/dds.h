@@ -3,8 +3,9 @@
 // leases), and writers/readers of the one topic type, tag::wire::Envelope,
 // whose payload is a protobuf message (idl/).
 //
-// Readers never do work on middleware threads: their listener only queues
-// samples and liveliness events; the service's own thread takes them.
+// Readers do no work on middleware threads unless asked to: their listener
+// queues samples and liveliness events for the service's own thread, or
+// hands samples to a handler the service gave (the actor's answer path).
 // Every received envelope is checked by Decode(): a wrong schema version or a
 // payload that does not parse is dropped and counted per kind.
 //
@@ -22,11 +23,13 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "common/status.h"
 
@@ -58,6 +61,7 @@ struct Sample {
   uint64_t seq = 0;
   std::string payload;
   uint64_t writer = 0;  // hash of the publication handle: identifies the sender
+  std::chrono::steady_clock::time_point received;  // when the listener took it from DDS
 };
 
 // A change of a remote writer's liveliness, seen by a reader.
@@ -90,12 +94,21 @@ class EnvelopeWriter {
   uint64_t seq_ = 0;
 };
 
+class EnvelopeReader;
+// Called on a middleware thread with each received sample and its reader
+// (see DdsContext::Reader); it must be quick and must not block on DDS.
+using SampleHandler = std::function<void(EnvelopeReader&, Sample)>;
+
 class EnvelopeReader {
  public:
   ~EnvelopeReader();
   // Waits up to `timeout` for the next sample (liveliness events do not wake
   // it: callers that watch liveliness poll TakeLiveliness between takes).
   std::optional<Sample> Take(std::chrono::steady_clock::duration timeout);
+  // Waits up to `timeout` until at least `want` samples are queued, then
+  // returns every queued sample (fewer, or none, at the timeout).  The
+  // waiter is woken once, not once per sample: envsim waits for K actions.
+  std::vector<Sample> TakeAtLeast(size_t want, std::chrono::steady_clock::duration timeout);
   // Liveliness changes since the last call.
   std::deque<LivelinessEvent> TakeLiveliness();
   // Wakes a waiting Take (e.g. to stop).
@@ -130,6 +143,8 @@ class EnvelopeReader {
   std::condition_variable cv_;
   std::deque<Sample> queue_;
   std::deque<LivelinessEvent> liveliness_;
+  size_t wake_at_ = 1;            // queue size that wakes the waiter
+  SampleHandler handler_;         // set: samples go to it, not to the queue
   bool watch_liveliness_ = false;  // kLiveStream readers only
   bool interrupted_ = false;
   std::mutex log_mu_;
@@ -150,7 +165,12 @@ class DdsContext {
   Status Init(int domain, const std::string& profile_file, const std::string& name,
               double liveliness_lease_s = 0.5);
   std::unique_ptr<EnvelopeWriter> Writer(const std::string& topic, QosKind kind);
-  std::unique_ptr<EnvelopeReader> Reader(const std::string& topic, QosKind kind);
+  // Samples are queued for Take, or, with a `handler`, handed to it on the
+  // middleware's receive thread as they arrive: that saves a thread wake-up
+  // and a context switch per sample, which dominate the actor's CPU on a
+  // loaded 2-core VM (perf: 46 % of it in futex wake-ups and task switches).
+  std::unique_ptr<EnvelopeReader> Reader(const std::string& topic, QosKind kind,
+                                         SampleHandler handler = {});
 
  private:
   eprosima::fastdds::dds::Topic* TopicFor(const std::string& name);

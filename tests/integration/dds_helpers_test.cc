@@ -1,0 +1,94 @@
+// tag::dds on a real Fast DDS participant (loopback profile, one process:
+// Fast DDS delivers to a reader of the same participant in process): the
+// handler mode and TakeAtLeast, on which the actor and envsim round trip rely.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/dds/dds.h"
+
+namespace tag::dds {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+const std::string kProfile = std::string(TAG_SOURCE_DIR) + "/deploy/qos/local.xml";
+
+class DdsHelpersTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(dds_.Init(static_cast<int>(getpid() % 200) + 20, kProfile, "tag-test-helpers").ok());
+  }
+  // A topic of this test alone, whatever else runs on the domain.
+  std::string Topic(const std::string& what) {
+    return "tag/test/" + what + "/" + std::to_string(getpid());
+  }
+  static void WaitMatched(const EnvelopeWriter& w, const EnvelopeReader& r) {
+    const auto until = Clock::now() + std::chrono::seconds(10);
+    while ((w.Matched() < 1 || r.Matched() < 1) && Clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    ASSERT_GE(w.Matched(), 1);
+  }
+  DdsContext dds_;
+};
+
+TEST_F(DdsHelpersTest, HandlerGetsEverySampleInOrderAndNothingIsQueued) {
+  std::mutex mu;
+  std::vector<std::string> got;
+  auto w = dds_.Writer(Topic("handler"), QosKind::kStream);
+  auto r = dds_.Reader(Topic("handler"), QosKind::kStream,
+                       [&](EnvelopeReader& reader, Sample s) {
+                         EXPECT_EQ(reader.topic(), Topic("handler"));
+                         std::lock_guard<std::mutex> lk(mu);
+                         got.push_back(s.payload);
+                       });
+  ASSERT_TRUE(w && r);
+  WaitMatched(*w, *r);
+  for (int i = 0; i < 20; ++i) ASSERT_TRUE(w->WriteRaw(7, kSchemaVersion, "m" + std::to_string(i)));
+  const auto until = Clock::now() + std::chrono::seconds(10);
+  while (Clock::now() < until) {
+    {
+      std::lock_guard<std::mutex> lk(mu);
+      if (got.size() >= 20) break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::lock_guard<std::mutex> lk(mu);
+  ASSERT_EQ(got.size(), 20u);
+  for (int i = 0; i < 20; ++i) EXPECT_EQ(got[i], "m" + std::to_string(i));
+  EXPECT_FALSE(r->Take(std::chrono::milliseconds(0)));  // handed over, not queued
+}
+
+TEST_F(DdsHelpersTest, TakeAtLeastReturnsAllQueuedOnceEnoughArrived) {
+  auto w = dds_.Writer(Topic("batch"), QosKind::kStream);
+  auto r = dds_.Reader(Topic("batch"), QosKind::kStream);
+  ASSERT_TRUE(w && r);
+  WaitMatched(*w, *r);
+  std::thread writer([&] {
+    for (int i = 0; i < 4; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      w->WriteRaw(static_cast<uint32_t>(i), kSchemaVersion, "a" + std::to_string(i));
+    }
+  });
+  const auto t0 = Clock::now();
+  std::vector<Sample> batch = r->TakeAtLeast(4, std::chrono::seconds(10));
+  const auto waited = Clock::now() - t0;
+  writer.join();
+  ASSERT_EQ(batch.size(), 4u);  // not woken by the first three
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(batch[i].key, static_cast<uint32_t>(i));
+  EXPECT_GE(waited, std::chrono::milliseconds(60));
+  // Fewer than asked for: what there is, at the timeout.
+  w->WriteRaw(9, kSchemaVersion, "late");
+  batch = r->TakeAtLeast(3, std::chrono::milliseconds(300));
+  ASSERT_EQ(batch.size(), 1u);
+  EXPECT_EQ(batch[0].payload, "late");
+  EXPECT_TRUE(r->TakeAtLeast(1, std::chrono::milliseconds(50)).empty());
+}
+
+}  // namespace
+}  // namespace tag::dds
