@@ -1,7 +1,12 @@
 // actor: one UAV agent's policy service.  Stops on SIGINT/SIGTERM.
 //   actor --agent K [--agents 4] [--domain D] [--profile deploy/qos/local.xml]
+//         [--scheduling batch|normal]
 #include <CLI/CLI.hpp>
+#include <sched.h>
 #include <spdlog/spdlog.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include "common/signals.h"
 #include "services/actor/actor_node.h"
@@ -16,7 +21,24 @@ int main(int argc, char** argv) {
   app.add_option("--lease", opt.liveliness_lease_s, "liveliness lease (s)")
       ->check(CLI::Range(0.05, 60.0));
   app.add_option("--seed", opt.seed, "sampling seed");
+  std::string scheduling = "batch";
+  app.add_option("--scheduling", scheduling,
+                 "Linux scheduling policy: batch (SCHED_BATCH: a woken actor does not preempt "
+                 "the envsim still publishing the slot) or normal")
+      ->check(CLI::IsMember({"batch", "normal"}));
   CLI11_PARSE(app, argc, argv);
+  // Before any thread exists, so that every DDS thread inherits it.  Where
+  // actors share cores with envsim (the local deployment), a woken actor
+  // that preempts envsim delays the other agents' observations: with
+  // SCHED_BATCH envsim writes all K first (README, issue 4: the round trip's
+  // p50 fell by about a fifth).  Any user may choose SCHED_BATCH.
+  if (scheduling == "batch") {
+    sched_param param{};
+    param.sched_priority = 0;
+    if (sched_setscheduler(0, SCHED_BATCH, &param) != 0)
+      spdlog::warn("actor {}: cannot use SCHED_BATCH ({}); runs with the normal policy", opt.agent,
+                   std::strerror(errno));
+  }
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launcher, tests)
   tag::actor::ActorNode node;
   if (tag::Status s = node.Configure(opt); !s.ok()) {
@@ -25,8 +47,10 @@ int main(int argc, char** argv) {
   }
   tag::StopOnSignals(&node);
   node.Run();
-  spdlog::info("actor {}: stopped after {} answers ({} policies adopted, {} refused)", opt.agent,
-               node.counters().answered, node.counters().policies_adopted,
-               node.counters().policies_refused);
+  const tag::actor::ActorCounters c = node.counters();
+  spdlog::info("actor {}: stopped after {} answers ({} policies adopted, {} refused); "
+               "observation -> actions written p50 {:.0f} us, p99 {:.0f} us",
+               opt.agent, c.answered, c.policies_adopted, c.policies_refused,
+               c.AnswerQuantileUs(0.5), c.AnswerQuantileUs(0.99));
   return EXIT_SUCCESS;
 }

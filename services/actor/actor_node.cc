@@ -2,7 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <random>
+#include <thread>
 
 #include "common/dds/topics.h"
 #include "messages.pb.h"
@@ -10,6 +12,16 @@
 #include "services/envsim/vector_env.h"
 
 namespace tag::actor {
+
+using Clock = std::chrono::steady_clock;
+
+double ActorCounters::AnswerQuantileUs(double q) const {
+  if (answer_us.empty()) return 0.0;
+  std::vector<float> v = answer_us;
+  const size_t i = std::min(v.size() - 1, static_cast<size_t>(q * v.size()));
+  std::nth_element(v.begin(), v.begin() + i, v.end());
+  return v[i];
+}
 
 Status ActorNode::Configure(const ActorOptions& opt) {
   opt_ = opt;
@@ -20,31 +32,53 @@ Status ActorNode::Configure(const ActorOptions& opt) {
   Status s = dds_.Init(opt.domain, opt.profile_file, "tag-actor-" + std::to_string(opt.agent),
                        opt.liveliness_lease_s);
   if (!s.ok()) return s;
-  obs_reader_ = dds_.Reader(topics::ObservationTopic(opt.agent), dds::QosKind::kStream);
-  policy_reader_ = dds_.Reader(topics::kPolicy, dds::QosKind::kLatched);
+  // The writer first: the readers' handlers answer on it from the moment
+  // they exist.
   action_writer_ = dds_.Writer(topics::kActions, dds::QosKind::kLiveStream);
-  if (!obs_reader_ || !policy_reader_ || !action_writer_)
-    return Status::Error("cannot create the actor's DDS readers and writers");
+  if (!action_writer_) return Status::Error("cannot create the actor's action writer");
+  policy_reader_ = dds_.Reader(topics::kPolicy, dds::QosKind::kLatched,
+                               [this](dds::EnvelopeReader& r, dds::Sample s) {
+                                 std::lock_guard<std::mutex> lk(mu_);
+                                 HandlePolicy(r, s);
+                               });
+  obs_reader_ = dds_.Reader(topics::ObservationTopic(opt.agent), dds::QosKind::kStream,
+                            [this](dds::EnvelopeReader& r, dds::Sample s) {
+                              std::lock_guard<std::mutex> lk(mu_);
+                              HandleObservation(r, s);
+                            });
+  if (!obs_reader_ || !policy_reader_)
+    return Status::Error("cannot create the actor's DDS readers");
   return Status::Ok();
 }
 
 void ActorNode::Stop() { stop_ = true; }  // async-signal-safe: Run polls it every 20 ms
 
-void ActorNode::HandlePolicy(const dds::Sample& s) {
+ActorCounters ActorNode::counters() const {
+  std::lock_guard<std::mutex> lk(mu_);
+  return counters_;
+}
+
+uint64_t ActorNode::policy_version() const {
+  std::lock_guard<std::mutex> lk(mu_);
+  return policy_.empty() ? 0 : policy_.version();
+}
+
+void ActorNode::HandlePolicy(dds::EnvelopeReader& reader, const dds::Sample& s) {
   msg::Policy p;
-  if (!policy_reader_->Decode(s, &p)) return;
+  if (!reader.Decode(s, &p)) return;
+  const uint64_t running = policy_.empty() ? 0 : policy_.version();
   StatusOr<PolicyWeights> w = DecodePolicyBlob(p.blob(), arch_);
   if (!w.ok()) {
     ++counters_.policies_refused;
     spdlog::warn("actor {}: refused policy version {}: {} (keeping version {})", opt_.agent,
-                 p.version(), w.status().message(), policy_version());
+                 p.version(), w.status().message(), running);
     return;
   }
-  if (!policy_.empty() && w->version <= policy_.version()) {
-    if (w->version < policy_.version()) {
+  if (!policy_.empty() && w->version <= running) {
+    if (w->version < running) {
       ++counters_.policies_refused;
       spdlog::warn("actor {}: refused policy version {}: older than version {} it runs",
-                   opt_.agent, w->version, policy_.version());
+                   opt_.agent, w->version, running);
     }
     return;
   }
@@ -55,10 +89,42 @@ void ActorNode::HandlePolicy(const dds::Sample& s) {
   ++counters_.policies_adopted;
   spdlog::info("actor {}: runs policy version {}{}", opt_.agent, policy_.version(),
                epsilon_ > 0 ? fmt::format(" (epsilon-greedy, epsilon {:.3f})", epsilon_) : "");
+  // Observations held back for these weights are answerable now.
+  for (auto it = pending_.begin(); it != pending_.end();) {
+    if (policy_.version() >= it->second.min_policy_version()) {
+      Answer(it->second, Clock::now());
+      it = pending_.erase(it);
+    } else {
+      ++it;
+    }
+  }
 }
 
-void ActorNode::Answer(const msg::Observations& obs) {
+void ActorNode::HandleObservation(dds::EnvelopeReader& reader, const dds::Sample& s) {
+  if (s.key != static_cast<uint32_t>(opt_.agent)) return;  // another agent's
+  msg::Observations o;
+  if (!reader.Decode(s, &o)) return;
+  const size_t e_count = o.num_envs();
+  if (o.agent() != static_cast<uint32_t>(opt_.agent) ||
+      o.obs_dim() != static_cast<uint32_t>(arch_.dims.front()) ||
+      o.obs_size() != static_cast<int>(e_count * o.obs_dim()) ||
+      o.alive_size() != static_cast<int>(e_count) || e_count == 0 || e_count > 4096) {
+    ++counters_.bad_observations;
+    reader.DropBadContent("observation of wrong agent or sizes");
+    return;
+  }
+  if (policy_.empty() || policy_.version() < o.min_policy_version()) {
+    pending_[o.envsim_id()] = std::move(o);  // answered once the weights arrive
+    return;
+  }
+  Answer(o, s.received);
+}
+
+void ActorNode::Answer(const msg::Observations& obs, Clock::time_point received) {
   const int e_count = static_cast<int>(obs.num_envs());
+  const int n_actions = policy_.num_actions();
+  log_probs_.resize(static_cast<size_t>(e_count) * n_actions);
+  policy_.LogProbsBatch(obs.obs().data(), e_count, log_probs_.data());
   msg::Actions out;
   out.set_envsim_id(obs.envsim_id());
   out.set_iteration(obs.iteration());
@@ -74,60 +140,45 @@ void ActorNode::Answer(const msg::Observations& obs) {
     int a = envsim::kHoverAction;
     float lp = 0.0f;
     if (obs.alive(e)) {
-      const float* o = obs.obs().data() + static_cast<size_t>(e) * obs.obs_dim();
-      if (obs.greedy())
-        a = policy_.Greedy(o, &lp);
-      else if (epsilon_ > 0)
-        a = policy_.EpsilonGreedy(o, epsilon_, rng);  // QMIX: log-probabilities unused
-      else
-        a = policy_.Sample(o, rng, &lp);
+      const float* l = &log_probs_[static_cast<size_t>(e) * n_actions];
+      if (obs.greedy()) {
+        a = policy_.GreedyFrom(l);
+        lp = l[a];
+      } else if (epsilon_ > 0) {
+        a = policy_.EpsilonGreedyFrom(l, epsilon_, rng);  // QMIX: log-probabilities unused
+      } else {
+        a = policy_.SampleFrom(l, rng);
+        lp = l[a];
+      }
     }
     out.add_actions(a);
     out.add_log_probs(lp);
   }
   action_writer_->Write(opt_.agent, out);
+  last_write_ = Clock::now().time_since_epoch().count();
   ++counters_.answered;
+  if (counters_.answer_us.size() < kMaxLatencySamples)
+    counters_.answer_us.push_back(
+        std::chrono::duration<float, std::micro>(Clock::now() - received).count());
 }
 
 void ActorNode::Run() {
   spdlog::info("actor {}: serving", opt_.agent);
-  auto next_assert = std::chrono::steady_clock::now();
+  // Observations and weights are handled as they arrive (the readers'
+  // handlers); this thread only keeps the UAV's liveliness asserted.
+  // A write asserts the writer's liveliness too (MANUAL_BY_TOPIC), so while
+  // actions flow the explicit assertion is skipped: it is one more message
+  // for envsim's receive thread to wake for.
+  constexpr auto kAssertEvery = std::chrono::milliseconds(100);
+  auto next_assert = Clock::now();
   while (!stop_) {
-    if (std::chrono::steady_clock::now() >= next_assert) {
-      action_writer_->AssertLiveliness();  // the heartbeat of this UAV's control process
-      next_assert = std::chrono::steady_clock::now() + std::chrono::milliseconds(100);
+    const auto now = Clock::now();
+    if (now >= next_assert) {
+      const auto last = Clock::time_point(Clock::duration(last_write_.load()));
+      if (now - last >= kAssertEvery) action_writer_->AssertLiveliness();
+      next_assert = now + kAssertEvery;
     }
-    while (auto s = policy_reader_->Take(std::chrono::milliseconds(0))) HandlePolicy(*s);
-    // Observations held back for newer weights may be answerable now.
-    for (auto it = pending_.begin(); it != pending_.end();) {
-      msg::Observations o;
-      o.ParseFromString(it->second);
-      if (!policy_.empty() && policy_.version() >= o.min_policy_version()) {
-        Answer(o);
-        it = pending_.erase(it);
-      } else {
-        ++it;
-      }
-    }
-    auto s = obs_reader_->Take(std::chrono::milliseconds(20));
-    if (!s) continue;
-    if (s->key != static_cast<uint32_t>(opt_.agent)) continue;  // another agent's
-    msg::Observations o;
-    if (!obs_reader_->Decode(*s, &o)) continue;
-    const size_t e_count = o.num_envs();
-    if (o.agent() != static_cast<uint32_t>(opt_.agent) ||
-        o.obs_dim() != static_cast<uint32_t>(arch_.dims.front()) ||
-        o.obs_size() != static_cast<int>(e_count * o.obs_dim()) ||
-        o.alive_size() != static_cast<int>(e_count) || e_count == 0 || e_count > 4096) {
-      ++counters_.bad_observations;
-      obs_reader_->DropBadContent("observation of wrong agent or sizes");
-      continue;
-    }
-    if (policy_.empty() || policy_.version() < o.min_policy_version()) {
-      pending_[o.envsim_id()] = s->payload;  // answer once the weights arrive
-      continue;
-    }
-    Answer(o);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
 }
 

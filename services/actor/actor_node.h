@@ -3,29 +3,33 @@
 // Subscribes to its agent's observations (tag/v1/env/obs/<agent>, key = agent) and
 // answers each with an action per environment (tag/v1/actor/action), sampled
 // from the current weights (greedy when the envsim asks for evaluation).
+// It answers on the DDS receive thread, as the observation arrives: a hop to
+// a thread of its own cost a wake-up and a context switch per slot.
 // Adopts weights from tag/v1/learner/policy (latched: a late or restarted
 // actor gets the newest at once); a blob that is invalid, of another
 // architecture, or older than the weights it runs is refused with a log
 // line and a counter, and the actor keeps what it had.  In synchronous
 // training an observation names the minimum policy version: the actor
 // answers only once it runs at least that version.  Its action writer
-// asserts AUTOMATIC liveliness, so its death is a node failure to envsim.
+// asserts MANUAL_BY_TOPIC liveliness from its main thread every 100 ms, so
+// its death (or a hang) is a node failure to envsim.
 #ifndef SERVICES_ACTOR_ACTOR_NODE_H_
 #define SERVICES_ACTOR_ACTOR_NODE_H_
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <vector>
 
 #include "common/dds/dds.h"
 #include "common/policy.h"
 #include "common/status.h"
+#include "messages.pb.h"
 
-namespace tag::msg {
-class Observations;
-}
 
 namespace tag::actor {
 
@@ -40,6 +44,9 @@ struct ActorOptions {
 
 struct ActorCounters {
   uint64_t answered = 0, policies_adopted = 0, policies_refused = 0, bad_observations = 0;
+  // Per answer: from the observation's arrival to the actions written (us).
+  std::vector<float> answer_us;
+  double AnswerQuantileUs(double q) const;
 };
 
 class ActorNode {
@@ -48,23 +55,31 @@ class ActorNode {
   // Serves until Stop().
   void Run();
   void Stop();
-  const ActorCounters& counters() const { return counters_; }
-  uint64_t policy_version() const { return policy_.empty() ? 0 : policy_.version(); }
+  ActorCounters counters() const;
+  uint64_t policy_version() const;
 
  private:
-  void HandlePolicy(const dds::Sample& s);
-  void Answer(const msg::Observations& obs);
+  static constexpr size_t kMaxLatencySamples = 1 << 20;
+  // Both run on DDS receive threads, under mu_.
+  void HandlePolicy(dds::EnvelopeReader& reader, const dds::Sample& s);
+  void HandleObservation(dds::EnvelopeReader& reader, const dds::Sample& s);
+  void Answer(const msg::Observations& obs, std::chrono::steady_clock::time_point received);
 
   ActorOptions opt_;
   MlpArch arch_;
+  mutable std::mutex mu_;  // the readers' handlers may run on different threads
   MlpPolicy policy_;
   double epsilon_ = 0.0;  // > 0: QMIX weights, acted epsilon-greedy
-  dds::DdsContext dds_;
-  std::unique_ptr<dds::EnvelopeReader> obs_reader_, policy_reader_;
-  std::unique_ptr<dds::EnvelopeWriter> action_writer_;
-  std::map<uint32_t, std::string> pending_;  // per envsim: the newest unanswered observation
-  std::atomic<bool> stop_{false};
+  std::vector<float> log_probs_;
+  // Per envsim: the newest observation waiting for newer weights.
+  std::map<uint32_t, msg::Observations> pending_;
   ActorCounters counters_;
+  std::atomic<bool> stop_{false};
+  std::atomic<int64_t> last_write_{0};  // steady_clock ticks of the last actions written
+  // Declared last, destroyed first: no handler runs once the readers are gone.
+  dds::DdsContext dds_;
+  std::unique_ptr<dds::EnvelopeWriter> action_writer_;
+  std::unique_ptr<dds::EnvelopeReader> obs_reader_, policy_reader_;
 };
 
 }  // namespace tag::actor
