@@ -80,6 +80,48 @@ void EnvSimNode::DrainLiveliness(StepRecord* rec) {
   }
 }
 
+int EnvSimNode::AcceptActions(const dds::Sample& sample, uint64_t iteration, int t,
+                              uint64_t min_version, const std::vector<bool>& waiting,
+                              StepRecord* rec, uint64_t* policy_version) {
+  const int E = venv_->size(), K = venv_->spec().num_agents;
+  msg::Actions a;
+  if (!action_reader_->Decode(sample, &a)) return -1;
+  if (a.agent() >= static_cast<uint32_t>(K) || sample.key != a.agent() ||
+      a.actions_size() != E || a.log_probs_size() != E) {
+    ++counters_.bad_actions;
+    action_reader_->DropBadContent("actions of wrong agent or sizes");
+    return -1;
+  }
+  const int k = static_cast<int>(a.agent());
+  bool valid = true;
+  for (int e = 0; e < E; ++e)
+    valid &= a.actions(e) >= 0 && a.actions(e) < kNumActions && std::isfinite(a.log_probs(e));
+  if (!valid) {
+    ++counters_.bad_actions;
+    action_reader_->DropBadContent("action out of range or non-finite log-probability");
+    return -1;
+  }
+  writer_agent_[sample.writer] = k;
+  if (!present_[k]) {
+    present_[k] = true;  // a restarted actor: it serves from the next episode
+    spdlog::info("envsim {}: actor {} is back; its UAV serves from the next episode",
+                 opt_.envsim_id, k);
+  }
+  if (a.envsim_id() != static_cast<uint32_t>(opt_.envsim_id) || a.iteration() != iteration ||
+      a.slot() != static_cast<uint32_t>(t) || a.policy_version() < min_version || !waiting[k]) {
+    ++counters_.stale_actions;
+    return -1;
+  }
+  for (int e = 0; e < E; ++e) {
+    const size_t i = static_cast<size_t>(e) * K + k;
+    if (!rec->alive[i]) continue;
+    rec->actions[i] = a.actions(e);
+    rec->log_probs[i] = a.log_probs(e);
+  }
+  *policy_version = a.policy_version();
+  return k;
+}
+
 Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_t first_episode,
                                 MobilityPhase phase, bool greedy, uint64_t learner_instance) {
   const int E = venv_->size(), K = venv_->spec().num_agents, T = venv_->spec().episode_slots;
@@ -158,53 +200,24 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
         ++counters_.resent_observations;
         next_resend = now + kResendInterval;
       }
-      auto s = action_reader_->Take(std::min<Clock::duration>(deadline - now,
-                                                               std::chrono::milliseconds(50)));
+      // Woken once all outstanding answers are in (or at 50 ms, to watch
+      // liveliness), not once per answer.
+      const std::vector<dds::Sample> batch = action_reader_->TakeAtLeast(
+          outstanding, std::min<Clock::duration>(deadline - now, std::chrono::milliseconds(50)));
       DrainLiveliness(&rec);
       for (int k = 0; k < K; ++k)
         if (waiting[k] && !present_[k]) {
           waiting[k] = false;
           --outstanding;
         }
-      if (!s) continue;
-      msg::Actions a;
-      if (!action_reader_->Decode(*s, &a)) continue;
-      if (a.agent() >= static_cast<uint32_t>(K) || s->key != a.agent() ||
-          a.actions_size() != E || a.log_probs_size() != E) {
-        ++counters_.bad_actions;
-        action_reader_->DropBadContent("actions of wrong agent or sizes");
-        continue;
+      for (const dds::Sample& sample : batch) {
+        uint64_t version = 0;
+        const int k = AcceptActions(sample, iteration, t, min_version, waiting, &rec, &version);
+        if (k < 0) continue;
+        oldest_version = std::min(oldest_version, version);
+        waiting[k] = false;
+        --outstanding;
       }
-      const int k = static_cast<int>(a.agent());
-      bool valid = true;
-      for (int e = 0; e < E; ++e)
-        valid &= a.actions(e) >= 0 && a.actions(e) < kNumActions && std::isfinite(a.log_probs(e));
-      if (!valid) {
-        ++counters_.bad_actions;
-        action_reader_->DropBadContent("action out of range or non-finite log-probability");
-        continue;
-      }
-      writer_agent_[s->writer] = k;
-      if (!present_[k]) {
-        present_[k] = true;  // a restarted actor: it serves from the next episode
-        spdlog::info("envsim {}: actor {} is back; its UAV serves from the next episode",
-                     opt_.envsim_id, k);
-      }
-      if (a.envsim_id() != static_cast<uint32_t>(opt_.envsim_id) || a.iteration() != iteration ||
-          a.slot() != static_cast<uint32_t>(t) || a.policy_version() < min_version ||
-          !waiting[k]) {
-        ++counters_.stale_actions;
-        continue;
-      }
-      for (int e = 0; e < E; ++e) {
-        const size_t i = static_cast<size_t>(e) * K + k;
-        if (!rec.alive[i]) continue;
-        rec.actions[i] = a.actions(e);
-        rec.log_probs[i] = a.log_probs(e);
-      }
-      oldest_version = std::min<uint64_t>(oldest_version, a.policy_version());
-      waiting[k] = false;
-      --outstanding;
     }
     if (outstanding == 0 && t > 0)  // slot 0 also waits for new weights: not a round trip
       counters_.round_trip_us.push_back(

@@ -74,6 +74,12 @@ class EnvSimNode {
   Status RunIteration(uint64_t iteration, uint64_t min_version, int64_t first_episode,
                       MobilityPhase phase, bool greedy, uint64_t learner_instance);
   void DrainLiveliness(StepRecord* rec);
+  // Checks one actions sample against slot t: a valid answer that this slot
+  // still waits for fills `rec` and returns its agent (and policy version);
+  // a malformed one is counted bad, another slot's or agent's stale: -1.
+  // Any valid sample marks its agent present (a restarted actor).
+  int AcceptActions(const dds::Sample& sample, uint64_t iteration, int t, uint64_t min_version,
+                    const std::vector<bool>& waiting, StepRecord* rec, uint64_t* policy_version);
 
   EnvSimOptions opt_;
   std::unique_ptr<VectorEnv> venv_;

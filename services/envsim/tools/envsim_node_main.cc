@@ -3,6 +3,8 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include <fstream>
+
 #include "common/signals.h"
 #include "services/envsim/envsim_node.h"
 
@@ -24,6 +26,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.05, 60.0));
   app.add_option("--action-timeout", opt.action_timeout_s, "per-slot action deadline (s)")
       ->check(CLI::Range(0.001, 600.0));
+  std::string round_trip_log;
+  app.add_option("--round-trip-log", round_trip_log,
+                 "at exit, write every complete slot's obs->action round trip (us), one a line");
   app.add_option("--fault", faults, "print FAULT kill-actor at agent:episode:slot (repeatable)");
   CLI11_PARSE(app, argc, argv);
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launcher, tests)
@@ -54,6 +59,12 @@ int main(int argc, char** argv) {
                opt.envsim_id, c.slots, c.missed_actions, c.stale_actions, c.bad_actions,
                c.liveliness_failures, c.resent_observations, c.RoundTripQuantileUs(0.5),
                c.RoundTripQuantileUs(0.99));
+  if (!round_trip_log.empty()) {
+    // Written at exit, whatever the outcome: a benchmark pools these.
+    std::ofstream out(round_trip_log);
+    for (double us : c.round_trip_us) out << static_cast<long long>(us) << '\n';
+    if (!out) spdlog::error("envsim_node: cannot write the round trips to '{}'", round_trip_log);
+  }
   if (!s.ok()) {
     spdlog::error("envsim_node: {}", s.message());
     return EXIT_FAILURE;
