@@ -15,6 +15,20 @@ namespace tag::actor {
 
 using Clock = std::chrono::steady_clock;
 
+namespace {
+// Marks a handler as running (steady_clock ticks of its start; 0: none).
+class BusyMark {
+ public:
+  explicit BusyMark(std::atomic<int64_t>* since) : since_(since) {
+    since_->store(Clock::now().time_since_epoch().count());
+  }
+  ~BusyMark() { since_->store(0); }
+
+ private:
+  std::atomic<int64_t>* since_;
+};
+}  // namespace
+
 double ActorCounters::AnswerQuantileUs(double q) const {
   if (answer_us.empty()) return 0.0;
   std::vector<float> v = answer_us;
@@ -39,11 +53,13 @@ Status ActorNode::Configure(const ActorOptions& opt) {
   policy_reader_ = dds_.Reader(topics::kPolicy, dds::QosKind::kLatched,
                                [this](dds::EnvelopeReader& r, dds::Sample s) {
                                  std::lock_guard<std::mutex> lk(mu_);
+                                 BusyMark busy(&handler_busy_since_);
                                  HandlePolicy(r, s);
                                });
   obs_reader_ = dds_.Reader(topics::ObservationTopic(opt.agent), dds::QosKind::kStream,
                             [this](dds::EnvelopeReader& r, dds::Sample s) {
                               std::lock_guard<std::mutex> lk(mu_);
+                              BusyMark busy(&handler_busy_since_);
                               HandleObservation(r, s);
                             });
   if (!obs_reader_ || !policy_reader_)
@@ -169,13 +185,24 @@ void ActorNode::Run() {
   // A write asserts the writer's liveliness too (MANUAL_BY_TOPIC), so while
   // actions flow the explicit assertion is skipped: it is one more message
   // for envsim's receive thread to wake for.
+  // A handler stuck for kHungAfter stops the assertions, so that a hung
+  // answer path is a node failure as a dead process is.
   constexpr auto kAssertEvery = std::chrono::milliseconds(100);
+  constexpr auto kHungAfter = std::chrono::milliseconds(200);
   auto next_assert = Clock::now();
+  bool hung_logged = false;
   while (!stop_) {
     const auto now = Clock::now();
     if (now >= next_assert) {
+      const int64_t busy = handler_busy_since_.load();
+      const bool hung = busy != 0 && now - Clock::time_point(Clock::duration(busy)) > kHungAfter;
+      if (hung && !hung_logged)
+        spdlog::error("actor {}: answering has been stuck for over {} ms; no longer asserting "
+                      "liveliness",
+                      opt_.agent, kHungAfter.count());
+      hung_logged = hung;
       const auto last = Clock::time_point(Clock::duration(last_write_.load()));
-      if (now - last >= kAssertEvery) action_writer_->AssertLiveliness();
+      if (!hung && now - last >= kAssertEvery) action_writer_->AssertLiveliness();
       next_assert = now + kAssertEvery;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));

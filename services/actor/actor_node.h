@@ -10,9 +10,10 @@
 // architecture, or older than the weights it runs is refused with a log
 // line and a counter, and the actor keeps what it had.  In synchronous
 // training an observation names the minimum policy version: the actor
-// answers only once it runs at least that version.  Its action writer
-// asserts MANUAL_BY_TOPIC liveliness from its main thread every 100 ms, so
-// its death (or a hang) is a node failure to envsim.
+// answers only once it runs at least that version.  Its action writer has
+// MANUAL_BY_TOPIC liveliness: each write asserts it, and the main thread
+// asserts it when no action went out for 100 ms, unless a handler has been
+// stuck for 200 ms.  So its death, or a hang, is a node failure to envsim.
 #ifndef SERVICES_ACTOR_ACTOR_NODE_H_
 #define SERVICES_ACTOR_ACTOR_NODE_H_
 
@@ -76,6 +77,7 @@ class ActorNode {
   ActorCounters counters_;
   std::atomic<bool> stop_{false};
   std::atomic<int64_t> last_write_{0};  // steady_clock ticks of the last actions written
+  std::atomic<int64_t> handler_busy_since_{0};  // a handler's start while it runs, else 0
   // Declared last, destroyed first: no handler runs once the readers are gone.
   dds::DdsContext dds_;
   std::unique_ptr<dds::EnvelopeWriter> action_writer_;
