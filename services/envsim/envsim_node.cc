@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <sstream>
+#include <thread>
 
 #include "common/dds/topics.h"
 #include "messages.pb.h"
@@ -147,6 +148,16 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
         std::printf("FAULT kill-actor %d episode %lld slot %d\n", f.agent,
                     static_cast<long long>(f.episode), f.slot);
         std::fflush(stdout);
+        const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                              std::chrono::duration<double>(kFaultHoldS));
+        while (present_[f.agent] && !stop_ && Clock::now() < until) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+          DrainLiveliness(nullptr);
+        }
+        if (present_[f.agent])
+          spdlog::warn("envsim {}: actor {} still alive {:.0f} s after its announced fault; "
+                       "going on",
+                       opt_.envsim_id, f.agent, kFaultHoldS);
       }
     DrainLiveliness(nullptr);
     CaptureState(*venv_, rec);

@@ -32,7 +32,11 @@ namespace tag::envsim {
 
 // Scripted fault injection: when env 0 of this envsim is at episode
 // `episode`, slot `slot`, print "FAULT kill-actor <agent>" on stdout (the
-// launcher, which owns the actor processes, then SIGKILLs that actor).
+// launcher, which owns the actor processes, then SIGKILLs that actor), and
+// hold the slot until that actor's liveliness is lost (at most
+// kFaultHoldS): the failure then lands on that very slot, however fast the
+// remaining slots would have run.
+inline constexpr double kFaultHoldS = 5.0;
 struct FaultSpec {
   int agent = 0;
   int64_t episode = 0;

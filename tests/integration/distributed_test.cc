@@ -1,7 +1,7 @@
 // The distributed service as users run it: real learner, envsim and actor
-// processes over real Fast DDS (deploy/qos/local.xml: shared memory and
-// loopback only), each test on its own DDS domain.  Every process a test
-// starts, it stops by its PID.
+// processes over real Fast DDS (deploy/qos/local.xml: loopback UDP only),
+// each test on its own DDS domain.  Every process a test starts, it stops by
+// its PID.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -63,6 +63,10 @@ class Processes {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     return -1;
+  }
+  // Sends `sig` and leaves the process running (SIGSTOP, SIGCONT).
+  void Signal(const std::string& name, int sig) {
+    if (auto it = pids_.find(name); it != pids_.end()) kill(it->second, sig);
   }
   void Kill(const std::string& name, int sig) {
     auto it = pids_.find(name);
@@ -213,6 +217,30 @@ TEST_F(DistributedTest, KilledActorFailsItsUavAndARestartedOneServesAgain) {
   EXPECT_EQ(rows[3].at("alive_uavs_end"), "3");
   EXPECT_EQ(rows[39].at("alive_uavs_end"), "4") << "the restarted actor serves again";
   EXPECT_NE(Slurp(dir_ / "envsim.log").find("actor 2 is back"), std::string::npos);
+}
+
+TEST_F(DistributedTest, StoppedActorIsAFailureAndServesAgainOnceContinued) {
+  // A hung actor process (SIGSTOP) stops asserting liveliness as a dead one
+  // does; once continued it answers envsim's probes and rejoins.
+  const std::vector<std::string> sim = {"--set", "episode.slots=60", "--set", "failure.mode=none"};
+  StartLearner(40, sim);
+  StartEnvsim(sim, {"--fault", "1:2:20"});
+  for (int k = 0; k < 4; ++k) StartActor(k);
+  ASSERT_TRUE(WaitFor(dir_ / "envsim.log", "FAULT kill-actor 1", 60)) << Slurp(dir_ / "envsim.log");
+  const auto stopped = Clock::now();
+  procs_.Signal("actor1", SIGSTOP);
+  ASSERT_TRUE(WaitFor(dir_ / "envsim.log", "actor 1 lost liveliness", 10));
+  std::printf("failure detection after SIGSTOP: %.3f s\n",
+              std::chrono::duration<double>(Clock::now() - stopped).count());
+  ASSERT_TRUE(WaitFor(dir_ / "learner.log", "episode      6/40", 60));
+  procs_.Signal("actor1", SIGCONT);
+  ASSERT_EQ(procs_.Wait("learner", 180), 0) << Slurp(dir_ / "learner.log");
+  const auto rows = Metrics(dir_ / "run");
+  ASSERT_EQ(rows.size(), 40u);
+  EXPECT_EQ(rows[1].at("alive_uavs_end"), "4");
+  EXPECT_EQ(rows[2].at("alive_uavs_end"), "3");
+  EXPECT_EQ(rows[39].at("alive_uavs_end"), "4") << "the continued actor serves again";
+  EXPECT_NE(Slurp(dir_ / "envsim.log").find("actor 1 is back"), std::string::npos);
 }
 
 TEST_F(DistributedTest, KilledLearnerResumesFromItsCheckpoint) {
