@@ -5,10 +5,13 @@
                         [--episodes 5000] [--envs 8] [--envsims 1] [--seed 0]
                         [--run-dir runs/NAME] [--kill-actor K:EPISODE:SLOT]...
                         [--restart-after SECONDS] [--set key=value]... [--ppo key=value]...
-                        [--qmix key=value]...
+                        [--qmix key=value]... [--profile XML] [--actor-scheduling batch|normal]
+                        [--round-trip-log]
 
-Every process runs on this machine with deploy/qos/local.xml (shared memory
-and loopback UDP only) on a DDS domain of its own. Logs go to
+Every process runs on this machine with deploy/qos/local.xml (loopback UDP
+only; --profile deploy/qos/local_shm.xml adds shared memory) on a DDS domain
+of its own. The actors run with SCHED_BATCH by default (the actor's
+--scheduling). Logs go to
 <run-dir>/logs/<process>.log, and the learner's progress is printed live. On
 Ctrl-C or SIGTERM every started process gets SIGTERM (the learner writes a
 final checkpoint), then SIGKILL after a grace period; leftover shared-memory
@@ -50,6 +53,11 @@ def parse_args():
     p.add_argument("--async", dest="async_mode", action="store_true",
                    help="asynchronous training with a bounded policy lag")
     p.add_argument("--max-policy-lag", type=int, default=2)
+    p.add_argument("--actor-scheduling", choices=["batch", "normal"], default="batch",
+                   help="Linux scheduling policy of the actors (see the actor's --scheduling)")
+    p.add_argument("--round-trip-log", action="store_true",
+                   help="envsim writes every slot's obs->action round trip (us) to "
+                        "logs/envsim<i>_round_trip_us.txt at exit")
     a = p.parse_args()
     for f in a.kill_actor:
         parts = f.split(":")
@@ -107,7 +115,8 @@ class Launcher:
         dds, _ = self.common()
         b = os.path.join(self.a.bin_dir, "services", "actor", "actor")
         self.start(f"actor{k}", [b, "--agent", str(k), "--agents", str(self.a.agents),
-                                 "--seed", str(self.a.seed)] + dds)
+                                 "--seed", str(self.a.seed),
+                                 "--scheduling", self.a.actor_scheduling] + dds)
 
     def on_envsim_line(self, line):
         if not line.startswith("FAULT kill-actor"):
@@ -164,11 +173,14 @@ class Launcher:
                              + (["--async"] if a.async_mode else [])
                              + scenario + sim + ppo + dds, self.on_learner_line)
         for i in range(a.envsims):
-            faults = []
+            extra = []
             for f in a.kill_actor:
-                faults += ["--fault", f]
+                extra += ["--fault", f]
+            if a.round_trip_log:
+                extra += ["--round-trip-log",
+                           os.path.join(self.logs, f"envsim{i}_round_trip_us.txt")]
             self.start(f"envsim{i}", [be, "--id", str(i), "--envs", str(a.envs), "--seed",
-                                      str(a.seed)] + scenario + sim + faults + dds,
+                                      str(a.seed)] + scenario + sim + extra + dds,
                        self.on_envsim_line)
         for k in range(a.agents):
             self.start_actor(k)

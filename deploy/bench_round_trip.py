@@ -1,0 +1,107 @@
+#!/usr/bin/python3
+"""The obs -> action round trip of the local deployment, measured.
+
+    deploy/bench_round_trip.py [--runs 5] [--episodes 320] [--envs 16]
+                               [--profile deploy/qos/local_shm.xml] [--bin-dir build]
+                               [--actor-scheduling batch,normal] [--out-dir DIR]
+
+Runs deploy/run_local.py (learner + envsim + 4 actors, real DDS) --runs
+times per actor scheduling policy, interleaved so that the machine's drift
+falls on every variant alike, with envsim logging each slot's round trip
+(observations published -> every action in).  Prints one line per run and
+then, per variant, the quantiles of all runs' slots pooled, the median of the
+runs' p99, and the training speed (ms per episode, from the learner's
+progress lines).  Slot 0 of an iteration waits for new weights and is not a
+round trip, so it is not counted.  Exit status 1 if any run failed.
+"""
+import argparse
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+
+def parse_args():
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--runs", type=int, default=5)
+    p.add_argument("--episodes", type=int, default=320)
+    p.add_argument("--envs", type=int, default=16)
+    p.add_argument("--profile", default=os.path.join(ROOT, "deploy", "qos", "local_shm.xml"))
+    p.add_argument("--bin-dir", default=os.path.join(ROOT, "build"))
+    p.add_argument("--actor-scheduling", default="batch,normal",
+                   help="comma-separated variants: batch, normal")
+    p.add_argument("--out-dir", help="keep the run folders here (default: a temporary folder)")
+    a = p.parse_args()
+    a.variants = [v.strip() for v in a.actor_scheduling.split(",") if v.strip()]
+    for v in a.variants:
+        if v not in ("batch", "normal"):
+            p.error(f"--actor-scheduling: '{v}' is neither batch nor normal")
+    if a.runs < 1 or a.episodes < a.envs:
+        p.error("--runs must be at least 1 and --episodes at least --envs")
+    if not os.path.isfile(a.profile):
+        p.error(f"--profile: no file '{a.profile}'")
+    return a
+
+
+def quantile(sorted_values, q):
+    return sorted_values[min(len(sorted_values) - 1, int(q * len(sorted_values)))]
+
+
+def one_run(a, variant, run_dir):
+    cmd = [sys.executable, os.path.join(HERE, "run_local.py"), "--episodes", str(a.episodes),
+           "--envs", str(a.envs), "--profile", a.profile, "--bin-dir", a.bin_dir,
+           "--run-dir", run_dir, "--actor-scheduling", variant, "--round-trip-log"]
+    out = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    log = os.path.join(run_dir, "logs", "envsim0_round_trip_us.txt")
+    if out.returncode != 0 or not os.path.isfile(log):
+        tail = "\n".join(out.stdout.splitlines()[-5:])
+        return None, f"run failed (exit {out.returncode}):\n{tail}"
+    with open(log) as f:
+        rtt = sorted(int(line) for line in f if line.strip())
+    speeds = [float(m) for m in re.findall(r"([0-9.]+) ms/episode", out.stdout)]
+    return (rtt, statistics.median(speeds) if speeds else float("nan")), None
+
+
+def main():
+    a = parse_args()
+    base = a.out_dir or tempfile.mkdtemp(prefix="tag-bench-rtt-")
+    os.makedirs(base, exist_ok=True)
+    pooled = {v: [] for v in a.variants}
+    p99s = {v: [] for v in a.variants}
+    speeds = {v: [] for v in a.variants}
+    failed = False
+    print(f"{a.runs} run(s) x {a.variants}, {a.episodes} episodes, E = {a.envs}, "
+          f"{os.path.basename(a.profile)}; run folders in {base}", flush=True)
+    for r in range(a.runs):
+        for v in a.variants:
+            res, err = one_run(a, v, os.path.join(base, f"{v}-{r}"))
+            if err:
+                print(f"run {r} {v}: {err}", flush=True)
+                failed = True
+                continue
+            rtt, ms = res
+            pooled[v] += rtt
+            p99s[v].append(quantile(rtt, 0.99))
+            speeds[v].append(ms)
+            print(f"run {r} {v:6s}: {len(rtt)} slots, p50 {quantile(rtt, 0.5)} us, "
+                  f"p99 {quantile(rtt, 0.99)} us, {ms:.1f} ms/episode", flush=True)
+    print("\nactor scheduling | slots | p50 us | p90 us | p99 us | p99.9 us | median run p99 us "
+          "| ms/episode (median)")
+    print("---|---|---|---|---|---|---|---")
+    for v in a.variants:
+        s = sorted(pooled[v])
+        if not s:
+            continue
+        print(f"{v} | {len(s)} | {quantile(s, 0.5)} | {quantile(s, 0.9)} | {quantile(s, 0.99)} | "
+              f"{quantile(s, 0.999)} | {statistics.median(p99s[v]):.0f} | "
+              f"{statistics.median(speeds[v]):.1f}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
