@@ -1,5 +1,5 @@
 tag_cc_library(NAME common
-  HDRS status.h config_schema.h signals.h
+  HDRS status.h config_schema.h signals.h quantile.h
   SRCS config_schema.cc
   DEPS yaml-cpp)
 

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "common/dds/topics.h"
+#include "common/quantile.h"
 #include "messages.pb.h"
 #include "services/envsim/network_env.h"
 #include "services/envsim/vector_env.h"
@@ -29,13 +30,7 @@ class BusyMark {
 };
 }  // namespace
 
-double ActorCounters::AnswerQuantileUs(double q) const {
-  if (answer_us.empty()) return 0.0;
-  std::vector<float> v = answer_us;
-  const size_t i = std::min(v.size() - 1, static_cast<size_t>(q * v.size()));
-  std::nth_element(v.begin(), v.begin() + i, v.end());
-  return v[i];
-}
+double ActorCounters::AnswerQuantileUs(double q) const { return Quantile(answer_us, q); }
 
 Status ActorNode::Configure(const ActorOptions& opt) {
   opt_ = opt;

@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "common/dds/topics.h"
+#include "common/quantile.h"
 #include "messages.pb.h"
 #include "services/envsim/baseline_runner.h"
 #include "services/envsim/rollout_codec.h"
@@ -17,13 +18,7 @@ namespace tag::envsim {
 using Clock = std::chrono::steady_clock;
 constexpr auto kResendInterval = std::chrono::milliseconds(500);
 
-double EnvSimCounters::RoundTripQuantileUs(double q) const {
-  if (round_trip_us.empty()) return 0.0;
-  std::vector<double> v = round_trip_us;
-  const size_t i = std::min(v.size() - 1, static_cast<size_t>(q * v.size()));
-  std::nth_element(v.begin(), v.begin() + i, v.end());
-  return v[i];
-}
+double EnvSimCounters::RoundTripQuantileUs(double q) const { return Quantile(round_trip_us, q); }
 
 StatusOr<FaultSpec> ParseFaultSpec(const std::string& text) {
   FaultSpec f;

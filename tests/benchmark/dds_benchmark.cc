@@ -9,7 +9,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -18,6 +17,7 @@
 #include <vector>
 
 #include "common/dds/dds.h"
+#include "common/quantile.h"
 
 extern char** environ;
 
@@ -98,9 +98,8 @@ void BM_DdsRoundTrip(benchmark::State& state) {
     ping->WriteRaw(kStopKey, tag::dds::kSchemaVersion, "");
     if (lost) state.SkipWithError("no answer within 2 s (not matched?)");
     if (!rtt_us.empty()) {
-      std::sort(rtt_us.begin(), rtt_us.end());
-      state.counters["p50_us"] = rtt_us[rtt_us.size() / 2];
-      state.counters["p99_us"] = rtt_us[std::min(rtt_us.size() - 1, rtt_us.size() * 99 / 100)];
+      state.counters["p50_us"] = tag::Quantile(rtt_us, 0.5);
+      state.counters["p99_us"] = tag::Quantile(rtt_us, 0.99);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
