@@ -2,7 +2,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include <algorithm>
 #include <random>
 #include <thread>
 
@@ -175,13 +174,11 @@ void ActorNode::Answer(const msg::Observations& obs, Clock::time_point received)
 
 void ActorNode::Run() {
   spdlog::info("actor {}: serving", opt_.agent);
-  // Observations and weights are handled as they arrive (the readers'
-  // handlers); this thread only keeps the UAV's liveliness asserted.
-  // A write asserts the writer's liveliness too (MANUAL_BY_TOPIC), so while
-  // actions flow the explicit assertion is skipped: it is one more message
-  // for envsim's receive thread to wake for.
-  // A handler stuck for kHungAfter stops the assertions, so that a hung
-  // answer path is a node failure as a dead process is.
+  // The readers' handlers do the work; this thread only keeps the UAV's
+  // liveliness asserted.  Each write asserts it (MANUAL_BY_TOPIC), so while
+  // actions flow an explicit assertion would only be one more message for
+  // envsim to wake for.  A handler stuck for kHungAfter stops the
+  // assertions: a hung answer path is a node failure, as a dead process is.
   constexpr auto kAssertEvery = std::chrono::milliseconds(100);
   constexpr auto kHungAfter = std::chrono::milliseconds(200);
   auto next_assert = Clock::now();

@@ -31,7 +31,6 @@
 #include "common/status.h"
 #include "messages.pb.h"
 
-
 namespace tag::actor {
 
 struct ActorOptions {
