@@ -12,11 +12,13 @@ falls on every variant alike, with envsim logging each slot's round trip
 then, per variant, the quantiles of all runs' slots pooled, the median of the
 runs' p99, and the training speed (ms per episode, from the learner's
 progress lines).  Slot 0 of an iteration waits for new weights and is not a
-round trip, so it is not counted.  Exit status 1 if any run failed.
+round trip, so it is not counted.  Exit status 1 if any run failed, 2 if
+--out-dir already holds run folders (run_local.py would resume them).
 """
 import argparse
 import os
 import re
+import shutil
 import statistics
 import subprocess
 import sys
@@ -71,12 +73,20 @@ def main():
     a = parse_args()
     base = a.out_dir or tempfile.mkdtemp(prefix="tag-bench-rtt-")
     os.makedirs(base, exist_ok=True)
+    # run_local.py resumes an existing run folder: a benchmark must start afresh.
+    taken = [d for d in (f"{v}-{r}" for r in range(a.runs) for v in a.variants)
+             if os.path.exists(os.path.join(base, d))]
+    if taken:
+        print(f"bench_round_trip: {base} already holds run folders ({', '.join(taken[:3])}"
+              f"{', ...' if len(taken) > 3 else ''}); choose another --out-dir", file=sys.stderr)
+        return 2
     pooled = {v: [] for v in a.variants}
     p99s = {v: [] for v in a.variants}
     speeds = {v: [] for v in a.variants}
     failed = False
     print(f"{a.runs} run(s) x {a.variants}, {a.episodes} episodes, E = {a.envs}, "
-          f"{os.path.basename(a.profile)}; run folders in {base}", flush=True)
+          f"{os.path.basename(a.profile)}; run folders in {base}"
+          f"{'' if a.out_dir else ' (removed at the end unless a run fails)'}", flush=True)
     for r in range(a.runs):
         for v in a.variants:
             res, err = one_run(a, v, os.path.join(base, f"{v}-{r}"))
@@ -100,6 +110,8 @@ def main():
         print(f"{v} | {len(s)} | {quantile(s, 0.5)} | {quantile(s, 0.9)} | {quantile(s, 0.99)} | "
               f"{quantile(s, 0.999)} | {statistics.median(p99s[v]):.0f} | "
               f"{statistics.median(speeds[v]):.1f}")
+    if not a.out_dir and not failed:
+        shutil.rmtree(base, ignore_errors=True)  # a failed run's logs stay for reading
     return 1 if failed else 0
 
 

@@ -65,6 +65,13 @@ def parse_args():
             p.error(f"--kill-actor {f!r} is not K:EPISODE:SLOT with K < {a.agents}")
     if a.episodes < 1 or a.envs < 1 or a.envsims < 1:
         p.error("--episodes, --envs and --envsims must be positive")
+    for rel in (("learner", "learner"), ("envsim", "envsim_node"), ("actor", "actor")):
+        path = os.path.join(a.bin_dir, "services", *rel)
+        if not os.access(path, os.X_OK):
+            p.error(f"--bin-dir {a.bin_dir!r}: no executable {os.path.join('services', *rel)} "
+                    "(build first: bash deploy/setup.sh build)")
+    if not os.path.isfile(a.profile):
+        p.error(f"--profile: no file {a.profile!r}")
     return a
 
 

@@ -75,6 +75,15 @@ add_test(NAME deploy_files
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/deploy_files_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(deploy_files PROPERTIES LABELS system TIMEOUT 60)
 
+# The round-trip benchmark command, one short run per variant: it still
+# drives the deployment and prints its table (numbers: README, Benchmarks).
+add_test(NAME bench_round_trip_smoke
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/deploy/bench_round_trip.py --runs 1
+          --episodes 16 --envs 16 --bin-dir ${PROJECT_BINARY_DIR}
+          --profile ${PROJECT_SOURCE_DIR}/deploy/qos/local.xml)
+set_tests_properties(bench_round_trip_smoke PROPERTIES LABELS integration TIMEOUT 300
+  PASS_REGULAR_EXPRESSION "batch \\| 199 \\|.*normal \\| 199 \\|")
+
 # The fault-injection suite: random SIGKILL/SIGTERM of actors, envsim and
 # learner, each restarted; the run must complete intact (deploy/fault_soak.py;
 # longer soaks: more --kills and --episodes).

@@ -19,6 +19,14 @@ namespace {
 using Clock = std::chrono::steady_clock;
 const std::string kProfile = std::string(TAG_SOURCE_DIR) + "/deploy/qos/local.xml";
 
+// "m" + std::to_string(i), appended: GCC 12 warns (-Wrestrict, a known false
+// positive) on operator+(const char*, std::string&&) at -O3.
+std::string Numbered(const char* prefix, int i) {
+  std::string s = prefix;
+  s += std::to_string(i);
+  return s;
+}
+
 class DdsHelpersTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -49,7 +57,7 @@ TEST_F(DdsHelpersTest, HandlerGetsEverySampleInOrderAndNothingIsQueued) {
                        });
   ASSERT_TRUE(w && r);
   WaitMatched(*w, *r);
-  for (int i = 0; i < 20; ++i) ASSERT_TRUE(w->WriteRaw(7, kSchemaVersion, "m" + std::to_string(i)));
+  for (int i = 0; i < 20; ++i) ASSERT_TRUE(w->WriteRaw(7, kSchemaVersion, Numbered("m", i)));
   const auto until = Clock::now() + std::chrono::seconds(10);
   while (Clock::now() < until) {
     {
@@ -60,7 +68,7 @@ TEST_F(DdsHelpersTest, HandlerGetsEverySampleInOrderAndNothingIsQueued) {
   }
   std::lock_guard<std::mutex> lk(mu);
   ASSERT_EQ(got.size(), 20u);
-  for (int i = 0; i < 20; ++i) EXPECT_EQ(got[i], "m" + std::to_string(i));
+  for (int i = 0; i < 20; ++i) EXPECT_EQ(got[i], Numbered("m", i));
   EXPECT_FALSE(r->Take(std::chrono::milliseconds(0)));  // handed over, not queued
 }
 
@@ -72,7 +80,7 @@ TEST_F(DdsHelpersTest, TakeAtLeastReturnsAllQueuedOnceEnoughArrived) {
   std::thread writer([&] {
     for (int i = 0; i < 4; ++i) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      w->WriteRaw(static_cast<uint32_t>(i), kSchemaVersion, "a" + std::to_string(i));
+      w->WriteRaw(static_cast<uint32_t>(i), kSchemaVersion, Numbered("a", i));
     }
   });
   const auto t0 = Clock::now();
