@@ -1,5 +1,7 @@
 #include "common/config_schema.h"
 
+#include <charconv>
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -177,8 +179,11 @@ std::string ValueText(const auto& ptr) {
         if constexpr (std::is_same_v<T, bool>) {
           os << (*p ? "true" : "false");
         } else if constexpr (std::is_same_v<T, double>) {
-          os.precision(17);
-          os << *p;
+          // The shortest text that reads back as the same double: 0.1, not
+          // 0.10000000000000001.
+          char buf[32];
+          const auto res = std::to_chars(buf, buf + sizeof(buf), *p, std::chars_format::general);
+          os.write(buf, res.ptr - buf);
         } else {
           os << *p;
         }

@@ -37,42 +37,43 @@ users:
   heading_noise_deg: 15  # RPGM heading noise std per slot
   offset_walk_std_m: 1  # per-slot random walk of a user's offset
   offset_limit_sigmas: 3  # offsets kept within this many sigma_c
-  gm_memory: 0.80000000000000004  # Gauss-Markov alpha
+  gm_memory: 0.8  # Gauss-Markov alpha
   gm_mean_speed_mps: 5  # |v_bar|
   gm_noise_std_mps: 2  # eps std per axis
   max_speed_mps: 15  # user speed cap
   merging_speed_mps: 10  # merging phase: toward the map centre
   evacuation_speed_mps: 15  # evacuation phase: away from the map centre
 channel:
-  carrier_hz: 2000000000  # f_c
-  light_speed_mps: 300000000  # c
-  bandwidth_hz: 20000000  # B
+  carrier_hz: 2e+09  # f_c
+  light_speed_mps: 3e+08  # c
+  bandwidth_hz: 2e+07  # B
   noise_psd_dbm_per_hz: -174  # N_0
   noise_figure_db: 7  # receiver NF
   gbs_ref_distance_m: 1  # d0
   gbs_pathloss_exponent: 3.5  # kappa
   gbs_shadowing_std_db: 8  # sigma of the GBS shadowing, drawn per user per episode
-  los_a: 4.8799999999999999  # Al-Hourani a
-  los_b: 0.42999999999999999  # Al-Hourani b
-  eta_los_db: 0.10000000000000001  # LoS excess loss
+  los_a: 4.88  # Al-Hourani a
+  los_b: 0.43  # Al-Hourani b
+  eta_los_db: 0.1  # LoS excess loss
   eta_nlos_db: 21  # NLoS excess loss
 propulsion:
-  blade_profile_power_w: 79.856300000000005  # P0
-  induced_power_w: 88.627899999999997  # P_i
+  blade_profile_power_w: 79.8563  # P0
+  induced_power_w: 88.6279  # P_i
   tip_speed_mps: 120  # U_tip
-  induced_velocity_mps: 4.0300000000000002  # v0
-  fuselage_drag_ratio: 0.59999999999999998  # d0
-  air_density_kg_m3: 1.2250000000000001  # rho
-  rotor_solidity: 0.050000000000000003  # s
+  induced_velocity_mps: 4.03  # v0
+  fuselage_drag_ratio: 0.6  # d0
+  air_density_kg_m3: 1.225  # rho
+  rotor_solidity: 0.05  # s
   rotor_disc_area_m2: 0.503  # A
 reward:
   coverage_weight: 3.5  # lambda_cov
-  energy_efficiency_weight: 0.10000000000000001  # lambda_ee
+  energy_efficiency_weight: 0.1  # lambda_ee
   jain_weight: 0.5  # lambda_jr
   min_rate_weight: 0.5  # lambda_min
-  handoff_weight: 0.10000000000000001  # lambda_ho
-  rate_threshold_bps: 1000000  # R_th
-  ee_norm_bps_per_w: 2000000  # EE_n = min(E_ee / this, 1)
+  handoff_weight: 0.1  # lambda_ho, times the handoff count C_ho
+  handoff_per_user: false  # divide C_ho by M (the first spec's form, for ablations)
+  rate_threshold_bps: 1e+06  # R_th
+  ee_norm_bps_per_w: 2e+06  # EE_n = min(E_ee / this, 1)
 episode:
   slots: 200  # slots per episode T
   slot_s: 1  # slot length dt

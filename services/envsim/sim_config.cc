@@ -116,7 +116,10 @@ ConfigSchema SimConfigSchema(SimConfig& c) {
               "lambda_ee");
   s.AddDouble("reward.jain_weight", &r.jain_weight, -100, 100, "lambda_jr");
   s.AddDouble("reward.min_rate_weight", &r.min_rate_weight, -100, 100, "lambda_min");
-  s.AddDouble("reward.handoff_weight", &r.handoff_weight, -100, 100, "lambda_ho");
+  s.AddDouble("reward.handoff_weight", &r.handoff_weight, -100, 100,
+              "lambda_ho, times the handoff count C_ho");
+  s.AddBool("reward.handoff_per_user", &r.handoff_per_user,
+            "divide C_ho by M (the first spec's form, for ablations)");
   s.AddDouble("reward.rate_threshold_bps", &r.rate_threshold_bps, 1, 1e12, "R_th");
   s.AddDouble("reward.ee_norm_bps_per_w", &r.ee_norm_bps_per_w, 1, 1e12,
               "EE_n = min(E_ee / this, 1)");

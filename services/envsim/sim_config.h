@@ -102,7 +102,8 @@ struct RewardConfig {
   double energy_efficiency_weight = 0.1;
   double jain_weight = 0.5;
   double min_rate_weight = 0.5;
-  double handoff_weight = 0.1;
+  double handoff_weight = 0.1;             // times the raw handoff count C_ho (spec, revised)
+  bool handoff_per_user = false;           // the first spec's C_ho / M, kept for ablations
   double rate_threshold_bps = 1.0e6;       // R_th for coverage and Rmin_n
   double ee_norm_bps_per_w = 2.0e6;        // EE_n = min(E_ee / this, 1)
 };

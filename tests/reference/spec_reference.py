@@ -73,7 +73,7 @@ def evaluate(snap):
     total = sum(f + P_COMM for f, u in zip(fly, uavs) if u["alive"]) + P_GBS
     ee = sum_rate / total
     reward = (3.5 * cov + 0.1 * min(ee / 2e6, 1) + 0.5 * jain + 0.5 * min(rate.min() / R_TH, 1)
-              - 0.1 * handoffs / m)
+              - 0.1 * handoffs)  # the raw count (spec revised 2026-12-16)
     return {
         "serving": serving.tolist(), "sinr_db": (10 * np.log10(sinr)).tolist(),
         "rate_bps": rate.tolist(), "load": load.tolist(), "sum_rate_bps": float(sum_rate),

@@ -20,10 +20,13 @@ SlotEvaluator::SlotEvaluator(const SimConfig& cfg)
 double SlotEvaluator::Reward(const SlotMetrics& m, int user_count) const {
   const double ee_n = std::min(m.energy_efficiency_bps_per_w / reward_.ee_norm_bps_per_w, 1.0);
   const double rmin_n = std::min(m.min_rate_bps / reward_.rate_threshold_bps, 1.0);
-  const double ho_n = static_cast<double>(m.handoffs) / user_count;
+  // The spec (revised 2026-12-16) and the paper's U = U_QoS - lambda_ho C_ho
+  // penalise the raw count; only the QoS terms are normalised.
+  const double ho = reward_.handoff_per_user ? static_cast<double>(m.handoffs) / user_count
+                                             : static_cast<double>(m.handoffs);
   return reward_.coverage_weight * m.coverage + reward_.energy_efficiency_weight * ee_n +
          reward_.jain_weight * m.jain + reward_.min_rate_weight * rmin_n -
-         reward_.handoff_weight * ho_n;
+         reward_.handoff_weight * ho;
 }
 
 SlotMetrics SlotEvaluator::Evaluate(const Eigen::ArrayXXd& rx, const std::vector<bool>& active,

@@ -81,15 +81,28 @@ TEST_F(SlotEvaluatorTest, HandoffsCountChangedServingNodes) {
   EXPECT_NE(d_.serving[2], 2);
 }
 
-TEST_F(SlotEvaluatorTest, RewardCombinesNormalisedTerms) {
+SlotMetrics RewardExample() {
   SlotMetrics m;
   m.coverage = 0.5;
   m.energy_efficiency_bps_per_w = 1e6;  // EE_n = 0.5
   m.jain = 0.8;
   m.min_rate_bps = 2e6;  // Rmin_n capped at 1
-  m.handoffs = 14;       // HO_n = 0.1 with M = 140
-  EXPECT_NEAR(eval_.Reward(m, 140), 3.5 * 0.5 + 0.1 * 0.5 + 0.5 * 0.8 + 0.5 * 1.0 - 0.1 * 0.1,
-              1e-12);
+  m.handoffs = 14;
+  return m;
+}
+
+// The revised spec: the handoff term is 0.1 times the raw count C_ho.
+TEST_F(SlotEvaluatorTest, RewardPenalisesTheRawHandoffCount) {
+  // 1.75 + 0.05 + 0.4 + 0.5 - 0.1 * 14 = 1.3
+  EXPECT_NEAR(eval_.Reward(RewardExample(), 140), 1.3, 1e-12);
+}
+
+// reward.handoff_per_user: the first spec's C_ho / M, for ablations.
+TEST(SlotEvaluatorOption, HandoffPerUserDividesTheCountByM) {
+  SimConfig cfg = *ScenarioPreset("urban");
+  cfg.reward.handoff_per_user = true;
+  // 1.75 + 0.05 + 0.4 + 0.5 - 0.1 * 14 / 140 = 2.69
+  EXPECT_NEAR(SlotEvaluator(cfg).Reward(RewardExample(), 140), 2.69, 1e-12);
 }
 
 }  // namespace
