@@ -50,8 +50,34 @@ class Reader {
 
 }  // namespace
 
-std::string MlpArch::Name() const {
-  std::string s = "mlp-tanh:";
+StatusOr<PolicyArch> PolicyArch::OfKind(const std::string& kind, int obs_dim, int num_actions,
+                                        int hidden) {
+  if (kind == "mlp") return Mlp(obs_dim, num_actions, hidden);
+  if (kind == "attention") {
+    if (obs_dim < kNonNeighbourSize || (obs_dim - kNonNeighbourSize) % kNeighbourSize != 0)
+      return Status::Error("an attention policy needs the spec's observation layout; " +
+                           std::to_string(obs_dim) + " inputs are not 19 + 7 per neighbour");
+    return Attention(obs_dim, num_actions, hidden);
+  }
+  return Status::Error("unknown policy architecture '" + kind + "' (expected mlp or attention)");
+}
+
+std::string PolicyArch::KindName() const { return kind == Kind::kMlp ? "mlp" : "attention"; }
+
+std::vector<std::pair<int, int>> PolicyArch::LayerShapes() const {
+  std::vector<std::pair<int, int>> out;
+  if (kind == Kind::kMlp) {
+    for (size_t l = 0; l + 1 < dims.size(); ++l) out.emplace_back(dims[l + 1], dims[l]);
+    return out;
+  }
+  const int h = dims[1], d = dims[2], a = dims[3];
+  const int ego_in = obs_dim() - kNeighbourSize * neighbour_slots();
+  out = {{h, ego_in}, {h, kNeighbourFeatures}, {d, h}, {d, h}, {h, h}, {h, 2 * h}, {a, h}};
+  return out;
+}
+
+std::string PolicyArch::Name() const {
+  std::string s = KindName() + "-tanh:";
   for (size_t i = 0; i < dims.size(); ++i) {
     if (i) s += '-';
     s += std::to_string(dims[i]);
@@ -59,7 +85,7 @@ std::string MlpArch::Name() const {
   return s;
 }
 
-uint64_t MlpArch::Fingerprint() const {
+uint64_t PolicyArch::Fingerprint() const {
   const std::string n = Name();
   return Fnv1a(n.data(), n.size());
 }
@@ -83,7 +109,7 @@ std::string EncodePolicyBlob(const PolicyWeights& w) {
   return out;
 }
 
-StatusOr<PolicyWeights> DecodePolicyBlob(std::string_view bytes, const MlpArch& expected) {
+StatusOr<PolicyWeights> DecodePolicyBlob(std::string_view bytes, const PolicyArch& expected) {
   auto err = [](const std::string& m) { return Status::Error("policy blob: " + m); };
   if (bytes.size() < 4 + 4 + 8 + 8 + 4 + 8) return err("truncated (" +
                                                        std::to_string(bytes.size()) + " bytes)");
@@ -100,21 +126,31 @@ StatusOr<PolicyWeights> DecodePolicyBlob(std::string_view bytes, const MlpArch& 
   if (format != kFormat) return err("format " + std::to_string(format) + " is not supported");
   r.Get(&w.version);
   r.Get(&fingerprint);
-  if (fingerprint != expected.Fingerprint())
+  if (fingerprint != expected.Fingerprint()) {
+    // Name the other kind when the blob is its policy of the same sizes: a
+    // user who started mlp actors on attention weights sees why at once.
+    for (const char* kind : {"mlp", "attention"}) {
+      StatusOr<PolicyArch> other =
+          PolicyArch::OfKind(kind, expected.obs_dim(), expected.num_actions(), expected.dims[1]);
+      if (other.ok() && other->kind != expected.kind && other->Fingerprint() == fingerprint)
+        return err("holds an " + other->KindName() + " policy (" + other->Name() +
+                   "), expected an " + expected.KindName() + " policy (" + expected.Name() + ")");
+    }
     return err("architecture fingerprint does not match " + expected.Name());
+  }
   r.Get(&layers);
-  if (layers + 1 != expected.dims.size())
+  const std::vector<std::pair<int, int>> shapes = expected.LayerShapes();
+  if (layers != shapes.size())
     return err("has " + std::to_string(layers) + " layers, expected " +
-               std::to_string(expected.dims.size() - 1));
+               std::to_string(shapes.size()));
   w.arch = expected;
   for (uint32_t l = 0; l < layers; ++l) {
     uint32_t rows = 0, cols = 0;
     if (!r.Get(&rows) || !r.Get(&cols)) return err("truncated in layer " + std::to_string(l));
-    if (static_cast<int>(rows) != expected.dims[l + 1] ||
-        static_cast<int>(cols) != expected.dims[l])
+    if (static_cast<int>(rows) != shapes[l].first || static_cast<int>(cols) != shapes[l].second)
       return err("layer " + std::to_string(l) + " is " + std::to_string(rows) + "x" +
-                 std::to_string(cols) + ", expected " + std::to_string(expected.dims[l + 1]) +
-                 "x" + std::to_string(expected.dims[l]));
+                 std::to_string(cols) + ", expected " + std::to_string(shapes[l].first) + "x" +
+                 std::to_string(shapes[l].second));
     Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> m(rows, cols);
     Eigen::VectorXf b(rows);
     if (!r.GetFloats(m.data(), m.size()) || !r.GetFloats(b.data(), b.size()))
@@ -129,26 +165,18 @@ StatusOr<PolicyWeights> DecodePolicyBlob(std::string_view bytes, const MlpArch& 
   return w;
 }
 
-MlpPolicy::MlpPolicy(PolicyWeights w) : w_(std::move(w)) {
-  if (num_actions() > 256) std::abort();  // LogProbs' stack buffers hold 256 actions
+ActorPolicy::ActorPolicy(PolicyWeights w) : w_(std::move(w)) {
+  // The stack buffers hold 256 actions and 256 neighbour slots.
+  if (num_actions() > 256 ||
+      (w_.arch.kind == PolicyArch::Kind::kAttention && w_.arch.neighbour_slots() > 256))
+    std::abort();
 }
 
-void MlpPolicy::LogProbs(const float* obs, float* log_probs) const {
-  a_ = Eigen::Map<const Eigen::VectorXf>(obs, obs_dim());
-  const size_t last = w_.weight.size() - 1;
-  for (size_t l = 0; l < w_.weight.size(); ++l) {
-    b_.noalias() = w_.weight[l] * a_;
-    b_ += w_.bias[l];
-    if (l < last) b_ = b_.array().tanh();
-    a_.swap(b_);
-  }
-  // Numerically stable log-softmax.
-  const float mx = a_.maxCoeff();
-  const float lse = mx + std::log((a_.array() - mx).exp().sum());
-  Eigen::Map<Eigen::VectorXf>(log_probs, num_actions()) = a_.array() - lse;
+void ActorPolicy::LogProbs(const float* obs, float* log_probs) const {
+  LogProbsBatch(obs, 1, log_probs);
 }
 
-void MlpPolicy::LogProbsBatch(const float* obs, int n, float* log_probs) const {
+void ActorPolicy::MlpLogits(const float* obs, int n) const {
   // Row-major n x obs_dim is column-major obs_dim x n: a column per observation.
   batch_a_ = Eigen::Map<const Eigen::MatrixXf>(obs, obs_dim(), n);
   const size_t last = w_.weight.size() - 1;
@@ -158,6 +186,69 @@ void MlpPolicy::LogProbsBatch(const float* obs, int n, float* log_probs) const {
     if (l < last) batch_b_ = batch_b_.array().tanh();
     batch_a_.swap(batch_b_);
   }
+}
+
+void ActorPolicy::AttentionLogits(const float* obs, int n) const {
+  using A = PolicyArch;
+  const int od = obs_dim(), slots = w_.arch.neighbour_slots();
+  const int after = A::kNeighbourOffset + A::kNeighbourSize * slots;  // the user cues
+  const int ego_dim = od - A::kNeighbourSize * slots, h = w_.arch.dims[1];
+  const float inv_sqrt_d = 1.0f / std::sqrt(static_cast<float>(w_.arch.dims[2]));
+  ego_in_.resize(ego_dim, n);
+  neighbour_in_.resize(A::kNeighbourFeatures, static_cast<Eigen::Index>(n) * slots);
+  present_.resize(static_cast<size_t>(n) * slots);
+  for (int j = 0; j < n; ++j) {
+    const float* o = obs + static_cast<size_t>(j) * od;
+    ego_in_.col(j).head(A::kNeighbourOffset) =
+        Eigen::Map<const Eigen::VectorXf>(o, A::kNeighbourOffset);
+    ego_in_.col(j).tail(od - after) = Eigen::Map<const Eigen::VectorXf>(o + after, od - after);
+    for (int s = 0; s < slots; ++s) {
+      const float* slot = o + A::kNeighbourOffset + A::kNeighbourSize * s;
+      neighbour_in_.col(j * slots + s) =
+          Eigen::Map<const Eigen::VectorXf>(slot, A::kNeighbourFeatures);
+      present_[j * slots + s] = slot[A::kNeighbourFeatures] > 0.5f;
+    }
+  }
+  auto layer = [&](int l, const Eigen::MatrixXf& in, Eigen::MatrixXf& out) {
+    out.noalias() = w_.weight[l] * in;
+    out.colwise() += w_.bias[l];
+  };
+  layer(0, ego_in_, h_ego_);
+  h_ego_ = h_ego_.array().tanh();
+  layer(1, neighbour_in_, h_neighbour_);
+  h_neighbour_ = h_neighbour_.array().tanh();
+  layer(2, h_ego_, query_);
+  layer(3, h_neighbour_, key_);
+  layer(4, h_neighbour_, value_);
+  fused_.resize(2 * h, n);
+  fused_.topRows(h) = h_ego_;
+  float score[256];
+  for (int j = 0; j < n; ++j) {
+    float mx = -INFINITY;
+    for (int s = 0; s < slots; ++s) {
+      if (!present_[j * slots + s]) continue;
+      score[s] = query_.col(j).dot(key_.col(j * slots + s)) * inv_sqrt_d;
+      mx = std::max(mx, score[s]);
+    }
+    auto pooled = fused_.col(j).tail(h);
+    pooled.setZero();
+    if (mx == -INFINITY) continue;  // no neighbour present: nothing to pool
+    float total = 0;
+    for (int s = 0; s < slots; ++s)
+      if (present_[j * slots + s]) total += score[s] = std::exp(score[s] - mx);
+    for (int s = 0; s < slots; ++s)
+      if (present_[j * slots + s]) pooled += (score[s] / total) * value_.col(j * slots + s);
+  }
+  layer(5, fused_, batch_b_);
+  batch_b_ = batch_b_.array().tanh();
+  layer(6, batch_b_, batch_a_);
+}
+
+void ActorPolicy::LogProbsBatch(const float* obs, int n, float* log_probs) const {
+  if (w_.arch.kind == PolicyArch::Kind::kMlp)
+    MlpLogits(obs, n);
+  else
+    AttentionLogits(obs, n);
   Eigen::Map<Eigen::MatrixXf> out(log_probs, num_actions(), n);
   for (int j = 0; j < n; ++j) {
     const auto logits = batch_a_.col(j);
@@ -167,7 +258,7 @@ void MlpPolicy::LogProbsBatch(const float* obs, int n, float* log_probs) const {
   }
 }
 
-int MlpPolicy::SampleFrom(const float* lp, std::mt19937_64& rng) const {
+int ActorPolicy::SampleFrom(const float* lp, std::mt19937_64& rng) const {
   const double u = std::uniform_real_distribution<double>(0.0, 1.0)(rng);
   double cum = 0;
   for (int i = 0; i < num_actions(); ++i) {
@@ -177,20 +268,20 @@ int MlpPolicy::SampleFrom(const float* lp, std::mt19937_64& rng) const {
   return num_actions() - 1;
 }
 
-int MlpPolicy::GreedyFrom(const float* lp) const {
+int ActorPolicy::GreedyFrom(const float* lp) const {
   int a = 0;
   for (int i = 1; i < num_actions(); ++i)
     if (lp[i] > lp[a]) a = i;
   return a;
 }
 
-int MlpPolicy::EpsilonGreedyFrom(const float* lp, double epsilon, std::mt19937_64& rng) const {
+int ActorPolicy::EpsilonGreedyFrom(const float* lp, double epsilon, std::mt19937_64& rng) const {
   if (std::uniform_real_distribution<double>(0.0, 1.0)(rng) < epsilon)
     return std::uniform_int_distribution<int>(0, num_actions() - 1)(rng);
   return GreedyFrom(lp);
 }
 
-int MlpPolicy::Sample(const float* obs, std::mt19937_64& rng, float* log_prob) const {
+int ActorPolicy::Sample(const float* obs, std::mt19937_64& rng, float* log_prob) const {
   float lp[256];
   LogProbs(obs, lp);
   const int a = SampleFrom(lp, rng);
@@ -198,7 +289,7 @@ int MlpPolicy::Sample(const float* obs, std::mt19937_64& rng, float* log_prob) c
   return a;
 }
 
-int MlpPolicy::Greedy(const float* obs, float* log_prob) const {
+int ActorPolicy::Greedy(const float* obs, float* log_prob) const {
   float lp[256];
   LogProbs(obs, lp);
   const int a = GreedyFrom(lp);
@@ -206,7 +297,7 @@ int MlpPolicy::Greedy(const float* obs, float* log_prob) const {
   return a;
 }
 
-int MlpPolicy::EpsilonGreedy(const float* obs, double epsilon, std::mt19937_64& rng) const {
+int ActorPolicy::EpsilonGreedy(const float* obs, double epsilon, std::mt19937_64& rng) const {
   float lp[256];
   LogProbs(obs, lp);
   return EpsilonGreedyFrom(lp, epsilon, rng);

@@ -128,8 +128,11 @@ class Launcher:
         cpus = sorted(os.sched_getaffinity(0))
         pin = (["--cpu", str(cpus[k % len(cpus)])]
                if self.a.actor_cpus == "spread" and len(cpus) > 1 else [])
+        # The actors run the architecture the learner trains (--ppo actor=...).
+        arch = next((s.split("=", 1)[1] for s in reversed(self.a.ppo) if s.startswith("actor=")),
+                    "mlp")
         self.start(f"actor{k}", [b, "--agent", str(k), "--agents", str(self.a.agents),
-                                 "--seed", str(self.a.seed),
+                                 "--seed", str(self.a.seed), "--policy-arch", arch,
                                  "--scheduling", self.a.actor_scheduling] + pin + dds)
 
     def on_envsim_line(self, line):

@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   app.add_option("--lease", opt.liveliness_lease_s, "liveliness lease (s)")
       ->check(CLI::Range(0.05, 60.0));
   app.add_option("--seed", opt.seed, "sampling seed");
+  app.add_option("--policy-arch", opt.policy_arch, "the policy architecture it runs")
+      ->check(CLI::IsMember({"mlp", "attention"}));
   std::string scheduling = "batch";
   app.add_option("--scheduling", scheduling,
                  "Linux scheduling policy: batch (SCHED_BATCH: a woken actor does not preempt "

@@ -36,7 +36,10 @@ Status ActorNode::Configure(const ActorOptions& opt) {
   if (opt.agent < 0 || opt.agent >= opt.num_agents)
     return Status::Error("agent " + std::to_string(opt.agent) + " is outside [0, " +
                          std::to_string(opt.num_agents) + ")");
-  arch_ = MlpArch::Actor(envsim::ObservationLayout::Size(opt.num_agents), envsim::kNumActions);
+  StatusOr<PolicyArch> arch = PolicyArch::OfKind(
+      opt.policy_arch, envsim::ObservationLayout::Size(opt.num_agents), envsim::kNumActions);
+  if (!arch.ok()) return arch.status();
+  arch_ = *arch;
   Status s = dds_.Init(opt.domain, opt.profile_file, "tag-actor-" + std::to_string(opt.agent),
                        opt.liveliness_lease_s);
   if (!s.ok()) return s;
@@ -92,7 +95,7 @@ void ActorNode::HandlePolicy(dds::EnvelopeReader& reader, const dds::Sample& s) 
     }
     return;
   }
-  policy_ = MlpPolicy(std::move(*w));
+  policy_ = ActorPolicy(std::move(*w));
   // QMIX weights come with an exploration epsilon; NaN or out of [0, 1]: none.
   const double eps = p.exploration_epsilon();
   epsilon_ = (eps > 0.0 && eps <= 1.0) ? eps : 0.0;
@@ -116,7 +119,7 @@ void ActorNode::HandleObservation(dds::EnvelopeReader& reader, const dds::Sample
   if (!reader.Decode(s, &o)) return;
   const size_t e_count = o.num_envs();
   if (o.agent() != static_cast<uint32_t>(opt_.agent) ||
-      o.obs_dim() != static_cast<uint32_t>(arch_.dims.front()) ||
+      o.obs_dim() != static_cast<uint32_t>(arch_.obs_dim()) ||
       o.obs_size() != static_cast<int>(e_count * o.obs_dim()) ||
       o.alive_size() != static_cast<int>(e_count) || e_count == 0 || e_count > 4096) {
     ++counters_.bad_observations;

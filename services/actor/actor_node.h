@@ -40,6 +40,7 @@ struct ActorOptions {
   std::string profile_file;
   double liveliness_lease_s = 0.5;
   uint64_t seed = 0;
+  std::string policy_arch = "mlp";  // the weights it accepts: mlp or attention
 };
 
 struct ActorCounters {
@@ -66,9 +67,9 @@ class ActorNode {
   void Answer(const msg::Observations& obs, std::chrono::steady_clock::time_point received);
 
   ActorOptions opt_;
-  MlpArch arch_;
+  PolicyArch arch_;
   mutable std::mutex mu_;  // the readers' handlers may run on different threads
-  MlpPolicy policy_;
+  ActorPolicy policy_;
   double epsilon_ = 0.0;  // > 0: QMIX weights, acted epsilon-greedy
   std::vector<float> log_probs_;
   // Per envsim: the newest observation waiting for newer weights.

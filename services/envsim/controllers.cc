@@ -219,12 +219,14 @@ StatusOr<std::unique_ptr<Controller>> MakeController(const std::string& name) {
   return Status::Error("unknown controller '" + name + "' (expected kmeans, hover or random)");
 }
 
-StatusOr<PolicyWeights> ReadPolicyFile(const std::string& path, const EnvSpec& spec, int hidden) {
+StatusOr<PolicyWeights> ReadPolicyFile(const std::string& path, const EnvSpec& spec,
+                                       const std::string& arch_kind, int hidden) {
+  StatusOr<PolicyArch> arch = PolicyArch::OfKind(arch_kind, spec.obs_dim, spec.num_actions, hidden);
+  if (!arch.ok()) return arch.status();
   std::ifstream in(path, std::ios::binary);
   if (!in) return Status::Error("cannot read policy file '" + path + "'");
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  StatusOr<PolicyWeights> w =
-      DecodePolicyBlob(bytes, MlpArch::Actor(spec.obs_dim, spec.num_actions, hidden));
+  StatusOr<PolicyWeights> w = DecodePolicyBlob(bytes, *arch);
   if (!w.ok()) return Status::Error("policy file '" + path + "': " + w.status().message());
   return w;
 }

@@ -85,7 +85,7 @@ class PolicyController : public Controller {
   void Act(const UavNetworkEnv& env, std::vector<int>& actions) override;
 
  private:
-  MlpPolicy policy_;
+  ActorPolicy policy_;
   std::string method_;
   std::vector<float> obs_;
 };
@@ -94,8 +94,10 @@ class PolicyController : public Controller {
 StatusOr<std::unique_ptr<Controller>> MakeController(const std::string& name);
 
 // Reads a policy file (a PolicyBlob, e.g. <run>/policy.tagw) for `spec`'s
-// observation and action sizes and the given hidden width.
+// observation and action sizes, the architecture `arch_kind` (mlp or
+// attention) and the given hidden width.
 StatusOr<PolicyWeights> ReadPolicyFile(const std::string& path, const EnvSpec& spec,
+                                       const std::string& arch_kind,
                                        int hidden = 64);
 
 // Matches agents to targets minimising the summed distance; cost(a, t) is

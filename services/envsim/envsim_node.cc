@@ -69,7 +69,10 @@ void EnvSimNode::DrainLiveliness(StepRecord* rec) {
     venv_->FailUav(k);  // in every environment at once
     ++counters_.liveliness_failures;
     if (rec) {  // it no longer acts in this slot either
-      for (int e = 0; e < rec->num_envs; ++e) rec->alive[e * rec->num_agents + k] = 0;
+      for (int e = 0; e < rec->num_envs; ++e) {
+        rec->alive[e * rec->num_agents + k] = 0;
+        rec->acted[e * rec->num_agents + k] = 0;
+      }
     }
     spdlog::warn("envsim {}: actor {} lost liveliness: UAV {} failed in all {} environments",
                  opt_.envsim_id, k, k, venv_->size());
@@ -238,14 +241,16 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
     }
     for (int k = 0; k < K; ++k) {
       if (!waiting[k]) continue;
-      // Alive but late: hover this slot, and keep the sample out of learning
-      // (its action was not drawn from the policy).
+      // Alive but late: hover this slot, and keep the sample out of the
+      // losses (its action was not drawn from the policy).  The UAV stays
+      // alive in the record: GAE's return chain and the critic's view of
+      // the fleet must not see a failure that did not happen.
       ++counters_.missed_actions;
       ++missed_this_episode;
       if (t == 0 || counters_.missed_actions % 100 == 1)
         spdlog::warn("envsim {}: actor {} missed the deadline of slot {} (iteration {})",
                      opt_.envsim_id, k, t, iteration);
-      for (int e = 0; e < E; ++e) rec.alive[e * K + k] = 0;
+      for (int e = 0; e < E; ++e) rec.acted[e * K + k] = 0;
     }
     for (int i = 0; i < E * K; ++i) actions[i] = rec.actions[i];
     venv_->Step(actions, results);

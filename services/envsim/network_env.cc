@@ -31,6 +31,7 @@ UavNetworkEnv::UavNetworkEnv(const SimConfig& cfg)
   active_.assign(k_count, true);
   speeds_.assign(cfg.uav.count, 0.0);
   uavs_.resize(cfg.uav.count);
+  start_pos_m_.resize(cfg.uav.count);
   Reset(0);
 }
 
@@ -96,7 +97,11 @@ StepResult UavNetworkEnv::Step(const std::vector<int>& actions) {
   assert(static_cast<int>(actions.size()) == spec_.num_agents);
   assert(!IsDone());
   StepResult result;
+  for (int k = 0; k < spec_.num_agents; ++k) start_pos_m_[k] = uavs_[k].pos_m;
   result.separations = kinematics_.Move(uavs_, actions, uav_rng_);
+  double flown_m = 0;
+  for (int k = 0; k < spec_.num_agents; ++k) flown_m += (uavs_[k].pos_m - start_pos_m_[k]).norm();
+  result.mean_uav_distance_m = flown_m / spec_.num_agents;
   mobility_.Step(user_rng_);
   Associate(/*count_handoffs=*/slot_ > 0);
   result.metrics = last_metrics_;
@@ -271,7 +276,7 @@ void UavNetworkEnv::CriticNeighbours(int agent, float* neighbours, float* mask) 
     cy[detail_.serving[m]] += users.y_m[m];
   }
   auto fill = [&](float* f, const Eigen::Vector3d& pos, const Eigen::Vector3d& vel, int node,
-                  bool is_gbs) {
+                  bool is_gbs, bool in_range) {
     for (int i = 0; i < 3; ++i) {
       f[i] = (pos[i] - me.pos_m[i]) / kObsDistanceScale_m;
       f[3 + i] = vel[i] / cfg_.uav.max_speed_mps;
@@ -283,16 +288,18 @@ void UavNetworkEnv::CriticNeighbours(int agent, float* neighbours, float* mask) 
       f[8] = (cx[node] / load - me.pos_m.x()) / kObsDistanceScale_m;
       f[9] = (cy[node] / load - me.pos_m.y()) / kObsDistanceScale_m;
     }
+    f[CriticGraphLayout::kInRange] = in_range ? 1.0f : 0.0f;
   };
   fill(neighbours, Eigen::Vector3d(cfg_.gbs.x_m, cfg_.gbs.y_m, cfg_.gbs.height_m),
-       Eigen::Vector3d::Zero(), 0, true);
+       Eigen::Vector3d::Zero(), 0, true, true);
   mask[0] = 1.0f;
   int slot = 1;
   for (int j = 0; j < n; ++j) {
     if (j == agent) continue;
     const UavState& u = uavs_[j];
-    if (u.alive && (u.pos_m - me.pos_m).norm() <= cfg_.uav.comm_range_m) {
-      fill(neighbours + slot * nd, u.pos_m, u.vel_mps, j + 1, false);
+    if (u.alive) {
+      const bool in_range = (u.pos_m - me.pos_m).norm() <= cfg_.uav.comm_range_m;
+      fill(neighbours + slot * nd, u.pos_m, u.vel_mps, j + 1, false, in_range);
       mask[slot] = 1.0f;
     }
     ++slot;

@@ -63,13 +63,15 @@ struct GlobalStateLayout {
 // Neighbour slots of agent k's ego-centric graph for a graph critic (paper
 // section V-B): K_U slots, the GBS first (always present), then the other
 // UAVs by index, each [dp / 1000 (3), v / V_max (3), load share, is_gbs,
-// served-centroid offset from the ego / 1000 (2)]; a mask is 1 where the slot
-// is a present node (the GBS, or an alive UAV within R_comm of an alive ego).
-// Absent slots are all zeros; a failed ego has an all-zero mask.  The ego's
-// own features (its observation and the global state) are the learner's to
-// assemble (services/learner/rollout.h).
+// served-centroid offset from the ego / 1000 (2), within R_comm of the ego
+// (1; the GBS reaches every UAV)]; the mask is 1 where the slot is an active
+// node (the GBS, or an alive UAV, at any distance: the learner may narrow it
+// to the in-range ones).  Absent slots are all zeros; a failed ego has an
+// all-zero mask.  The ego's own features (its observation and the global
+// state) are the learner's to assemble (services/learner/rollout.h).
 struct CriticGraphLayout {
-  static constexpr int kNeighbourDim = 10;
+  static constexpr int kNeighbourDim = 11;
+  static constexpr int kInRange = 10;  // feature index of the R_comm flag
   static int Slots(int num_agents) { return num_agents; }
 };
 
@@ -77,6 +79,7 @@ struct StepResult {
   SlotMetrics metrics;
   int slot = 0;          // index of the slot just simulated
   int separations = 0;   // safety push-apart events in this slot
+  double mean_uav_distance_m = 0;  // distance flown in this slot, mean over the K_U UAVs
   bool done = false;
 };
 
@@ -148,6 +151,7 @@ class UavNetworkEnv {
   std::vector<bool> active_;
   std::vector<double> speeds_;
   std::vector<int> prev_serving_;
+  std::vector<Eigen::Vector3d> start_pos_m_;  // UAV positions as a slot began
   SlotDetail detail_;
   SlotMetrics last_metrics_;
 };

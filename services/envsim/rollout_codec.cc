@@ -18,6 +18,10 @@ void EncodeStep(const StepRecord& rec, bool final, msg::RolloutStep* out) {
   *out->mutable_neighbours() = {rec.neighbours.begin(), rec.neighbours.end()};
   *out->mutable_mask() = {rec.mask.begin(), rec.mask.end()};
   for (uint8_t a : rec.alive) out->add_alive(a != 0);
+  bool any_late = false;
+  for (size_t i = 0; i < rec.alive.size(); ++i) any_late |= rec.alive[i] && !rec.acted[i];
+  if (any_late)
+    for (size_t i = 0; i < rec.alive.size(); ++i) out->add_late(rec.alive[i] && !rec.acted[i]);
   if (!final) {
     *out->mutable_actions() = {rec.actions.begin(), rec.actions.end()};
     *out->mutable_log_probs() = {rec.log_probs.begin(), rec.log_probs.end()};
@@ -44,6 +48,8 @@ Status DecodeStep(const msg::RolloutStep& in, int E, int K, int obs_dim, int sta
                    expect("neighbours", in.neighbours_size(), n * K * nd),
                    expect("mask", in.mask_size(), n * K), expect("alive", in.alive_size(), n)})
     if (!s.ok()) return s;
+  if (in.late_size() != 0)
+    if (Status s = expect("late", in.late_size(), n); !s.ok()) return s;
   if (!in.final()) {
     for (Status s : {expect("actions", in.actions_size(), n),
                      expect("log_probs", in.log_probs_size(), n),
@@ -66,6 +72,9 @@ Status DecodeStep(const msg::RolloutStep& in, int E, int K, int obs_dim, int sta
   rec->neighbours.assign(in.neighbours().begin(), in.neighbours().end());
   rec->mask.assign(in.mask().begin(), in.mask().end());
   rec->alive.assign(in.alive().begin(), in.alive().end());
+  rec->acted = rec->alive;
+  for (int i = 0; i < in.late_size(); ++i)
+    if (in.late(i)) rec->acted[i] = 0;
   if (in.final()) {
     rec->actions.assign(n, kHoverAction);
     rec->log_probs.assign(n, 0.0f);
@@ -92,6 +101,7 @@ void EncodeEpisode(const EpisodeRow& r, int64_t missed, msg::EpisodeMetrics* out
   out->set_slots(r.slots);
   out->set_separations(r.separations);
   out->set_missed_actions(missed);
+  out->set_uav_distance_m(r.uav_distance_m);
 }
 
 EpisodeRow DecodeEpisode(const msg::EpisodeMetrics& in) {
@@ -108,6 +118,7 @@ EpisodeRow DecodeEpisode(const msg::EpisodeMetrics& in) {
   r.alive_uavs_end = in.alive_uavs_end();
   r.slots = in.slots();
   r.separations = in.separations();
+  r.uav_distance_m = in.uav_distance_m();
   return r;
 }
 

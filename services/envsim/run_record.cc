@@ -20,6 +20,7 @@ void EpisodeAccumulator::Add(const StepResult& r) {
   min_rate_ += r.metrics.min_rate_bps;
   handoffs_ += r.metrics.handoffs;
   separations_ += r.separations;
+  distance_m_ += r.mean_uav_distance_m;
   alive_end_ = r.metrics.alive_uavs;
 }
 
@@ -36,13 +37,14 @@ EpisodeRow EpisodeAccumulator::Finish() const {
   row.alive_uavs_end = alive_end_;
   row.slots = slots_;
   row.separations = separations_;
+  row.uav_distance_m = distance_m_;
   return row;
 }
 
 std::string RunFolder::MetricsHeader() {
   return "episode,method,scenario,phase,seed,reward,coverage,jain,handoffs,"
          "energy_efficiency_bps_per_w,sum_rate_bps,min_rate_bps,alive_uavs_end,policy_version,"
-         "wall_time_s,slots,separations";
+         "wall_time_s,slots,separations,uav_distance_m";
 }
 
 std::string RunFolder::TraceHeader(int num_uavs) {
@@ -105,7 +107,7 @@ Status RunFolder::AppendEpisode(const EpisodeRow& r) {
            << Plain(r.jain) << ',' << r.handoffs << ',' << Plain(r.energy_efficiency_bps_per_w)
            << ',' << Plain(r.sum_rate_bps) << ',' << Plain(r.min_rate_bps) << ','
            << r.alive_uavs_end << ',' << r.policy_version << ',' << Plain(r.wall_time_s) << ','
-           << r.slots << ',' << r.separations << '\n'
+           << r.slots << ',' << r.separations << ',' << Plain(r.uav_distance_m) << '\n'
            << std::flush;
   if (!metrics_) return Status::Error("cannot append to " + dir_ + "/metrics.csv");
   return Status::Ok();

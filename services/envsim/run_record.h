@@ -29,6 +29,7 @@ struct EpisodeRow {
   double wall_time_s = 0;
   int slots = 0;
   int64_t separations = 0;
+  double uav_distance_m = 0;  // distance flown in the episode, mean over UAVs
 };
 
 class EpisodeAccumulator {
@@ -41,6 +42,7 @@ class EpisodeAccumulator {
  private:
   int slots_ = 0;
   double reward_ = 0, coverage_ = 0, jain_ = 0, ee_ = 0, sum_rate_ = 0, min_rate_ = 0;
+  double distance_m_ = 0;
   int64_t handoffs_ = 0, separations_ = 0;
   int alive_end_ = 0;
 };

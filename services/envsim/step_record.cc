@@ -14,6 +14,7 @@ void SizeStepRecord(StepRecord& rec, int E, int K, int obs_dim, int state_dim) {
   rec.neighbours.assign(static_cast<size_t>(E) * K * K * nd, 0.0f);
   rec.mask.assign(static_cast<size_t>(E) * K * K, 0.0f);
   rec.alive.assign(static_cast<size_t>(E) * K, 1);
+  rec.acted.assign(static_cast<size_t>(E) * K, 1);
   rec.actions.assign(static_cast<size_t>(E) * K, kHoverAction);
   rec.log_probs.assign(static_cast<size_t>(E) * K, 0.0f);
   rec.rewards.assign(E, 0.0f);
@@ -30,6 +31,7 @@ void CaptureState(const VectorEnv& venv, StepRecord& rec) {
     for (int k = 0; k < K; ++k) {
       const size_t i = static_cast<size_t>(e) * K + k;
       rec.alive[i] = env.UavAlive(k) ? 1 : 0;
+      rec.acted[i] = rec.alive[i];
       env.CriticNeighbours(k, &rec.neighbours[i * K * nd], &rec.mask[i * K]);
     }
   }

@@ -5,7 +5,8 @@
 //
 // Layout (E environments, K agents): obs[(e*K + k)*obs_dim], global_state
 // [e*state_dim], neighbours[((e*K + k)*K + s)*10], mask[(e*K + k)*K + s],
-// alive[e*K + k] (the agent acts at this slot), actions/log_probs[e*K + k],
+// alive[e*K + k] (the UAV is up at this slot), acted[e*K + k] (its action came
+// from the policy: alive, and not late in a distributed run), actions/log_probs[e*K + k],
 // rewards[e] (the shared reward of the slot just stepped).
 #ifndef SERVICES_ENVSIM_STEP_RECORD_H_
 #define SERVICES_ENVSIM_STEP_RECORD_H_
@@ -22,6 +23,7 @@ struct StepRecord {
   int neighbour_dim = CriticGraphLayout::kNeighbourDim;
   std::vector<float> obs, global_state, neighbours, mask;
   std::vector<uint8_t> alive;
+  std::vector<uint8_t> acted;
   std::vector<int> actions;
   std::vector<float> log_probs;
   std::vector<float> rewards;
@@ -31,7 +33,7 @@ struct StepRecord {
 // (zeros; alive 1; actions hover).
 void SizeStepRecord(StepRecord& rec, int num_envs, int num_agents, int obs_dim, int state_dim);
 
-// Fills obs, global_state, neighbours, mask and alive from the current state
+// Fills obs, global_state, neighbours, mask, alive and acted (= alive) from the current state
 // of `venv` (actions, log_probs and rewards are sized, not filled).
 void CaptureState(const VectorEnv& venv, StepRecord& rec);
 

@@ -42,20 +42,78 @@ void RunningMeanStd::Update(const std::vector<float>& x) {
 
 double RunningMeanStd::std() const { return std::sqrt(std::max(var, 1e-8)); }
 
-MappoLearner::MappoLearner(const PpoConfig& cfg, const MlpArch& actor_arch, int ego_dim,
+double ExplainedVariance(const std::vector<float>& x, const std::vector<float>& y,
+                         const std::vector<int64_t>& idx) {
+  if (idx.size() < 2) return NAN;
+  double my = 0, md = 0;
+  for (int64_t i : idx) {
+    my += y[i];
+    md += y[i] - x[i];
+  }
+  my /= idx.size();
+  md /= idx.size();
+  double vy = 0, vd = 0;
+  for (int64_t i : idx) {
+    vy += (y[i] - my) * (y[i] - my);
+    vd += (y[i] - x[i] - md) * (y[i] - x[i] - md);
+  }
+  return vy > 0 ? 1.0 - vd / vy : NAN;
+}
+
+std::vector<uint8_t> AfterFailureSlots(int T, int E, int K, const std::vector<uint8_t>& alive,
+                                       int window) {
+  std::vector<uint8_t> out(static_cast<size_t>(T) * E, 0);
+  for (int e = 0; e < E; ++e)
+    for (int t = 1; t < T; ++t) {
+      bool failed = false;
+      for (int k = 0; k < K; ++k)
+        failed |= alive[(static_cast<size_t>(t - 1) * E + e) * K + k] &&
+                  !alive[(static_cast<size_t>(t) * E + e) * K + k];
+      if (!failed) continue;
+      for (int s = t; s < std::min(T, t + window); ++s) out[static_cast<size_t>(s) * E + e] = 1;
+    }
+  return out;
+}
+
+void ShuffleNeighbourSlots(float* obs, int n, int obs_dim, std::mt19937_64& rng) {
+  using A = PolicyArch;
+  const int slots = (obs_dim - A::kNonNeighbourSize) / A::kNeighbourSize;
+  float tmp[A::kNeighbourSize];
+  for (int j = 0; j < n; ++j) {
+    float* first = obs + static_cast<size_t>(j) * obs_dim + A::kNeighbourOffset;
+    int present = 0;
+    while (present < slots && first[present * A::kNeighbourSize + A::kNeighbourFeatures] > 0.5f)
+      ++present;
+    // Fisher-Yates over the present slots, 7 floats at a time.
+    for (int s = present - 1; s > 0; --s) {
+      const int r = std::uniform_int_distribution<int>(0, s)(rng);
+      if (r == s) continue;
+      float* a = first + s * A::kNeighbourSize;
+      float* b = first + r * A::kNeighbourSize;
+      std::copy_n(a, A::kNeighbourSize, tmp);
+      std::copy_n(b, A::kNeighbourSize, a);
+      std::copy_n(tmp, A::kNeighbourSize, b);
+    }
+  }
+}
+
+MappoLearner::MappoLearner(const PpoConfig& cfg, int obs_dim, int num_actions, int ego_dim,
                            int slots, int neighbour_dim, int flat_dim, uint64_t seed)
     : cfg_(cfg), slots_(slots), rng_(seed) {
   torch::manual_seed(static_cast<int64_t>(seed));
-  actor_ = ActorNet(actor_arch);
+  StatusOr<PolicyArch> arch = PolicyArch::OfKind(cfg.actor, obs_dim, num_actions, cfg.actor_hidden);
+  TORCH_CHECK(arch.ok(), arch.status().message());
+  actor_ = ActorNet(*arch);
   if (cfg.critic == "tag") {
     TagCriticOptions o;
     o.ego_dim = ego_dim;
     o.neighbour_dim = neighbour_dim;
     o.hidden = cfg.critic_hidden;
     o.attn_dim = std::max(8, cfg.critic_hidden / 2);
+    o.ego_skip = cfg.ego_skip;
     critic_ = std::make_shared<TagCriticImpl>(o);
   } else {
-    critic_ = std::make_shared<MlpCriticImpl>(flat_dim, 2 * cfg.critic_hidden);
+    critic_ = std::make_shared<MlpCriticImpl>(flat_dim, cfg.critic_hidden);
   }
   actor_opt_ = std::make_unique<FlatAdam>(actor_->parameters(), cfg.actor_lr);
   critic_opt_ = std::make_unique<FlatAdam>(critic_->parameters(), cfg.critic_lr);
@@ -94,15 +152,31 @@ UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
   ComputeGae(r.T, r.E, r.K, r.rewards.data(), values.data(), r.alive.data(),
              static_cast<float>(cfg_.gamma), static_cast<float>(cfg_.gae_lambda), adv.data(), ret.data());
 
+  // The samples that learn: the agent acted with the policy (a late actor's
+  // hover, or a dead UAV, gives no loss).
   std::vector<int64_t> live;
   std::vector<float> live_ret;
-  for (int i = 0; i < n; ++i)
-    if (r.alive[i]) {
+  for (int i = 0; i < n; ++i) {
+    if (r.alive[i] && !r.acted[i]) ++st.late_samples;
+    if (r.acted[i]) {
       live.push_back(i);
       live_ret.push_back(ret[i]);
     }
+  }
   st.samples = static_cast<int>(live.size());
   if (live.empty()) return st;
+  {
+    st.explained_variance = ExplainedVariance(values, ret, live);
+    const std::vector<uint8_t> after = AfterFailureSlots(r.T, r.E, r.K, r.alive, 30);
+    std::vector<int64_t> after_live;
+    int hovers = 0;
+    for (int64_t i : live) {
+      if (after[i / r.K]) after_live.push_back(i);
+      hovers += r.actions[i] == envsim::kHoverAction;
+    }
+    st.explained_variance_after_failure = ExplainedVariance(values, ret, after_live);
+    st.hover_share = static_cast<double>(hovers) / live.size();
+  }
   if (cfg_.value_norm) value_norm_.Update(live_ret);
 
   // Normalised advantages over the live samples; normalised value targets.
@@ -120,6 +194,7 @@ UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
   }
 
   const torch::Tensor obs_all = FromVector(r.obs.data(), n, r.obs_dim);
+  const bool tag = cfg_.critic == "tag";
   const torch::Tensor act_all =
       torch::from_blob(const_cast<int64_t*>(r.actions.data()), {n}, torch::kInt64);
   const torch::Tensor old_lp_all = FromVector(r.log_probs.data(), n, 1).squeeze(1);
@@ -134,8 +209,9 @@ UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
   actor_opt_->set_lr(cfg_.actor_lr * lr_scale);
   critic_opt_->set_lr(cfg_.critic_lr * lr_scale);
 
-  const bool ros = cfg_.ros && cfg_.critic == "tag";
+  const bool ros = cfg_.ros && tag;
   std::vector<int64_t> perm_buf;
+  double attention_entropy = 0, present_neighbours = 0;
   for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
     std::shuffle(live.begin(), live.end(), rng_);
     for (size_t b = 0; b < live.size(); b += cfg_.minibatch) {
@@ -144,7 +220,10 @@ UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
           torch::from_blob(live.data() + b, {len}, torch::kInt64).clone();
 
       // Actor: PPO-clip with an entropy bonus.
-      const torch::Tensor lp_all = actor_->LogProbs(obs_all.index_select(0, idx));
+      torch::Tensor obs = obs_all.index_select(0, idx);
+      if (cfg_.ros_actor)  // index_select copied: shuffle the minibatch's own rows
+        ShuffleNeighbourSlots(obs.data_ptr<float>(), static_cast<int>(len), r.obs_dim, rng_);
+      const torch::Tensor lp_all = actor_->LogProbs(obs);
       const torch::Tensor new_lp = lp_all.gather(1, act_all.index_select(0, idx).unsqueeze(1))
                                        .squeeze(1);
       const torch::Tensor old_lp = old_lp_all.index_select(0, idx);
@@ -186,6 +265,13 @@ UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
       st.approx_kl += (old_lp - new_lp).mean().item<double>();
       const torch::Tensor ratio = torch::exp(new_lp - old_lp);
       st.clip_fraction += ((ratio - 1.0).abs() > cfg_.clip).to(torch::kFloat32).mean().item<double>();
+      if (tag) {
+        const auto& critic = static_cast<const TagCriticImpl&>(*critic_);
+        const torch::Tensor& alpha = critic.last_attention();
+        attention_entropy +=
+            -(alpha * torch::log(alpha.clamp_min(1e-12))).sum(-1).mean().item<double>();
+        present_neighbours += (critic.last_mask() > 0.5).sum(-1).to(torch::kFloat64).mean().item<double>();
+      }
       ++st.minibatches;
     }
   }
@@ -195,6 +281,10 @@ UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
     st.entropy /= st.minibatches;
     st.approx_kl /= st.minibatches;
     st.clip_fraction /= st.minibatches;
+    if (tag) {
+      st.attention_entropy = attention_entropy / st.minibatches;
+      st.present_neighbours = present_neighbours / st.minibatches;
+    }
   }
   ++policy_version_;
   return st;
@@ -210,6 +300,7 @@ void MappoLearner::Save(const std::string& path, const std::string& extra_key,
   ar.write("value_norm", torch::tensor({value_norm_.mean, value_norm_.var, value_norm_.count},
                                        torch::kFloat64));
   ar.write("critic_kind", c10::IValue(cfg_.critic));
+  ar.write("actor_arch", c10::IValue(actor_->arch().Name()));
   WriteVersionAndRng(ar, policy_version_, rng_, extra_key, extra_value);
   SaveArchiveAtomically(ar, path);
 }
@@ -221,6 +312,10 @@ std::string MappoLearner::Load(const std::string& path, const std::string& extra
   ar.read("critic_kind", kind);
   TORCH_CHECK(kind.toStringRef() == cfg_.critic, "checkpoint ", path, " holds a '",
               kind.toStringRef(), "' critic, not '", cfg_.critic, "'");
+  c10::IValue actor_arch;
+  if (ar.try_read("actor_arch", actor_arch))  // absent before the attention actor: an MLP
+    TORCH_CHECK(actor_arch.toStringRef() == actor_->arch().Name(), "checkpoint ", path,
+                " holds an actor ", actor_arch.toStringRef(), ", not ", actor_->arch().Name());
   ReadPart(ar, "actor", *actor_);
   ReadPart(ar, "critic", *critic_);
   actor_opt_->Rebind();  // load replaced the parameters' storage

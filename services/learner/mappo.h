@@ -8,11 +8,17 @@
 // running mean/std of the returns, as in Yu et al.'s MAPPO; it keeps the
 // Huber threshold meaningful when returns are in the hundreds), gradient-norm
 // clipping, two Adam optimisers.  ROS permutes the TA-GAT critic's neighbour
-// slots per sample in every minibatch.  Entropy coefficient and learning
-// rates anneal linearly with the share of episodes done.
+// slots per sample in every minibatch (the critic is permutation-invariant,
+// so this is documented as changing nothing but the draw); `ros_actor`
+// permutes the present neighbour slots of the actor's observations, where
+// the nearest-first order does matter to an MLP.  Samples whose action did
+// not come from the policy (a late actor) give no loss but keep their place
+// in the return chain.  Entropy coefficient and learning rates anneal
+// linearly with the share of episodes done.
 #ifndef SERVICES_LEARNER_MAPPO_H_
 #define SERVICES_LEARNER_MAPPO_H_
 
+#include <cmath>
 #include <cstdint>
 #include <random>
 #include <string>
@@ -28,12 +34,34 @@ namespace tag::learn {
 
 
 
-// Losses and diagnostics are means over the last epoch's minibatches.
+// Losses and attention diagnostics are means over the last epoch's
+// minibatches; the rest are over the rollout's samples that acted.
 struct UpdateStats {
   double policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_fraction = 0;
   double entropy_coef = 0, actor_lr = 0;
   int samples = 0, minibatches = 0;
+  int late_samples = 0;             // alive but not acting (a late actor): no loss
+  // 1 - Var(return - V) / Var(return), V the critic's values before the update.
+  double explained_variance = NAN;
+  double explained_variance_after_failure = NAN;  // slots [f, f + 30) of a failure at f
+  double attention_entropy = NAN;   // TA-GAT: mean -sum alpha log alpha
+  double present_neighbours = NAN;  // TA-GAT: mean number of nodes attended (the GBS included)
+  double hover_share = 0;           // share of the actions that are hover
 };
+
+// 1 - Var(y - x) / Var(y) over the indices `idx` (NaN for fewer than 2 or a
+// constant y).
+double ExplainedVariance(const std::vector<float>& x, const std::vector<float>& y,
+                         const std::vector<int64_t>& idx);
+
+// The slots [f, f + window) after a failure at f (an agent alive at f - 1 is
+// dead at f), per environment: a [T * E] mask.
+std::vector<uint8_t> AfterFailureSlots(int T, int E, int K, const std::vector<uint8_t>& alive,
+                                       int window);
+
+// ROS of an actor's input: shuffles the present neighbour slots (they come
+// first, PolicyArch's layout) of `n` observations in place.
+void ShuffleNeighbourSlots(float* obs, int n, int obs_dim, std::mt19937_64& rng);
 
 // Running mean and variance (Chan et al. parallel update).
 struct RunningMeanStd {
@@ -50,7 +78,8 @@ torch::Tensor PpoClipLoss(const torch::Tensor& new_log_prob, const torch::Tensor
 class MappoLearner {
  public:
   // ego_dim/slots/flat_dim describe the critic input (envsim CriticGraphLayout).
-  MappoLearner(const PpoConfig& cfg, const MlpArch& actor_arch, int ego_dim, int slots,
+  // The actor's architecture follows cfg.actor (obs_dim and num_actions given).
+  MappoLearner(const PpoConfig& cfg, int obs_dim, int num_actions, int ego_dim, int slots,
                int neighbour_dim, int flat_dim, uint64_t seed);
 
   // One MAPPO update on `r`; `progress` in [0, 1] is the share of episodes done.

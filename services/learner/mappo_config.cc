@@ -4,7 +4,6 @@ namespace tag::learn {
 
 ConfigSchema PpoConfigSchema(PpoConfig& c) {
   ConfigSchema s;
-  s.AddEnum("critic", &c.critic, {"tag", "mlp"}, "tag: TA-GAT (TAG-MAPPO); mlp: MLP-MAPPO");
   s.AddDouble("actor_lr", &c.actor_lr, 0, 1, "actor Adam learning rate");
   s.AddDouble("critic_lr", &c.critic_lr, 0, 1, "critic Adam learning rate");
   s.AddBool("anneal_lr", &c.anneal_lr, "anneal both learning rates linearly to 0");
@@ -18,16 +17,26 @@ ConfigSchema PpoConfigSchema(PpoConfig& c) {
   s.AddDouble("gae_lambda", &c.gae_lambda, 0, 1, "GAE lambda");
   s.AddDouble("max_grad_norm", &c.max_grad_norm, 1e-6, 1e6, "gradient-norm clip");
   s.AddBool("value_norm", &c.value_norm, "normalise value targets by running statistics");
-  s.AddBool("ros", &c.ros, "Random Observation Shuffling of the critic's neighbours");
+  s.AddBool("ros", &c.ros,
+            "Random Observation Shuffling of the TA-GAT critic's neighbour slots (it is "
+            "permutation-invariant, so this changes nothing but the draw)");
+  s.AddBool("ros_actor", &c.ros_actor,
+            "ROS of the present neighbour slots of the actor's observations in PPO minibatches");
+  s.AddEnum("actor", &c.actor, {"mlp", "attention"},
+            "mlp: the shared MLP; attention: masked attention pools the neighbour slots");
+  s.AddBool("ego_skip", &c.ego_skip, "TA-GAT fusion keeps the ego skip W_self h_k");
+  s.AddEnum("critic_neighbours", &c.critic_neighbours, {"all", "in_range"},
+            "TA-GAT attends to every active node, or to those within R_comm");
   s.AddInt("actor_hidden", &c.actor_hidden, 4, 4096, "actor hidden width");
-  s.AddInt("critic_hidden", &c.critic_hidden, 4, 4096, "critic hidden width");
-  s.AddInt("total_episodes", &c.total_episodes, 1, 100000000, "annealing horizon in episodes");
+  s.AddInt("critic_hidden", &c.critic_hidden, 4, 4096, "critic hidden width (both critics)");
   return s;
 }
 
 std::string PpoConfigYaml(const PpoConfig& cfg) {
   PpoConfig copy = cfg;  // the schema binds to a mutable struct
-  return PpoConfigSchema(copy).ToYamlSection("ppo");
+  std::string yaml = PpoConfigSchema(copy).ToYamlSection("ppo");
+  // The critic follows the method; it is recorded, not settable.
+  return yaml.insert(yaml.find('\n') + 1, "  critic: " + cfg.critic + "  # from the method\n");
 }
 
 }  // namespace tag::learn

@@ -10,10 +10,12 @@
 namespace tag::learn {
 
 struct PpoConfig {
-  std::string critic = "tag";      // tag (TA-GAT, TAG-MAPPO) or mlp (MLP-MAPPO)
+  // tag (TA-GAT, TAG-MAPPO) or mlp (MLP-MAPPO): set from the method by the
+  // session, not a setting of its own (the two could only contradict).
+  std::string critic = "tag";
   double actor_lr = 1e-4;          // paper Table II
   double critic_lr = 5e-4;
-  bool anneal_lr = true;           // linearly to 0 over total_episodes
+  bool anneal_lr = true;           // linearly to 0 over the run's episodes
   int epochs = 10;
   int minibatch = 256;
   double clip = 0.2;
@@ -24,10 +26,13 @@ struct PpoConfig {
   double gae_lambda = 0.95;
   double max_grad_norm = 10.0;
   bool value_norm = true;
-  bool ros = true;                 // Random Observation Shuffling (TA-GAT only)
+  bool ros = true;                 // Random Observation Shuffling of the critic's slots (TA-GAT)
+  bool ros_actor = false;          // ROS of the present neighbour slots of the actor's input
+  std::string actor = "mlp";       // mlp (the paper's architecture section) or attention
+  bool ego_skip = true;            // TA-GAT fusion [W_self h_k || c]; false: c alone (ablation)
+  std::string critic_neighbours = "all";  // all active nodes (V(t)\{k}) or in_range (R_comm)
   int actor_hidden = 64;
-  int critic_hidden = 32;          // the paper gives no width; 32 meets the speed target
-  int total_episodes = 5000;       // the annealing horizon
+  int critic_hidden = 64;          // both critics; the paper gives no width
 };
 
 ConfigSchema PpoConfigSchema(PpoConfig& cfg);

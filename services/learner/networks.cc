@@ -19,11 +19,13 @@ void UseOneThread() {
     set(1);
 }
 
-ActorNetImpl::ActorNetImpl(const MlpArch& arch) : arch_(arch) {
-  for (size_t l = 0; l + 1 < arch.dims.size(); ++l) {
-    layers_.push_back(register_module("fc" + std::to_string(l),
-                                      torch::nn::Linear(arch.dims[l], arch.dims[l + 1])));
-  }
+ActorNetImpl::ActorNetImpl(const PolicyArch& arch) : arch_(arch) {
+  // One Linear per blob layer (PolicyArch::LayerShapes), with a bias each:
+  // a bias on W_k gets no gradient (the softmax cancels it), which is harmless.
+  int l = 0;
+  for (const auto& [out, in] : arch.LayerShapes())
+    layers_.push_back(
+        register_module("fc" + std::to_string(l++), torch::nn::Linear(in, out)));
   // A small last layer starts the policy near uniform (PPO practice).
   torch::NoGradGuard no_grad;
   layers_.back()->weight.mul_(0.01);
@@ -31,12 +33,38 @@ ActorNetImpl::ActorNetImpl(const MlpArch& arch) : arch_(arch) {
 }
 
 torch::Tensor ActorNetImpl::Outputs(const torch::Tensor& obs) {
+  if (arch_.kind == PolicyArch::Kind::kAttention) return AttentionOutputs(obs);
   torch::Tensor x = obs;
   for (size_t l = 0; l < layers_.size(); ++l) {
     x = layers_[l]->forward(x);
     if (l + 1 < layers_.size()) x = torch::tanh(x);
   }
   return x;
+}
+
+torch::Tensor ActorNetImpl::AttentionOutputs(const torch::Tensor& obs) {
+  // common/policy.h's attention actor; ActorPolicy::AttentionLogits is its
+  // Eigen twin (a test holds them equal).
+  using A = PolicyArch;
+  const int64_t b = obs.size(0), od = obs.size(1), slots = arch_.neighbour_slots();
+  const int64_t after = A::kNeighbourOffset + A::kNeighbourSize * slots;
+  const torch::Tensor ego =
+      torch::cat({obs.slice(1, 0, A::kNeighbourOffset), obs.slice(1, after, od)}, 1);
+  const torch::Tensor nb =
+      obs.slice(1, A::kNeighbourOffset, after).reshape({b, slots, A::kNeighbourSize});
+  const torch::Tensor present = (nb.select(2, A::kNeighbourFeatures) > 0.5).to(torch::kFloat32);
+  const torch::Tensor h_e = torch::tanh(layers_[0]->forward(ego));                         // [B, H]
+  const torch::Tensor h_j =
+      torch::tanh(layers_[1]->forward(nb.slice(2, 0, A::kNeighbourFeatures)));            // [B, S, H]
+  const torch::Tensor q = layers_[2]->forward(h_e);                                        // [B, d]
+  const torch::Tensor k = layers_[3]->forward(h_j);                                        // [B, S, d]
+  torch::Tensor e = (k * q.unsqueeze(1)).sum(-1) / std::sqrt(static_cast<double>(arch_.dims[2]));
+  e = e.masked_fill(present <= 0.5, -1e9);
+  // Times the mask: a row with no neighbour present pools nothing.
+  const torch::Tensor alpha = torch::softmax(e, -1) * present;                             // [B, S]
+  const torch::Tensor c = (alpha.unsqueeze(-1) * layers_[4]->forward(h_j)).sum(1);         // [B, H]
+  const torch::Tensor z = torch::tanh(layers_[5]->forward(torch::cat({h_e, c}, -1)));
+  return layers_[6]->forward(z);
 }
 
 PolicyWeights ActorNetImpl::Export(uint64_t version) const {
@@ -86,8 +114,9 @@ TagCriticImpl::TagCriticImpl(const TagCriticOptions& o) : o_(o) {
   w_k_ = register_module(
       "w_k", torch::nn::Linear(torch::nn::LinearOptions(o.hidden, o.attn_dim).bias(false)));
   w_v_ = register_module("w_v", torch::nn::Linear(o.hidden, o.hidden));
-  w_self_ = register_module("w_self", torch::nn::Linear(o.hidden, o.hidden));
-  head1_ = register_module("head1", torch::nn::Linear(2 * o.hidden, o.hidden));
+  if (o.ego_skip) w_self_ = register_module("w_self", torch::nn::Linear(o.hidden, o.hidden));
+  head1_ = register_module("head1",
+                           torch::nn::Linear((o.ego_skip ? 2 : 1) * o.hidden, o.hidden));
   head2_ = register_module("head2", torch::nn::Linear(o.hidden, 1));
 }
 
@@ -117,8 +146,10 @@ torch::Tensor TagCriticImpl::Forward(const CriticInput& in, const torch::Tensor&
   e = e.masked_fill(mask <= 0.5, -1e9);
   const torch::Tensor alpha = torch::softmax(e, -1);
   last_attention_ = alpha.detach();
+  last_mask_ = mask;
   const torch::Tensor c = (alpha.unsqueeze(-1) * w_v_->forward(h_j)).sum(1);  // [B, D]
-  const torch::Tensor g = torch::relu(head1_->forward(torch::cat({w_self_->forward(h_k), c}, -1)));
+  const torch::Tensor fused = o_.ego_skip ? torch::cat({w_self_->forward(h_k), c}, -1) : c;
+  const torch::Tensor g = torch::relu(head1_->forward(fused));
   return head2_->forward(g).squeeze(-1);
 }
 

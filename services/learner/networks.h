@@ -1,8 +1,8 @@
 // The TAG-MAPPO networks (paper section V), as LibTorch modules.
 //
-// ActorNet: the shared MLP policy (obs -> 64 -> 64 -> 11, tanh), the same
-// architecture as the Eigen MlpPolicy the actors run; weights move between
-// them as a PolicyBlob.
+// ActorNet: the shared policy, the same architecture as the Eigen
+// ActorPolicy the actors run (common/policy.h: the MLP obs -> 64 -> 64 -> 11,
+// tanh, or the attention actor); weights move between them as a PolicyBlob.
 //
 // TagCritic, the TA-GAT critic: for agent k, the ego features x_k and the
 // neighbour slots x_j (GBS and other UAVs, envsim's CriticGraphLayout) are
@@ -10,7 +10,8 @@
 //   e_kj = (W_Q h_k)^T (W_K h_j) / sqrt(d_attn),
 // masked to the present neighbours (topology mask) and softmax-normalised,
 // gives c_neigh = sum_j alpha_kj W_V h_j; the dual-path fusion with the ego
-// skip connection is g_k = MLP_head([W_self h_k || c_neigh]) -> V_k.
+// skip connection is g_k = MLP_head([W_self h_k || c_neigh]) -> V_k
+// (`ego_skip` false: MLP_head(c_neigh), the ablation).
 // Random Observation Shuffling permutes the neighbour slots (and their mask)
 // per sample while the ego stays fixed.
 //
@@ -33,7 +34,7 @@ void UseOneThread();
 
 class ActorNetImpl : public torch::nn::Module {
  public:
-  explicit ActorNetImpl(const MlpArch& arch);
+  explicit ActorNetImpl(const PolicyArch& arch);
   // The last layer's outputs [B, A] for observations [B, obs_dim]: logits
   // for the policy, Q-values when QMIX uses the architecture as its agent net.
   torch::Tensor Outputs(const torch::Tensor& obs);
@@ -41,10 +42,12 @@ class ActorNetImpl : public torch::nn::Module {
   torch::Tensor LogProbs(const torch::Tensor& obs) { return torch::log_softmax(Outputs(obs), -1); }
   PolicyWeights Export(uint64_t version) const;
   void Import(const PolicyWeights& w);
-  const MlpArch& arch() const { return arch_; }
+  const PolicyArch& arch() const { return arch_; }
 
  private:
-  MlpArch arch_;
+  torch::Tensor AttentionOutputs(const torch::Tensor& obs);
+
+  PolicyArch arch_;
   std::vector<torch::nn::Linear> layers_;
 };
 TORCH_MODULE(ActorNet);
@@ -71,26 +74,29 @@ struct TagCriticOptions {
   int neighbour_dim = 10;
   int hidden = 64;      // D, width of h
   int attn_dim = 32;    // d_attn of queries and keys
+  bool ego_skip = true; // fuse [W_self h_k || c_neigh]; false: c_neigh alone
 };
 
 class TagCriticImpl : public CriticImpl {
  public:
   explicit TagCriticImpl(const TagCriticOptions& o);
   torch::Tensor Forward(const CriticInput& in, const torch::Tensor& perm) override;
-  // Attention weights alpha [B, S] of the last Forward (for tests and plots).
+  // Attention weights alpha [B, S] of the last Forward (tests, diagnostics).
   const torch::Tensor& last_attention() const { return last_attention_; }
+  // The topology mask [B, S] of the last Forward, after ROS.
+  const torch::Tensor& last_mask() const { return last_mask_; }
 
  private:
   TagCriticOptions o_;
   torch::nn::Linear ego_enc_{nullptr}, neigh_enc_{nullptr};
   torch::nn::Linear w_q_{nullptr}, w_k_{nullptr}, w_v_{nullptr}, w_self_{nullptr};
   torch::nn::Linear head1_{nullptr}, head2_{nullptr};
-  torch::Tensor last_attention_;
+  torch::Tensor last_attention_, last_mask_;
 };
 
 class MlpCriticImpl : public CriticImpl {
  public:
-  MlpCriticImpl(int flat_dim, int hidden = 128);
+  MlpCriticImpl(int flat_dim, int hidden = 64);
   torch::Tensor Forward(const CriticInput& in, const torch::Tensor& perm) override;
 
  private:

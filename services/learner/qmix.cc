@@ -163,7 +163,7 @@ QmixLearner::QmixLearner(const QmixConfig& cfg, int num_agents, int obs_dim, int
     : cfg_(cfg), K_(num_agents), obs_dim_(obs_dim), num_actions_(num_actions),
       replay_(cfg.replay_episodes, slots, num_agents, obs_dim, state_dim), rng_(seed) {
   torch::manual_seed(seed);
-  const MlpArch arch = MlpArch::Actor(obs_dim, num_actions, cfg.agent_hidden);
+  const PolicyArch arch = PolicyArch::Mlp(obs_dim, num_actions, cfg.agent_hidden);
   agent_ = ActorNet(arch);
   target_agent_ = ActorNet(arch);
   mixer_ = QmixMixer(num_agents, state_dim, cfg.mixer_embed, cfg.hypernet_hidden);

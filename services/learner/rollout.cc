@@ -14,6 +14,7 @@ void Rollout::Resize(int t, int e, int k) {
   log_probs.assign(n, 0.0f);
   rewards.assign(static_cast<size_t>(T) * E, 0.0f);
   alive.assign(n1, 0);
+  acted.assign(n, 0);
   ego.assign(ego_dim ? n1 * ego_dim : 0, 0.0f);
   neighbours.assign(ego_dim ? n1 * slots * neighbour_dim : 0, 0.0f);
   mask.assign(ego_dim ? n1 * slots : 0, 0.0f);
@@ -21,11 +22,11 @@ void Rollout::Resize(int t, int e, int k) {
 }
 
 RolloutBuilder::RolloutBuilder(const std::string& critic, int T, int E, int K, int obs_dim,
-                               int state_dim)
-    : tag_(critic == "tag"), state_dim_(state_dim) {
+                               int state_dim, bool in_range)
+    : tag_(critic == "tag"), in_range_(in_range), state_dim_(state_dim) {
   r_.obs_dim = obs_dim;
   if (tag_) {
-    r_.ego_dim = EgoDim(obs_dim);
+    r_.ego_dim = EgoDim(K, obs_dim, state_dim);
     r_.slots = envsim::CriticGraphLayout::Slots(K);
     r_.neighbour_dim = envsim::CriticGraphLayout::kNeighbourDim;
   } else {
@@ -38,14 +39,11 @@ void RolloutBuilder::Reset() { r_.Resize(r_.T, r_.E, r_.K); }
 
 void RolloutBuilder::AddRow(int t, int env_offset, const envsim::StepRecord& rec) {
   Rollout& r = r_;
-  const int K = r.K, od = r.obs_dim, sd = state_dim_;
-  const int grid = envsim::GlobalStateLayout::kGridSide * envsim::GlobalStateLayout::kGridSide;
+  const int K = r.K, od = r.obs_dim, sd = state_dim_, nd = r.neighbour_dim;
   for (int e = 0; e < rec.num_envs; ++e) {
     const int ge = env_offset + e;
     const float* state = &rec.global_state[static_cast<size_t>(e) * sd];
     const float* env_obs = &rec.obs[static_cast<size_t>(e) * K * od];
-    int alive_count = 0;
-    for (int k = 0; k < K; ++k) alive_count += rec.alive[e * K + k];
     if (t < r.T) r.rewards[static_cast<size_t>(t) * r.E + ge] = rec.rewards[e];
     for (int k = 0; k < K; ++k) {
       const size_t i = (static_cast<size_t>(t) * r.E + ge) * K + k;
@@ -55,20 +53,22 @@ void RolloutBuilder::AddRow(int t, int env_offset, const envsim::StepRecord& rec
         std::copy_n(env_obs + k * od, od, &r.obs[i * od]);
         r.actions[i] = rec.actions[src];
         r.log_probs[i] = rec.log_probs[src];
+        r.acted[i] = rec.alive[src] && rec.acted[src];
       }
       if (tag_) {
         float* ego = &r.ego[i * r.ego_dim];
+        std::fill_n(ego, r.ego_dim, 0.0f);
         if (rec.alive[src]) {
           std::copy_n(env_obs + k * od, od, ego);
-          std::copy_n(state + sd - grid, grid, ego + od);
-          ego[od + grid] = static_cast<float>(alive_count) / K;
-          ego[od + grid + 1] = state[envsim::GlobalStateLayout::kPerUav * K];  // GBS load
-        } else {
-          std::fill_n(ego, r.ego_dim, 0.0f);
+          std::copy_n(state, sd, ego + od);
+          ego[od + sd + k] = 1.0f;
         }
-        std::copy_n(&rec.neighbours[src * K * r.neighbour_dim], K * r.neighbour_dim,
-                    &r.neighbours[i * r.slots * r.neighbour_dim]);
-        std::copy_n(&rec.mask[src * K], K, &r.mask[i * r.slots]);
+        const float* nb = &rec.neighbours[src * K * nd];
+        std::copy_n(nb, K * nd, &r.neighbours[i * r.slots * nd]);
+        float* mask = &r.mask[i * r.slots];
+        for (int s = 0; s < K; ++s)
+          mask[s] = rec.mask[src * K + s] *
+                    (in_range_ ? nb[s * nd + envsim::CriticGraphLayout::kInRange] : 1.0f);
       } else {
         float* f = &r.flat[i * r.flat_dim];
         std::copy_n(env_obs, K * od, f);

@@ -3,9 +3,14 @@
 // fragments alike).  No LibTorch here.
 //
 // Sample index (t*E + e)*K + k over T slots, E environments, K agents.
-// Critic inputs have T + 1 rows (row T: the state after the last slot).
-//  - TA-GAT ego features: [obs (obs_dim), the global user grid (100), share of
-//    alive UAVs, GBS load share]; all zero for a failed ego.
+// Critic inputs have T + 1 rows (row T: the state after the last slot).  Both
+// critics see the same information (every UAV's kinematics, alive flag and
+// load, the GBS load and the user grid, through the flat global state):
+//  - TA-GAT ego features: [obs (obs_dim), the flat global state (state_dim),
+//    one-hot agent id (K)]; all zero for a failed ego.  Neighbour slots: the
+//    GBS and every alive UAV (CriticGraphLayout), masked to all of them
+//    (the paper's aggregation over V(t)\{k}) or, with `in_range`, to those
+//    within R_comm (the paper's ego graph drawing).
 //  - MLP critic input: [every agent's obs (K * obs_dim, zeros for the failed),
 //    the flat global state (zero-padded for failed UAVs), one-hot agent id].
 #ifndef SERVICES_LEARNER_ROLLOUT_H_
@@ -27,21 +32,26 @@ struct Rollout {
   std::vector<float> log_probs;    // T*E*K (behaviour policy)
   std::vector<float> rewards;      // T*E
   std::vector<uint8_t> alive;      // (T+1)*E*K
+  std::vector<uint8_t> acted;      // T*E*K: alive and the action came from the policy
   std::vector<float> ego, neighbours, mask;  // (T+1)*E*K * (ego_dim | slots*nd | slots)
   std::vector<float> flat;         // (T+1)*E*K*flat_dim
   void Resize(int T, int E, int K);
 };
 
 // Critic input sizes for K agents.
-inline int EgoDim(int obs_dim) { return obs_dim + 102; }
+inline int EgoDim(int num_agents, int obs_dim, int state_dim) {
+  return obs_dim + state_dim + num_agents;
+}
 inline int FlatDim(int num_agents, int obs_dim, int state_dim) {
   return num_agents * obs_dim + state_dim + num_agents;
 }
 
 class RolloutBuilder {
  public:
-  // `critic`: "tag" or "mlp"; E is the total over all envsims.
-  RolloutBuilder(const std::string& critic, int T, int E, int K, int obs_dim, int state_dim);
+  // `critic`: "tag" or "mlp"; E is the total over all envsims.  `in_range`:
+  // the TA-GAT mask keeps only the neighbours within R_comm.
+  RolloutBuilder(const std::string& critic, int T, int E, int K, int obs_dim, int state_dim,
+                 bool in_range = false);
 
   // Starts a new rollout (keeps the buffers).
   void Reset();
@@ -51,7 +61,7 @@ class RolloutBuilder {
   Rollout& rollout() { return r_; }
 
  private:
-  bool tag_;
+  bool tag_, in_range_;
   int state_dim_;
   Rollout r_;
 };

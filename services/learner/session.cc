@@ -1,6 +1,8 @@
 #include "services/learner/session.h"
 
 #include <chrono>
+#include <cmath>
+#include <sstream>
 
 #include "services/learner/mappo.h"
 #include "services/learner/qmix_session.h"
@@ -46,7 +48,6 @@ StatusOr<std::unique_ptr<TrainingSession>> TrainingSession::Open(const SessionOp
   if (!critic.ok()) return critic.status();
   if (opt.num_envs < 1) return Status::Error("num_envs must be at least 1");
   ppo.critic = *critic;
-  ppo.total_episodes = opt.episodes;
   UseOneThread();
 
   std::unique_ptr<TrainingSession> s(new TrainingSession);
@@ -54,15 +55,22 @@ StatusOr<std::unique_ptr<TrainingSession>> TrainingSession::Open(const SessionOp
   m.opt = opt;
   m.ppo = ppo;
   const int K = spec.num_agents;
+  if (Status s = PolicyArch::OfKind(ppo.actor, spec.obs_dim, spec.num_actions).status(); !s.ok())
+    return Status::Error("ppo.actor: " + s.message());
   m.learner = std::make_unique<MappoLearner>(
-      ppo, MlpArch::Actor(spec.obs_dim, spec.num_actions, ppo.actor_hidden), EgoDim(spec.obs_dim),
+      ppo, spec.obs_dim, spec.num_actions, EgoDim(K, spec.obs_dim, spec.state_dim),
       envsim::CriticGraphLayout::Slots(K), envsim::CriticGraphLayout::kNeighbourDim,
       FlatDim(K, spec.obs_dim, spec.state_dim), opt.seed);
-  m.builder.emplace(ppo.critic, spec.episode_slots, opt.num_envs, K, spec.obs_dim, spec.state_dim);
+  m.builder.emplace(ppo.critic, spec.episode_slots, opt.num_envs, K, spec.obs_dim, spec.state_dim,
+                    ppo.critic_neighbours == "in_range");
+  SessionOptions recorded = opt;
+  recorded.config_yaml += "# learner\n" + PpoConfigYaml(ppo);
   Status st = m.book.Open(
-      opt, [&](const std::string& path) { return m.learner->Load(path, "trainer"); },
+      recorded, [&](const std::string& path) { return m.learner->Load(path, "trainer"); },
       "update,episodes_done,policy_version,policy_loss,value_loss,entropy,approx_kl,"
-      "clip_fraction,entropy_coef,actor_lr,samples,env_steps_per_s,wall_time_s");
+      "clip_fraction,entropy_coef,actor_lr,samples,late_samples,explained_variance,"
+      "explained_variance_after_failure,attention_entropy,present_neighbours,hover_share,"
+      "env_steps_per_s,wall_time_s");
   if (!st.ok()) return st;
   return s;
 }
@@ -110,10 +118,21 @@ StatusOr<TrainReport> TrainingSession::Update(std::vector<envsim::EpisodeRow> ro
   rep.env_steps_per_s =
       static_cast<double>(rollout.T) * rollout.E * rollout.K / (rollout_s + update_s);
   rep.wall_time_s = m.book.Wall();
+  // A diagnostic that does not apply (no failure in the update, an MLP
+  // critic) is an empty field.
+  auto opt_num = [](double v) {
+    std::ostringstream os;
+    if (!std::isnan(v)) os << v;
+    return os.str();
+  };
   m.book.train_csv() << rep.update << ',' << rep.episodes_done << ',' << rep.policy_version << ','
                      << st.policy_loss << ',' << st.value_loss << ',' << st.entropy << ','
                      << st.approx_kl << ',' << st.clip_fraction << ',' << st.entropy_coef << ','
-                     << st.actor_lr << ',' << st.samples << ',' << rep.env_steps_per_s << ','
+                     << st.actor_lr << ',' << st.samples << ',' << st.late_samples << ','
+                     << opt_num(st.explained_variance) << ','
+                     << opt_num(st.explained_variance_after_failure) << ','
+                     << opt_num(st.attention_entropy) << ',' << opt_num(st.present_neighbours)
+                     << ',' << st.hover_share << ',' << rep.env_steps_per_s << ','
                      << rep.wall_time_s << '\n'
                      << std::flush;
   if (m.book.CheckpointDue())

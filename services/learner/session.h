@@ -45,7 +45,9 @@ struct SessionOptions {
   std::string run_dir;
   int checkpoint_every = 10;         // updates
   int num_envs = 8;                  // environments per iteration (all envsims)
-  std::string config_yaml;           // written as config.yaml by a fresh run
+  // Written as config.yaml by a fresh run, followed by the learner's own
+  // resolved settings (the session appends them: only it knows them all).
+  std::string config_yaml;
 };
 
 class LearnerSession {

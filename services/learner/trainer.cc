@@ -37,8 +37,7 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
   so.run_dir = opt.run_dir;
   so.checkpoint_every = opt.checkpoint_every;
   so.num_envs = E;
-  so.config_yaml = envsim::SimConfigToYaml(sim) + "# learner\n" +
-                   (opt.method == "qmix" ? QmixConfigYaml(impl_->qmix) : PpoConfigYaml(impl_->ppo));
+  so.config_yaml = envsim::SimConfigToYaml(sim);
   so.config_yaml += "trainer:\n  method: " + opt.method + "\n  episodes: " +
                     std::to_string(opt.episodes) + "\n  num_envs: " + std::to_string(E) +
                     "\n  seed: " + std::to_string(opt.seed) + "\n";
@@ -46,7 +45,7 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
   if (!opened.ok()) return opened.status();
   LearnerSession& session = **opened;
 
-  MlpPolicy policy(session.Policy());
+  ActorPolicy policy(session.Policy());
   envsim::StepRecord rec;
   std::vector<int> actions(E * K);
   std::vector<envsim::StepResult> results;
@@ -89,7 +88,7 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
     }
     StatusOr<TrainReport> rep = session.Update(std::move(rows), behaviour_version, rollout_s);
     if (!rep.ok()) return rep.status();
-    policy = MlpPolicy(session.Policy());
+    policy = ActorPolicy(session.Policy());
     ++updates_this_run;
     if (on_update) on_update(*rep);
   }

@@ -1,7 +1,7 @@
 // Trainer: TAG-MAPPO, MLP-MAPPO or QMIX trained in-process on a VectorEnv.
 //
 // Each iteration runs E environments for one episode each with the current
-// policy (the Eigen MlpPolicy the actor processes run: sampled for MAPPO,
+// policy (the Eigen ActorPolicy the actor processes run: sampled for MAPPO,
 // epsilon-greedy on the Q-values for QMIX), captures every slot as the
 // envsim service does (StepRecord), and hands the rollout to the same
 // LearnerSession the distributed learner uses: it updates, records the

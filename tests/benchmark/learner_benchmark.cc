@@ -15,11 +15,12 @@
 namespace tag::learn {
 namespace {
 
-constexpr int kObs = 40, kEgo = 142, kSlots = 4, kNd = 10, kFlat = 4 * 40 + 133 + 4;
+constexpr int kObs = 40, kState = 133, kEgo = kObs + kState + 4, kSlots = 4,
+              kNd = envsim::CriticGraphLayout::kNeighbourDim, kFlat = 4 * kObs + kState + 4;
 
 void BM_ActorStep(benchmark::State& state) {
   UseOneThread();
-  ActorNet net(MlpArch::Actor(kObs, 11));
+  ActorNet net(PolicyArch::Mlp(kObs, 11));
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(1e-4));
   const int b = state.range(0);
   const torch::Tensor obs = torch::randn({b, kObs});
@@ -47,6 +48,7 @@ void CriticStep(benchmark::State& state, const std::string& kind) {
   if (kind == "tag") {
     TagCriticOptions o;
     o.ego_dim = kEgo;
+    o.neighbour_dim = kNd;
     o.hidden = state.range(1);
     o.attn_dim = std::max<int>(8, o.hidden / 2);
     critic = std::make_shared<TagCriticImpl>(o);
@@ -81,7 +83,7 @@ void BM_PpoUpdate(benchmark::State& state) {
   PpoConfig cfg;
   cfg.critic = kind;
   cfg.critic_hidden = state.range(2);
-  MappoLearner learner(cfg, MlpArch::Actor(kObs, 11), kEgo, kSlots, kNd, kFlat, 1);
+  MappoLearner learner(cfg, kObs, 11, kEgo, kSlots, kNd, kFlat, 1);
   Rollout r;
   r.obs_dim = kObs;
   if (kind == "tag") {
@@ -101,6 +103,7 @@ void BM_PpoUpdate(benchmark::State& state) {
   for (auto& x : r.flat) x = n(rng);
   for (auto& x : r.rewards) x = n(rng);
   for (auto& x : r.alive) x = 1;
+  for (auto& x : r.acted) x = 1;
   for (auto& x : r.log_probs) x = -2.4f;
   for (auto& a : r.actions) a = rng() % 11;
   for (auto _ : state) benchmark::DoNotOptimize(learner.Update(r, 0.0));

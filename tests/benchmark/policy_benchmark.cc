@@ -14,8 +14,8 @@ namespace {
 
 constexpr int kObs = 40, kActions = 11;
 
-MlpPolicy RandomPolicy() {
-  const MlpArch arch = MlpArch::Actor(kObs, kActions);
+ActorPolicy RandomPolicy() {
+  const PolicyArch arch = PolicyArch::Mlp(kObs, kActions);
   PolicyWeights w;
   w.arch = arch;
   std::srand(1);
@@ -23,7 +23,7 @@ MlpPolicy RandomPolicy() {
     w.weight.push_back(Eigen::MatrixXf::Random(arch.dims[l + 1], arch.dims[l]) * 0.3f);
     w.bias.push_back(Eigen::VectorXf::Random(arch.dims[l + 1]) * 0.1f);
   }
-  return MlpPolicy(w);
+  return ActorPolicy(w);
 }
 
 std::vector<float> RandomObservations(int n) {
@@ -36,7 +36,7 @@ std::vector<float> RandomObservations(int n) {
 
 void BM_PolicyPerObservation(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  const MlpPolicy policy = RandomPolicy();
+  const ActorPolicy policy = RandomPolicy();
   const std::vector<float> obs = RandomObservations(n);
   std::mt19937_64 rng(3);
   for (auto _ : state) {
@@ -51,7 +51,7 @@ BENCHMARK(BM_PolicyPerObservation)->Arg(1)->Arg(16)->Unit(benchmark::kMicrosecon
 
 void BM_PolicyBatch(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  const MlpPolicy policy = RandomPolicy();
+  const ActorPolicy policy = RandomPolicy();
   const std::vector<float> obs = RandomObservations(n);
   std::vector<float> lp(static_cast<size_t>(n) * kActions);
   std::mt19937_64 rng(3);

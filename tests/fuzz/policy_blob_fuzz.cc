@@ -6,11 +6,11 @@
 #include "common/policy.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const tag::MlpArch arch{{4, 3, 2}};  // small, so valid seeds stay small
+  const tag::PolicyArch arch{{4, 3, 2}};  // small, so valid seeds stay small
   auto w = tag::DecodePolicyBlob(
       std::string_view(reinterpret_cast<const char*>(data), size), arch);
   if (w.ok()) {
-    tag::MlpPolicy p(*w);
+    tag::ActorPolicy p(*w);
     const float obs[4] = {0.1f, -0.2f, 0.3f, 0.4f};
     float lp[2];
     p.LogProbs(obs, lp);

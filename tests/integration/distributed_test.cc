@@ -98,9 +98,9 @@ bool WaitFor(const fs::path& log, const std::string& needle, double timeout_s) {
   return false;
 }
 
-// metrics.csv rows as column maps.
-std::vector<std::map<std::string, std::string>> Metrics(const fs::path& run) {
-  std::ifstream in(run / "metrics.csv");
+// A CSV's rows as column maps.
+std::vector<std::map<std::string, std::string>> Csv(const fs::path& file) {
+  std::ifstream in(file);
   std::string line;
   std::getline(in, line);
   std::vector<std::string> header;
@@ -115,6 +115,10 @@ std::vector<std::map<std::string, std::string>> Metrics(const fs::path& run) {
     rows.push_back(row);
   }
   return rows;
+}
+
+std::vector<std::map<std::string, std::string>> Metrics(const fs::path& run) {
+  return Csv(run / "metrics.csv");
 }
 
 class DistributedTest : public ::testing::Test {
@@ -209,6 +213,24 @@ TEST_F(DistributedTest, ShortTrainingRunCompletesAndTheWeightsVersionRises) {
   for (int k = 0; k < 4; ++k)
     EXPECT_TRUE(WaitFor(dir_ / ("actor" + std::to_string(k) + ".log"), "runs policy version 4", 5))
         << "actor " << k;
+}
+
+TEST_F(DistributedTest, ALateActorIsLeftOutOfTheLossesButNotRecordedAsDead) {
+  // A deadline of 0 s: after slot 0 (which waits for the weights) every live
+  // actor misses every slot and hovers.  Those samples give no loss, and
+  // their UAVs stay alive for GAE and the critic.
+  const std::vector<std::string> sim = {"--set", "episode.slots=20", "--set", "failure.mode=none"};
+  StartLearner(4, sim);
+  StartEnvsim(sim, {"--action-timeout", "0"});
+  for (int k = 0; k < 4; ++k) StartActor(k);
+  ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
+  const auto updates = Csv(dir_ / "run" / "train.csv");
+  ASSERT_EQ(updates.size(), 2u);
+  for (const auto& u : updates) {
+    EXPECT_EQ(u.at("samples"), "8");         // slot 0: 2 environments x 4 agents
+    EXPECT_EQ(u.at("late_samples"), "152");  // slots 1..19: 19 x 2 x 4
+  }
+  for (const auto& row : Metrics(dir_ / "run")) EXPECT_EQ(row.at("alive_uavs_end"), "4");
 }
 
 TEST_F(DistributedTest, ActorRefusesACpuItMayNotRunOnByName) {

@@ -46,9 +46,12 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"kmeans", "hover", "random"}));
   std::string policy_path;
   int policy_hidden = 64;
+  std::string policy_arch = "mlp";
   run->add_option("--policy", policy_path, "run a trained policy file (greedy) instead");
   run->add_option("--method", opt.method, "the method the policy was trained with (for the CSVs)")
       ->check(CLI::IsMember({"tag-mappo", "mlp-mappo", "qmix"}));
+  run->add_option("--policy-arch", policy_arch, "the policy's architecture: mlp or attention")
+      ->check(CLI::IsMember({"mlp", "attention"}));
   run->add_option("--policy-hidden", policy_hidden, "the policy's hidden width")
       ->check(CLI::Range(4, 4096));
   run->add_option("--user-slots", opt.user_slots, "slots whose user positions go to users.csv")
@@ -90,7 +93,7 @@ int main(int argc, char** argv) {
     if (run->count("--controller")) return Fail("give --controller or --policy, not both");
     if (opt.method.empty()) return Fail("--policy needs --method (tag-mappo, mlp-mappo or qmix)");
     StatusOr<tag::PolicyWeights> w = ReadPolicyFile(policy_path, UavNetworkEnv(*cfg).spec(),
-                                                    policy_hidden);
+                                                    policy_arch, policy_hidden);
     if (!w.ok()) return Fail(w.status().message());
     opt.controller = "policy";
     opt.policy = std::move(*w);

@@ -24,8 +24,9 @@ int main(int argc, char** argv) {
   app.add_option("--profile", opt.profile_file, "Fast DDS XML profiles")->required();
   app.add_option("--lease", opt.liveliness_lease_s, "actor liveliness lease (s)")
       ->check(CLI::Range(0.05, 60.0));
+  // 0: every live actor misses every slot after the first (tests the late path).
   app.add_option("--action-timeout", opt.action_timeout_s, "per-slot action deadline (s)")
-      ->check(CLI::Range(0.001, 600.0));
+      ->check(CLI::Range(0.0, 600.0));
   std::string round_trip_log;
   app.add_option("--round-trip-log", round_trip_log,
                  "at exit, write every complete slot's obs->action round trip (us), one a line");

@@ -62,9 +62,7 @@ int main(int argc, char** argv) {
     spdlog::error("learner: --ppo is for the MAPPO methods, --qmix for method qmix");
     return EXIT_FAILURE;
   }
-  opt.session.config_yaml = tag::envsim::SimConfigToYaml(*sim) + "# learner\n" +
-                            (qmix ? tag::learn::QmixConfigYaml(opt.qmix)
-                                  : tag::learn::PpoConfigYaml(opt.ppo));
+  opt.session.config_yaml = tag::envsim::SimConfigToYaml(*sim);
   tag::learn::LearnerNode node;
   if (tag::Status s = node.Configure(opt); !s.ok()) {
     spdlog::error("learner: {}", s.message());

@@ -10,7 +10,7 @@
 namespace tag {
 namespace {
 
-PolicyWeights RandomWeights(const MlpArch& arch, uint64_t version) {
+PolicyWeights RandomWeights(const PolicyArch& arch, uint64_t version) {
   PolicyWeights w;
   w.arch = arch;
   w.version = version;
@@ -23,7 +23,7 @@ PolicyWeights RandomWeights(const MlpArch& arch, uint64_t version) {
 }
 
 TEST(PolicyBlobTest, RoundTripIsBitForBit) {
-  const MlpArch arch = MlpArch::Actor(40, 11);
+  const PolicyArch arch = PolicyArch::Mlp(40, 11);
   const PolicyWeights w = RandomWeights(arch, 42);
   const std::string blob = EncodePolicyBlob(w);
   StatusOr<PolicyWeights> back = DecodePolicyBlob(blob, arch);
@@ -38,14 +38,14 @@ TEST(PolicyBlobTest, RoundTripIsBitForBit) {
 }
 
 TEST(PolicyBlobTest, RefusesAnotherArchitecture) {
-  const std::string blob = EncodePolicyBlob(RandomWeights(MlpArch::Actor(40, 11), 1));
-  StatusOr<PolicyWeights> r = DecodePolicyBlob(blob, MlpArch::Actor(47, 11));
+  const std::string blob = EncodePolicyBlob(RandomWeights(PolicyArch::Mlp(40, 11), 1));
+  StatusOr<PolicyWeights> r = DecodePolicyBlob(blob, PolicyArch::Mlp(47, 11));
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.status().message().find("architecture"), std::string::npos);
 }
 
 TEST(PolicyBlobTest, RefusesTruncatedAndCorruptedBlobs) {
-  const MlpArch arch = MlpArch::Actor(40, 11);
+  const PolicyArch arch = PolicyArch::Mlp(40, 11);
   const std::string blob = EncodePolicyBlob(RandomWeights(arch, 1));
   for (size_t n : {size_t(0), size_t(3), size_t(20), blob.size() / 2, blob.size() - 1})
     EXPECT_FALSE(DecodePolicyBlob(blob.substr(0, n), arch).ok()) << n;
@@ -59,7 +59,7 @@ TEST(PolicyBlobTest, RefusesTruncatedAndCorruptedBlobs) {
 }
 
 TEST(PolicyBlobTest, RefusesNanAndInf) {
-  const MlpArch arch = MlpArch::Actor(40, 11);
+  const PolicyArch arch = PolicyArch::Mlp(40, 11);
   PolicyWeights w = RandomWeights(arch, 1);
   w.weight[1](3, 4) = std::numeric_limits<float>::quiet_NaN();
   StatusOr<PolicyWeights> r = DecodePolicyBlob(EncodePolicyBlob(w), arch);
@@ -70,9 +70,9 @@ TEST(PolicyBlobTest, RefusesNanAndInf) {
   EXPECT_FALSE(DecodePolicyBlob(EncodePolicyBlob(w), arch).ok());
 }
 
-TEST(MlpPolicyTest, SamplesFollowTheDistribution) {
-  const MlpArch arch = MlpArch::Actor(5, 3, 8);
-  MlpPolicy p(RandomWeights(arch, 1));
+TEST(ActorPolicyTest, SamplesFollowTheDistribution) {
+  const PolicyArch arch = PolicyArch::Mlp(5, 3, 8);
+  ActorPolicy p(RandomWeights(arch, 1));
   const float obs[5] = {0.1f, -0.2f, 0.3f, 0.0f, 1.0f};
   float lp[3];
   p.LogProbs(obs, lp);
@@ -92,9 +92,9 @@ TEST(MlpPolicyTest, SamplesFollowTheDistribution) {
   for (int a = 0; a < 3; ++a) EXPECT_GE(lp[greedy], lp[a]);
 }
 
-TEST(MlpPolicyTest, BatchMatchesOneByOneAndDrawsTheSameActions) {
-  const MlpArch arch = MlpArch::Actor(40, 11);
-  MlpPolicy p(RandomWeights(arch, 1));
+TEST(ActorPolicyTest, BatchMatchesOneByOneAndDrawsTheSameActions) {
+  const PolicyArch arch = PolicyArch::Mlp(40, 11);
+  ActorPolicy p(RandomWeights(arch, 1));
   const int n = 16;
   std::vector<float> obs(n * 40);
   std::mt19937 gen(5);

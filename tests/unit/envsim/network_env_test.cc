@@ -226,5 +226,28 @@ TEST(VectorEnvTest, BatchEqualsIndividualEnvironments) {
   EXPECT_NE(results[0].metrics.reward, results[1].metrics.reward);
 }
 
+// The flown distance that metrics.csv reports (uav_distance_m): per slot the
+// mean over the K_U UAVs of |p(t+1) - p(t)|, a failed UAV counting 0.
+TEST(NetworkEnvTest, FlownDistanceIsTheMeanOverUavsOfEachMove) {
+  SimConfig cfg = *ScenarioPreset("urban");
+  cfg.failure.mode = "scheduled";
+  cfg.failure.uav = 1;
+  cfg.failure.slot = 5;
+  UavNetworkEnv env(cfg);
+  env.Reset(3);
+  std::vector<int> actions(4, 5);  // +x at 30 m/s
+  for (int t = 0; t < 10; ++t) {
+    std::vector<Eigen::Vector3d> before;
+    for (const UavState& u : env.uavs()) before.push_back(u.pos_m);
+    const StepResult r = env.Step(actions);
+    double sum = 0;
+    for (int k = 0; k < 4; ++k) sum += (env.uavs()[k].pos_m - before[k]).norm();
+    EXPECT_NEAR(r.mean_uav_distance_m, sum / 4, 1e-9) << "slot " << t;
+    EXPECT_GT(r.mean_uav_distance_m, 0.0);
+  }
+  // From slot 5 on, UAV 1 is down and does not move.
+  EXPECT_FALSE(env.UavAlive(1));
+}
+
 }  // namespace
 }  // namespace tag::envsim

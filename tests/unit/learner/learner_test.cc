@@ -18,13 +18,13 @@ namespace fs = std::filesystem;
 
 TEST(ActorNetTest, EigenPolicyMatchesTorch) {
   torch::manual_seed(1);
-  const MlpArch arch = MlpArch::Actor(40, 11);
+  const PolicyArch arch = PolicyArch::Mlp(40, 11);
   ActorNet net(arch);
   {  // move away from the near-uniform start so the test means something
     torch::NoGradGuard g;
     for (auto& p : net->parameters()) p.add_(torch::randn_like(p) * 0.3);
   }
-  const MlpPolicy policy(net->Export(5));
+  const ActorPolicy policy(net->Export(5));
   const torch::Tensor obs = torch::randn({16, 40});
   const torch::Tensor lp = net->LogProbs(obs).contiguous();
   for (int b = 0; b < 16; ++b) {
@@ -165,8 +165,8 @@ TEST(MappoLearnerTest, LearnsABandit) {
   cfg.anneal_lr = false;
   cfg.epochs = 4;
   cfg.minibatch = 64;
-  const MlpArch arch = MlpArch::Actor(4, 5, 16);
-  MappoLearner learner(cfg, arch, 0, 0, 0, 4, 11);
+  cfg.actor_hidden = 16;
+  MappoLearner learner(cfg, 4, 5, 0, 0, 0, 4, 11);
   std::mt19937_64 rng(5);
   std::normal_distribution<float> noise(0.0f, 1.0f);
   Rollout r;
@@ -175,7 +175,7 @@ TEST(MappoLearnerTest, LearnsABandit) {
   double p3 = 0;
   for (int it = 0; it < 30; ++it) {
     r.Resize(64, 1, 1);
-    MlpPolicy policy(learner.ExportPolicy());
+    ActorPolicy policy(learner.ExportPolicy());
     int hits = 0;
     for (int t = 0; t < 64; ++t) {
       for (int d = 0; d < 4; ++d) r.obs[t * 4 + d] = r.flat[t * 4 + d] = noise(rng);
@@ -185,6 +185,7 @@ TEST(MappoLearnerTest, LearnsABandit) {
       r.log_probs[t] = lp;
       r.rewards[t] = a == 3 ? 1.0f : 0.0f;
       r.alive[t] = 1;
+      r.acted[t] = 1;
       hits += a == 3;
     }
     r.alive[64] = 1;
@@ -247,7 +248,7 @@ TEST_P(ResumeTest, ResumedRunEqualsUninterruptedRun) {
   EXPECT_EQ(MetricsRows(base / "cut").size(), 1u + 4u);
   // A stale row past the checkpoint (as if killed after writing it) is dropped on resume.
   std::ofstream(base / "cut" / "metrics.csv", std::ios::app)
-      << "4,tag-mappo,urban,standard,4,0,0,0,0,0,0,0,4,2,0,20,0\n";
+      << "4,tag-mappo,urban,standard,4,0,0,0,0,0,0,0,4,2,0,20,0,0\n";
   TrainTiny(GetParam(), base / "cut", -1);  // resumes
   const auto whole = MetricsRows(base / "whole");
   const auto cut = MetricsRows(base / "cut");

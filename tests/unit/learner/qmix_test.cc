@@ -161,7 +161,7 @@ TEST(QmixLearnerTest, LearnsAnAdditiveBandit) {
   for (int i = 0; i < 40; ++i) last = learner.Train(10);
   EXPECT_LT(last.loss, first.loss);
   EXPECT_EQ(learner.policy_version(), 41u);
-  MlpPolicy policy(learner.ExportPolicy());
+  ActorPolicy policy(learner.ExportPolicy());
   int hits = 0;
   std::vector<float> obs(kObsDim);
   float lp = 0;
