@@ -87,6 +87,23 @@ std::string EncodePolicyBlob(const PolicyWeights& w);
 // blob is the other kind's policy of the same sizes), or that holds NaN or Inf.
 StatusOr<PolicyWeights> DecodePolicyBlob(std::string_view bytes, const PolicyArch& expected);
 
+// The randomness of one agent's choice in one slot of one episode
+// (SplitMix64, Steele et al. 2014, as a uniform random bit generator),
+// derived from the run seed and those indices alone.  The in-process trainer
+// and the distributed actors draw from it, so a run samples the same actions
+// whatever its batching, envsims or timing.
+class ChoiceRandom {
+ public:
+  using result_type = uint64_t;
+  ChoiceRandom(uint64_t run_seed, uint64_t episode, uint32_t slot, uint32_t agent);
+  static constexpr result_type min() { return 0; }
+  static constexpr result_type max() { return ~result_type{0}; }
+  result_type operator()();
+
+ private:
+  uint64_t state_;
+};
+
 class ActorPolicy {
  public:
   ActorPolicy() = default;
@@ -113,12 +130,23 @@ class ActorPolicy {
   int EpsilonGreedy(const float* obs, double epsilon, std::mt19937_64& rng) const;
 
   // The three choices above, made from one observation's log-probabilities
-  // (a row of LogProbsBatch); they draw from `rng` exactly as those do.
-  int SampleFrom(const float* log_probs, std::mt19937_64& rng) const;
+  // (a row of LogProbsBatch); they draw from `rng` (any uniform random bit
+  // generator: std::mt19937_64, ChoiceRandom) exactly as those do.
+  template <class Urng>
+  int SampleFrom(const float* log_probs, Urng& rng) const {
+    return SampleAt(log_probs, std::uniform_real_distribution<double>(0.0, 1.0)(rng));
+  }
   int GreedyFrom(const float* log_probs) const;
-  int EpsilonGreedyFrom(const float* log_probs, double epsilon, std::mt19937_64& rng) const;
+  template <class Urng>
+  int EpsilonGreedyFrom(const float* log_probs, double epsilon, Urng& rng) const {
+    if (std::uniform_real_distribution<double>(0.0, 1.0)(rng) < epsilon)
+      return std::uniform_int_distribution<int>(0, num_actions() - 1)(rng);
+    return GreedyFrom(log_probs);
+  }
 
  private:
+  // The action whose cumulative probability first exceeds u in [0, 1).
+  int SampleAt(const float* log_probs, double u) const;
   // Logits of n observations into batch_a_ (num_actions x n).
   void MlpLogits(const float* obs, int n) const;
   void AttentionLogits(const float* obs, int n) const;

@@ -22,7 +22,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from study_data import METHOD_LABEL, open_study  # noqa: E402
+from study_data import METHOD_LABEL, episode_recovery, open_study  # noqa: E402
 
 TAIL_SHARE = 0.2
 
@@ -48,30 +48,11 @@ def end_of_training(study, scenario, method, column):
 
 def resilience_stats(study, scenario, method):
     episodes = study.traces.get(scenario, {}).get(method, [])
-    share, to90, dip, jain_before, jain_after, handoffs, ee = [], [], [], [], [], [], []
-    for e in episodes:
-        f = study.failure_slot(e)
-        cov, jain, slots = e["coverage"], e["jain"], e["slot"]
-        handoffs.append(float(np.sum(e["handoffs"])))
-        ee.append(float(np.mean(e["energy_efficiency_bps_per_w"])))
-        if f is None or f < 10 or f + 16 > len(cov):
-            continue
-        i = int(np.nonzero(slots == f)[0][0])
-        pre = float(np.mean(cov[i - 10:i]))
-        if pre <= 0:
-            continue
-        share.append(float(np.mean(cov[i + 11:i + 16])) / pre)
-        dip.append(float(np.min(cov[i:i + 5])) / pre)
-        t90 = None
-        for s in range(i, len(cov) - 4):
-            if np.mean(cov[s:s + 5]) >= 0.9 * pre:
-                t90 = s - i
-                break
-        to90.append(float(t90) if t90 is not None else float(len(cov) - i))
-        jain_before.append(float(np.mean(jain[max(0, i - 30):i])))
-        jain_after.append(float(np.mean(jain[-30:])))
-    return {"share": share, "to90": to90, "dip": dip, "jain_before": jain_before,
-            "jain_after": jain_after, "handoffs": handoffs, "ee": ee, "n": len(episodes)}
+    numbers = [episode_recovery(study, e) for e in episodes]
+    keys = ("share", "to90", "dip", "jain_before", "jain_after", "handoffs", "ee")
+    out = {k: [n[k] for n in numbers if k in n] for k in keys}
+    out["n"] = len(episodes)
+    return out
 
 
 def verdict(ok, partly=False):

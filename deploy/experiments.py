@@ -10,7 +10,11 @@ figures and the claims table, from a plan.
     deploy/experiments.py claims quick        # only the claims table
 
 A plan (YAML; deploy/plans/*.yaml) names methods x scenarios x seeds and the
-episodes. `run` trains every (method, scenario, seed) of the plan, then runs
+episodes. `arms` (optional) defines variants of a learned method for
+ablations, each a name with its method and extra MAPPO settings, e.g.
+    arms: {tag-in-range: {method: tag-mappo, ppo: [critic_neighbours=in_range]}}
+and `methods` may then list arm names; an arm's runs go to folders named
+after it. `run` trains every (method, scenario, seed) of the plan, then runs
 the resilience test of every trained policy (and the geometric baselines),
 then writes the figures and the claims table under <runs-root>/<plan>/:
 
@@ -36,6 +40,7 @@ import csv
 import hashlib
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -49,7 +54,8 @@ LEARNED = ("tag-mappo", "mlp-mappo", "qmix")
 BASELINES = ("kmeans", "hover", "random")
 SCENARIOS = ("urban", "suburban", "rural")
 PLAN_KEYS = {"name", "description", "methods", "scenarios", "seeds", "episodes", "envs",
-             "checkpoint_every", "set", "ppo", "qmix", "resilience"}
+             "checkpoint_every", "set", "ppo", "qmix", "resilience", "arms"}
+ARM_KEYS = {"method", "ppo", "description"}
 RESILIENCE_KEYS = {"methods", "runs", "slots", "fail_slot", "phase", "seed_offset", "user_slots"}
 
 
@@ -80,7 +86,22 @@ def load_plan(name_or_path):
         plan.setdefault(key, [])
         if not isinstance(plan[key], list) or not all(isinstance(x, str) and "=" in x for x in plan[key]):
             raise PlanError(f"{path}: '{key}' must be a list of key=value strings")
-    for key, allowed in (("methods", LEARNED + BASELINES), ("scenarios", SCENARIOS)):
+    arms = plan.setdefault("arms", {})
+    if not isinstance(arms, dict):
+        raise PlanError(f"{path}: 'arms' must be a mapping of arm names")
+    for name, arm in arms.items():
+        if not isinstance(arm, dict) or set(arm) - ARM_KEYS:
+            raise PlanError(f"{path}: arm '{name}' must be a mapping with keys {sorted(ARM_KEYS)}")
+        if name in LEARNED + BASELINES or re.search(r"-s\d+$", name):
+            raise PlanError(f"{path}: arm name '{name}' is taken by a method or ends like a seed")
+        if arm.get("method") not in ("tag-mappo", "mlp-mappo"):
+            raise PlanError(f"{path}: arm '{name}': method must be tag-mappo or mlp-mappo")
+        arm.setdefault("ppo", [])
+        if not isinstance(arm["ppo"], list) or not all(isinstance(x, str) and "=" in x
+                                                        for x in arm["ppo"]):
+            raise PlanError(f"{path}: arm '{name}': 'ppo' must be a list of key=value strings")
+    for key, allowed in (("methods", LEARNED + BASELINES + tuple(arms)),
+                         ("scenarios", SCENARIOS)):
         vals = plan.get(key)
         if not isinstance(vals, list) or not vals:
             raise PlanError(f"{path}: '{key}' must be a non-empty list")
@@ -99,7 +120,8 @@ def load_plan(name_or_path):
     unknown = set(res) - RESILIENCE_KEYS
     if unknown:
         raise PlanError(f"{path}: unknown resilience key(s) {sorted(unknown)}; known: {sorted(RESILIENCE_KEYS)}")
-    res.setdefault("methods", [m for m in plan["methods"] if m in LEARNED or m == "kmeans"])
+    res.setdefault("methods", [m for m in plan["methods"]
+                               if m in LEARNED or m in arms or m == "kmeans"])
     res.setdefault("runs", 5)
     res.setdefault("slots", 200)
     res.setdefault("fail_slot", 100)
@@ -159,6 +181,22 @@ class Run:
         return "missing"
 
 
+def base_method(plan, name):
+    """The method behind a plan entry (an arm's, or the entry itself)."""
+    return plan["arms"][name]["method"] if name in plan["arms"] else name
+
+
+def ppo_settings(plan, name):
+    """The plan's MAPPO settings, then the arm's own (later ones win)."""
+    return plan["ppo"] + (plan["arms"][name]["ppo"] if name in plan["arms"] else [])
+
+
+def policy_arch(plan, name):
+    """The actor architecture an entry trains (the last actor= setting)."""
+    return next((s.split("=", 1)[1] for s in reversed(ppo_settings(plan, name))
+                 if s.startswith("actor=")), "mlp")
+
+
 def scenario_sets(plan, scenario):
     return ["--scenario", scenario] + sum((["--set", s] for s in plan["set"]), [])
 
@@ -169,9 +207,10 @@ def build_runs(plan, root, bin_dir, mode):
     learn = os.path.join(bin_dir, "services", "learner", "tag_learn")
     envsim = os.path.join(bin_dir, "services", "envsim", "envsim")
     for scenario in plan["scenarios"]:
-        for method in plan["methods"]:
+        for name in plan["methods"]:
+            method = base_method(plan, name)
             for seed in plan["seeds"]:
-                folder = os.path.join(root, "train", f"{method}-{scenario}-s{seed}")
+                folder = os.path.join(root, "train", f"{name}-{scenario}-s{seed}")
                 common = scenario_sets(plan, scenario) + ["--episodes", str(plan["episodes"]),
                                                           "--seed", str(seed), "--run-dir", folder]
                 if method in BASELINES:
@@ -180,7 +219,7 @@ def build_runs(plan, root, bin_dir, mode):
                     # The trace of thousands of training episodes is not needed.
                     cmd += ["--no-trace"]
                 elif mode == "distributed":
-                    opts = plan["qmix"] if method == "qmix" else plan["ppo"]
+                    opts = plan["qmix"] if method == "qmix" else ppo_settings(plan, name)
                     flag = "--qmix" if method == "qmix" else "--ppo"
                     cmd = [sys.executable, os.path.join(ROOT, "deploy", "run_local.py"),
                            "--method", method, "--envs", str(plan["envs"]),
@@ -190,16 +229,17 @@ def build_runs(plan, root, bin_dir, mode):
                 else:
                     cmd = [learn, "train", "--method", method, "--envs", str(plan["envs"]),
                            "--checkpoint-every", str(plan["checkpoint_every"]), "--quiet"] + common
-                    opts = plan["qmix"] if method == "qmix" else plan["ppo"]
+                    opts = plan["qmix"] if method == "qmix" else ppo_settings(plan, name)
                     cmd += sum((["--qmix" if method == "qmix" else "--ppo", o] for o in opts), [])
                     resumable = True
-                runs.append(Run(paths, "train", method, scenario, seed, folder, cmd, plan["episodes"],
+                runs.append(Run(paths, "train", name, scenario, seed, folder, cmd, plan["episodes"],
                                 resumable))
     res = plan["resilience"]
     for scenario in plan["scenarios"]:
-        for method in res["methods"]:
+        for name in res["methods"]:
+            method = base_method(plan, name)
             for seed in plan["seeds"]:
-                folder = os.path.join(root, "resilience", f"{method}-{scenario}-s{seed}")
+                folder = os.path.join(root, "resilience", f"{name}-{scenario}-s{seed}")
                 cmd = [envsim, "run", "--quiet", "--episodes", str(res["runs"]),
                        "--seed", str(seed + res["seed_offset"]), "--phase", res["phase"],
                        "--run-dir", folder] + scenario_sets(plan, scenario)
@@ -207,11 +247,14 @@ def build_runs(plan, root, bin_dir, mode):
                         "--set", "failure.uav=-1", "--set", f"failure.slot={res['fail_slot']}",
                         "--user-slots", ",".join(str(s) for s in res["user_slots"])]
                 if method in LEARNED:
-                    policy = os.path.join(root, "train", f"{method}-{scenario}-s{seed}", "policy.tagw")
+                    policy = os.path.join(root, "train", f"{name}-{scenario}-s{seed}", "policy.tagw")
                     cmd += ["--policy", policy, "--method", method]
+                    if policy_arch(plan, name) != "mlp":
+                        cmd += ["--policy-arch", policy_arch(plan, name)]
                 else:
                     cmd += ["--controller", method]
-                runs.append(Run(paths, "resilience", method, scenario, seed, folder, cmd, res["runs"], False))
+                runs.append(Run(paths, "resilience", name, scenario, seed, folder, cmd, res["runs"],
+                                False))
     return runs
 
 
@@ -319,6 +362,10 @@ def post_process(root, plan, what):
         code = subprocess.call([sys.executable, os.path.join(ROOT, "deploy", "claims.py"), root,
                                 "--plan-name", plan["name"]])
         ok &= code == 0
+        if plan["arms"]:  # an ablation plan: every arm against TAG-MAPPO, seed by seed
+            code = subprocess.call([sys.executable, os.path.join(ROOT, "deploy", "ablations.py"),
+                                    root])
+            ok &= code == 0
     return ok
 
 

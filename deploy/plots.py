@@ -26,7 +26,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from study_data import METHOD_LABEL, mean_and_ci, open_study, smooth  # noqa: E402
+from study_data import color, label, mean_and_ci, open_study, smooth  # noqa: E402
 
 COLORS = {"tag-mappo": "#d62728", "mlp-mappo": "#1f77b4", "qmix": "#2ca02c",
           "kmeans": "#ff7f0e", "hover": "#7f7f7f", "random": "#9467bd"}
@@ -52,9 +52,9 @@ def training_figure(study, column, filename, ylabel, scale, window, out_dir):
             series = [smooth(c[column] * scale, window) for c in seeds.values()]
             mean, half = mean_and_ci(series)
             x = np.arange(len(mean))
-            ax.plot(x, mean, color=COLORS[method], lw=1.4,
-                    label=f"{METHOD_LABEL[method]} (n={len(series)})")
-            ax.fill_between(x, mean - half, mean + half, color=COLORS[method], alpha=0.18, lw=0)
+            ax.plot(x, mean, color=color(method, COLORS), lw=1.4,
+                    label=f"{label(method)} (n={len(series)})")
+            ax.fill_between(x, mean - half, mean + half, color=color(method, COLORS), alpha=0.18, lw=0)
         for name, ep in sorted(study.phase_boundaries(scenario).items(), key=lambda kv: kv[1]):
             ax.axvline(ep, color="k", ls="--", lw=0.9)
             ax.text(ep, 0.98, f" {name}", transform=ax.get_xaxis_transform(), va="top",
@@ -86,9 +86,9 @@ def resilience_figure(study, scenario, out_dir):
             stack = np.vstack([e[column] for e in episodes])
             mean, std = stack.mean(axis=0), stack.std(axis=0)
             x = episodes[0]["slot"]
-            ax.plot(x, mean, color=COLORS[method], lw=1.3,
-                    label=f"{METHOD_LABEL[method]} (n={len(episodes)})")
-            ax.fill_between(x, mean - std, mean + std, color=COLORS[method], alpha=0.15, lw=0)
+            ax.plot(x, mean, color=color(method, COLORS), lw=1.3,
+                    label=f"{label(method)} (n={len(episodes)})")
+            ax.fill_between(x, mean - std, mean + std, color=color(method, COLORS), alpha=0.15, lw=0)
         fail_slot = fail_slot if fail_slot is not None else study.failure_slot(episodes[0])
     for ax, label in zip(axes, ("coverage", "Jain's fairness index")):
         if fail_slot is not None:
@@ -151,7 +151,7 @@ def resilience_map(study, scenario, out_dir):
     ax.set_aspect("equal")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))  # off the map
-    ax.set_title(f"{METHOD_LABEL[method]}, {scenario}, resilience episode (seed {seed}): "
+    ax.set_title(f"{label(method)}, {scenario}, resilience episode (seed {seed}): "
                  "UAV tracks (^ start)", fontsize=9)
     fig.tight_layout()
     path = os.path.join(out_dir, f"resilience_map_{scenario}.png")

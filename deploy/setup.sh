@@ -18,7 +18,7 @@ PACKAGES=(
   libprotobuf-dev protobuf-compiler
   libtorch-dev libopenblas0-pthread
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-numpy python3-matplotlib python3-yaml
+  python3 python3-numpy python3-scipy python3-matplotlib python3-yaml
   clang libclang-rt-14-dev
   iproute2 procps
 )

@@ -11,6 +11,7 @@ import os
 import sys
 
 import numpy as np
+from scipy import stats
 
 METHOD_ORDER = ["tag-mappo", "mlp-mappo", "qmix", "kmeans", "hover", "random"]
 METHOD_LABEL = {"tag-mappo": "TAG-MAPPO", "mlp-mappo": "MLP-MAPPO", "qmix": "QMIX (masked)",
@@ -81,7 +82,9 @@ class Study:
 
     @staticmethod
     def methods(by_method):
-        return [m for m in METHOD_ORDER if m in by_method]
+        """The methods present, the paper's first, then a plan's arms by name."""
+        return ([m for m in METHOD_ORDER if m in by_method] +
+                sorted(m for m in by_method if m not in METHOD_ORDER))
 
     def phase_boundaries(self, scenario):
         """First episode of the merging and evacuation phases, from the phase column."""
@@ -100,6 +103,36 @@ class Study:
         return int(episode["slot"][drops[0]]) if len(drops) else None
 
 
+def episode_recovery(study, e):
+    """One resilience episode's numbers (f: its failure slot, T: its slots):
+      handoffs, ee                  over the whole episode
+      share    mean coverage over [f+11, f+15] / the pre-failure coverage (mean over [f-10, f))
+      dip      lowest coverage over [f, f+5) / the pre-failure coverage
+      to90     first s >= f whose 5-slot mean coverage [s, s+5) is >= 0.9 x pre-failure, minus f
+      coverage_after  mean coverage over [f, f+30)
+      jain_before, jain_after   mean Jain index over [f-30, f) and [T-30, T)
+    The recovery numbers are absent when the episode has no failure with 10 slots
+    before and 16 after it, or no coverage before it."""
+    out = {"handoffs": float(np.sum(e["handoffs"])),
+           "ee": float(np.mean(e["energy_efficiency_bps_per_w"]))}
+    f = study.failure_slot(e)
+    cov, jain, slots = e["coverage"], e["jain"], e["slot"]
+    if f is None or f < 10 or f + 16 > len(cov):
+        return out
+    i = int(np.nonzero(slots == f)[0][0])
+    pre = float(np.mean(cov[i - 10:i]))
+    if pre <= 0:
+        return out
+    t90 = next((s - i for s in range(i, len(cov) - 4) if np.mean(cov[s:s + 5]) >= 0.9 * pre),
+               len(cov) - i)
+    out.update(share=float(np.mean(cov[i + 11:i + 16])) / pre,
+               dip=float(np.min(cov[i:i + 5])) / pre, to90=float(t90),
+               coverage_after=float(np.mean(cov[i:i + 30])),
+               jain_before=float(np.mean(jain[max(0, i - 30):i])),
+               jain_after=float(np.mean(jain[-30:])))
+    return out
+
+
 def open_study(path, tool):
     """The Study at `path`, or exits 2 with an error naming what is missing."""
     if not os.path.isdir(path):
@@ -113,14 +146,49 @@ def open_study(path, tool):
     return study
 
 
+def label(method):
+    return METHOD_LABEL.get(method, method)
+
+
+ARM_COLORS = ["#8c564b", "#e377c2", "#bcbd22", "#17becf", "#393b79", "#637939", "#843c39"]
+
+
+def color(method, palette):
+    """The paper's methods keep their colours; arms take the next free one."""
+    if method in palette:
+        return palette[method]
+    palette[method] = ARM_COLORS[(len(palette) - 6) % len(ARM_COLORS)]
+    return palette[method]
+
+
 def t_quantile_975(n):
     """Two-sided 95% Student-t quantile for n samples (n - 1 degrees of freedom)."""
-    table = {2: 12.706, 3: 4.303, 4: 3.182, 5: 2.776, 6: 2.571, 7: 2.447, 8: 2.365, 9: 2.306,
-             10: 2.262, 11: 2.228, 16: 2.131, 21: 2.086, 31: 2.042}
     if n < 2:
         return float("nan")
-    best = max(k for k in table if k <= n)
-    return table[best] if n <= 31 else 1.96
+    return float(stats.t.ppf(0.975, n - 1))
+
+
+def paired_difference(a, b):
+    """Mean of a[key] - b[key] over the keys both have (seeds, or (seed, episode)),
+    with its 95 % Student-t confidence half-width: (mean, half, n)."""
+    keys = sorted(set(a) & set(b))
+    d = np.array([a[k] - b[k] for k in keys], dtype=float)
+    if len(d) == 0:
+        return float("nan"), float("nan"), 0
+    half = t_quantile_975(len(d)) * d.std(ddof=1) / np.sqrt(len(d)) if len(d) > 1 else float("nan")
+    return float(d.mean()), float(half), len(d)
+
+
+def interval_verdict(mean, half, claim_sign):
+    """'agrees' when the 95 % interval lies wholly on the claimed side of 0
+    (claim_sign +1: a > b claimed; -1: a < b), 'disagrees' when it lies wholly
+    on the other side, otherwise 'inconclusive'."""
+    if not np.isfinite(half):
+        return "inconclusive"
+    lo, hi = mean - half, mean + half
+    if claim_sign > 0:
+        return "agrees" if lo > 0 else ("**disagrees**" if hi < 0 else "inconclusive")
+    return "agrees" if hi < 0 else ("**disagrees**" if lo > 0 else "inconclusive")
 
 
 def smooth(x, window):

@@ -144,15 +144,13 @@ void ActorNode::Answer(const msg::Observations& obs, Clock::time_point received)
   out.set_slot(obs.slot());
   out.set_agent(opt_.agent);
   out.set_policy_version(policy_.version());
-  // Seeded by (seed, agent, iteration, slot): a synchronous run draws the same
-  // actions whatever the timing.
-  std::mt19937_64 rng(envsim::EpisodeSeed(opt_.seed * 1000003ULL + opt_.agent * 7919ULL +
-                                              obs.envsim_id(),
-                                          obs.iteration() * 1000003ULL + obs.slot()));
   for (int e = 0; e < e_count; ++e) {
     int a = envsim::kHoverAction;
     float lp = 0.0f;
     if (obs.alive(e)) {
+      // The in-process trainer draws from the same (seed, episode, slot,
+      // agent) randomness: a synchronous run is the algorithm's, bit for bit.
+      ChoiceRandom rng(opt_.seed, obs.first_episode() + e, obs.slot(), opt_.agent);
       const float* l = &log_probs_[static_cast<size_t>(e) * n_actions];
       if (obs.greedy()) {
         a = policy_.GreedyFrom(l);

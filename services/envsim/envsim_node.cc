@@ -178,6 +178,7 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
       obs_msg.set_obs_dim(obs_dim);
       obs_msg.set_min_policy_version(min_version);
       obs_msg.set_greedy(greedy);
+      obs_msg.set_first_episode(base);
       for (int e = 0; e < E; ++e) {
         const size_t i = static_cast<size_t>(e) * K + k;
         obs_msg.mutable_obs()->Add(&rec.obs[i * obs_dim], &rec.obs[i * obs_dim] + obs_dim);

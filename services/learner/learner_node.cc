@@ -122,8 +122,9 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
       if (!final) oldest_version = std::min<uint64_t>(oldest_version, step.policy_version());
       if (opt_.async && !final &&
           step.policy_version() + static_cast<uint64_t>(opt_.max_policy_lag) < version) {
-        // Acted with weights too old: keep the slot out of learning.
-        std::fill(rec.alive.begin(), rec.alive.end(), 0);
+        // Acted with weights too old: keep the slot out of the losses (the
+        // UAVs did not fail: GAE's chain and the critic's view stay whole).
+        std::fill(rec.acted.begin(), rec.acted.end(), 0);
         ++stale_slots_;
       }
       session_->AddRow(static_cast<int>(step.slot()), id * Ee, rec);

@@ -40,7 +40,7 @@ struct UpdateStats {
   double policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_fraction = 0;
   double entropy_coef = 0, actor_lr = 0;
   int samples = 0, minibatches = 0;
-  int late_samples = 0;             // alive but not acting (a late actor): no loss
+  int late_samples = 0;  // alive but its action unusable (a late actor; async: stale): no loss
   // 1 - Var(return - V) / Var(return), V the critic's values before the update.
   double explained_variance = NAN;
   double explained_variance_after_failure = NAN;  // slots [f, f + 30) of a failure at f
@@ -92,7 +92,6 @@ class MappoLearner {
   const PpoConfig& config() const { return cfg_; }
   ActorNet& actor() { return actor_; }
   std::shared_ptr<CriticImpl> critic() { return critic_; }
-  std::mt19937_64& rng() { return rng_; }
 
   // Saves / restores networks, optimisers, value normaliser, policy version
   // and the RNG into an archive file (written to a temp file, then renamed).

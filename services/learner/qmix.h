@@ -110,7 +110,6 @@ class QmixLearner {
   EpisodeReplay& replay() { return replay_; }
   QmixMixer& mixer() { return mixer_; }
   ActorNet& agent() { return agent_; }
-  std::mt19937_64& rng() { return rng_; }
   const QmixConfig& config() const { return cfg_; }
 
   // Networks, targets, optimiser, version, RNG and (with `with_replay`) the

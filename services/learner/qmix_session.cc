@@ -51,7 +51,6 @@ int64_t QmixSession::update() const { return impl_->book.update(); }
 bool QmixSession::resumed() const { return impl_->book.resumed(); }
 uint64_t QmixSession::policy_version() const { return impl_->learner->policy_version(); }
 PolicyWeights QmixSession::Policy() const { return impl_->learner->ExportPolicy(); }
-std::mt19937_64& QmixSession::rng() { return impl_->learner->rng(); }
 
 double QmixSession::exploration_epsilon() const {
   const double progress = static_cast<double>(impl_->book.episodes_done()) / impl_->opt.episodes;

@@ -27,7 +27,6 @@ class QmixSession : public LearnerSession {
   bool resumed() const override;
   uint64_t policy_version() const override;
   PolicyWeights Policy() const override;
-  std::mt19937_64& rng() override;
   double exploration_epsilon() const override;
 
   void BeginRollout() override;

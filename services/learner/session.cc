@@ -80,7 +80,6 @@ int64_t TrainingSession::update() const { return impl_->book.update(); }
 bool TrainingSession::resumed() const { return impl_->book.resumed(); }
 uint64_t TrainingSession::policy_version() const { return impl_->learner->policy_version(); }
 PolicyWeights TrainingSession::Policy() const { return impl_->learner->ExportPolicy(); }
-std::mt19937_64& TrainingSession::rng() { return impl_->learner->rng(); }
 
 Status TrainingSession::Checkpoint() {
   Impl& m = *impl_;

@@ -59,8 +59,6 @@ class LearnerSession {
   virtual bool resumed() const = 0;
   virtual uint64_t policy_version() const = 0;
   virtual PolicyWeights Policy() const = 0;
-  // The checkpointed RNG (in-process action choices draw from it).
-  virtual std::mt19937_64& rng() = 0;
   // > 0: the coming rollout explores epsilon-greedy on the policy's outputs
   // (QMIX's Q-values); 0: it samples the policy (MAPPO).
   virtual double exploration_epsilon() const { return 0.0; }
@@ -100,7 +98,6 @@ class TrainingSession : public LearnerSession {
   bool resumed() const override;
   uint64_t policy_version() const override;
   PolicyWeights Policy() const override;
-  std::mt19937_64& rng() override;
 
   void BeginRollout() override;
   void AddRow(int t, int first_env, const envsim::StepRecord& rec) override;

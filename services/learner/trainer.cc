@@ -48,6 +48,8 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
   ActorPolicy policy(session.Policy());
   envsim::StepRecord rec;
   std::vector<int> actions(E * K);
+  std::vector<float> agent_obs(static_cast<size_t>(E) * obs_dim),
+      log_probs(static_cast<size_t>(E) * spec.num_actions);
   std::vector<envsim::StepResult> results;
   int updates_this_run = 0;
   while (session.episodes_done() < opt.episodes) {
@@ -62,13 +64,28 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
     const double epsilon = session.exploration_epsilon();
     for (int t = 0; t < T; ++t) {
       envsim::CaptureState(venv, rec);
-      for (int i = 0; i < E * K; ++i) {
-        const float* obs = &rec.obs[i * obs_dim];
-        if (rec.alive[i])  // MAPPO samples its policy; QMIX explores epsilon-greedy
-          rec.actions[i] = epsilon > 0 ? policy.EpsilonGreedy(obs, epsilon, session.rng())
-                                       : policy.Sample(obs, session.rng(), &rec.log_probs[i]);
-        actions[i] = rec.actions[i];
+      // Each agent's E observations as one batch, and each choice from its
+      // own (seed, episode, slot, agent) randomness: exactly what an actor
+      // process computes for an envsim of E environments.
+      for (int k = 0; k < K; ++k) {
+        for (int e = 0; e < E; ++e)
+          std::copy_n(&rec.obs[(static_cast<size_t>(e) * K + k) * obs_dim], obs_dim,
+                      &agent_obs[static_cast<size_t>(e) * obs_dim]);
+        policy.LogProbsBatch(agent_obs.data(), E, log_probs.data());
+        for (int e = 0; e < E; ++e) {
+          const size_t i = static_cast<size_t>(e) * K + k;
+          if (!rec.alive[i]) continue;
+          const float* lp = &log_probs[static_cast<size_t>(e) * spec.num_actions];
+          ChoiceRandom rng(opt.seed, first + e, t, k);
+          if (epsilon > 0) {  // QMIX explores epsilon-greedy; MAPPO samples its policy
+            rec.actions[i] = policy.EpsilonGreedyFrom(lp, epsilon, rng);
+          } else {
+            rec.actions[i] = policy.SampleFrom(lp, rng);
+            rec.log_probs[i] = lp[rec.actions[i]];
+          }
+        }
       }
+      for (int i = 0; i < E * K; ++i) actions[i] = rec.actions[i];
       venv.Step(actions, results);
       for (int e = 0; e < E; ++e) {
         rec.rewards[e] = static_cast<float>(results[e].metrics.reward);

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <random>
 #include <thread>
@@ -213,6 +214,52 @@ TEST_F(DistributedTest, ShortTrainingRunCompletesAndTheWeightsVersionRises) {
   for (int k = 0; k < 4; ++k)
     EXPECT_TRUE(WaitFor(dir_ / ("actor" + std::to_string(k) + ".log"), "runs policy version 4", 5))
         << "actor " << k;
+}
+
+// A CSV's lines with the named columns (timings) removed.
+std::vector<std::string> CsvWithout(const fs::path& file, const std::set<std::string>& drop) {
+  std::ifstream in(file);
+  std::vector<std::string> out;
+  std::vector<bool> keep;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cols;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cols.push_back(c);
+    if (keep.empty())
+      for (const auto& c : cols) keep.push_back(!drop.count(c));
+    std::string kept;
+    for (size_t i = 0; i < cols.size(); ++i)
+      if (i >= keep.size() || keep[i]) kept += cols[i] + ",";
+    out.push_back(kept);
+  }
+  return out;
+}
+
+TEST_F(DistributedTest, ASynchronousRunEqualsTheInProcessTrainerByteForByte) {
+  // The service's learning is the algorithm's: the same episodes, actions,
+  // rewards, updates and final weights as tag_learn train with the same
+  // settings (random failures on, so death masking is in it too).
+  const std::vector<std::string> sim = {"--set", "episode.slots=20"};
+  const std::vector<std::string> seed = {"--seed", "3"};
+  StartLearner(8, sim, seed);
+  StartEnvsim(sim, With(seed, {"--action-timeout", "30"}));  // no slot may miss its deadline
+  for (int k = 0; k < 4; ++k) StartActor(k, seed);
+  ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
+  procs_.Start("tag_learn",
+               With({kBin + "/services/learner/tag_learn", "train", "--episodes", "8", "--envs", "2",
+                     "--run-dir", (dir_ / "inprocess").string(), "--quiet"},
+                    With(sim, seed)),
+               dir_ / "tag_learn.log");
+  ASSERT_EQ(procs_.Wait("tag_learn", 120), 0) << Slurp(dir_ / "tag_learn.log");
+  const auto distributed = CsvWithout(dir_ / "run" / "metrics.csv", {"wall_time_s"});
+  ASSERT_EQ(distributed.size(), 1u + 8u);
+  EXPECT_EQ(distributed, CsvWithout(dir_ / "inprocess" / "metrics.csv", {"wall_time_s"}));
+  const std::set<std::string> timings = {"env_steps_per_s", "wall_time_s"};
+  EXPECT_EQ(CsvWithout(dir_ / "run" / "train.csv", timings),
+            CsvWithout(dir_ / "inprocess" / "train.csv", timings));
+  const std::string weights = Slurp(dir_ / "run" / "policy.tagw");
+  EXPECT_GT(weights.size(), 1000u);
+  EXPECT_TRUE(weights == Slurp(dir_ / "inprocess" / "policy.tagw")) << "final weights differ";
 }
 
 TEST_F(DistributedTest, ALateActorIsLeftOutOfTheLossesButNotRecordedAsDead) {
