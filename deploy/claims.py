@@ -4,15 +4,27 @@ study measured, computed from its CSVs (nothing is typed in).
 
     deploy/claims.py runs/quick [--out runs/quick/claims.md] [--plan-name quick]
 
+Every comparison is paired: the same seeds for both methods (training: each
+seed's mean over the last 20 % of its episodes), and for the resilience test
+the same seeds and episodes too (the same users, failure slot and failed
+UAV). A cell gives the mean paired difference with its 95 % confidence
+interval [lo, hi] (Student t over the n pairs); resilience numbers give the
+interval over seeds (each seed's mean over its episodes; this decides) and
+over episodes within seeds.
+
+The verdict rule: "agrees" only when the 95 % interval lies wholly on the
+side of the claim, "**disagrees**" when it lies wholly on the other side,
+otherwise "inconclusive". A claim's side: TAG-MAPPO has fewer handoffs /
+more coverage / more energy efficiency than the named method; Jain's index
+is higher after the failure than before; the restored share exceeds 90 %.
+
 Definitions (f: the failure slot of a resilience episode, T: its slots):
   pre-failure coverage     mean coverage over slots [f-10, f)
   restored share           mean coverage over slots [f+11, f+15] / pre-failure coverage
   slots to 90 %            first s >= f whose 5-slot mean coverage [s, s+5) is >= 0.9 x
                            pre-failure coverage, minus f
   Jain before / after      mean Jain index over slots [f-30, f) / [T-30, T)
-  end of training          the last 20 % of a run's training episodes (per seed), then the
-                           mean and standard deviation over seeds
-Spreads are standard deviations over seeds (training) or over episodes (resilience).
+  end of training          the last 20 % of a run's training episodes (per seed)
 """
 import argparse
 import datetime
@@ -22,127 +34,180 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from study_data import METHOD_LABEL, episode_recovery, open_study  # noqa: E402
+from study_data import (episode_recovery, interval_verdict, label, open_study,  # noqa: E402
+                        paired_difference)
 
 TAIL_SHARE = 0.2
-
-
-def fmt(values, scale=1.0, digits=3, unit=""):
-    v = np.asarray(values, dtype=float) * scale
-    if len(v) == 0:
-        return "n/a"
-    spread = f" ± {v.std(ddof=1):.{digits}f}" if len(v) > 1 else ""
-    return f"{v.mean():.{digits}f}{spread}{unit} (n={len(v)})"
+REFERENCE = "tag-mappo"
 
 
 def end_of_training(study, scenario, method, column):
-    """Per seed: the mean of `column` over the last 20 % of training episodes."""
-    runs = study.training.get(scenario, {}).get(method, {})
-    out = []
-    for cols in runs.values():
+    """{seed: the mean of `column` over the last 20 % of that seed's episodes}."""
+    out = {}
+    for seed, cols in study.training.get(scenario, {}).get(method, {}).items():
         x = cols[column]
-        tail = max(1, int(round(len(x) * TAIL_SHARE)))
-        out.append(float(np.mean(x[-tail:])))
+        out[seed] = float(np.mean(x[-max(1, int(round(len(x) * TAIL_SHARE))):]))
     return out
 
 
-def resilience_stats(study, scenario, method):
-    episodes = study.traces.get(scenario, {}).get(method, [])
-    numbers = [episode_recovery(study, e) for e in episodes]
-    keys = ("share", "to90", "dip", "jain_before", "jain_after", "handoffs", "ee")
-    out = {k: [n[k] for n in numbers if k in n] for k in keys}
-    out["n"] = len(episodes)
+def recovery(study, traces, scenario, method, key):
+    """{(seed, episode): the episode's `key`} (study_data.episode_recovery), or
+    for 'jain_rise' the episode's Jain after - before."""
+    out = {}
+    for e in traces.get(scenario, {}).get(method, []):
+        n = episode_recovery(study, e)
+        value = n["jain_after"] - n["jain_before"] if key == "jain_rise" and "jain_after" in n \
+            else n.get(key)
+        if value is not None:
+            out[(e["seed"], int(e["episode"][0]))] = value
     return out
 
 
-def verdict(ok, partly=False):
-    return "agrees" if ok else ("partly" if partly else "**disagrees**")
+def seed_means(per_episode):
+    by = {}
+    for (seed, _), v in per_episode.items():
+        by.setdefault(seed, []).append(v)
+    return {s: float(np.mean(v)) for s, v in by.items()}
 
 
-def handoff_row(claim, tag, mlp):
-    reduction = 1 - np.mean(tag) / np.mean(mlp)
-    return (claim, "TAG-MAPPO up to 50 % fewer than MLP-MAPPO",
-            f"TAG {fmt(tag, digits=0)}, MLP {fmt(mlp, digits=0)}: {100 * reduction:.0f} % fewer",
-            verdict(reduction >= 0.45, reduction > 0))
+def interval(mean, half, n, scale=1.0, digits=3, unit=""):
+    if n == 0:
+        return "n/a"
+    if not np.isfinite(half):
+        return f"{mean * scale:+.{digits}f}{unit} (n={n})"
+    return (f"{mean * scale:+.{digits}f}{unit} [{(mean - half) * scale:+.{digits}f}, "
+            f"{(mean + half) * scale:+.{digits}f}] (n={n})")
 
 
-def ee_row(claim, tag, kmeans):
-    ratio = np.mean(tag) / np.mean(kmeans)
-    return (claim, "TAG-MAPPO about 5 vs K-Means 3.4 (1.47x)",
-            f"TAG {fmt(tag, 1e-6)}, K-Means {fmt(kmeans, 1e-6)}: {ratio:.2f}x",
-            verdict(ratio >= 1.3, ratio > 1.0))
+def one_sample(values):
+    """mean and 95 % half-width of a {key: value} set (a paired difference against 0)."""
+    return paired_difference(values, {k: 0.0 for k in values})
+
+
+def level(values, scale=1.0, digits=3):
+    v = np.array(list(values), dtype=float) * scale
+    return f"{v.mean():.{digits}f}" if len(v) else "n/a"
+
+
+def comparison_row(claim, paper, tag, other, other_label, sign, scale=1.0, digits=3, unit="",
+                   relative=None):
+    """A paired TAG - other row; sign +1: the claim is TAG > other, -1: TAG < other."""
+    mean, half, n = paired_difference(tag, other)
+    ours = (f"TAG {level(tag.values(), scale, digits)}, {other_label} "
+            f"{level(other.values(), scale, digits)}; TAG - {other_label} "
+            f"{interval(mean, half, n, scale, digits, unit)}")
+    if relative == "fewer" and n:
+        ours += f"; {100 * (1 - np.mean(list(tag.values())) / np.mean(list(other.values()))):.0f} % fewer"
+    if relative == "ratio" and n:
+        ours += f"; {np.mean(list(tag.values())) / np.mean(list(other.values())):.2f}x"
+    return claim, paper, ours, interval_verdict(mean, half, sign) if n else "n/a"
+
+
+def recovery_rows(study, scenario):
+    rows = []
+    for method in ("tag-mappo", "mlp-mappo", "qmix", "kmeans", "hover"):
+        share = recovery(study, study.traces, scenario, method, "share")
+        if not share:
+            continue
+        # The claim: the restored share exceeds 90 %, i.e. share - 0.9 > 0.
+        by_seed = {s: v - 0.9 for s, v in seed_means(share).items()}
+        ms, hs, ns = one_sample(by_seed)
+        me, he, ne = one_sample({k: v - 0.9 for k, v in share.items()})
+        to90 = np.array(list(recovery(study, study.traces, scenario, method, "to90").values()))
+        ours = (f"restored {level(share.values(), 100, 1)} %; minus 90 %: over seeds "
+                f"{interval(ms, hs, ns, 100, 1, ' %')}, over episodes {interval(me, he, ne, 100, 1, ' %')}; "
+                f"slots to 90 %: median {np.median(to90):.0f}")
+        if method == "tag-mappo":
+            paper, v = "over 90 % within 15 slots", interval_verdict(ms, hs, +1)
+        elif method == "qmix":
+            paper, v = "QMIX unusable after a failure (fixed mixer)", "differs: our masked QMIX keeps working"
+        else:
+            paper, v = "(not claimed)", "-"
+        rows.append((f"Coverage restored after the failure, {label(method)}, {scenario}", paper, ours, v))
+    return rows
+
+
+def jain_rows(study, scenario):
+    rows = []
+    for method in ("tag-mappo", "mlp-mappo", "qmix", "kmeans", "hover"):
+        rise = recovery(study, study.traces, scenario, method, "jain_rise")
+        if not rise:
+            continue
+        ms, hs, ns = one_sample(seed_means(rise))
+        me, he, ne = one_sample(rise)
+        before = recovery(study, study.traces, scenario, method, "jain_before")
+        after = recovery(study, study.traces, scenario, method, "jain_after")
+        ours = (f"before {level(before.values())}, after {level(after.values())}; after - before "
+                f"over seeds {interval(ms, hs, ns)}, over episodes {interval(me, he, ne)}")
+        claimed = method == "tag-mappo"
+        rows.append((f"Jain's index after vs before the failure, {label(method)}, {scenario}",
+                     "rises after the failure" if claimed else "(not claimed; the model's own change)",
+                     ours, interval_verdict(ms, hs, +1) if claimed else "-"))
+    return rows
 
 
 def build_table(study):
     rows = []  # (claim, paper, ours, verdict)
-    scenarios = [s for s in ("urban", "suburban", "rural")
-                 if s in study.training or s in study.traces]
-
-    # 1. Recovery after the failure at t = 100.
+    scenarios = [s for s in ("urban", "suburban", "rural") if s in study.training or s in study.traces]
     for scenario in scenarios:
-        for method in ("tag-mappo", "mlp-mappo", "qmix", "kmeans"):
-            r = resilience_stats(study, scenario, method)
-            if not r["share"]:
-                continue
-            share, to90 = np.array(r["share"]), np.array(r["to90"])
-            ours = (f"restored {fmt(share * 100, digits=1, unit=' %')}; slots to 90 %: median "
-                    f"{np.median(to90):.0f} (max {to90.max():.0f}); lowest dip {fmt(np.array(r['dip']) * 100, digits=1, unit=' %')}")
-            ok = share.mean() >= 0.9 and np.median(to90) <= 15
-            paper = "over 90 % within 15 slots" if method == "tag-mappo" else (
-                "QMIX unusable after a failure (fixed mixer)" if method == "qmix" else "(not claimed)")
-            v = verdict(ok) if method == "tag-mappo" else (
-                "differs: our masked QMIX keeps working" if method == "qmix" else "-")
-            rows.append((f"Coverage restored after the failure, {METHOD_LABEL[method]}, {scenario}",
-                         paper, ours, v))
-
-    # 2. Handoffs, TAG-MAPPO against the MLP baseline.
+        rows += recovery_rows(study, scenario)
     for scenario in scenarios:
-        tag = end_of_training(study, scenario, "tag-mappo", "handoffs")
+        tag = end_of_training(study, scenario, REFERENCE, "handoffs")
         mlp = end_of_training(study, scenario, "mlp-mappo", "handoffs")
-        if not tag or not mlp:
-            continue
-        rows.append(handoff_row(f"Handoffs per episode, end of training, {scenario}", tag, mlp))
-        rt = resilience_stats(study, scenario, "tag-mappo")["handoffs"]
-        rm = resilience_stats(study, scenario, "mlp-mappo")["handoffs"]
+        if tag and mlp:
+            rows.append(comparison_row(f"Handoffs per episode, end of training, {scenario}",
+                                       "TAG-MAPPO up to 50 % fewer than MLP-MAPPO", tag, mlp,
+                                       "MLP", -1, digits=0, relative="fewer"))
+        rt = recovery(study, study.traces, scenario, REFERENCE, "handoffs")
+        rm = recovery(study, study.traces, scenario, "mlp-mappo", "handoffs")
         if rt and rm:
-            rows.append(handoff_row(f"Handoffs per episode, greedy evaluation, {scenario}", rt, rm))
-
-    # 3. Energy efficiency against K-Means in urban.
-    tag = end_of_training(study, "urban", "tag-mappo", "energy_efficiency_bps_per_w")
+            rows.append(comparison_row(f"Handoffs per episode, greedy evaluation, {scenario}",
+                                       "TAG-MAPPO up to 50 % fewer than MLP-MAPPO", rt, rm, "MLP", -1,
+                                       digits=0, relative="fewer"))
+    tag = end_of_training(study, "urban", REFERENCE, "energy_efficiency_bps_per_w")
     km = end_of_training(study, "urban", "kmeans", "energy_efficiency_bps_per_w")
     if tag and km:
-        rows.append(ee_row("Energy efficiency, urban, end of training (Mbit/J = Mbit/s/W)", tag, km))
-    rt = resilience_stats(study, "urban", "tag-mappo")["ee"]
-    rk = resilience_stats(study, "urban", "kmeans")["ee"]
+        rows.append(comparison_row("Energy efficiency, urban, end of training (Mbit/J = Mbit/s/W)",
+                                   "TAG-MAPPO about 5 vs K-Means 3.4 (1.47x)", tag, km, "K-Means", +1,
+                                   scale=1e-6, relative="ratio"))
+    rt = recovery(study, study.traces, "urban", REFERENCE, "ee")
+    rk = recovery(study, study.traces, "urban", "kmeans", "ee")
     if rt and rk:
-        rows.append(ee_row("Energy efficiency, urban, greedy evaluation (Mbit/J)", rt, rk))
-
-    # 4. Jain's index after the failure against before it, urban.
-    r = resilience_stats(study, "urban", "tag-mappo")
-    if r["jain_before"]:
-        before, after = np.array(r["jain_before"]), np.array(r["jain_after"])
-        rose = float(np.mean(after > before))
-        rows.append(("Jain's index after vs before the failure, TAG-MAPPO, urban",
-                     "rises after the failure",
-                     f"before {fmt(before)}, after {fmt(after)}; rose in {100 * rose:.0f} % of episodes",
-                     verdict(after.mean() > before.mean())))
-
-    # 5. TAG-MAPPO beats the learned baselines (the paper's overall claim).
+        rows.append(comparison_row("Energy efficiency, urban, greedy evaluation (Mbit/J)",
+                                   "TAG-MAPPO about 5 vs K-Means 3.4 (1.47x)", rt, rk, "K-Means", +1,
+                                   scale=1e-6, relative="ratio"))
     for scenario in scenarios:
-        tag = end_of_training(study, scenario, "tag-mappo", "coverage")
-        if not tag:
-            continue
-        parts, wins = [f"TAG {fmt(tag)}"], []
+        rows += jain_rows(study, scenario)
+    for scenario in scenarios:
+        tag = end_of_training(study, scenario, REFERENCE, "coverage")
         for other in ("mlp-mappo", "qmix", "kmeans"):
             o = end_of_training(study, scenario, other, "coverage")
-            if o:
-                parts.append(f"{METHOD_LABEL[other]} {fmt(o)}")
-                if other != "kmeans":
-                    wins.append(np.mean(tag) > np.mean(o))
-        rows.append((f"Coverage, end of training, {scenario}",
-                     "TAG-MAPPO outperforms MLP-MAPPO and QMIX", "; ".join(parts),
-                     verdict(all(wins), any(wins)) if wins else "n/a"))
+            if tag and o:
+                rows.append(comparison_row(f"Coverage, end of training, {scenario}, vs {label(other)}",
+                                           f"TAG-MAPPO outperforms {label(other)}", tag, o,
+                                           label(other), +1))
     return rows
+
+
+def variant_table(study):
+    """Recovery in every resilience variant (phase x greedy/stochastic), per method."""
+    lines = []
+    for variant, traces in sorted(study.variants.items()):
+        for scenario in study.scenarios(traces):
+            lines += [f"### {scenario}, {variant}", "",
+                      "| method | restored share (%) | coverage [f, f+30) | Jain before | Jain after "
+                      "| after - before (over seeds) |", "|---|---|---|---|---|---|"]
+            for method in study.methods(traces[scenario]):
+                share = recovery(study, traces, scenario, method, "share")
+                cov = recovery(study, traces, scenario, method, "coverage_after")
+                before = recovery(study, traces, scenario, method, "jain_before")
+                after = recovery(study, traces, scenario, method, "jain_after")
+                ms, hs, ns = one_sample(seed_means(recovery(study, traces, scenario, method, "jain_rise")))
+                lines.append(f"| {label(method)} | {level(share.values(), 100, 1)} | "
+                             f"{level(cov.values())} | {level(before.values())} | "
+                             f"{level(after.values())} | {interval(ms, hs, ns)} |")
+            lines.append("")
+    return lines
 
 
 def main():
@@ -157,18 +222,20 @@ def main():
     episodes = max((len(c["episode"]) for sc in study.training.values() for m in sc.values()
                     for c in m.values()), default=0)
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    lines = [f"# Claims of the paper against this study",
-             "",
+    lines = ["# Claims of the paper against this study", "",
              f"Generated {now} by `deploy/claims.py {args.study}` from the study's CSVs"
              + (f" (plan `{args.plan_name}`)" if args.plan_name else "")
-             + f": {episodes} training episodes per run, seeds {seeds}.",
-             "",
-             "| claim | paper | this study | verdict |",
-             "|---|---|---|---|"]
+             + f": {episodes} training episodes per run, seeds {seeds}.", "",
+             "| claim | paper | this study | verdict |", "|---|---|---|---|"]
     lines += [f"| {c} | {p_} | {o} | {v} |" for c, p_, o, v in rows]
-    lines += ["", "Definitions:", "", "```"]
-    lines += __doc__.split("Definitions")[1].split("\n", 1)[1].rstrip().splitlines()
-    lines += ["```"]
+    lines += ["", "How to read it:", "", "```"]
+    lines += ("Every comparison" + __doc__.split("Every comparison", 1)[1]).rstrip().splitlines()
+    lines += ["```", ""]
+    if study.variants:
+        lines += ["## Resilience by phase and action choice", "",
+                  "Means over every episode; the last column is the paired after - before "
+                  "difference of Jain's index with its 95 % interval over seeds.", ""]
+        lines += variant_table(study)
     out = args.out or os.path.join(args.study, "claims.md")
     with open(out + ".tmp", "w") as f:
         f.write("\n".join(lines) + "\n")

@@ -56,7 +56,9 @@ SCENARIOS = ("urban", "suburban", "rural")
 PLAN_KEYS = {"name", "description", "methods", "scenarios", "seeds", "episodes", "envs",
              "checkpoint_every", "set", "ppo", "qmix", "resilience", "arms"}
 ARM_KEYS = {"method", "ppo", "description"}
-RESILIENCE_KEYS = {"methods", "runs", "slots", "fail_slot", "phase", "seed_offset", "user_slots"}
+RESILIENCE_KEYS = {"methods", "runs", "slots", "fail_slot", "phase", "seed_offset", "user_slots",
+                   "variants"}
+PHASES = ("standard", "merging", "evacuation")
 
 
 class PlanError(Exception):
@@ -133,8 +135,18 @@ def load_plan(name_or_path):
         raise PlanError(f"{path}: resilience methods {bad} are not trained or run by the plan")
     if not 0 < res["fail_slot"] < res["slots"]:
         raise PlanError(f"{path}: resilience fail_slot must lie inside the {res['slots']} slots")
-    if res["phase"] not in ("standard", "merging", "evacuation"):
+    if res["phase"] not in PHASES:
         raise PlanError(f"{path}: resilience phase must be standard, merging or evacuation")
+    # Variants: <phase>-greedy or <phase>-stochastic; the first goes to
+    # resilience/, each other to resilience-<variant>/.
+    res.setdefault("variants", [f"{res['phase']}-greedy"])
+    for v in res["variants"]:
+        phase, _, choice = str(v).partition("-")
+        if phase not in PHASES or choice not in ("greedy", "stochastic"):
+            raise PlanError(f"{path}: resilience variant '{v}' is not <phase>-greedy or "
+                            f"<phase>-stochastic with a phase among {list(PHASES)}")
+    if len(set(res["variants"])) != len(res["variants"]):
+        raise PlanError(f"{path}: resilience variants repeat")
     return plan
 
 
@@ -235,13 +247,28 @@ def build_runs(plan, root, bin_dir, mode):
                 runs.append(Run(paths, "train", name, scenario, seed, folder, cmd, plan["episodes"],
                                 resumable))
     res = plan["resilience"]
+    for v_index, variant in enumerate(res["variants"]):
+        phase, _, choice = variant.partition("-")
+        stage = "resilience" if v_index == 0 else f"resilience-{variant}"
+        runs += resilience_runs(plan, root, paths, envsim, stage, phase, choice)
+    return runs
+
+
+def resilience_runs(plan, root, paths, envsim, stage, phase, choice):
+    """The resilience test in one phase, greedy or stochastic (sampled like
+    training: the MAPPO methods only; QMIX and the baselines act as they
+    always do, so they run in the greedy variants)."""
+    res = plan["resilience"]
+    runs = []
     for scenario in plan["scenarios"]:
         for name in res["methods"]:
             method = base_method(plan, name)
+            if choice == "stochastic" and method not in ("tag-mappo", "mlp-mappo"):
+                continue
             for seed in plan["seeds"]:
-                folder = os.path.join(root, "resilience", f"{name}-{scenario}-s{seed}")
+                folder = os.path.join(root, stage, f"{name}-{scenario}-s{seed}")
                 cmd = [envsim, "run", "--quiet", "--episodes", str(res["runs"]),
-                       "--seed", str(seed + res["seed_offset"]), "--phase", res["phase"],
+                       "--seed", str(seed + res["seed_offset"]), "--phase", phase,
                        "--run-dir", folder] + scenario_sets(plan, scenario)
                 cmd += ["--set", f"episode.slots={res['slots']}", "--set", "failure.mode=scheduled",
                         "--set", "failure.uav=-1", "--set", f"failure.slot={res['fail_slot']}",
@@ -251,10 +278,11 @@ def build_runs(plan, root, bin_dir, mode):
                     cmd += ["--policy", policy, "--method", method]
                     if policy_arch(plan, name) != "mlp":
                         cmd += ["--policy-arch", policy_arch(plan, name)]
+                    if choice == "stochastic":
+                        cmd += ["--sample"]
                 else:
                     cmd += ["--controller", method]
-                runs.append(Run(paths, "resilience", name, scenario, seed, folder, cmd, res["runs"],
-                                False))
+                runs.append(Run(paths, stage, name, scenario, seed, folder, cmd, res["runs"], False))
     return runs
 
 
@@ -417,7 +445,7 @@ def main():
         if args.stage not in (stage, "all") or runner.stopping:
             continue
         print(f"[experiments] stage {stage}", flush=True)
-        failed += runner.run_stage([r for r in runs if r.stage == stage])
+        failed += runner.run_stage([r for r in runs if (r.stage == "train") == (stage == "train")])
         if failed:
             break  # resilience needs every trained policy
     if runner.stopping:

@@ -90,12 +90,12 @@ def resilience_figure(study, scenario, out_dir):
                     label=f"{label(method)} (n={len(episodes)})")
             ax.fill_between(x, mean - std, mean + std, color=color(method, COLORS), alpha=0.15, lw=0)
         fail_slot = fail_slot if fail_slot is not None else study.failure_slot(episodes[0])
-    for ax, label in zip(axes, ("coverage", "Jain's fairness index")):
+    for ax, ylabel in zip(axes, ("coverage", "Jain's fairness index")):
         if fail_slot is not None:
             ax.axvline(fail_slot, color="k", ls="--", lw=0.9)
             ax.text(fail_slot, 0.02, " UAV failure", transform=ax.get_xaxis_transform(), fontsize=8)
         ax.set_xlabel("slot")
-        ax.set_ylabel(label)
+        ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7, loc="lower right")
     fig.suptitle(f"Resilience, {scenario}: a random UAV fails at t = {fail_slot} "

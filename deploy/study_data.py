@@ -4,6 +4,9 @@ by deploy/plots.py and deploy/claims.py.
     study = Study("runs/quick")
     study.training["urban"]["tag-mappo"]  -> {seed: {column: np.array per episode}}
     study.traces["urban"]["kmeans"]       -> list of per-episode {column: np.array per slot}
+    study.variants["evacuation-stochastic"]["urban"]["tag-mappo"] -> the same, per variant
+(the plan's first resilience variant is study.traces; study.variants holds
+every variant, that one included, by name)
 """
 import csv
 import glob
@@ -11,6 +14,7 @@ import os
 import sys
 
 import numpy as np
+import yaml
 from scipy import stats
 
 METHOD_ORDER = ["tag-mappo", "mlp-mappo", "qmix", "kmeans", "hover", "random"]
@@ -55,17 +59,32 @@ class Study:
         self.users = {}      # scenario -> method -> seed -> columns of users.csv
         for method, scenario, seed, folder, cols in self._runs("train", "metrics.csv"):
             self.training.setdefault(scenario, {}).setdefault(method, {})[seed] = cols
-        for method, scenario, seed, folder, cols in self._runs("resilience", "trace.csv"):
-            episodes = self.traces.setdefault(scenario, {}).setdefault(method, [])
-            for ep in np.unique(cols["episode"]):
-                sel = cols["episode"] == ep
-                one = {k: (v[sel] if isinstance(v, np.ndarray) else
-                           [x for x, s in zip(v, sel) if s]) for k, v in cols.items()}
-                one["seed"] = seed
-                episodes.append(one)
-            upath = os.path.join(folder, "users.csv")
-            if os.path.exists(upath):
-                self.users.setdefault(scenario, {}).setdefault(method, {})[seed] = read_csv(upath)
+        self.variants = {}   # variant -> scenario -> method -> [episode columns]
+        primary = self._primary_variant()
+        for stage in sorted(os.path.basename(p) for p in glob.glob(os.path.join(root, "resilience*"))):
+            variant = primary if stage == "resilience" else stage[len("resilience-"):]
+            traces = self.variants.setdefault(variant, {})
+            for method, scenario, seed, folder, cols in self._runs(stage, "trace.csv"):
+                episodes = traces.setdefault(scenario, {}).setdefault(method, [])
+                for ep in np.unique(cols["episode"]):
+                    sel = cols["episode"] == ep
+                    one = {k: (v[sel] if isinstance(v, np.ndarray) else
+                               [x for x, s in zip(v, sel) if s]) for k, v in cols.items()}
+                    one["seed"] = seed
+                    episodes.append(one)
+                upath = os.path.join(folder, "users.csv")
+                if stage == "resilience" and os.path.exists(upath):
+                    self.users.setdefault(scenario, {}).setdefault(method, {})[seed] = read_csv(upath)
+        self.traces = self.variants.get(primary, {})
+
+    def _primary_variant(self):
+        """The name of the variant in resilience/ (the plan's first), from plan.yaml."""
+        try:
+            with open(os.path.join(self.root, "plan.yaml")) as f:
+                res = (yaml.safe_load(f) or {}).get("resilience", {})
+            return res.get("variants", [f"{res.get('phase', 'standard')}-greedy"])[0]
+        except (OSError, yaml.YAMLError, AttributeError, IndexError):
+            return "standard-greedy"
 
     def _runs(self, stage, filename):
         """(method, scenario, seed, folder, columns) of every run of `stage` with data."""

@@ -20,7 +20,8 @@ Status RunBaseline(const SimConfig& cfg, const BaselineRunOptions& opt, RunFolde
   StatusOr<std::unique_ptr<Controller>> controller =
       opt.controller == "policy"
           ? (opt.policy ? StatusOr<std::unique_ptr<Controller>>(std::make_unique<PolicyController>(
-                              *opt.policy, opt.method.empty() ? "policy" : opt.method))
+                              *opt.policy, opt.method.empty() ? "policy" : opt.method,
+                              opt.sample))
                         : Status::Error("controller 'policy' needs policy weights"))
           : MakeController(opt.controller);
   if (!controller.ok()) return controller.status();

@@ -20,6 +20,7 @@ namespace tag::envsim {
 struct BaselineRunOptions {
   std::string controller = "kmeans";  // kmeans, hover, random or policy
   std::optional<PolicyWeights> policy;  // controller "policy": the weights
+  bool sample = false;                  // controller "policy": sample, not greedy
   std::string method;                   // the CSVs' method (default: the controller)
   std::vector<int> user_slots;          // slots whose users go to users.csv
   int episodes = 1;

@@ -16,9 +16,14 @@ void PolicyController::Act(const UavNetworkEnv& env, std::vector<int>& actions) 
   obs_.resize(static_cast<size_t>(K) * dim);
   env.Observations(obs_.data());
   actions.assign(K, kHoverAction);
-  float log_prob = 0;
-  for (int k = 0; k < K; ++k)
-    if (env.uavs()[k].alive) actions[k] = policy_.Greedy(&obs_[static_cast<size_t>(k) * dim], &log_prob);
+  log_probs_.resize(static_cast<size_t>(K) * policy_.num_actions());
+  policy_.LogProbsBatch(obs_.data(), K, log_probs_.data());
+  for (int k = 0; k < K; ++k) {
+    if (!env.uavs()[k].alive) continue;
+    const float* lp = &log_probs_[static_cast<size_t>(k) * policy_.num_actions()];
+    ChoiceRandom rng(seed_, 0, env.slot(), k);
+    actions[k] = sample_ ? policy_.SampleFrom(lp, rng) : policy_.GreedyFrom(lp);
+  }
 }
 
 void RandomController::Reset(const UavNetworkEnv&, uint64_t seed) {

@@ -73,21 +73,25 @@ class KMeansController : public Controller {
   std::vector<int> label_;   // per user
 };
 
-// A trained policy (TAG-MAPPO, MLP-MAPPO or QMIX weights) run greedily on
-// each alive agent's local observation, as an actor does in evaluation mode:
-// the most probable action, or for QMIX the argmax Q.
+// A trained policy (TAG-MAPPO, MLP-MAPPO or QMIX weights) run on each alive
+// agent's local observation.  Greedy, as an actor does in evaluation mode:
+// the most probable action, or for QMIX the argmax Q.  With `sample`, the
+// action is drawn from the policy as in training (ChoiceRandom of the
+// controller's seed, slot and agent).
 class PolicyController : public Controller {
  public:
-  PolicyController(PolicyWeights weights, std::string method)
-      : policy_(std::move(weights)), method_(std::move(method)) {}
+  PolicyController(PolicyWeights weights, std::string method, bool sample = false)
+      : policy_(std::move(weights)), method_(std::move(method)), sample_(sample) {}
   std::string name() const override { return method_; }
-  void Reset(const UavNetworkEnv&, uint64_t) override {}
+  void Reset(const UavNetworkEnv&, uint64_t seed) override { seed_ = seed; }
   void Act(const UavNetworkEnv& env, std::vector<int>& actions) override;
 
  private:
   ActorPolicy policy_;
   std::string method_;
-  std::vector<float> obs_;
+  bool sample_;
+  uint64_t seed_ = 0;
+  std::vector<float> obs_, log_probs_;
 };
 
 // `kmeans`, `hover` or `random`.

@@ -97,6 +97,38 @@ class RunnerTest(unittest.TestCase):
         self.assertIn("other settings", third.stderr)
         self.assertEqual(mtimes, {p: os.path.getmtime(p) for p in self._metrics_files(study)})
 
+    def test_arms_and_resilience_variants(self):
+        # An arm trains its method with its own settings, into a folder of its
+        # name; a stochastic variant samples the MAPPO policies only.
+        path = os.path.join(self.tmp, "arms.yaml")
+        with open(path, "w") as f:
+            f.write(TINY.format(methods="tag-mappo, tag-no-skip, kmeans", episodes=8, envs=4)
+                    .replace("resilience: {runs: 2, slots: 40, fail_slot: 20}",
+                             "arms: {tag-no-skip: {method: tag-mappo, ppo: [ego_skip=false]}}\n"
+                             "resilience: {runs: 2, slots: 40, fail_slot: 20,\n"
+                             "             variants: [standard-greedy, evacuation-stochastic]}"))
+        root = os.path.join(self.tmp, "runs")
+        res = run_runner(path, root)
+        self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+        study = os.path.join(root, "tiny")
+        with open(os.path.join(study, "train", "tag-no-skip-urban-s1", "config.yaml")) as f:
+            self.assertIn("\n  ego_skip: false  #", f.read())
+        with open(os.path.join(study, "train", "tag-mappo-urban-s1", "config.yaml")) as f:
+            self.assertIn("\n  ego_skip: true  #", f.read())
+        self.assertEqual({r["method"] for r in metrics_rows(os.path.join(study, "train",
+                                                                          "tag-no-skip-urban-s1"))},
+                         {"tag-mappo"})
+        self.assertEqual(sorted(os.listdir(os.path.join(study, "resilience"))),
+                         ["kmeans-urban-s1", "tag-mappo-urban-s1", "tag-no-skip-urban-s1"])
+        stochastic = os.path.join(study, "resilience-evacuation-stochastic")
+        self.assertEqual(sorted(os.listdir(stochastic)), ["tag-mappo-urban-s1", "tag-no-skip-urban-s1"])
+        rows = metrics_rows(os.path.join(stochastic, "tag-mappo-urban-s1"))
+        self.assertEqual([r["phase"] for r in rows], ["evacuation"] * 2)
+        with open(os.path.join(stochastic, "tag-mappo-urban-s1", "logs", "experiments.log")) as f:
+            self.assertIn(" --sample", f.read())
+        with open(os.path.join(study, "ablations.md")) as f:
+            self.assertIn("| tag-no-skip | ", f.read())
+
     def _metrics_files(self, study):
         out = []
         for stage in ("train", "resilience"):
@@ -219,44 +251,57 @@ METRICS = ["episode", "method", "scenario", "phase", "seed", "reward", "coverage
 class FixtureTest(unittest.TestCase):
     """plots.py and claims.py on a small fixture whose answers are known."""
 
+    # Per seed (1, 2, 3): constant handoffs and EE per episode; coverage
+    # 0.5 + episode / 250 plus a per-seed offset.  The expected intervals in
+    # the tests are worked by hand from these (t quantiles 4.3027 for n = 3,
+    # 2.5706 for n = 6), away from rounding ties.
+    HANDOFFS = {"tag-mappo": {1: 40, 2: 50, 3: 60}, "mlp-mappo": 100, "qmix": 80, "kmeans": 120}
+    EE = {"tag-mappo": {1: 5.0e6, 2: 5.2e6, 3: 4.8e6}, "mlp-mappo": 4.0e6, "qmix": 4.5e6,
+          "kmeans": 3.4e6}
+    COVERAGE_OFFSET = {"tag-mappo": {1: 0, 2: 0, 3: 0}, "mlp-mappo": {1: 0, 2: 0, 3: 0},
+                       "qmix": {1: 0.10, 2: 0.11, 3: 0.12},
+                       "kmeans": {1: -0.06, 2: -0.07, 3: -0.08}}
+
     @classmethod
     def setUpClass(cls):
         cls.study = tempfile.mkdtemp(prefix="tag_fixture_")
-        handoffs = {"tag-mappo": 50, "mlp-mappo": 100, "qmix": 80, "kmeans": 120}
-        ee = {"tag-mappo": 5.0e6, "mlp-mappo": 4.0e6, "qmix": 4.5e6, "kmeans": 3.4e6}
-        for method in handoffs:
-            for seed in (1, 2):
+        per_seed = lambda v, seed: v[seed] if isinstance(v, dict) else v  # noqa: E731
+        for method in cls.HANDOFFS:
+            for seed in (1, 2, 3):
                 rows = []
                 for ep in range(50):
                     phase = "standard" if ep < 16 else ("merging" if ep < 33 else "evacuation")
-                    rows.append([ep, method, "urban", phase, seed, 100 + ep, 0.5 + ep / 200, 0.6,
-                                 handoffs[method], ee[method], 1e8, 1e5, 4, ep, ep * 0.1])
+                    rows.append([ep, method, "urban", phase, seed, 100 + ep,
+                                 0.5 + ep / 250 + cls.COVERAGE_OFFSET[method][seed], 0.6,
+                                 per_seed(cls.HANDOFFS[method], seed), per_seed(cls.EE[method], seed),
+                                 1e8, 1e5, 4, ep, ep * 0.1])
                 write_csv(os.path.join(cls.study, "train", f"{method}-urban-s{seed}", "metrics.csv"),
                           METRICS, rows)
         header = ["episode", "slot", "method", "scenario", "seed", "coverage", "jain", "handoffs",
                   "energy_efficiency_bps_per_w", "sum_rate_bps", "min_rate_bps", "alive_uavs",
                   "reward"] + [f"uav{k}_{c}" for k in range(4) for c in ("x", "y", "z", "alive")]
         for method in ("tag-mappo", "mlp-mappo", "kmeans"):
-            rows, users = [], []
-            for ep in range(2):
-                for t in range(200):
-                    failed = t >= 100
-                    # Coverage 0.8, dips to 0.6 at the failure and is back by t = 110;
-                    # Jain 0.6 before the failure, 0.7 after.
-                    cov = 0.8 if t < 100 or t >= 110 else 0.6
-                    jain = 0.6 if t < 100 else 0.7
-                    uavs = []
-                    for k in range(4):
-                        uavs += [100 * k + t, 200 + t, 100, 0 if (failed and k == 2) else 1]
-                    rows.append([ep, t, method, "urban", 1, cov, jain, 2, 1e6, 1e8, 1e5,
-                                 3 if failed else 4, 1.0] + uavs)
-                for t in (0, 99, 100, 199):
-                    for u in range(10):
-                        users.append([ep, t, u, 10 * u, 20 * u, u % 4])
-            folder = os.path.join(cls.study, "resilience", f"{method}-urban-s1")
-            write_csv(os.path.join(folder, "trace.csv"), header, rows)
-            write_csv(os.path.join(folder, "users.csv"),
-                      ["episode", "slot", "user", "x_m", "y_m", "serving_node"], users)
+            for seed in (1, 2, 3):
+                rows, users = [], []
+                for ep in range(2):
+                    for t in range(200):
+                        failed = t >= 100
+                        # Coverage 0.8, 0.6 for 10 slots after the failure at t = 100,
+                        # then 0.8 - 0.02 seed; Jain 0.6 before, 0.7 + 0.01 seed after.
+                        cov = 0.8 if t < 100 else (0.6 if t < 110 else 0.8 - 0.02 * seed)
+                        jain = 0.6 if t < 100 else 0.7 + 0.01 * seed
+                        uavs = []
+                        for k in range(4):
+                            uavs += [100 * k + t, 200 + t, 100, 0 if (failed and k == 2) else 1]
+                        rows.append([ep, t, method, "urban", seed, cov, jain, 2, 1e6, 1e8, 1e5,
+                                     3 if failed else 4, 1.0] + uavs)
+                    for t in (0, 99, 100, 199):
+                        for u in range(10):
+                            users.append([ep, t, u, 10 * u, 20 * u, u % 4])
+                folder = os.path.join(cls.study, "resilience", f"{method}-urban-s{seed}")
+                write_csv(os.path.join(folder, "trace.csv"), header, rows)
+                write_csv(os.path.join(folder, "users.csv"),
+                          ["episode", "slot", "user", "x_m", "y_m", "serving_node"], users)
 
     @classmethod
     def tearDownClass(cls):
@@ -281,15 +326,28 @@ class FixtureTest(unittest.TestCase):
         self.assertEqual(res.returncode, 0, res.stderr)
         with open(out) as f:
             table = f.read()
-        # 50 vs 100 handoffs: 50 % fewer; 5 vs 3.4 Mbit/J: 1.47x; Jain 0.6 -> 0.7;
-        # coverage back to 100 % (0.8 / 0.8); the 5-slot mean reaches 90 % from slot 109.
-        self.assertIn("TAG 50 ± 0 (n=2), MLP 100 ± 0 (n=2): 50 % fewer | agrees", table)
-        self.assertIn("TAG 5.000 ± 0.000 (n=2), K-Means 3.400 ± 0.000 (n=2): 1.47x | agrees", table)
-        self.assertIn("before 0.600 ± 0.000 (n=2), after 0.700 ± 0.000 (n=2); rose in 100 %", table)
-        self.assertIn("restored 100.0 ± 0.0 % (n=2); slots to 90 %: median 9 (max 9)", table)
-        # TAG's coverage equals the others' here, so "outperforms" is refused.
-        self.assertIn("TAG-MAPPO outperforms MLP-MAPPO and QMIX | TAG 0.722", table)
-        self.assertIn("**disagrees**", table)
+        # Handoffs TAG - MLP per seed -60, -50, -40: mean -50, sd 10, half 4.3027 * 10 / sqrt 3
+        # = 24.84; the interval lies below 0: fewer, as claimed.
+        self.assertIn("TAG 50, MLP 100; TAG - MLP -50 [-75, -25] (n=3); 50 % fewer | agrees", table)
+        # EE TAG - K-Means 1.6, 1.8, 1.4 Mbit/J: half 4.3027 * 0.2 / sqrt 3 = 0.497; 5 / 3.4 = 1.47.
+        self.assertIn("TAG 5.000, K-Means 3.400; TAG - K-Means +1.600 [+1.103, +2.097] (n=3); "
+                      "1.47x | agrees", table)
+        # Coverage: QMIX ahead by 0.10..0.12 (the interval excludes 0 on the wrong side),
+        # MLP equal (a zero-width interval at 0 decides nothing), K-Means behind.
+        self.assertIn("vs QMIX (masked) | TAG-MAPPO outperforms QMIX (masked) | TAG 0.678, QMIX (masked) "
+                      "0.788; TAG - QMIX (masked) -0.110 [-0.135, -0.085] (n=3) | **disagrees**", table)
+        self.assertIn("TAG - MLP-MAPPO +0.000 [+0.000, +0.000] (n=3) | inconclusive", table)
+        self.assertIn("TAG - K-Means +0.070 [+0.045, +0.095] (n=3) | agrees", table)
+        # Restored share 0.975, 0.95, 0.925 per seed (two episodes each): minus 90 %,
+        # over seeds +5.0 +- 6.2 (inconclusive), over the 6 episodes +5.0 +- 2.3.
+        self.assertIn("restored 95.0 %; minus 90 %: over seeds +5.0 % [-1.2, +11.2] (n=3), "
+                      "over episodes +5.0 % [+2.7, +7.3] (n=6); slots to 90 %: median 9 | inconclusive",
+                      table)
+        # Jain 0.6 -> 0.71, 0.72, 0.73: the rise 0.12, half 0.025 over seeds, 0.009 over episodes.
+        self.assertIn("before 0.600, after 0.720; after - before over seeds +0.120 [+0.095, +0.145] "
+                      "(n=3), over episodes +0.120 [+0.111, +0.129] (n=6) | agrees", table)
+        # Greedy handoffs are 400 per episode for both: equal, so inconclusive.
+        self.assertIn("TAG 400, MLP 400; TAG - MLP +0 [+0, +0] (n=6); 0 % fewer | inconclusive", table)
 
     def test_a_study_folder_without_runs_is_an_error(self):
         empty = tempfile.mkdtemp(prefix="tag_empty_")

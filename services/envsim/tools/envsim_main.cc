@@ -50,6 +50,8 @@ int main(int argc, char** argv) {
   run->add_option("--policy", policy_path, "run a trained policy file (greedy) instead");
   run->add_option("--method", opt.method, "the method the policy was trained with (for the CSVs)")
       ->check(CLI::IsMember({"tag-mappo", "mlp-mappo", "qmix"}));
+  run->add_flag("--sample", opt.sample,
+                "with --policy: draw each action from the policy, as in training (default: greedy)");
   run->add_option("--policy-arch", policy_arch, "the policy's architecture: mlp or attention")
       ->check(CLI::IsMember({"mlp", "attention"}));
   run->add_option("--policy-hidden", policy_hidden, "the policy's hidden width")
@@ -92,11 +94,15 @@ int main(int argc, char** argv) {
   if (!policy_path.empty()) {
     if (run->count("--controller")) return Fail("give --controller or --policy, not both");
     if (opt.method.empty()) return Fail("--policy needs --method (tag-mappo, mlp-mappo or qmix)");
+    if (opt.sample && opt.method == "qmix")
+      return Fail("--sample draws from a policy's softmax; QMIX's outputs are Q-values");
     StatusOr<tag::PolicyWeights> w = ReadPolicyFile(policy_path, UavNetworkEnv(*cfg).spec(),
                                                     policy_arch, policy_hidden);
     if (!w.ok()) return Fail(w.status().message());
     opt.controller = "policy";
     opt.policy = std::move(*w);
+  } else if (opt.sample) {
+    return Fail("--sample is for a --policy");
   } else if (!opt.method.empty()) {
     return Fail("--method is for --policy runs");
   }
