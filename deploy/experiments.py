@@ -4,6 +4,7 @@ figures and the claims table, from a plan.
 
     deploy/experiments.py run quick           # the quick plan (deploy/plans/quick.yaml)
     deploy/experiments.py run paper --jobs 2  # the paper's schedule, two runs at a time
+    deploy/experiments.py run paper --scenarios urban   # one part of a long plan
     deploy/experiments.py run my_plan.yaml --mode distributed
     deploy/experiments.py status quick        # what is done, cut off, missing
     deploy/experiments.py figures quick       # only the figures (from the CSVs)
@@ -408,6 +409,8 @@ def main():
     p.add_argument("--bin-dir", default=os.path.join(ROOT, "build"))
     p.add_argument("--stage", choices=["train", "resilience", "all"], default="all",
                    help="run only this stage (default: both, then figures and claims)")
+    p.add_argument("--scenarios", help="comma-separated: only these of the plan's scenarios "
+                   "(a long plan one part at a time; figures and claims cover what is complete)")
     args = p.parse_args()
     if args.jobs < 1:
         p.error("--jobs must be at least 1")
@@ -418,6 +421,14 @@ def main():
         return 2
     root = os.path.abspath(os.path.join(args.runs_root, plan["name"]))
     runs = build_runs(plan, root, os.path.abspath(args.bin_dir), args.mode)
+    if args.scenarios:
+        wanted = args.scenarios.split(",")
+        bad = [s for s in wanted if s not in plan["scenarios"]]
+        if bad:
+            print(f"experiments: error: --scenarios {bad} are not in the plan's {plan['scenarios']}",
+                  file=sys.stderr)
+            return 2
+        runs = [r for r in runs if r.scenario in wanted]
     if args.command == "status":
         cmd_status(runs)
         return 0
