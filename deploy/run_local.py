@@ -92,6 +92,7 @@ class Launcher:
         self.cmds = {}    # name -> (command, line handler): restart() starts it again
         self.lock = threading.Lock()
         self.stopping = False
+        self.stop_signal = None  # set by the signal handler; the main loop stops everything
         self.kills = 0
 
     def common(self):
@@ -160,7 +161,15 @@ class Launcher:
 
     def run(self):
         learner = self.start_all()
-        code = learner.wait()
+        # Poll rather than wait(): a signal handler must never have to wait on
+        # a Popen that the interrupted main thread is waiting on (it holds its
+        # lock: the launcher hung for good on Ctrl-C).
+        while learner.poll() is None and self.stop_signal is None:
+            time.sleep(0.1)
+        if self.stop_signal is not None:
+            print(f"[launcher] signal {self.stop_signal}: stopping every process", flush=True)
+            return 128 + self.stop_signal
+        code = learner.returncode
         # The learner told the envsims to shut down; give them a moment.
         deadline = time.time() + 5
         for name, p in list(self.procs.items()):
@@ -229,9 +238,9 @@ def main():
     launcher = Launcher(args)
 
     def on_signal(signum, _frame):
-        print(f"[launcher] signal {signum}: stopping every process", flush=True)
-        launcher.stop_all()
-        sys.exit(128 + signum)
+        # Only record it: printing or waiting here could meet a lock the
+        # interrupted main thread holds.
+        launcher.stop_signal = signum
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     try:

@@ -105,3 +105,10 @@ add_test(NAME experiments_pipeline
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/experiments_test.py
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(experiments_pipeline PROPERTIES LABELS system TIMEOUT 600 RUN_SERIAL TRUE)
+
+# The local deployment stops on SIGINT and on SIGTERM mid-run within 15 s,
+# leaves no process of its domain, and the same command resumes.
+add_test(NAME launcher_stop
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/launcher_stop_test.py
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(launcher_stop PROPERTIES LABELS system TIMEOUT 300 RUN_SERIAL TRUE)

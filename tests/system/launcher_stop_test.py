@@ -1,0 +1,109 @@
+#!/usr/bin/python3
+"""deploy/run_local.py stops cleanly on SIGINT and on SIGTERM mid-run, and the
+same command then resumes: the README's "clean stop on Ctrl-C".
+
+    launcher_stop_test.py BUILD_DIR SOURCE_DIR
+
+Each stop must end the launcher within 15 s with exit code 128 + signal,
+leave no process of its DDS domain (checked before this test removes any),
+and leave a newest checkpoint that the resumed learner loads ("resumed at
+episode N"), with every episode 0..N-1 in metrics.csv once.
+"""
+import csv
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+BUILD, SOURCE = (os.path.abspath(a) for a in sys.argv[1:3])
+LAUNCHER = os.path.join(SOURCE, "deploy", "run_local.py")
+
+
+def domain_processes(domain):
+    """PIDs of every process whose command line names `--domain <domain>`."""
+    pids = []
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                args = f.read().split(b"\0")
+        except OSError:
+            continue
+        if any(a == b"--domain" and b == str(domain).encode() for a, b in zip(args, args[1:])):
+            pids.append(int(pid))
+    return pids
+
+
+class LauncherStopTest(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="tag_launcher_stop_")
+        self.run_dir = os.path.join(self.tmp, "run")
+        self.domain = os.getpid() % 150 + 60
+
+    def tearDown(self):
+        for pid in domain_processes(self.domain):  # only after the checks
+            os.kill(pid, signal.SIGKILL)
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def launch(self):
+        log = open(os.path.join(self.tmp, "launcher.log"), "a")
+        return subprocess.Popen(
+            [sys.executable, LAUNCHER, "--bin-dir", BUILD, "--episodes", "4000", "--envs", "2",
+             "--set", "episode.slots=20", "--checkpoint-every", "1", "--run-dir", self.run_dir,
+             "--domain", str(self.domain)],
+            stdout=log, stderr=subprocess.STDOUT)
+
+    def wait_for_progress(self, updates):
+        """Waits until train.csv holds `updates` more rows than it did."""
+        path = os.path.join(self.run_dir, "train.csv")
+        start = self.rows(path)
+        deadline = time.time() + 120
+        while time.time() < deadline:
+            if self.rows(path) >= start + updates:
+                return
+            time.sleep(0.2)
+        self.fail(f"no progress in train.csv: {self.log()}")
+
+    @staticmethod
+    def rows(path):
+        try:
+            with open(path) as f:
+                return max(0, sum(1 for _ in f) - 1)
+        except OSError:
+            return 0
+
+    def log(self):
+        with open(os.path.join(self.tmp, "launcher.log")) as f:
+            return f.read()
+
+    def stop_with(self, sig):
+        proc = self.launch()
+        self.wait_for_progress(3)
+        proc.send_signal(sig)
+        try:
+            code = proc.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            self.fail(f"the launcher did not stop within 15 s of signal {sig}: {self.log()}")
+        self.assertEqual(code, 128 + sig, self.log())
+        self.assertEqual(domain_processes(self.domain), [], "processes left behind")
+
+    def test_sigint_then_sigterm_stop_cleanly_and_the_run_resumes(self):
+        self.stop_with(signal.SIGINT)
+        self.stop_with(signal.SIGTERM)  # the same command resumed, then stopped again
+        with open(os.path.join(self.run_dir, "logs", "learner.log")) as f:
+            learner_log = f.read()
+        self.assertIn("resumed at episode", learner_log)
+        with open(os.path.join(self.run_dir, "metrics.csv")) as f:
+            episodes = [int(r["episode"]) for r in csv.DictReader(f)]
+        self.assertGreater(len(episodes), 0)
+        self.assertEqual(episodes, list(range(len(episodes))))
+
+
+if __name__ == "__main__":
+    unittest.main(argv=[sys.argv[0], "-v"])
