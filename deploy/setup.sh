@@ -20,7 +20,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-numpy python3-scipy python3-matplotlib python3-yaml
   clang libclang-rt-14-dev
-  iproute2 procps
+  iproute2 procps openssl
 )
 
 install_packages() {

@@ -303,7 +303,9 @@ TEST_F(DistributedTest, KilledActorFailsItsUavAndARestartedOneServesAgain) {
   procs_.Kill("actor2", SIGKILL);
   ASSERT_TRUE(WaitFor(dir_ / "envsim.log", "actor 2 lost liveliness", 10));
   const double detect_s = std::chrono::duration<double>(Clock::now() - killed).count();
-  EXPECT_LT(detect_s, 3.0);  // participant lease 1 s; a generous bound for a loaded machine
+  // The action writer's liveliness lease is 0.5 s (the README's figure); the
+  // log is polled every 20 ms: under 1 s, or detection is broken.
+  EXPECT_LT(detect_s, 1.0);
   RecordProperty("failure_detection_s", std::to_string(detect_s));
   std::printf("failure detection after SIGKILL: %.3f s\n", detect_s);
   // Stay dead for the rest of this iteration and the next, then come back.
@@ -331,8 +333,9 @@ TEST_F(DistributedTest, StoppedActorIsAFailureAndServesAgainOnceContinued) {
   const auto stopped = Clock::now();
   procs_.Signal("actor1", SIGSTOP);
   ASSERT_TRUE(WaitFor(dir_ / "envsim.log", "actor 1 lost liveliness", 10));
-  std::printf("failure detection after SIGSTOP: %.3f s\n",
-              std::chrono::duration<double>(Clock::now() - stopped).count());
+  const double detect_s = std::chrono::duration<double>(Clock::now() - stopped).count();
+  EXPECT_LT(detect_s, 1.0);  // a hung actor is detected as a dead one is
+  std::printf("failure detection after SIGSTOP: %.3f s\n", detect_s);
   ASSERT_TRUE(WaitFor(dir_ / "learner.log", "episode      6/40", 60));
   procs_.Signal("actor1", SIGCONT);
   ASSERT_EQ(procs_.Wait("learner", 180), 0) << Slurp(dir_ / "learner.log");

@@ -98,6 +98,12 @@ TEST(EnvsimCliTest, BadFlagsAndConfigKeysAreRefused) {
   r = RunEnvsim("run --set uav.cont=3 --run-dir " + (TempDir() / "x").string());
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find("uav.cont"), std::string::npos) << r.out;
+  // Each error on a line of its own, and a count's range in words a user acts on.
+  EXPECT_EQ(r.out.back(), '\n') << r.out;
+  r = RunEnvsim("run --episodes 0");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("--episodes: Value 0 not in range 1 to 1000000000\n"), std::string::npos)
+      << r.out;
 }
 
 TEST(EnvsimCliTest, BadPolicyRunsAreRefusedBeforeAnythingIsWritten) {

@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(4, 4096));
   run->add_option("--user-slots", opt.user_slots, "slots whose user positions go to users.csv")
       ->delimiter(',');
-  run->add_option("--episodes", opt.episodes, "episodes to run")->check(CLI::PositiveNumber);
+  run->add_option("--episodes", opt.episodes, "episodes to run")->check(CLI::Range(1, 1000000000));
   run->add_option("--seed", opt.seed, "run seed");
   run->add_option("--phase", opt.phase, "schedule (by episode), standard, merging or evacuation")
       ->check(CLI::IsMember({"schedule", "standard", "merging", "evacuation"}));

@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"tag-mappo", "mlp-mappo", "qmix"}));
   train->add_option("--scenario", scenario, "urban, suburban or rural")
       ->check(CLI::IsMember(tag::envsim::ScenarioNames()));
-  train->add_option("--episodes", opt.episodes, "episodes to train")->check(CLI::PositiveNumber);
+  train->add_option("--episodes", opt.episodes, "episodes to train")->check(CLI::Range(1, 1000000000));
   train->add_option("--envs", opt.num_envs, "environments per update")->check(CLI::Range(1, 1024));
   train->add_option("--seed", opt.seed, "run seed");
   train->add_option("--run-dir", opt.run_dir, "run folder (an existing one is resumed)");
@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
   train->add_option("--ppo", ppo_overrides, "MAPPO override key=value (repeatable)");
   train->add_option("--qmix", qmix_overrides, "QMIX override key=value (repeatable)");
   train->add_option("--checkpoint-every", opt.checkpoint_every, "updates between checkpoints")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 1000000000));
   train->add_flag("--quiet", quiet, "print only the final line");
   CLI11_PARSE(app, argc, argv);
 

@@ -22,12 +22,12 @@ int main(int argc, char** argv) {
   app.add_option("--set", overrides, "simulator override key=value (repeatable)");
   app.add_option("--ppo", ppo_overrides, "MAPPO override key=value (repeatable)");
   app.add_option("--qmix", qmix_overrides, "QMIX override key=value (repeatable)");
-  app.add_option("--episodes", opt.session.episodes, "episodes to train")->check(CLI::PositiveNumber);
+  app.add_option("--episodes", opt.session.episodes, "episodes to train")->check(CLI::Range(1, 1000000000));
   app.add_option("--seed", opt.session.seed, "run seed");
   app.add_option("--run-dir", opt.session.run_dir, "run folder (an existing one is resumed)")
       ->required();
   app.add_option("--checkpoint-every", opt.session.checkpoint_every, "updates between checkpoints")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 1000000000));
   app.add_option("--envsims", opt.num_envsims, "envsim processes")->check(CLI::Range(1, 1024));
   app.add_option("--envs", opt.envs_per_envsim, "environments per envsim")
       ->check(CLI::Range(1, 4096));
