@@ -1,6 +1,6 @@
 // The shared actor policy as the UAVs run it, evaluated with Eigen so an
 // actor process needs no LibTorch.  The learner trains the same architecture
-// in LibTorch (services/learner/networks.h) and ships its weights as a
+// in LibTorch (services/learner/nets/networks.h) and ships its weights as a
 // PolicyBlob.  Two architectures (PolicyArch::Kind), both categorical over
 // the actions:
 //  - mlp: tanh MLP over the whole observation (the paper's architecture

@@ -68,7 +68,7 @@ struct GlobalStateLayout {
 // node (the GBS, or an alive UAV, at any distance: the learner may narrow it
 // to the in-range ones).  Absent slots are all zeros; a failed ego has an
 // all-zero mask.  The ego's own features (its observation and the global
-// state) are the learner's to assemble (services/learner/rollout.h).
+// state) are the learner's to assemble (services/learner/mappo/rollout.h).
 struct CriticGraphLayout {
   static constexpr int kNeighbourDim = 11;
   static constexpr int kInRange = 10;  // feature index of the R_comm flag

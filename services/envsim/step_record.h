@@ -1,7 +1,7 @@
 // StepRecord: one slot of a VectorEnv as a learner needs it, the payload of a
 // rollout fragment.  The in-process trainer and the envsim service fill it
 // the same way (CaptureState), and the learner turns records into a Rollout
-// (services/learner/rollout.h), so both paths train on identical data.
+// (services/learner/mappo/rollout.h), so both paths train on identical data.
 //
 // Layout (E environments, K agents): obs[(e*K + k)*obs_dim], global_state
 // [e*state_dim], neighbours[((e*K + k)*K + s)*10], mask[(e*K + k)*K + s],

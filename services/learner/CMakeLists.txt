@@ -1,20 +1,29 @@
-# learn: the learning core (LibTorch, no DDS): networks, GAE, the MAPPO
-# update, QMIX, and the in-process trainers.  <torch/torch.h> is included only by
-# networks.h's users: networks.cc, mappo.cc, trainer.cc and the tests.
+# learn: the learning core (LibTorch, no DDS), in rooms:
+#   nets/   the LibTorch pieces both algorithms use: the actor and critic
+#           networks, FlatAdam, checkpoint parts
+#   mappo/  the MAPPO update: GAE, the rollout it consumes, its settings
+#   qmix/   the QMIX baseline: mixer, replay, learner, its session
+#   run/    a training run: the sessions' interface and the MAPPO session,
+#           the run folder's bookkeeping, checkpoint files, the in-process trainer
+# <torch/torch.h> is included only through nets/networks.h.
 tag_cc_library(NAME learn
-  HDRS gae.h mappo_config.h rollout.h networks.h flat_adam.h mappo.h checkpoint_files.h checkpoint_archive.h run_book.h session.h
-       trainer.h qmix_config.h qmix.h qmix_session.h
-  SRCS gae.cc mappo_config.cc rollout.cc networks.cc flat_adam.cc mappo.cc checkpoint_files.cc run_book.cc
-       session.cc trainer.cc qmix_config.cc qmix.cc qmix_session.cc
+  HDRS nets/networks.h nets/flat_adam.h nets/checkpoint_archive.h
+       mappo/gae.h mappo/mappo_config.h mappo/rollout.h mappo/mappo.h
+       qmix/qmix_config.h qmix/qmix.h qmix/qmix_session.h
+       run/checkpoint_files.h run/run_book.h run/session.h run/trainer.h
+  SRCS nets/networks.cc nets/flat_adam.cc
+       mappo/gae.cc mappo/mappo_config.cc mappo/rollout.cc mappo/mappo.cc
+       qmix/qmix_config.cc qmix/qmix.cc qmix/qmix_session.cc
+       run/checkpoint_files.cc run/run_book.cc run/session.cc run/trainer.cc
   DEPS tag::common tag::policy tag::envsim_core ${TORCH_LIBRARIES})
 target_compile_options(tag_learn PUBLIC ${TORCH_CXX_FLAGS})
 
 tag_cc_binary(NAME learn_cli OUTPUT_NAME tag_learn SRCS tools/learn_main.cc DEPS tag::learn CLI11::CLI11)
 
-# learner_node: the learning core wired to DDS topics.
+# node/: the learning core wired to DDS topics (the learner service).
 tag_cc_library(NAME learner_node
-  HDRS learner_node.h
-  SRCS learner_node.cc
+  HDRS node/learner_node.h
+  SRCS node/learner_node.cc
   DEPS tag::learn tag::rollout_codec tag::dds)
 tag_cc_binary(NAME learner_cli OUTPUT_NAME learner SRCS tools/learner_main.cc
   DEPS tag::learner_node CLI11::CLI11)

@@ -9,8 +9,8 @@
 #include <benchmark/benchmark.h>
 
 #include "services/envsim/network_env.h"
-#include "services/learner/mappo.h"
-#include "services/learner/qmix.h"
+#include "services/learner/mappo/mappo.h"
+#include "services/learner/qmix/qmix.h"
 
 namespace tag::learn {
 namespace {

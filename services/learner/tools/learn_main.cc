@@ -7,7 +7,7 @@
 #include <filesystem>
 
 #include "services/envsim/run_record.h"
-#include "services/learner/trainer.h"
+#include "services/learner/run/trainer.h"
 
 namespace {
 

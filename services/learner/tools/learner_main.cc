@@ -7,7 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/signals.h"
-#include "services/learner/learner_node.h"
+#include "services/learner/node/learner_node.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"learner: MAPPO training over DDS"};

@@ -10,10 +10,10 @@
 #include <sstream>
 
 #include "services/envsim/network_env.h"
-#include "services/learner/mappo.h"
-#include "services/learner/networks.h"
-#include "services/learner/rollout.h"
-#include "services/learner/trainer.h"
+#include "services/learner/mappo/mappo.h"
+#include "services/learner/nets/networks.h"
+#include "services/learner/mappo/rollout.h"
+#include "services/learner/run/trainer.h"
 
 namespace tag::learn {
 namespace {

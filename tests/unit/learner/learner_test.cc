@@ -6,10 +6,10 @@
 #include <fstream>
 
 #include "services/envsim/network_env.h"
-#include "services/learner/gae.h"
-#include "services/learner/mappo.h"
-#include "services/learner/networks.h"
-#include "services/learner/trainer.h"
+#include "services/learner/mappo/gae.h"
+#include "services/learner/mappo/mappo.h"
+#include "services/learner/nets/networks.h"
+#include "services/learner/run/trainer.h"
 
 namespace tag::learn {
 namespace {

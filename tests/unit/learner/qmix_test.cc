@@ -1,7 +1,7 @@
 // QMIX: the monotonic, masked mixer, the episode replay and the learning step.
 #include <gtest/gtest.h>
 
-#include "services/learner/qmix.h"
+#include "services/learner/qmix/qmix.h"
 
 namespace tag::learn {
 namespace {

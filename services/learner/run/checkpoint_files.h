@@ -2,8 +2,8 @@
 // the MAPPO TrainingSession and the QMIX trainer.
 //   <run>/checkpoints/ckpt-<episodes done>.pt   newest complete one resumes
 //   <run>/policy.tagw                           the newest weights (PolicyBlob)
-#ifndef SERVICES_LEARNER_CHECKPOINT_FILES_H_
-#define SERVICES_LEARNER_CHECKPOINT_FILES_H_
+#ifndef SERVICES_LEARNER_RUN_CHECKPOINT_FILES_H_
+#define SERVICES_LEARNER_RUN_CHECKPOINT_FILES_H_
 
 #include <cstdint>
 #include <filesystem>
@@ -30,4 +30,4 @@ std::string PolicyFilePath(const std::string& run_dir);
 
 }  // namespace tag::learn
 
-#endif  // SERVICES_LEARNER_CHECKPOINT_FILES_H_
+#endif  // SERVICES_LEARNER_RUN_CHECKPOINT_FILES_H_

@@ -1,12 +1,12 @@
-#include "services/learner/session.h"
+#include "services/learner/run/session.h"
 
 #include <chrono>
 #include <cmath>
 #include <sstream>
 
-#include "services/learner/mappo.h"
-#include "services/learner/qmix_session.h"
-#include "services/learner/run_book.h"
+#include "services/learner/mappo/mappo.h"
+#include "services/learner/qmix/qmix_session.h"
+#include "services/learner/run/run_book.h"
 
 namespace tag::learn {
 

@@ -5,8 +5,8 @@
 // policy.tagw), resumes from the newest checkpoint, takes each iteration's
 // rollout row by row, records finished episodes, and checkpoints
 // atomically.  LibTorch stays behind the pimpls.
-#ifndef SERVICES_LEARNER_SESSION_H_
-#define SERVICES_LEARNER_SESSION_H_
+#ifndef SERVICES_LEARNER_RUN_SESSION_H_
+#define SERVICES_LEARNER_RUN_SESSION_H_
 
 #include <cstdint>
 #include <memory>
@@ -19,9 +19,9 @@
 #include "services/envsim/network_env.h"
 #include "services/envsim/run_record.h"
 #include "services/envsim/step_record.h"
-#include "services/learner/mappo_config.h"
-#include "services/learner/qmix_config.h"
-#include "services/learner/rollout.h"
+#include "services/learner/mappo/mappo_config.h"
+#include "services/learner/qmix/qmix_config.h"
+#include "services/learner/mappo/rollout.h"
 
 namespace tag::learn {
 
@@ -113,4 +113,4 @@ class TrainingSession : public LearnerSession {
 
 }  // namespace tag::learn
 
-#endif  // SERVICES_LEARNER_SESSION_H_
+#endif  // SERVICES_LEARNER_RUN_SESSION_H_

@@ -18,8 +18,8 @@
 // MlpCritic, the MLP-MAPPO baseline: a plain MLP over the concatenated
 // global input (all agents' observations, zero for failed UAVs; the flat
 // global state; the agent's one-hot id).
-#ifndef SERVICES_LEARNER_NETWORKS_H_
-#define SERVICES_LEARNER_NETWORKS_H_
+#ifndef SERVICES_LEARNER_NETS_NETWORKS_H_
+#define SERVICES_LEARNER_NETS_NETWORKS_H_
 
 #include <torch/torch.h>
 
@@ -105,4 +105,4 @@ class MlpCriticImpl : public CriticImpl {
 
 }  // namespace tag::learn
 
-#endif  // SERVICES_LEARNER_NETWORKS_H_
+#endif  // SERVICES_LEARNER_NETS_NETWORKS_H_

@@ -1,4 +1,4 @@
-#include "services/learner/mappo_config.h"
+#include "services/learner/mappo/mappo_config.h"
 
 namespace tag::learn {
 

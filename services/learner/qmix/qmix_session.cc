@@ -1,9 +1,9 @@
-#include "services/learner/qmix_session.h"
+#include "services/learner/qmix/qmix_session.h"
 
 #include <chrono>
 
-#include "services/learner/run_book.h"
-#include "services/learner/qmix.h"
+#include "services/learner/run/run_book.h"
+#include "services/learner/qmix/qmix.h"
 
 namespace tag::learn {
 

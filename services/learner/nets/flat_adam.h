@@ -9,8 +9,8 @@
 //   opt.ZeroGrad(); loss.backward(); opt.ClipGradNorm(10.0); opt.Step();
 //
 // After the parameters are replaced (Module::load), call Rebind().
-#ifndef SERVICES_LEARNER_FLAT_ADAM_H_
-#define SERVICES_LEARNER_FLAT_ADAM_H_
+#ifndef SERVICES_LEARNER_NETS_FLAT_ADAM_H_
+#define SERVICES_LEARNER_NETS_FLAT_ADAM_H_
 
 #include <torch/torch.h>
 
@@ -45,4 +45,4 @@ class FlatAdam {
 
 }  // namespace tag::learn
 
-#endif  // SERVICES_LEARNER_FLAT_ADAM_H_
+#endif  // SERVICES_LEARNER_NETS_FLAT_ADAM_H_

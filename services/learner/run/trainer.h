@@ -7,8 +7,8 @@
 // LearnerSession the distributed learner uses: it updates, records the
 // episodes and checkpoints; a run started on a folder with a checkpoint
 // resumes with exactly the numbers an uninterrupted run would produce.
-#ifndef SERVICES_LEARNER_TRAINER_H_
-#define SERVICES_LEARNER_TRAINER_H_
+#ifndef SERVICES_LEARNER_RUN_TRAINER_H_
+#define SERVICES_LEARNER_RUN_TRAINER_H_
 
 #include <cstdint>
 #include <functional>
@@ -18,9 +18,9 @@
 #include "common/status.h"
 #include "services/envsim/run_record.h"
 #include "services/envsim/sim_config.h"
-#include "services/learner/mappo_config.h"
-#include "services/learner/qmix_config.h"
-#include "services/learner/session.h"
+#include "services/learner/mappo/mappo_config.h"
+#include "services/learner/qmix/qmix_config.h"
+#include "services/learner/run/session.h"
 
 namespace tag::learn {
 
@@ -48,4 +48,4 @@ class Trainer {
 
 }  // namespace tag::learn
 
-#endif  // SERVICES_LEARNER_TRAINER_H_
+#endif  // SERVICES_LEARNER_RUN_TRAINER_H_

@@ -5,13 +5,13 @@
 // the networks, optimiser, RNG and the replay buffer (not in the final one:
 // a finished run is never resumed), so a resumed run equals an
 // uninterrupted one.
-#ifndef SERVICES_LEARNER_QMIX_SESSION_H_
-#define SERVICES_LEARNER_QMIX_SESSION_H_
+#ifndef SERVICES_LEARNER_QMIX_QMIX_SESSION_H_
+#define SERVICES_LEARNER_QMIX_QMIX_SESSION_H_
 
 #include <memory>
 
-#include "services/learner/qmix_config.h"
-#include "services/learner/session.h"
+#include "services/learner/qmix/qmix_config.h"
+#include "services/learner/run/session.h"
 
 namespace tag::learn {
 
@@ -44,4 +44,4 @@ class QmixSession : public LearnerSession {
 
 }  // namespace tag::learn
 
-#endif  // SERVICES_LEARNER_QMIX_SESSION_H_
+#endif  // SERVICES_LEARNER_QMIX_QMIX_SESSION_H_

@@ -4,8 +4,8 @@
 // the wall clock across restarts, the rows stamped into metrics.csv, and the
 // checkpoint files with policy.tagw.  The learner's own state is saved and
 // loaded by the callbacks.
-#ifndef SERVICES_LEARNER_RUN_BOOK_H_
-#define SERVICES_LEARNER_RUN_BOOK_H_
+#ifndef SERVICES_LEARNER_RUN_RUN_BOOK_H_
+#define SERVICES_LEARNER_RUN_RUN_BOOK_H_
 
 #include <chrono>
 #include <cstdint>
@@ -68,4 +68,4 @@ class RunBook {
 
 }  // namespace tag::learn
 
-#endif  // SERVICES_LEARNER_RUN_BOOK_H_
+#endif  // SERVICES_LEARNER_RUN_RUN_BOOK_H_

@@ -1,6 +1,6 @@
-#include "services/learner/mappo.h"
+#include "services/learner/mappo/mappo.h"
 
-#include "services/learner/checkpoint_archive.h"
+#include "services/learner/nets/checkpoint_archive.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <numeric>
 #include <sstream>
 
-#include "services/learner/gae.h"
+#include "services/learner/mappo/gae.h"
 
 namespace tag::learn {
 

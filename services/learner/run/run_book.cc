@@ -1,9 +1,9 @@
-#include "services/learner/run_book.h"
+#include "services/learner/run/run_book.h"
 
 #include <nlohmann/json.hpp>
 
-#include "services/learner/checkpoint_files.h"
-#include "services/learner/session.h"
+#include "services/learner/run/checkpoint_files.h"
+#include "services/learner/run/session.h"
 
 namespace tag::learn {
 

@@ -1,6 +1,6 @@
-#include "services/learner/qmix.h"
+#include "services/learner/qmix/qmix.h"
 
-#include "services/learner/checkpoint_archive.h"
+#include "services/learner/nets/checkpoint_archive.h"
 
 #include <cstring>
 

@@ -11,8 +11,8 @@
 // agent alive at t but dead at t + 1 (it failed) bootstraps from the mean
 // value of the agents alive at t + 1: the reward is shared, so they estimate
 // the same team return; with no agent left the bootstrap is 0.
-#ifndef SERVICES_LEARNER_GAE_H_
-#define SERVICES_LEARNER_GAE_H_
+#ifndef SERVICES_LEARNER_MAPPO_GAE_H_
+#define SERVICES_LEARNER_MAPPO_GAE_H_
 
 #include <cstdint>
 
@@ -24,4 +24,4 @@ void ComputeGae(int T, int E, int K, const float* rewards, const float* values,
 
 }  // namespace tag::learn
 
-#endif  // SERVICES_LEARNER_GAE_H_
+#endif  // SERVICES_LEARNER_MAPPO_GAE_H_

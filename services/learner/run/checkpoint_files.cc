@@ -1,4 +1,4 @@
-#include "services/learner/checkpoint_files.h"
+#include "services/learner/run/checkpoint_files.h"
 
 #include <algorithm>
 #include <fstream>

@@ -1,4 +1,4 @@
-#include "services/learner/learner_node.h"
+#include "services/learner/node/learner_node.h"
 
 #include <spdlog/spdlog.h>
 

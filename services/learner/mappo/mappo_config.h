@@ -1,7 +1,7 @@
 // PpoConfig: the MAPPO hyperparameters (defaults: the paper's Table II), in a
 // header without LibTorch so commands can parse and validate them.
-#ifndef SERVICES_LEARNER_MAPPO_CONFIG_H_
-#define SERVICES_LEARNER_MAPPO_CONFIG_H_
+#ifndef SERVICES_LEARNER_MAPPO_MAPPO_CONFIG_H_
+#define SERVICES_LEARNER_MAPPO_MAPPO_CONFIG_H_
 
 #include <string>
 
@@ -42,4 +42,4 @@ std::string PpoConfigYaml(const PpoConfig& cfg);
 
 }  // namespace tag::learn
 
-#endif  // SERVICES_LEARNER_MAPPO_CONFIG_H_
+#endif  // SERVICES_LEARNER_MAPPO_MAPPO_CONFIG_H_

@@ -15,8 +15,8 @@
 // not come from the policy (a late actor) give no loss but keep their place
 // in the return chain.  Entropy coefficient and learning rates anneal
 // linearly with the share of episodes done.
-#ifndef SERVICES_LEARNER_MAPPO_H_
-#define SERVICES_LEARNER_MAPPO_H_
+#ifndef SERVICES_LEARNER_MAPPO_MAPPO_H_
+#define SERVICES_LEARNER_MAPPO_MAPPO_H_
 
 #include <cmath>
 #include <cstdint>
@@ -24,11 +24,11 @@
 #include <string>
 #include <vector>
 
-#include "services/learner/flat_adam.h"
-#include "services/learner/mappo_config.h"
-#include "services/learner/rollout.h"
+#include "services/learner/nets/flat_adam.h"
+#include "services/learner/mappo/mappo_config.h"
+#include "services/learner/mappo/rollout.h"
 #include "common/policy.h"
-#include "services/learner/networks.h"
+#include "services/learner/nets/networks.h"
 
 namespace tag::learn {
 
@@ -114,4 +114,4 @@ class MappoLearner {
 
 }  // namespace tag::learn
 
-#endif  // SERVICES_LEARNER_MAPPO_H_
+#endif  // SERVICES_LEARNER_MAPPO_MAPPO_H_

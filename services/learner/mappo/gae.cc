@@ -1,4 +1,4 @@
-#include "services/learner/gae.h"
+#include "services/learner/mappo/gae.h"
 
 namespace tag::learn {
 

@@ -1,4 +1,4 @@
-#include "services/learner/networks.h"
+#include "services/learner/nets/networks.h"
 
 #include <dlfcn.h>
 #include <malloc.h>

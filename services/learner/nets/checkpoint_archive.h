@@ -2,8 +2,8 @@
 // as named parts, and besides them the
 // policy version, the RNG, an optional extra string (the session's JSON),
 // and the write-then-rename that keeps a half-written file out of sight.
-#ifndef SERVICES_LEARNER_CHECKPOINT_ARCHIVE_H_
-#define SERVICES_LEARNER_CHECKPOINT_ARCHIVE_H_
+#ifndef SERVICES_LEARNER_NETS_CHECKPOINT_ARCHIVE_H_
+#define SERVICES_LEARNER_NETS_CHECKPOINT_ARCHIVE_H_
 
 #include <torch/torch.h>
 
@@ -13,7 +13,7 @@
 #include <sstream>
 #include <string>
 
-#include "services/learner/flat_adam.h"
+#include "services/learner/nets/flat_adam.h"
 
 namespace tag::learn {
 
@@ -79,4 +79,4 @@ inline void SaveArchiveAtomically(torch::serialize::OutputArchive& ar, const std
 
 }  // namespace tag::learn
 
-#endif  // SERVICES_LEARNER_CHECKPOINT_ARCHIVE_H_
+#endif  // SERVICES_LEARNER_NETS_CHECKPOINT_ARCHIVE_H_

@@ -9,8 +9,8 @@
 // Synchronous: the next iteration asks for the new version, and actors answer
 // only once they run it, so training stays on-policy.  A message that does
 // not parse or does not fit the run's shape is dropped and counted.
-#ifndef SERVICES_LEARNER_LEARNER_NODE_H_
-#define SERVICES_LEARNER_LEARNER_NODE_H_
+#ifndef SERVICES_LEARNER_NODE_LEARNER_NODE_H_
+#define SERVICES_LEARNER_NODE_LEARNER_NODE_H_
 
 #include <atomic>
 #include <functional>
@@ -20,7 +20,7 @@
 #include "common/dds/dds.h"
 #include "common/status.h"
 #include "services/envsim/sim_config.h"
-#include "services/learner/session.h"
+#include "services/learner/run/session.h"
 
 namespace tag::learn {
 
@@ -68,4 +68,4 @@ class LearnerNode {
 
 }  // namespace tag::learn
 
-#endif  // SERVICES_LEARNER_LEARNER_NODE_H_
+#endif  // SERVICES_LEARNER_NODE_LEARNER_NODE_H_

@@ -1,4 +1,4 @@
-#include "services/learner/qmix_config.h"
+#include "services/learner/qmix/qmix_config.h"
 
 namespace tag::learn {
 

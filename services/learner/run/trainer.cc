@@ -1,4 +1,4 @@
-#include "services/learner/trainer.h"
+#include "services/learner/run/trainer.h"
 
 #include <chrono>
 #include <sstream>

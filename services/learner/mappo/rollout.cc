@@ -1,4 +1,4 @@
-#include "services/learner/rollout.h"
+#include "services/learner/mappo/rollout.h"
 
 #include <algorithm>
 

@@ -13,8 +13,8 @@
 //    within R_comm (the paper's ego graph drawing).
 //  - MLP critic input: [every agent's obs (K * obs_dim, zeros for the failed),
 //    the flat global state (zero-padded for failed UAVs), one-hot agent id].
-#ifndef SERVICES_LEARNER_ROLLOUT_H_
-#define SERVICES_LEARNER_ROLLOUT_H_
+#ifndef SERVICES_LEARNER_MAPPO_ROLLOUT_H_
+#define SERVICES_LEARNER_MAPPO_ROLLOUT_H_
 
 #include <cstdint>
 #include <string>
@@ -68,4 +68,4 @@ class RolloutBuilder {
 
 }  // namespace tag::learn
 
-#endif  // SERVICES_LEARNER_ROLLOUT_H_
+#endif  // SERVICES_LEARNER_MAPPO_ROLLOUT_H_

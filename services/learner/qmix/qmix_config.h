@@ -1,7 +1,7 @@
 // QmixConfig: the QMIX baseline's hyperparameters (Rashid et al. 2018; the
 // paper gives none), in a header without LibTorch so commands can parse them.
-#ifndef SERVICES_LEARNER_QMIX_CONFIG_H_
-#define SERVICES_LEARNER_QMIX_CONFIG_H_
+#ifndef SERVICES_LEARNER_QMIX_QMIX_CONFIG_H_
+#define SERVICES_LEARNER_QMIX_QMIX_CONFIG_H_
 
 #include <string>
 
@@ -34,4 +34,4 @@ std::string QmixConfigYaml(const QmixConfig& cfg);
 
 }  // namespace tag::learn
 
-#endif  // SERVICES_LEARNER_QMIX_CONFIG_H_
+#endif  // SERVICES_LEARNER_QMIX_QMIX_CONFIG_H_

@@ -15,8 +15,8 @@
 // Learning: an episode replay buffer, uniform transitions, double-Q targets
 // from Polyak-averaged target networks, MSE TD loss, Adam, gradient clip,
 // epsilon-greedy exploration annealed over a share of the run.
-#ifndef SERVICES_LEARNER_QMIX_H_
-#define SERVICES_LEARNER_QMIX_H_
+#ifndef SERVICES_LEARNER_QMIX_QMIX_H_
+#define SERVICES_LEARNER_QMIX_QMIX_H_
 
 #include <torch/torch.h>
 
@@ -26,9 +26,9 @@
 
 #include "common/policy.h"
 #include "services/envsim/step_record.h"
-#include "services/learner/flat_adam.h"
-#include "services/learner/networks.h"
-#include "services/learner/qmix_config.h"
+#include "services/learner/nets/flat_adam.h"
+#include "services/learner/nets/networks.h"
+#include "services/learner/qmix/qmix_config.h"
 
 namespace tag::learn {
 
@@ -134,4 +134,4 @@ class QmixLearner {
 
 }  // namespace tag::learn
 
-#endif  // SERVICES_LEARNER_QMIX_H_
+#endif  // SERVICES_LEARNER_QMIX_QMIX_H_

@@ -1,4 +1,4 @@
-#include "services/learner/flat_adam.h"
+#include "services/learner/nets/flat_adam.h"
 
 #include <cmath>
 
