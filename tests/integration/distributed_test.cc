@@ -363,9 +363,11 @@ TEST_F(DistributedTest, KilledLearnerResumesFromItsCheckpoint) {
 }
 
 TEST_F(DistributedTest, AsynchronousModeKeepsThePolicyLagBounded) {
-  const std::vector<std::string> sim = {"--set", "episode.slots=20"};
+  // No failures: every agent is alive in every slot, so a stale slot leaves
+  // exactly E x K = 8 samples out of the losses.
+  const std::vector<std::string> sim = {"--set", "episode.slots=20", "--set", "failure.mode=none"};
   StartLearner(12, sim, {"--async", "--max-policy-lag", "1"});
-  StartEnvsim(sim);
+  StartEnvsim(sim, {"--action-timeout", "30"});  // no late slot: every one left out is stale
   for (int k = 0; k < 4; ++k) StartActor(k);
   ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
   const auto rows = Metrics(dir_ / "run");
@@ -374,10 +376,16 @@ TEST_F(DistributedTest, AsynchronousModeKeepsThePolicyLagBounded) {
   // so its actions come from weights <= i, never going back; slots acted
   // with weights more than one version behind are left out of learning and
   // counted as stale.
+  // The learner orders iteration r + 1 before updating on rollout r, so
+  // rollout r's actions come from weights r - 1 or newer; with the lag
+  // bound L = 1 on top, no episode may have acted with weights older than
+  // r - 2 (a policy stuck at version 0 fails here from iteration 3 on).
   long last = 0;
   for (size_t i = 0; i < rows.size(); ++i) {
     const long v = std::stol(rows[i].at("policy_version"));
-    EXPECT_LE(v, static_cast<long>(i / 2)) << "episode " << i;
+    const long r = static_cast<long>(i / 2);
+    EXPECT_LE(v, r) << "episode " << i;
+    EXPECT_GE(v, r - 2) << "episode " << i;
     EXPECT_GE(v, last) << "episode " << i;
     last = v;
   }
@@ -387,6 +395,9 @@ TEST_F(DistributedTest, AsynchronousModeKeepsThePolicyLagBounded) {
   const long stale = std::stol(log.substr(log.rfind(", ", at) + 2));
   RecordProperty("stale_slots", std::to_string(stale));
   std::printf("asynchronous run: %ld stale slots dropped\n", stale);
+  long left_out = 0;
+  for (const auto& u : Csv(dir_ / "run" / "train.csv")) left_out += std::stol(u.at("late_samples"));
+  EXPECT_EQ(left_out, stale * 8) << "the stale slots counted are the samples left out";
 }
 
 TEST_F(DistributedTest, GarbageAndWrongVersionsOnEveryTopicOnlyCountAsDrops) {
