@@ -2,13 +2,17 @@
 // Fast DDS XML profile registry is per process).
 //   dds_probe --profile F --domain D --listen S          count policy/observation samples for S s
 //   dds_probe --profile F --domain D --publish-policy S  try to publish weights for S s
-// Prints one result line.
+// Prints one result line.  The weights it publishes are a valid PolicyBlob of
+// the actors' architecture (K_U = 4) with version 1000000000: an actor that
+// adopted them would say "runs policy version 1000000000".
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <thread>
 
 #include "common/dds/dds.h"
 #include "common/dds/topics.h"
+#include "common/policy.h"
+#include "messages.pb.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"dds_probe"};
@@ -46,10 +50,20 @@ int main(int argc, char** argv) {
       std::printf("probe: policy writer refused\n");
       return 0;
     }
+    tag::PolicyWeights weights;
+    weights.arch = tag::PolicyArch::Mlp(40, 11);
+    weights.version = 1000000000;
+    for (const auto& [rows, cols] : weights.arch.LayerShapes()) {
+      weights.weight.push_back(Eigen::MatrixXf::Zero(rows, cols));
+      weights.bias.push_back(Eigen::VectorXf::Zero(rows));
+    }
+    tag::msg::Policy p;
+    p.set_version(weights.version);
+    p.set_blob(tag::EncodePolicyBlob(weights));
     int max_matched = 0;
     const auto end = steady_clock::now() + duration<double>(publish);
     while (steady_clock::now() < end) {
-      w->WriteRaw(0, tag::dds::kSchemaVersion, "not weights");
+      w->Write(0, p);
       max_matched = std::max(max_matched, w->Matched());
       std::this_thread::sleep_for(milliseconds(50));
     }

@@ -466,26 +466,42 @@ TEST_F(DistributedTest, SecurityTrainsAndKeepsStrangersAndWrongRolesOut) {
   StartEnvsim(sim);
   for (int k = 0; k < 4; ++k) StartActor(k);
   const std::string probe = kBin + "/tests/dds_probe";
-  // A participant without an identity of this CA, listening for 4 s.
-  procs_.Start("stranger", {probe, "--profile", kProfile, "--domain", domain_, "--listen", "4"},
+  // In the same 8 s: a participant without an identity of this CA, and (the
+  // positive control) one with an actor's identity, both listening for the
+  // weights and agent 0's observations.
+  procs_.Start("stranger", {probe, "--profile", kProfile, "--domain", domain_, "--listen", "8"},
                dir_ / "stranger.log");
-  // An actor's identity trying to publish weights.
+  procs_.Start("member",
+               {probe, "--profile", profiles_["actor"], "--domain", domain_, "--listen", "8"},
+               dir_ / "member.log");
+  // An actor's identity trying to publish (valid, newer) weights.
   procs_.Start("impostor",
                {probe, "--profile", profiles_["actor"], "--domain", domain_, "--publish-policy", "4"},
                dir_ / "impostor.log");
   ASSERT_EQ(procs_.Wait("stranger", 30), 0);
+  ASSERT_EQ(procs_.Wait("member", 30), 0);
   ASSERT_EQ(procs_.Wait("impostor", 30), 0);
   ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
   EXPECT_EQ(Metrics(dir_ / "run").size(), 12u);
-  const std::string stranger = Slurp(dir_ / "stranger.log");
-  EXPECT_NE(stranger.find("received 0 samples"), std::string::npos) << stranger;
-  const std::string impostor = Slurp(dir_ / "impostor.log");
-  EXPECT_TRUE(impostor.find("policy writer refused") != std::string::npos ||
-              impostor.find("matched at most 0 readers") != std::string::npos)
-      << impostor;
+  // The probes' own result lines (Fast DDS logs its security errors around them).
+  auto result = [&](const std::string& name) {
+    std::stringstream ss(Slurp(dir_ / (name + ".log")));
+    std::vector<std::string> lines;
+    for (std::string l; std::getline(ss, l);)
+      if (l.rfind("probe: ", 0) == 0) lines.push_back(l);
+    return lines;
+  };
+  const std::vector<std::string> member = result("member");
+  ASSERT_EQ(member.size(), 1u);
+  ASSERT_NE(member[0], "probe: received 0 samples") << "the positive control received nothing";
+  EXPECT_EQ(result("stranger"), std::vector<std::string>{"probe: received 0 samples"});
+  // Refused at creation by the access control, not merely unmatched.
+  EXPECT_EQ(result("impostor"), std::vector<std::string>{"probe: policy writer refused"});
+  EXPECT_NE(Slurp(dir_ / "impostor.log").find("tag/v1/learner/policy topic not found in allow rule"),
+            std::string::npos);
   for (int k = 0; k < 4; ++k)
-    EXPECT_EQ(Slurp(dir_ / ("actor" + std::to_string(k) + ".log")).find("refused policy"),
-              std::string::npos) << "an actor saw the impostor's weights";
+    EXPECT_EQ(Slurp(dir_ / ("actor" + std::to_string(k) + ".log")).find("version 1000000000"),
+              std::string::npos) << "actor " << k << " adopted the impostor's weights";
 }
 
 }  // namespace
