@@ -11,8 +11,10 @@ the run finish and checks that:
 - metrics.csv numbers the episodes 0..N-1, each once, never going back;
 - no checkpoint was ever half-written (the learner sets an unreadable one
   aside as *.bad);
-- no process it started is left, and no Fast DDS shared-memory file was
-  added.
+- every kill it was asked for happened before the run finished;
+- at the end every process stopped on SIGTERM by itself (none had to be
+  SIGKILLed), and no process of its DDS domain is left (read from /proc);
+- no Fast DDS shared-memory file was added.
 It prints what it did, one line a kill, then a summary line.
 """
 import argparse
@@ -52,6 +54,7 @@ def main():
     kinds = {"actor": 0, "envsim": 0, "learner": 0}
     started = [launcher.start_all()]
     t_end = time.time() + a.timeout
+    forced = []
     try:
         for i in range(a.kills):
             time.sleep(rng.uniform(a.min_gap, a.max_gap))
@@ -75,11 +78,19 @@ def main():
         print(f"[soak] FAILED: {e!r}", flush=True)
         code = 1
     finally:
-        launcher.stop_all()
+        forced = launcher.stop_all()
 
     problems = []
     if code != 0:
         problems.append(f"learner exit {code}")
+    total = sum(kinds.values())
+    if total != a.kills:
+        problems.append(f"only {total} of {a.kills} kills happened before the run finished")
+    if forced:
+        problems.append(f"ignored SIGTERM and were SIGKILLed: {forced}")
+    domain_left = run_local.domain_processes(launcher.domain)
+    if domain_left:
+        problems.append(f"processes of DDS domain {launcher.domain} left: pids {domain_left}")
     rows = list(csv.DictReader(open(os.path.join(launcher.run_dir, "metrics.csv"))))
     episodes = [int(r["episode"]) for r in rows]
     if episodes != list(range(a.episodes)):
@@ -88,13 +99,9 @@ def main():
     bad = glob.glob(os.path.join(launcher.run_dir, "checkpoints", "*.bad"))
     if bad:
         problems.append(f"{len(bad)} unreadable checkpoint(s)")
-    left = [n for n, pr in launcher.procs.items() if pr.poll() is None]
-    if left:
-        problems.append(f"processes left: {left}")
     new_shm = set(glob.glob("/dev/shm/fastrtps_*")) - shm_before
     if new_shm:
         problems.append(f"{len(new_shm)} new shared-memory files")
-    total = sum(kinds.values())
     print(f"[soak] {total} kills survived (actor {kinds['actor']}, envsim {kinds['envsim']}, "
           f"learner {kinds['learner']}); {len(rows)} episodes; "
           + ("OK" if not problems else "PROBLEMS: " + "; ".join(problems)), flush=True)

@@ -79,6 +79,20 @@ def parse_args():
     return a
 
 
+def domain_processes(domain):
+    """PIDs of the processes whose command line names `--domain <domain>`."""
+    pids = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                args = f.read().split(b"\0")
+        except OSError:
+            continue
+        if any(x == b"--domain" and y == str(domain).encode() for x, y in zip(args, args[1:])):
+            pids.append(int(pid))
+    return pids
+
+
 class Launcher:
     def __init__(self, args):
         self.a = args
@@ -213,7 +227,10 @@ class Launcher:
         return learner
 
     def stop_all(self, grace=10.0):
+        """SIGTERM to every process, SIGKILL after `grace` s; returns the names of
+        those that had to be killed."""
         self.stopping = True
+        forced = []
         with self.lock:
             procs = dict(self.procs)
         # The learner first (it checkpoints), then everyone else.
@@ -227,10 +244,12 @@ class Launcher:
                 p.wait(timeout=max(0.1, deadline - time.time()))
             except subprocess.TimeoutExpired:
                 print(f"[launcher] {name} ignored SIGTERM: SIGKILL", flush=True)
+                forced.append(name)
                 p.kill()
                 p.wait()
         subprocess.run(["fastdds", "shm", "clean"], stdout=subprocess.DEVNULL,
                        stderr=subprocess.DEVNULL)
+        return forced
 
 
 def main():

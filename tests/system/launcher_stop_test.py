@@ -21,22 +21,8 @@ import unittest
 
 BUILD, SOURCE = (os.path.abspath(a) for a in sys.argv[1:3])
 LAUNCHER = os.path.join(SOURCE, "deploy", "run_local.py")
-
-
-def domain_processes(domain):
-    """PIDs of every process whose command line names `--domain <domain>`."""
-    pids = []
-    for pid in os.listdir("/proc"):
-        if not pid.isdigit():
-            continue
-        try:
-            with open(f"/proc/{pid}/cmdline", "rb") as f:
-                args = f.read().split(b"\0")
-        except OSError:
-            continue
-        if any(a == b"--domain" and b == str(domain).encode() for a, b in zip(args, args[1:])):
-            pids.append(int(pid))
-    return pids
+sys.path.insert(0, os.path.join(SOURCE, "deploy"))
+from run_local import domain_processes  # noqa: E402
 
 
 class LauncherStopTest(unittest.TestCase):
