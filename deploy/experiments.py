@@ -446,8 +446,9 @@ def main():
     signal.signal(signal.SIGINT, runner.stop)
     signal.signal(signal.SIGTERM, runner.stop)
     n_train = sum(r.stage == "train" for r in runs)
+    scenarios = sorted({r.scenario for r in runs})
     print(f"[experiments] plan '{plan['name']}': {n_train} training runs "
-          f"({len(plan['methods'])} methods x {len(plan['scenarios'])} scenarios x "
+          f"({len(plan['methods'])} methods x {len(scenarios)} scenario(s) x "
           f"{len(plan['seeds'])} seeds, {plan['episodes']} episodes), "
           f"{len(runs) - n_train} resilience runs, mode {args.mode}, {args.jobs} at a time -> {root}",
           flush=True)
