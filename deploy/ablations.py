@@ -21,48 +21,18 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from study_data import (episode_recovery, label, open_study, paired_difference,  # noqa: E402
-                        read_csv)
-
-TAIL_SHARE = 0.2
+from study_data import (TAIL_SHARE, end_of_training, label, level, open_study,  # noqa: E402
+                        paired_difference, read_csv, recovery, seed_means, tail_mean,
+                        write_report)
 TRAINING = [("coverage", "coverage", 1.0, 3), ("handoffs", "handoffs / episode", 1.0, 0),
             ("energy_efficiency_bps_per_w", "EE (Mbit/J)", 1e-6, 3),
             ("uav_distance_m", "flown (m / UAV)", 1.0, 0), ("reward", "reward", 1.0, 1)]
 RECOVERY = [("share", "restored share (%)", 100.0, 1), ("dip", "lowest dip (%)", 100.0, 1),
             ("to90", "slots to 90 %", 1.0, 1), ("coverage_after", "coverage [f, f+30)", 1.0, 3),
-            ("jain_after_minus_before", "Jain after - before", 1.0, 3)]
+            ("jain_rise", "Jain after - before", 1.0, 3)]
 DIAGNOSTICS = [("explained_variance", "EV"), ("explained_variance_after_failure", "EV after failure"),
                ("attention_entropy", "attention entropy"), ("present_neighbours", "nodes attended"),
                ("hover_share", "hover share")]
-
-
-def tail_mean(x):
-    x = np.asarray(x, dtype=float)
-    return float(np.mean(x[-max(1, int(round(len(x) * TAIL_SHARE))):]))
-
-
-def training_by_seed(study, scenario, arm, column):
-    return {seed: tail_mean(cols[column])
-            for seed, cols in study.training.get(scenario, {}).get(arm, {}).items()
-            if column in cols}
-
-
-def recovery_by_episode(study, scenario, arm, key):
-    out = {}
-    for e in study.traces.get(scenario, {}).get(arm, []):
-        n = episode_recovery(study, e)
-        if key == "jain_after_minus_before" and "jain_after" in n:
-            out[(e["seed"], int(e["episode"][0]))] = n["jain_after"] - n["jain_before"]
-        elif key in n:
-            out[(e["seed"], int(e["episode"][0]))] = n[key]
-    return out
-
-
-def by_seed(per_episode):
-    seeds = {}
-    for (seed, _), v in per_episode.items():
-        seeds.setdefault(seed, []).append(v)
-    return {s: float(np.mean(v)) for s, v in seeds.items()}
 
 
 def cell(a, b, scale, digits):
@@ -71,11 +41,6 @@ def cell(a, b, scale, digits):
         return "n/a"
     star = "*" if np.isfinite(half) and abs(mean) > half else ""
     return f"{mean * scale:+.{digits}f} ± {half * scale:.{digits}f}{star} (n={n})"
-
-
-def level(values, scale, digits):
-    v = np.array(list(values), dtype=float) * scale
-    return f"{v.mean():.{digits}f}" if len(v) else "n/a"
 
 
 def diagnostics(study_root, arm, scenario):
@@ -107,19 +72,19 @@ def build(study, root, reference):
         ref_label = label(reference)
         lines += [f"## {scenario}: end of training (last {int(TAIL_SHARE * 100)} % of episodes)", "",
                   f"{ref_label} itself: " + "; ".join(
-                      f"{name} {level(training_by_seed(study, scenario, reference, col).values(), s, d)}"
+                      f"{name} {level(end_of_training(study, scenario, reference, col).values(), s, d)}"
                       for col, name, s, d in TRAINING), "",
                   "| arm - " + ref_label + " | " + " | ".join(n for _, n, _, _ in TRAINING) + " |",
                   "|---" * (len(TRAINING) + 1) + "|"]
         for arm in arms:
-            cells = [cell(training_by_seed(study, scenario, arm, col),
-                          training_by_seed(study, scenario, reference, col), s, d)
+            cells = [cell(end_of_training(study, scenario, arm, col),
+                          end_of_training(study, scenario, reference, col), s, d)
                      for col, _, s, d in TRAINING]
             lines.append(f"| {label(arm)} | " + " | ".join(cells) + " |")
         if scenario in study.traces:
             for pairing in ("seeds", "episodes within seeds"):
                 lines += ["", f"## {scenario}: recovery after the failure, paired over {pairing}", ""]
-                ref = {k: recovery_by_episode(study, scenario, reference, k) for k, *_ in RECOVERY}
+                ref = {k: recovery(study, study.traces, scenario, reference, k) for k, *_ in RECOVERY}
                 lines.append(f"{ref_label} itself: " + "; ".join(
                     f"{name} {level(ref[k].values(), s, d)}" for k, name, s, d in RECOVERY))
                 lines += ["", "| arm - " + ref_label + " | " + " | ".join(n for _, n, _, _ in RECOVERY)
@@ -127,9 +92,9 @@ def build(study, root, reference):
                 for arm in [a for a in study.methods(study.traces[scenario]) if a != reference]:
                     cells = []
                     for k, _, s, d in RECOVERY:
-                        a, b = recovery_by_episode(study, scenario, arm, k), ref[k]
+                        a, b = recovery(study, study.traces, scenario, arm, k), ref[k]
                         if pairing == "seeds":
-                            a, b = by_seed(a), by_seed(b)
+                            a, b = seed_means(a), seed_means(b)
                         cells.append(cell(a, b, s, d))
                     lines.append(f"| {label(arm)} | " + " | ".join(cells) + " |")
         lines += ["", f"## {scenario}: learner diagnostics (train.csv, last {int(TAIL_SHARE * 100)} % "
@@ -161,12 +126,7 @@ def main():
              "* marks an interval that excludes 0.", ""]
     lines += build(study, args.study, args.reference)
     lines += ["Definitions:", "", "```"] + __doc__.strip().splitlines() + ["```"]
-    out = args.out or os.path.join(args.study, "ablations.md")
-    with open(out + ".tmp", "w") as f:
-        f.write("\n".join(lines) + "\n")
-    os.replace(out + ".tmp", out)
-    print("\n".join(lines))
-    print(f"\nwrote {out}")
+    write_report(lines, args.out or os.path.join(args.study, "ablations.md"))
     return 0
 
 

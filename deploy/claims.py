@@ -34,40 +34,13 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from study_data import (episode_recovery, interval_verdict, label, open_study,  # noqa: E402
-                        paired_difference)
+from study_data import (end_of_training, interval_verdict, label, level, open_study,  # noqa: E402
+                        paired_difference, recovery, seed_means, write_report)
 
-TAIL_SHARE = 0.2
 REFERENCE = "tag-mappo"
 
 
-def end_of_training(study, scenario, method, column):
-    """{seed: the mean of `column` over the last 20 % of that seed's episodes}."""
-    out = {}
-    for seed, cols in study.training.get(scenario, {}).get(method, {}).items():
-        x = cols[column]
-        out[seed] = float(np.mean(x[-max(1, int(round(len(x) * TAIL_SHARE))):]))
-    return out
 
-
-def recovery(study, traces, scenario, method, key):
-    """{(seed, episode): the episode's `key`} (study_data.episode_recovery), or
-    for 'jain_rise' the episode's Jain after - before."""
-    out = {}
-    for e in traces.get(scenario, {}).get(method, []):
-        n = episode_recovery(study, e)
-        value = n["jain_after"] - n["jain_before"] if key == "jain_rise" and "jain_after" in n \
-            else n.get(key)
-        if value is not None:
-            out[(e["seed"], int(e["episode"][0]))] = value
-    return out
-
-
-def seed_means(per_episode):
-    by = {}
-    for (seed, _), v in per_episode.items():
-        by.setdefault(seed, []).append(v)
-    return {s: float(np.mean(v)) for s, v in by.items()}
 
 
 def interval(mean, half, n, scale=1.0, digits=3, unit=""):
@@ -83,10 +56,6 @@ def one_sample(values):
     """mean and 95 % half-width of a {key: value} set (a paired difference against 0)."""
     return paired_difference(values, {k: 0.0 for k in values})
 
-
-def level(values, scale=1.0, digits=3):
-    v = np.array(list(values), dtype=float) * scale
-    return f"{v.mean():.{digits}f}" if len(v) else "n/a"
 
 
 def comparison_row(claim, paper, tag, other, other_label, sign, scale=1.0, digits=3, unit="",
@@ -236,12 +205,7 @@ def main():
                   "Means over every episode; the last column is the paired after - before "
                   "difference of Jain's index with its 95 % interval over seeds.", ""]
         lines += variant_table(study)
-    out = args.out or os.path.join(args.study, "claims.md")
-    with open(out + ".tmp", "w") as f:
-        f.write("\n".join(lines) + "\n")
-    os.replace(out + ".tmp", out)
-    print("\n".join(lines))
-    print(f"\nwrote {out}")
+    write_report(lines, args.out or os.path.join(args.study, "claims.md"))
     return 0
 
 

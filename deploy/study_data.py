@@ -232,3 +232,53 @@ def mean_and_ci(series_by_seed):
         return mean, np.zeros(n)
     half = t_quantile_975(stack.shape[0]) * stack.std(axis=0, ddof=1) / np.sqrt(stack.shape[0])
     return mean, half
+
+
+TAIL_SHARE = 0.2  # "end of training": the last 20 % of a run's episodes
+
+
+def tail_mean(x):
+    """The mean over the last 20 % of a series (at least its last value)."""
+    x = np.asarray(x, dtype=float)
+    return float(np.mean(x[-max(1, int(round(len(x) * TAIL_SHARE))):]))
+
+
+def end_of_training(study, scenario, method, column):
+    """{seed: the mean of `column` over the last 20 % of that seed's episodes}."""
+    return {seed: tail_mean(cols[column])
+            for seed, cols in study.training.get(scenario, {}).get(method, {}).items()
+            if column in cols}
+
+
+def recovery(study, traces, scenario, method, key):
+    """{(seed, episode): the episode's `key`} (study_data.episode_recovery), or
+    for 'jain_rise' the episode's Jain after - before."""
+    out = {}
+    for e in traces.get(scenario, {}).get(method, []):
+        n = episode_recovery(study, e)
+        value = n["jain_after"] - n["jain_before"] if key == "jain_rise" and "jain_after" in n \
+            else n.get(key)
+        if value is not None:
+            out[(e["seed"], int(e["episode"][0]))] = value
+    return out
+
+
+def seed_means(per_episode):
+    by = {}
+    for (seed, _), v in per_episode.items():
+        by.setdefault(seed, []).append(v)
+    return {s: float(np.mean(v)) for s, v in by.items()}
+
+
+def level(values, scale=1.0, digits=3):
+    v = np.array(list(values), dtype=float) * scale
+    return f"{v.mean():.{digits}f}" if len(v) else "n/a"
+
+
+def write_report(lines, out):
+    """Writes a Markdown report atomically and prints it."""
+    with open(out + ".tmp", "w") as f:
+        f.write("\n".join(lines) + "\n")
+    os.replace(out + ".tmp", out)
+    print("\n".join(lines))
+    print(f"\nwrote {out}")
