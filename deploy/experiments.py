@@ -37,7 +37,6 @@ the very same library code.
 """
 import argparse
 import concurrent.futures
-import csv
 import hashlib
 import json
 import os

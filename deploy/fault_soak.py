@@ -52,7 +52,7 @@ def main():
     shm_before = set(glob.glob("/dev/shm/fastrtps_*"))
     rng = random.Random(a.seed)
     kinds = {"actor": 0, "envsim": 0, "learner": 0}
-    started = [launcher.start_all()]
+    launcher.start_all()
     t_end = time.time() + a.timeout
     forced = []
     try:

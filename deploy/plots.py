@@ -173,8 +173,8 @@ def main():
                    for c in m.values()), default=1)
     window = args.smooth or max(1, longest // 40)
     written = []
-    for column, filename, label, scale in TRAINING_FIGURES:
-        path = training_figure(study, column, filename, label, scale, window, out)
+    for column, filename, ylabel, scale in TRAINING_FIGURES:
+        path = training_figure(study, column, filename, ylabel, scale, window, out)
         if path:
             written.append(path)
     if not study.training:
