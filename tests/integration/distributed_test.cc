@@ -21,6 +21,8 @@
 
 #include "common/dds/dds.h"
 #include "common/dds/topics.h"
+#include "common/policy.h"
+#include "messages.pb.h"
 
 extern char** environ;
 
@@ -278,6 +280,53 @@ TEST_F(DistributedTest, ALateActorIsLeftOutOfTheLossesButNotRecordedAsDead) {
     EXPECT_EQ(u.at("late_samples"), "152");  // slots 1..19: 19 x 2 x 4
   }
   for (const auto& row : Metrics(dir_ / "run")) EXPECT_EQ(row.at("alive_uavs_end"), "4");
+}
+
+// Weights of an actor architecture for K_U = 4 (the default: the MLP the
+// actors run), every weight `value`.
+tag::msg::Policy PolicyMessage(uint64_t version, float value,
+                               const tag::PolicyArch& arch = tag::PolicyArch::Mlp(40, 11)) {
+  tag::PolicyWeights w;
+  w.arch = arch;
+  w.version = version;
+  for (const auto& [rows, cols] : w.arch.LayerShapes()) {
+    w.weight.push_back(Eigen::MatrixXf::Constant(rows, cols, value));
+    w.bias.push_back(Eigen::VectorXf::Zero(rows));
+  }
+  tag::msg::Policy p;
+  p.set_version(version);
+  p.set_blob(tag::EncodePolicyBlob(w));
+  return p;
+}
+
+TEST_F(DistributedTest, AnActorRefusesOlderCorruptedAndOtherWeightsAndKeepsItsOwn) {
+  StartActor(0);
+  tag::dds::DdsContext learner;
+  ASSERT_TRUE(learner.Init(std::stoi(domain_), kProfile, "tag-test-learner").ok());
+  auto writer = learner.Writer(tag::topics::kPolicy, tag::dds::QosKind::kLatched);
+  ASSERT_TRUE(writer);
+  const fs::path log = dir_ / "actor0.log";
+  // One at a time, each seen before the next: the positive control first.
+  ASSERT_TRUE(writer->Write(0, PolicyMessage(5, 0.01f)));
+  ASSERT_TRUE(WaitFor(log, "runs policy version 5", 30)) << Slurp(log);
+  ASSERT_TRUE(writer->Write(0, PolicyMessage(3, 0.01f)));
+  ASSERT_TRUE(WaitFor(log, "refused policy version 3: older than version 5 it runs", 10))
+      << Slurp(log);
+  tag::msg::Policy corrupted = PolicyMessage(7, 0.01f);
+  corrupted.mutable_blob()->at(100) ^= 0x40;
+  ASSERT_TRUE(writer->Write(0, corrupted));
+  ASSERT_TRUE(WaitFor(log, "refused policy version 7: policy blob: checksum mismatch (keeping "
+                           "version 5)", 10))
+      << Slurp(log);
+  tag::msg::Policy nan = PolicyMessage(8, std::nanf(""));
+  ASSERT_TRUE(writer->Write(0, nan));
+  ASSERT_TRUE(WaitFor(log, "refused policy version 8: policy blob: layer 0 holds NaN or Inf", 10))
+      << Slurp(log);
+  ASSERT_TRUE(writer->Write(0, PolicyMessage(9, 0.01f, tag::PolicyArch::Attention(40, 11))));
+  ASSERT_TRUE(WaitFor(log, "refused policy version 9: policy blob: holds an attention policy", 10))
+      << Slurp(log);
+  procs_.Kill("actor0", SIGTERM);
+  EXPECT_NE(Slurp(log).find("(1 policies adopted, 4 refused)"), std::string::npos) << Slurp(log);
 }
 
 TEST_F(DistributedTest, ActorRefusesACpuItMayNotRunOnByName) {
