@@ -24,6 +24,11 @@ torch::Tensor PpoClipLoss(const torch::Tensor& new_lp, const torch::Tensor& old_
   return -torch::min(ratio * adv, torch::clamp(ratio, 1.0 - clip, 1.0 + clip) * adv).mean();
 }
 
+torch::Tensor ValueLoss(const torch::Tensor& value, const torch::Tensor& target, double delta) {
+  return torch::nn::functional::huber_loss(
+      value, target, torch::nn::functional::HuberLossFuncOptions().delta(delta));
+}
+
 void RunningMeanStd::Update(const std::vector<float>& x) {
   if (x.empty()) return;
   double m = 0;
@@ -244,9 +249,8 @@ UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
         perm = torch::from_blob(perm_buf.data(), {len, slots_}, torch::kInt64);
       }
       const torch::Tensor v = critic_->Forward(critic_all.Index(idx), perm);
-      const torch::Tensor value_loss = torch::nn::functional::huber_loss(
-          v, target_all.index_select(0, idx),
-          torch::nn::functional::HuberLossFuncOptions().delta(cfg_.huber_delta));
+      const torch::Tensor value_loss =
+          ValueLoss(v, target_all.index_select(0, idx), cfg_.huber_delta);
       // One backward pass for both losses: their graphs share nothing, so
       // each network gets exactly its own gradient.
       actor_opt_->ZeroGrad();

@@ -74,6 +74,9 @@ struct RunningMeanStd {
 // rho = exp(new_log_prob - old_log_prob).
 torch::Tensor PpoClipLoss(const torch::Tensor& new_log_prob, const torch::Tensor& old_log_prob,
                           const torch::Tensor& advantage, double clip);
+// The critic's loss: the mean Huber loss of the values against the
+// (normalised) returns, quadratic within `delta` and linear beyond (Table II: 2).
+torch::Tensor ValueLoss(const torch::Tensor& value, const torch::Tensor& target, double delta);
 
 class MappoLearner {
  public:

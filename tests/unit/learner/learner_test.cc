@@ -144,15 +144,15 @@ TEST(PpoLossTest, HandComputedClip) {
   EXPECT_NEAR(loss, -(1.2 - 0.8 + 2.0) / 3.0, 1e-6);
 }
 
-TEST(HuberLossTest, ThePapersDeltaTwo) {
-  const torch::Tensor v = torch::tensor({0.0f, 0.0f});
-  const torch::Tensor y = torch::tensor({1.0f, 5.0f});
-  const double loss =
-      torch::nn::functional::huber_loss(
-          v, y, torch::nn::functional::HuberLossFuncOptions().delta(2.0))
-          .item<double>();
-  // 0.5 * 1^2 = 0.5 (quadratic); 2 * (5 - 1) = 8 (linear); mean 4.25.
-  EXPECT_NEAR(loss, 4.25, 1e-6);
+TEST(ValueLossTest, HuberWithThePapersDeltaTwo) {
+  // The loss MappoLearner::Update minimises for the critic.
+  const torch::Tensor v = torch::tensor({0.0f, 0.0f, 3.0f});
+  const torch::Tensor y = torch::tensor({1.0f, 5.0f, -1.0f});
+  // 0.5 * 1^2 = 0.5 (quadratic); 2 * (5 - 1) = 8 and 2 * (4 - 1) = 6
+  // (linear beyond delta = 2): mean 14.5 / 3.
+  EXPECT_NEAR(ValueLoss(v, y, 2.0).item<double>(), 14.5 / 3.0, 1e-6);
+  // delta 1: 0.5, 1 * (5 - 0.5) = 4.5 and 1 * (4 - 0.5) = 3.5.
+  EXPECT_NEAR(ValueLoss(v, y, 1.0).item<double>(), 8.5 / 3.0, 1e-6);
 }
 
 TEST(MappoLearnerTest, LearnsABandit) {
