@@ -59,6 +59,14 @@ def parse_args():
     p.add_argument("--actor-cpus", choices=["spread", "none"], default="spread",
                    help="spread: actor k runs on the k-th CPU this launcher may use (modulo "
                         "their number; the actor's --cpu); none: the kernel places them")
+    p.add_argument("--policy", help="evaluate this trained policy (a policy.tagw) over the "
+                   "service: envsim and the actors, no learner")
+    p.add_argument("--policy-arch", choices=["mlp", "attention"],
+                   help="the actors' architecture (default: --ppo actor=..., else mlp)")
+    p.add_argument("--sample", action="store_true",
+                   help="with --policy: the actors sample their policy (default: greedy)")
+    p.add_argument("--phase", choices=["standard", "merging", "evacuation"], default="standard",
+                   help="with --policy: the mobility phase of every episode")
     p.add_argument("--round-trip-log", action="store_true",
                    help="envsim writes every slot's obs->action round trip (us) to "
                         "logs/envsim<i>_round_trip_us.txt at exit")
@@ -69,6 +77,13 @@ def parse_args():
             p.error(f"--kill-actor {f!r} is not K:EPISODE:SLOT with K < {a.agents}")
     if a.episodes < 1 or a.envs < 1 or a.envsims < 1:
         p.error("--episodes, --envs and --envsims must be positive")
+    if a.policy is not None:
+        if not os.path.isfile(a.policy):
+            p.error(f"--policy: no file {a.policy!r}")
+        if a.envsims != 1:
+            p.error("--policy evaluates with one envsim")
+    elif a.sample:
+        p.error("--sample is for --policy")
     for rel in (("learner", "learner"), ("envsim", "envsim_node"), ("actor", "actor")):
         path = os.path.join(a.bin_dir, "services", *rel)
         if not os.access(path, os.X_OK):
@@ -144,10 +159,11 @@ class Launcher:
         pin = (["--cpu", str(cpus[k % len(cpus)])]
                if self.a.actor_cpus == "spread" and len(cpus) > 1 else [])
         # The actors run the architecture the learner trains (--ppo actor=...).
-        arch = next((s.split("=", 1)[1] for s in reversed(self.a.ppo) if s.startswith("actor=")),
-                    "mlp")
+        arch = self.a.policy_arch or next(
+            (s.split("=", 1)[1] for s in reversed(self.a.ppo) if s.startswith("actor=")), "mlp")
+        weights = ["--policy", self.a.policy] if self.a.policy else []
         self.start(f"actor{k}", [b, "--agent", str(k), "--agents", str(self.a.agents),
-                                 "--seed", str(self.a.seed), "--policy-arch", arch,
+                                 "--seed", str(self.a.seed), "--policy-arch", arch] + weights + [
                                  "--scheduling", self.a.actor_scheduling] + pin + dds)
 
     def on_envsim_line(self, line):
@@ -173,7 +189,13 @@ class Launcher:
         if line.startswith("episode") or line.startswith("learner:") or "error" in line:
             print(line.rstrip(), flush=True)
 
+    def on_evaluation_line(self, line):
+        if "evaluation:" in line or "error" in line:
+            print(line.rstrip(), flush=True)
+        self.on_envsim_line(line)
+
     def run(self):
+        # The process whose end is the run's: the learner, or in evaluation envsim.
         learner = self.start_all()
         # Poll rather than wait(): a signal handler must never have to wait on
         # a Popen that the interrupted main thread is waiting on (it holds its
@@ -202,6 +224,20 @@ class Launcher:
             ppo += ["--qmix", s]
         bl = os.path.join(a.bin_dir, "services", "learner", "learner")
         be = os.path.join(a.bin_dir, "services", "envsim", "envsim_node")
+        if a.policy:
+            print(f"[launcher] evaluating {a.policy} ({a.method}) on {a.scenario}: {a.episodes} "
+                  f"episodes, {'sampled' if a.sample else 'greedy'}, {a.phase} phase, 1 envsim x "
+                  f"{a.envs} envs, {a.agents} actors, no learner, DDS domain {self.domain} -> "
+                  f"{self.run_dir}", flush=True)
+            extra = sum((["--fault", f] for f in a.kill_actor), [])
+            envsim = self.start("envsim0", [be, "--id", "0", "--envs", str(a.envs), "--seed",
+                                            str(a.seed), "--evaluate", str(a.episodes),
+                                            "--run-dir", self.run_dir, "--method", a.method,
+                                            "--phase", a.phase] + (["--sample"] if a.sample else [])
+                                + scenario + sim + extra + dds, self.on_evaluation_line)
+            for k in range(a.agents):
+                self.start_actor(k)
+            return envsim
         print(f"[launcher] {a.method} on {a.scenario}: {a.episodes} episodes, {a.envsims} envsim(s) "
               f"x {a.envs} envs, {a.agents} actors, DDS domain {self.domain} -> {self.run_dir}",
               flush=True)
@@ -268,7 +304,7 @@ def main():
         code = 1
     finally:
         launcher.stop_all()
-    print(f"[launcher] done (learner exit {code}, {launcher.kills} actor kill(s)); "
+    print(f"[launcher] done ({'envsim' if args.policy else 'learner'} exit {code}, {launcher.kills} actor kill(s)); "
           f"run folder {launcher.run_dir}", flush=True)
     return code
 

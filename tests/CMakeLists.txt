@@ -112,3 +112,11 @@ add_test(NAME launcher_stop
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/launcher_stop_test.py
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(launcher_stop PROPERTIES LABELS system TIMEOUT 300 RUN_SERIAL TRUE)
+
+# A trained policy flown over DDS without the learner (run_local.py --policy):
+# equal to the in-process evaluation, a killed actor a real failure, a bad
+# policy file refused by name.
+add_test(NAME evaluation_over_dds
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/evaluation_test.py
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(evaluation_over_dds PROPERTIES LABELS system TIMEOUT 300 RUN_SERIAL TRUE)

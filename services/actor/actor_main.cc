@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   app.add_option("--lease", opt.liveliness_lease_s, "liveliness lease (s)")
       ->check(CLI::Range(0.05, 60.0));
   app.add_option("--seed", opt.seed, "sampling seed");
+  app.add_option("--policy", opt.policy_file, "run these weights (a PolicyBlob file) from the start");
   app.add_option("--policy-arch", opt.policy_arch, "the policy architecture it runs")
       ->check(CLI::IsMember({"mlp", "attention"}));
   std::string scheduling = "batch";

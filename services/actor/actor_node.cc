@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <fstream>
 #include <random>
 #include <thread>
 
@@ -40,6 +41,17 @@ Status ActorNode::Configure(const ActorOptions& opt) {
       opt.policy_arch, envsim::ObservationLayout::Size(opt.num_agents), envsim::kNumActions);
   if (!arch.ok()) return arch.status();
   arch_ = *arch;
+  if (!opt.policy_file.empty()) {
+    // Deployment without a learner: refused as bad weights on the wire are.
+    std::ifstream in(opt.policy_file, std::ios::binary);
+    if (!in) return Status::Error("cannot read policy file '" + opt.policy_file + "'");
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    StatusOr<PolicyWeights> w = DecodePolicyBlob(bytes, arch_);
+    if (!w.ok()) return Status::Error("policy file '" + opt.policy_file + "': " + w.status().message());
+    policy_ = ActorPolicy(std::move(*w));
+    spdlog::info("actor {}: runs policy version {} from {}", opt.agent, policy_.version(),
+                 opt.policy_file);
+  }
   Status s = dds_.Init(opt.domain, opt.profile_file, "tag-actor-" + std::to_string(opt.agent),
                        opt.liveliness_lease_s);
   if (!s.ok()) return s;

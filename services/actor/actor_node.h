@@ -41,6 +41,7 @@ struct ActorOptions {
   double liveliness_lease_s = 0.5;
   uint64_t seed = 0;
   std::string policy_arch = "mlp";  // the weights it accepts: mlp or attention
+  std::string policy_file;          // weights to run from the start (a PolicyBlob file)
 };
 
 struct ActorCounters {

@@ -122,7 +122,9 @@ int EnvSimNode::AcceptActions(const dds::Sample& sample, uint64_t iteration, int
 }
 
 Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_t first_episode,
-                                MobilityPhase phase, bool greedy, uint64_t learner_instance) {
+                                MobilityPhase phase, bool greedy, uint64_t learner_instance,
+                                RunFolder* record, std::vector<EpisodeRow>* rows,
+                                uint64_t* oldest_acted) {
   const int E = venv_->size(), K = venv_->spec().num_agents, T = venv_->spec().episode_slots;
   const int obs_dim = venv_->spec().obs_dim;
   const int64_t base = first_episode + static_cast<int64_t>(opt_.envsim_id) * E;
@@ -256,9 +258,18 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
     for (int i = 0; i < E * K; ++i) actions[i] = rec.actions[i];
     venv_->Step(actions, results);
     ++counters_.slots;
+    if (oldest_version != UINT64_MAX) *oldest_acted = std::min(*oldest_acted, oldest_version);
     for (int e = 0; e < E; ++e) {
       rec.rewards[e] = static_cast<float>(results[e].metrics.reward);
       acc[e].Add(results[e]);
+      if (record && base + e < opt_.evaluate.episodes) {
+        // Who served in this slot: the state the actions were chosen in.
+        const std::vector<uint8_t> alive(rec.alive.begin() + e * K, rec.alive.begin() + (e + 1) * K);
+        if (Status s = record->AppendTrace(base + e, opt_.evaluate.method, opt_.sim.scenario,
+                                           opt_.seed, results[e], venv_->env(e), alive);
+            !s.ok())
+          return s;
+      }
     }
     step_msg.Clear();
     step_msg.set_envsim_id(opt_.envsim_id);
@@ -283,12 +294,51 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
     row.episode = base + e;
     row.phase = PhaseName(phase);
     EncodeEpisode(row, missed_this_episode, step_msg.add_episodes());
+    rows->push_back(row);
   }
-  rollout_writer_->Write(opt_.envsim_id, step_msg);
+  if (!record) rollout_writer_->Write(opt_.envsim_id, step_msg);
+  return Status::Ok();
+}
+
+Status EnvSimNode::Evaluate() {
+  const EvaluationOptions& ev = opt_.evaluate;
+  StatusOr<MobilityPhase> phase = ParsePhase(ev.phase);
+  if (!phase.ok()) return phase.status();
+  StatusOr<RunFolder> folder = RunFolder::Open(ev.run_dir);
+  if (!folder.ok()) return folder.status();
+  if (Status s = folder->WriteConfig(SimConfigToYaml(opt_.sim) + "evaluation:\n  method: " +
+                                     ev.method + "\n  episodes: " + std::to_string(ev.episodes) +
+                                     "\n  phase: " + ev.phase + "\n  greedy: " +
+                                     (ev.greedy ? "true" : "false") + "\n  seed: " +
+                                     std::to_string(opt_.seed) + "\n");
+      !s.ok())
+    return s;
+  const auto start = Clock::now();
+  int64_t done = 0;
+  for (uint64_t iteration = 0; done < ev.episodes && !stop_; ++iteration) {
+    std::vector<EpisodeRow> rows;
+    uint64_t oldest = UINT64_MAX;
+    Status st = RunIteration(iteration, 0, done, *phase, ev.greedy, 0, &*folder, &rows, &oldest);
+    if (!st.ok()) return st;
+    if (stop_) break;  // a cut-off iteration is not recorded
+    for (EpisodeRow& row : rows) {
+      if (done >= ev.episodes) break;  // the last iteration may run past N
+      row.method = ev.method;
+      row.scenario = opt_.sim.scenario;
+      row.seed = opt_.seed;
+      row.policy_version = oldest == UINT64_MAX ? 0 : static_cast<int64_t>(oldest);
+      row.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
+      if (Status s = folder->AppendEpisode(row); !s.ok()) return s;
+      ++done;
+      spdlog::info("evaluation: episode {}/{} coverage {:.3f} reward {:.1f} alive at the end {}",
+                   done, ev.episodes, row.coverage, row.reward, row.alive_uavs_end);
+    }
+  }
   return Status::Ok();
 }
 
 Status EnvSimNode::Run() {
+  if (opt_.evaluate.episodes > 0) return Evaluate();
   spdlog::info("envsim {}: {} environments, waiting for the learner", opt_.envsim_id,
                venv_->size());
   int64_t last_iteration = -1;
@@ -315,9 +365,11 @@ Status EnvSimNode::Run() {
     }
     const auto t_start = Clock::now();
     const uint64_t missed_before = counters_.missed_actions;
+    std::vector<EpisodeRow> rows;
+    uint64_t oldest = UINT64_MAX;
     Status st = RunIteration(c.iteration(), c.policy_version(),
                              static_cast<int64_t>(c.first_episode()), *phase, c.greedy(),
-                             c.learner_instance());
+                             c.learner_instance(), nullptr, &rows, &oldest);
     if (!st.ok()) return st;
     spdlog::info("envsim {}: iteration {} done in {:.2f} s ({} missed actions)", opt_.envsim_id,
                  c.iteration(), std::chrono::duration<double>(Clock::now() - t_start).count(),

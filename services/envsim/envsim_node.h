@@ -8,6 +8,11 @@
 // that slot, counted), steps, and streams the slot to the learner
 // (tag/v1/env/rollout), then the bootstrap state with the episodes' metrics.
 //
+// Evaluation (EvaluationOptions.episodes > 0): no learner.  It runs that many
+// episodes itself, in iterations of E, with whatever weights the actors run
+// (greedy or sampled), and records them in a run folder like any run
+// (config.yaml, metrics.csv, trace.csv).
+//
 // Node failure: each actor's action writer asserts liveliness.  When it is
 // lost (the actor process died, SIGKILL included) the agent's UAV fails in
 // every environment at once (FailUav: it stops serving and interfering) and
@@ -24,6 +29,7 @@
 
 #include "common/dds/dds.h"
 #include "common/status.h"
+#include "services/envsim/run_record.h"
 #include "services/envsim/sim_config.h"
 #include "services/envsim/step_record.h"
 #include "services/envsim/vector_env.h"
@@ -45,6 +51,14 @@ struct FaultSpec {
 // Parses "agent:episode:slot".
 StatusOr<FaultSpec> ParseFaultSpec(const std::string& text);
 
+struct EvaluationOptions {
+  int64_t episodes = 0;         // 0: serve the learner's iterations instead
+  std::string run_dir;          // where the run folder goes
+  std::string method = "tag-mappo";  // the CSVs' method column
+  std::string phase = "standard";
+  bool greedy = true;           // the most probable action, as an actor in evaluation
+};
+
 struct EnvSimOptions {
   int envsim_id = 0;
   int num_envs = 8;
@@ -56,6 +70,7 @@ struct EnvSimOptions {
   double action_timeout_s = 0.25;      // a slot's deadline for the actions
   double first_slot_timeout_s = 30.0;  // slot 0: actors may still be loading weights
   std::vector<FaultSpec> faults;
+  EvaluationOptions evaluate;
 };
 
 struct EnvSimCounters {
@@ -69,14 +84,19 @@ struct EnvSimCounters {
 class EnvSimNode {
  public:
   Status Configure(const EnvSimOptions& opt);
-  // Serves iterations until SHUTDOWN or Stop().
+  // Serves iterations until SHUTDOWN or Stop(); in evaluation, runs the
+  // episodes asked for and records them.
   Status Run();
   void Stop() { stop_ = true; }
   const EnvSimCounters& counters() const { return counters_; }
 
  private:
+  // `record` (evaluation) gets every slot's trace row; `rows` the episodes.
   Status RunIteration(uint64_t iteration, uint64_t min_version, int64_t first_episode,
-                      MobilityPhase phase, bool greedy, uint64_t learner_instance);
+                      MobilityPhase phase, bool greedy, uint64_t learner_instance,
+                      RunFolder* record, std::vector<EpisodeRow>* rows,
+                      uint64_t* oldest_version);
+  Status Evaluate();
   void DrainLiveliness(StepRecord* rec);
   // Checks one actions sample against slot t: a valid answer that this slot
   // still waits for fills `rec` and returns its agent (and policy version);

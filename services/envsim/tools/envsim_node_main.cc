@@ -31,7 +31,24 @@ int main(int argc, char** argv) {
   app.add_option("--round-trip-log", round_trip_log,
                  "at exit, write every complete slot's obs->action round trip (us), one a line");
   app.add_option("--fault", faults, "print FAULT kill-actor at agent:episode:slot (repeatable)");
+  auto* evaluate = app.add_option("--evaluate", opt.evaluate.episodes,
+                                  "run this many episodes without a learner, recorded in --run-dir")
+                       ->check(CLI::Range(int64_t{1}, int64_t{1000000000}));
+  app.add_option("--run-dir", opt.evaluate.run_dir, "evaluation: the run folder")->needs(evaluate);
+  app.add_option("--method", opt.evaluate.method, "evaluation: the method column of the CSVs")
+      ->needs(evaluate);
+  app.add_option("--phase", opt.evaluate.phase, "evaluation: the mobility phase")
+      ->check(CLI::IsMember({"standard", "merging", "evacuation"}))
+      ->needs(evaluate);
+  bool sample = false;
+  app.add_flag("--sample", sample, "evaluation: the actors sample their policy (default: greedy)")
+      ->needs(evaluate);
   CLI11_PARSE(app, argc, argv);
+  opt.evaluate.greedy = !sample;
+  if (opt.evaluate.episodes > 0 && opt.evaluate.run_dir.empty()) {
+    std::fprintf(stderr, "envsim_node: error: --evaluate needs --run-dir\n");
+    return EXIT_FAILURE;
+  }
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launcher, tests)
   auto sim = tag::envsim::LoadSimConfig(config_path, overrides, scenario);
   if (!sim.ok()) {

@@ -1,0 +1,103 @@
+#!/usr/bin/python3
+"""A trained policy flown over DDS without the learner (deploy/run_local.py
+--policy): envsim and 4 actor processes that load the weights from a file.
+
+    evaluation_test.py BUILD_DIR SOURCE_DIR
+
+- Without failures, the service's greedy evaluation writes the same metrics
+  and per-slot trace as the in-process `envsim run --policy` with the same
+  seed (rows sorted: the service steps its environments in lockstep).
+- With --kill-actor 1:2:20, the actor process of UAV 1 dies at episode 2,
+  slot 20: from that slot on UAV 1 is down in that iteration's episodes (2
+  and 3, one actor serves both), and up in episodes 0 and 1.
+- An actor given a corrupted policy file exits 1, naming the file and why.
+"""
+import csv
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+
+BUILD, SOURCE = (os.path.abspath(a) for a in sys.argv[1:3])
+LAUNCHER = os.path.join(SOURCE, "deploy", "run_local.py")
+SIM = ["--set", "episode.slots=40"]
+
+
+def rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+class EvaluationTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="tag_evaluation_")
+        cls.policy = os.path.join(cls.tmp, "train", "policy.tagw")
+        subprocess.run([os.path.join(BUILD, "services", "learner", "tag_learn"), "train",
+                        "--episodes", "8", "--envs", "4", "--run-dir", os.path.join(cls.tmp, "train"),
+                        "--quiet"] + SIM, check=True, capture_output=True)
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def evaluate(self, name, *extra):
+        run = os.path.join(self.tmp, name)
+        res = subprocess.run([sys.executable, LAUNCHER, "--bin-dir", BUILD, "--policy", self.policy,
+                              "--episodes", "4", "--envs", "2", "--seed", "5", "--run-dir", run,
+                              "--domain", str(os.getpid() % 150 + 60)] + SIM + list(extra),
+                             capture_output=True, text=True, timeout=300)
+        self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+        return run
+
+    def test_greedy_evaluation_over_the_service_equals_the_in_process_one(self):
+        service = self.evaluate("service", "--set", "failure.mode=none")
+        local = os.path.join(self.tmp, "local")
+        subprocess.run([os.path.join(BUILD, "services", "envsim", "envsim"), "run", "--policy",
+                        self.policy, "--method", "tag-mappo", "--episodes", "4", "--seed", "5",
+                        "--phase", "standard", "--run-dir", local, "--quiet", "--set",
+                        "failure.mode=none"] + SIM, check=True, capture_output=True)
+        timings = {"wall_time_s", "policy_version"}
+        strip = lambda r: {k: v for k, v in r.items() if k not in timings}  # noqa: E731
+        served, alone = rows(os.path.join(service, "metrics.csv")), rows(os.path.join(local, "metrics.csv"))
+        self.assertEqual(len(served), 4)
+        self.assertEqual([strip(r) for r in served], [strip(r) for r in alone])
+        # The weights that acted: the file's (2 updates of 4 episodes).
+        self.assertEqual({r["policy_version"] for r in served}, {"2"})
+        key = lambda r: (int(r["episode"]), int(r["slot"]))  # noqa: E731
+        served_trace = sorted(rows(os.path.join(service, "trace.csv")), key=key)
+        self.assertEqual(len(served_trace), 4 * 40)
+        self.assertEqual(served_trace, sorted(rows(os.path.join(local, "trace.csv")), key=key))
+
+    def test_a_killed_actor_is_a_real_failure_in_its_episodes(self):
+        run = self.evaluate("killed", "--set", "failure.mode=none", "--kill-actor", "1:2:20")
+        alive = {(int(r["episode"]), int(r["slot"])): (int(r["alive_uavs"]), r["uav1_alive"])
+                 for r in rows(os.path.join(run, "trace.csv"))}
+        for episode in (2, 3):
+            self.assertEqual(alive[(episode, 19)], (4, "1"), episode)
+            self.assertEqual(alive[(episode, 20)], (3, "0"), episode)
+            self.assertEqual(alive[(episode, 39)], (3, "0"), episode)
+        for episode in (0, 1):
+            self.assertEqual(alive[(episode, 39)], (4, "1"), episode)
+        self.assertEqual([r["alive_uavs_end"] for r in rows(os.path.join(run, "metrics.csv"))],
+                         ["4", "4", "3", "3"])
+
+    def test_an_actor_refuses_a_corrupted_policy_file_by_name(self):
+        bad = os.path.join(self.tmp, "bad.tagw")
+        with open(self.policy, "rb") as f:
+            blob = bytearray(f.read())
+        blob[100] ^= 0x40
+        with open(bad, "wb") as f:
+            f.write(blob)
+        res = subprocess.run([os.path.join(BUILD, "services", "actor", "actor"), "--agent", "0",
+                              "--policy", bad, "--profile",
+                              os.path.join(SOURCE, "deploy", "qos", "local.xml"), "--domain",
+                              str(os.getpid() % 150 + 60)], capture_output=True, text=True, timeout=60)
+        self.assertEqual(res.returncode, 1, res.stdout + res.stderr)
+        self.assertIn(f"policy file '{bad}': policy blob: checksum mismatch", res.stdout + res.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main(argv=[sys.argv[0], "-v"])
