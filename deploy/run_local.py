@@ -7,6 +7,12 @@
                         [--restart-after SECONDS] [--set key=value]... [--ppo key=value]...
                         [--qmix key=value]... [--profile XML] [--actor-scheduling batch|normal]
                         [--actor-cpus spread|none] [--round-trip-log]
+    deploy/run_local.py --policy RUN/policy.tagw [--policy-arch mlp|attention] [--sample]
+                        [--phase standard|merging|evacuation] [--episodes N] [--kill-actor ...]
+
+With --policy it flies a trained policy without the learner: envsim runs the
+episodes itself and records them in the run folder, and the actors load the
+weights from the file.
 
 Every process runs on this machine with deploy/qos/local.xml (loopback UDP
 only; --profile deploy/qos/local_shm.xml adds shared memory) on a DDS domain
