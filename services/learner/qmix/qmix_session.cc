@@ -36,10 +36,8 @@ StatusOr<std::unique_ptr<QmixSession>> QmixSession::Open(const SessionOptions& o
   m.K = spec.num_agents;
   m.learner = std::make_unique<QmixLearner>(cfg, spec.num_agents, spec.obs_dim, spec.num_actions,
                                             spec.state_dim, spec.episode_slots, opt.seed);
-  SessionOptions recorded = opt;
-  recorded.config_yaml += "# learner\n" + QmixConfigYaml(cfg);
   Status st = m.book.Open(
-      recorded, [&](const std::string& path) { return m.learner->Load(path, "trainer"); },
+      opt, QmixConfigYaml(cfg), [&](const std::string& path) { return m.learner->Load(path, "trainer"); },
       "update,episodes_done,policy_version,td_loss,q_tot,grad_norm,epsilon,gradient_steps,"
       "replay_episodes,env_steps_per_s,wall_time_s");
   if (!st.ok()) return st;

@@ -9,7 +9,7 @@ namespace tag::learn {
 
 namespace fs = std::filesystem;
 
-Status RunBook::Open(const SessionOptions& opt,
+Status RunBook::Open(const SessionOptions& opt, const std::string& learner_yaml,
                      const std::function<std::string(const std::string& path)>& load,
                      const std::string& train_header) {
   method_ = opt.method;
@@ -38,8 +38,9 @@ Status RunBook::Open(const SessionOptions& opt,
   folder_.emplace(std::move(*folder));
   if (resumed_) {
     if (Status st = folder_->TruncateEpisodesFrom(episodes_done_); !st.ok()) return st;
-  } else if (!opt.config_yaml.empty()) {
-    if (Status st = folder_->WriteConfig(opt.config_yaml); !st.ok()) return st;
+  } else {
+    if (Status st = folder_->WriteConfig(opt.config_yaml + "# learner\n" + learner_yaml); !st.ok())
+      return st;
   }
   const fs::path train = fs::path(run_dir_) / "train.csv";
   const bool header = !resumed_ || !fs::exists(train);

@@ -29,8 +29,10 @@ class RunBook {
  public:
   // Loads the newest checkpoint that `load` reads (it returns the JSON the
   // checkpoint was saved with; an unreadable file is set aside), opens the
-  // run folder and train.csv (with `train_header` when new).
-  Status Open(const SessionOptions& opt,
+  // run folder and train.csv (with `train_header` when new).  A fresh run's
+  // config.yaml is opt.config_yaml followed by `learner_yaml`, the learner's
+  // own resolved settings.
+  Status Open(const SessionOptions& opt, const std::string& learner_yaml,
               const std::function<std::string(const std::string& path)>& load,
               const std::string& train_header);
 

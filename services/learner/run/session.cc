@@ -63,10 +63,8 @@ StatusOr<std::unique_ptr<TrainingSession>> TrainingSession::Open(const SessionOp
       FlatDim(K, spec.obs_dim, spec.state_dim), opt.seed);
   m.builder.emplace(ppo.critic, spec.episode_slots, opt.num_envs, K, spec.obs_dim, spec.state_dim,
                     ppo.critic_neighbours == "in_range");
-  SessionOptions recorded = opt;
-  recorded.config_yaml += "# learner\n" + PpoConfigYaml(ppo);
   Status st = m.book.Open(
-      recorded, [&](const std::string& path) { return m.learner->Load(path, "trainer"); },
+      opt, PpoConfigYaml(ppo), [&](const std::string& path) { return m.learner->Load(path, "trainer"); },
       "update,episodes_done,policy_version,policy_loss,value_loss,entropy,approx_kl,"
       "clip_fraction,entropy_coef,actor_lr,samples,late_samples,explained_variance,"
       "explained_variance_after_failure,attention_entropy,present_neighbours,hover_share,"

@@ -46,7 +46,7 @@ struct SessionOptions {
   int checkpoint_every = 10;         // updates
   int num_envs = 8;                  // environments per iteration (all envsims)
   // Written as config.yaml by a fresh run, followed by the learner's own
-  // resolved settings (the session appends them: only it knows them all).
+  // resolved settings (the session adds them: only it knows them all).
   std::string config_yaml;
 };
 
