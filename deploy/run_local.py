@@ -7,6 +7,7 @@
                         [--restart-after SECONDS] [--set key=value]... [--ppo key=value]...
                         [--qmix key=value]... [--profile XML] [--actor-scheduling batch|normal]
                         [--actor-cpus spread|none] [--round-trip-log]
+                        [--live [PORT]] [--allow-faults]
     deploy/run_local.py --policy RUN/policy.tagw [--policy-arch mlp|attention] [--sample]
                         [--phase standard|merging|evacuation] [--episodes N] [--kill-actor ...]
 
@@ -25,6 +26,12 @@ final checkpoint), then SIGKILL after a grace period; leftover shared-memory
 segments are removed with `fastdds shm clean`. --kill-actor makes envsim
 announce the slot, and this launcher then SIGKILLs that actor, a real node
 failure. --restart-after starts it again that many seconds later.
+
+--live [PORT] (default 8765) also starts the monitor (services/monitor): the
+live view on http://127.0.0.1:PORT/, a page of its own and the Foxglove
+WebSocket protocol on the same port (connect Foxglove to ws://127.0.0.1:PORT).
+With --allow-faults its page can kill or restart an actor that this launcher
+started.
 """
 import argparse
 import datetime
@@ -76,7 +83,16 @@ def parse_args():
     p.add_argument("--round-trip-log", action="store_true",
                    help="envsim writes every slot's obs->action round trip (us) to "
                         "logs/envsim<i>_round_trip_us.txt at exit")
+    p.add_argument("--live", nargs="?", const=8765, type=int, metavar="PORT",
+                   help="start the monitor: the live view on http://127.0.0.1:PORT/ "
+                        "(default 8765; 0: any free port)")
+    p.add_argument("--allow-faults", action="store_true",
+                   help="with --live: the page may kill or restart actors")
     a = p.parse_args()
+    if a.live is not None and not 0 <= a.live <= 65535:
+        p.error(f"--live {a.live}: a TCP port is 0 to 65535")
+    if a.allow_faults and a.live is None:
+        p.error("--allow-faults is for --live")
     for f in a.kill_actor:
         parts = f.split(":")
         if len(parts) != 3 or not all(x.isdigit() for x in parts) or int(parts[0]) >= a.agents:
@@ -90,7 +106,8 @@ def parse_args():
             p.error("--policy evaluates with one envsim")
     elif a.sample:
         p.error("--sample is for --policy")
-    for rel in (("learner", "learner"), ("envsim", "envsim_node"), ("actor", "actor")):
+    for rel in (("learner", "learner"), ("envsim", "envsim_node"), ("actor", "actor")) + \
+            ((("monitor", "monitor"),) if a.live is not None else ()):
         path = os.path.join(a.bin_dir, "services", *rel)
         if not os.access(path, os.X_OK):
             p.error(f"--bin-dir {a.bin_dir!r}: no executable {os.path.join('services', *rel)} "
@@ -176,19 +193,52 @@ class Launcher:
         if not line.startswith("FAULT kill-actor"):
             return
         k = int(line.split()[2])
+        if self.kill_actor(k, line.strip()) and self.a.restart_after is not None:
+            def restart():
+                time.sleep(self.a.restart_after)
+                if not self.stopping:
+                    print(f"[launcher] restarting actor {k}", flush=True)
+                    self.start_actor(k)
+            threading.Thread(target=restart, daemon=True).start()
+
+    def kill_actor(self, k, why):
+        """SIGKILLs actor k if this launcher runs it; True if it did."""
         with self.lock:
             proc = self.procs.get(f"actor{k}")
-        if proc and proc.poll() is None:
-            os.kill(proc.pid, signal.SIGKILL)  # a real node failure
-            self.kills += 1
-            print(f"[launcher] SIGKILL actor {k} (pid {proc.pid}): {line.strip()}", flush=True)
-            if self.a.restart_after is not None:
-                def restart():
-                    time.sleep(self.a.restart_after)
-                    if not self.stopping:
-                        print(f"[launcher] restarting actor {k}", flush=True)
-                        self.start_actor(k)
-                threading.Thread(target=restart, daemon=True).start()
+        if not proc or proc.poll() is not None:
+            return False
+        os.kill(proc.pid, signal.SIGKILL)  # a real node failure
+        self.kills += 1
+        print(f"[launcher] SIGKILL actor {k} (pid {proc.pid}): {why}", flush=True)
+        return True
+
+    def on_monitor_line(self, line):
+        if line.startswith("MONITOR listening on "):
+            print(f"[launcher] live view: {line.split()[-1]}", flush=True)
+            return
+        parts = line.split()
+        # From the page (--allow-faults): only actors this launcher started.
+        if len(parts) == 3 and parts[0] == "FAULT" and parts[2].isdigit() and \
+                int(parts[2]) < self.a.agents and not self.stopping:
+            k = int(parts[2])
+            if parts[1] == "kill-actor":
+                self.kill_actor(k, "asked by the live view")
+            elif parts[1] == "restart-actor":
+                with self.lock:
+                    proc = self.procs.get(f"actor{k}")
+                if proc and proc.poll() is not None:
+                    print(f"[launcher] restarting actor {k}: asked by the live view", flush=True)
+                    self.start_actor(k)
+
+    def start_monitor(self):
+        if self.a.live is None:
+            return
+        dds, _ = self.common()
+        b = os.path.join(self.a.bin_dir, "services", "monitor", "monitor")
+        self.start("monitor", [b, "--port", str(self.a.live), "--web-dir",
+                               os.path.join(ROOT, "services", "monitor", "web")]
+                   + (["--allow-faults"] if self.a.allow_faults else []) + dds,
+                   self.on_monitor_line)
 
     @staticmethod
     def on_learner_line(line):
@@ -243,6 +293,7 @@ class Launcher:
                                 + scenario + sim + extra + dds, self.on_evaluation_line)
             for k in range(a.agents):
                 self.start_actor(k)
+            self.start_monitor()
             return envsim
         print(f"[launcher] {a.method} on {a.scenario}: {a.episodes} episodes, {a.envsims} envsim(s) "
               f"x {a.envs} envs, {a.agents} actors, DDS domain {self.domain} -> {self.run_dir}",
@@ -266,6 +317,7 @@ class Launcher:
                        self.on_envsim_line)
         for k in range(a.agents):
             self.start_actor(k)
+        self.start_monitor()
         return learner
 
     def stop_all(self, grace=10.0):

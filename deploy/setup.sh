@@ -21,6 +21,7 @@ PACKAGES=(
   python3 python3-numpy python3-scipy python3-matplotlib python3-yaml
   clang libclang-rt-14-dev
   iproute2 procps openssl
+  libboost-dev python3-websockets chromium chromium-driver python3-selenium
 )
 
 install_packages() {

@@ -71,6 +71,13 @@ add_test(NAME multihost_namespaces
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(multihost_namespaces PROPERTIES LABELS system TIMEOUT 400 RUN_SERIAL TRUE)
 
+# The live view: the Foxglove WebSocket protocol against a real short
+# distributed run (python3-websockets client written from the spec).
+add_test(NAME monitor_protocol
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/monitor_test.py
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(monitor_protocol PROPERTIES LABELS system TIMEOUT 400 RUN_SERIAL TRUE)
+
 add_test(NAME deploy_files
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/deploy_files_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(deploy_files PROPERTIES LABELS system TIMEOUT 60)

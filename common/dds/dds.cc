@@ -42,7 +42,12 @@ void ApplyKind(Qos& q, QosKind kind, double lease_s) {
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.endpoint().history_memory_policy =
       eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;  // payloads vary in size
-  if (kind == QosKind::kLatched) {
+  if (kind == QosKind::kSnapshot) {
+    q.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+    q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+    q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    q.history().depth = 1;
+  } else if (kind == QosKind::kLatched) {
     q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
     q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
     q.history().depth = 1;

@@ -52,6 +52,8 @@ enum class QosKind {
   kLatched,    // reliable, transient-local, keep-last-1 (policy, control)
   kLiveStream, // kStream plus liveliness with the context's lease (actions): the writer
                // offers MANUAL_BY_TOPIC and its owner calls AssertLiveliness()
+  kSnapshot,   // best effort, volatile, keep-last-1 (the live view): never blocks or
+               // queues for a slow reader, a lost sample is simply superseded
 };
 
 // A received envelope: its key, the writer it came from, and the payload.

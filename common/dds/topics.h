@@ -18,6 +18,10 @@ inline constexpr const char* kActions = "tag/v1/actor/action";      // actor -> 
 inline constexpr const char* kRollout = "tag/v1/env/rollout";       // envsim -> learner, key envsim
 inline constexpr const char* kPolicy = "tag/v1/learner/policy";     // learner -> actors, latched
 inline constexpr const char* kControl = "tag/v1/learner/control";   // learner -> envsims, latched
+// The live view (services/monitor): envsim's environment 0 after each slot
+// (best effort, keep-last-1) and the learner's progress after each update.
+inline constexpr const char* kMonitor = "tag/v1/env/monitor";       // envsim -> monitor, key envsim
+inline constexpr const char* kProgress = "tag/v1/learner/progress"; // learner -> monitor, latched
 
 // The observation topic of agent k (its envelopes' key is k as well).
 inline std::string ObservationTopic(int agent) {

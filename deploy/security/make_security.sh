@@ -4,9 +4,11 @@
 # profile per role (deploy/qos/local.xml plus the security plugins).
 #   deploy/security/make_security.sh OUT_DIR [DOMAIN_MIN DOMAIN_MAX]
 # Then start each service with --profile OUT_DIR/profile_<role>.xml
-# (role: learner, envsim, actor).  Only the learner may write weights and
-# control, only envsims observations and rollouts, only actors actions; a
-# participant without an identity of this CA matches nothing.
+# (role: learner, envsim, actor, monitor).  Only the learner may write weights,
+# control and progress, only envsims observations, rollouts and the live
+# view's frames, only actors actions; the monitor only reads (the live view
+# and the learner's progress); a participant without an identity of this CA
+# matches nothing.
 set -euo pipefail
 OUT=$1
 DMIN=${2:-0}
@@ -19,7 +21,7 @@ SUBJ_BASE="/C=ES/O=TAG-MAPPO"
 openssl ecparam -name prime256v1 -genkey -noout -out ca_key.pem 2>/dev/null
 openssl req -x509 -new -key ca_key.pem -subj "$SUBJ_BASE/CN=tag-ca" -days 3650 -out ca.pem 2>/dev/null
 
-for role in learner envsim actor; do
+for role in learner envsim actor monitor; do
   openssl ecparam -name prime256v1 -genkey -noout -out "${role}_key.pem" 2>/dev/null
   openssl req -new -key "${role}_key.pem" -subj "$SUBJ_BASE/CN=tag-$role" -out "$role.csr" 2>/dev/null
   openssl x509 -req -in "$role.csr" -CA ca.pem -CAkey ca_key.pem -CAcreateserial -days 3650 \
@@ -61,6 +63,11 @@ grant() {  # role publishes... -- subscribes...
     if [[ $t == -- ]]; then side=sub; continue; fi
     if [[ $side == pub ]]; then pub+="<topic>$t</topic>"; else sub+="<topic>$t</topic>"; fi
   done
+  # A read-only role has no publish rule at all (an empty topic list is not
+  # a valid one); DENY then refuses every writer it tries to create.
+  local pub_rule="" sub_rule=""
+  [[ -n $pub ]] && pub_rule="<publish><topics>$pub</topics></publish>"
+  [[ -n $sub ]] && sub_rule="<subscribe><topics>$sub</topics></subscribe>"
   cat <<GRANT
     <grant name="tag_$role">
       <!-- RFC 2253 order (CN first), the reverse of openssl's -subj -->
@@ -68,20 +75,21 @@ grant() {  # role publishes... -- subscribes...
       <validity><not_before>2020-01-01T00:00:00</not_before><not_after>2040-01-01T00:00:00</not_after></validity>
       <allow_rule>
         <domains><id_range><min>$DMIN</min><max>$DMAX</max></id_range></domains>
-        <publish><topics>$pub</topics></publish>
-        <subscribe><topics>$sub</topics></subscribe>
+        $pub_rule
+        $sub_rule
       </allow_rule>
       <default>DENY</default>
     </grant>
 GRANT
 }
-for role in learner envsim actor; do
+for role in learner envsim actor monitor; do
   {
     echo '<?xml version="1.0" encoding="UTF-8"?>'
     echo '<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"><permissions>'
     case $role in
-      learner) grant learner tag/v1/learner/policy tag/v1/learner/control -- tag/v1/env/rollout ;;
-      envsim) grant envsim "tag/v1/env/obs/*" tag/v1/env/rollout -- tag/v1/actor/action tag/v1/learner/control ;;
+      learner) grant learner tag/v1/learner/policy tag/v1/learner/control tag/v1/learner/progress -- tag/v1/env/rollout ;;
+      envsim) grant envsim "tag/v1/env/obs/*" tag/v1/env/rollout tag/v1/env/monitor -- tag/v1/actor/action tag/v1/learner/control ;;
+      monitor) grant monitor -- tag/v1/env/monitor tag/v1/learner/progress ;;
       actor) grant actor tag/v1/actor/action -- "tag/v1/env/obs/*" tag/v1/learner/policy ;;
     esac
     echo '</permissions></dds>'
@@ -92,7 +100,7 @@ done
 openssl smime -sign -in governance.xml -text -out governance.smime -signer ca.pem -inkey ca_key.pem
 
 # A profile per role: the local transports plus the security plugins.
-for role in learner envsim actor; do
+for role in learner envsim actor monitor; do
   props=""
   add() { props+="            <property><name>$1</name><value>$2</value></property>\n"; }
   add dds.sec.auth.plugin builtin.PKI-DH

@@ -19,10 +19,11 @@ tag_cc_binary(NAME envsim SRCS tools/envsim_main.cc DEPS tag::envsim_core CLI11:
 set_source_files_properties(model/channel_kernel.cc PROPERTIES
   COMPILE_OPTIONS "-O3;-ffast-math;-fopenmp-simd")
 
-# The rollout fragment codec (envsim and learner services share it).
+# The envsim's wire codecs: the rollout fragment (envsim and learner share
+# it) and the live view's fleet frame.
 tag_cc_library(NAME rollout_codec
-  HDRS rollout_codec.h
-  SRCS rollout_codec.cc
+  HDRS rollout_codec.h fleet_frame.h
+  SRCS rollout_codec.cc fleet_frame.cc
   DEPS tag::envsim_core tag::idl)
 
 # envsim_node: the simulator wired to DDS topics.

@@ -50,6 +50,11 @@ Status EnvSimNode::Configure(const EnvSimOptions& opt) {
                                                    std::to_string(k));
   }
   rollout_writer_ = dds_.Writer(topics::kRollout, dds::QosKind::kStream);
+  health_.assign(opt.sim.uav.count, AgentHealth{});
+  if (opt.envsim_id == 0) {
+    monitor_writer_ = dds_.Writer(topics::kMonitor, dds::QosKind::kSnapshot);
+    if (!monitor_writer_) return Status::Error("cannot create the envsim's monitor writer");
+  }
   action_reader_ = dds_.Reader(topics::kActions, dds::QosKind::kLiveStream);
   control_reader_ = dds_.Reader(topics::kControl, dds::QosKind::kLatched);
   if (!rollout_writer_ || !action_reader_ || !control_reader_)
@@ -228,6 +233,13 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
         uint64_t version = 0;
         const int k = AcceptActions(sample, iteration, t, min_version, waiting, &rec, &version);
         if (k < 0) continue;
+        AgentHealth& h = health_[k];
+        h.policy_version = version;
+        const double rt_us =
+            std::chrono::duration<double, std::micro>(sample.received - published).count();
+        if (h.round_trip_us.size() < kHealthWindow) h.round_trip_us.push_back(rt_us);
+        else h.round_trip_us[h.next] = rt_us;
+        h.next = (h.next + 1) % kHealthWindow;
         oldest_version = std::min(oldest_version, version);
         waiting[k] = false;
         --outstanding;
@@ -250,6 +262,7 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
       // the fleet must not see a failure that did not happen.
       ++counters_.missed_actions;
       ++missed_this_episode;
+      ++health_[k].missed_slots;
       if (t == 0 || counters_.missed_actions % 100 == 1)
         spdlog::warn("envsim {}: actor {} missed the deadline of slot {} (iteration {})",
                      opt_.envsim_id, k, t, iteration);
@@ -258,6 +271,7 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
     for (int i = 0; i < E * K; ++i) actions[i] = rec.actions[i];
     venv_->Step(actions, results);
     ++counters_.slots;
+    if (monitor_writer_) PublishFleetFrame(iteration, base, phase, results[0]);
     if (oldest_version != UINT64_MAX) *oldest_acted = std::min(*oldest_acted, oldest_version);
     for (int e = 0; e < E; ++e) {
       rec.rewards[e] = static_cast<float>(results[e].metrics.reward);
@@ -298,6 +312,24 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
   }
   if (!record) rollout_writer_->Write(opt_.envsim_id, step_msg);
   return Status::Ok();
+}
+
+void EnvSimNode::PublishFleetFrame(uint64_t iteration, int64_t episode, MobilityPhase phase,
+                                   const StepResult& result) {
+  if (monitor_writer_->Matched() == 0) return;  // nobody watches: build nothing
+  std::vector<ActorHealthView> actors(health_.size());
+  for (size_t k = 0; k < health_.size(); ++k) {
+    actors[k].present = present_[k];
+    actors[k].policy_version = health_[k].policy_version;
+    actors[k].missed_slots = health_[k].missed_slots;
+    actors[k].round_trip_p50_us = Quantile(health_[k].round_trip_us, 0.5);
+    actors[k].round_trip_p99_us = Quantile(health_[k].round_trip_us, 0.99);
+  }
+  msg::FleetFrame frame;
+  EncodeFleetFrame(venv_->env(0), result,
+                   FleetFrameHeader{opt_.envsim_id, iteration, episode, PhaseName(phase)}, actors,
+                   &frame);
+  monitor_writer_->Write(opt_.envsim_id, frame);
 }
 
 Status EnvSimNode::Evaluate() {

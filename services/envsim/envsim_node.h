@@ -29,6 +29,7 @@
 
 #include "common/dds/dds.h"
 #include "common/status.h"
+#include "services/envsim/fleet_frame.h"
 #include "services/envsim/run_record.h"
 #include "services/envsim/sim_config.h"
 #include "services/envsim/step_record.h"
@@ -115,6 +116,19 @@ class EnvSimNode {
   std::vector<bool> present_;             // agent has a live actor
   std::atomic<bool> stop_{false};
   EnvSimCounters counters_;
+  // The live view (tag/v1/env/monitor): envsim 0's environment 0, written
+  // only while a monitor is matched.  Per-agent health for it: each actor's
+  // latest policy version, missed deadlines and recent round trips.
+  void PublishFleetFrame(uint64_t iteration, int64_t episode, MobilityPhase phase,
+                         const StepResult& result);
+  std::unique_ptr<dds::EnvelopeWriter> monitor_writer_;
+  struct AgentHealth {
+    uint64_t policy_version = 0, missed_slots = 0;
+    std::vector<double> round_trip_us;  // a ring of the latest kHealthWindow
+    size_t next = 0;
+  };
+  static constexpr size_t kHealthWindow = 200;
+  std::vector<AgentHealth> health_;
 };
 
 }  // namespace tag::envsim

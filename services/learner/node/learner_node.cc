@@ -31,8 +31,9 @@ Status LearnerNode::Configure(const LearnerOptions& opt) {
   if (!d.ok()) return d;
   policy_writer_ = dds_.Writer(topics::kPolicy, dds::QosKind::kLatched);
   control_writer_ = dds_.Writer(topics::kControl, dds::QosKind::kLatched);
+  progress_writer_ = dds_.Writer(topics::kProgress, dds::QosKind::kLatched);
   rollout_reader_ = dds_.Reader(topics::kRollout, dds::QosKind::kStream);
-  if (!policy_writer_ || !control_writer_ || !rollout_reader_)
+  if (!policy_writer_ || !control_writer_ || !progress_writer_ || !rollout_reader_)
     return Status::Error("cannot create the learner's DDS readers and writers");
   instance_ = std::random_device{}() * 4294967296ULL + std::random_device{}() + 1;
   if (session_->resumed())
@@ -48,6 +49,24 @@ void LearnerNode::PublishPolicy() {
   p.set_blob(EncodePolicyBlob(w));
   p.set_exploration_epsilon(session_->exploration_epsilon());
   policy_writer_->Write(0, p);
+}
+
+void LearnerNode::PublishProgress(const TrainReport& rep) {
+  msg::LearnerProgress p;
+  p.set_method(opt_.session.method);
+  p.set_update(rep.update);
+  p.set_policy_version(rep.policy_version);
+  p.set_episodes_done(rep.episodes_done);
+  p.set_episodes_total(rep.episodes_total);
+  p.set_mean_reward(rep.reward);
+  p.set_mean_coverage(rep.coverage);
+  p.set_policy_loss(rep.policy_loss);
+  p.set_value_loss(rep.value_loss);
+  p.set_entropy(rep.entropy);
+  p.set_rollout_s(rep.rollout_s);
+  p.set_update_s(rep.update_s);
+  p.set_seconds_per_episode(rep.seconds_per_episode);
+  progress_writer_->Write(0, p);
 }
 
 Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update) {
@@ -147,6 +166,7 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
         session_->Update(std::move(all), opt_.async ? oldest_version : version, rollout_s);
     if (!rep.ok()) return rep.status();
     PublishPolicy();
+    PublishProgress(*rep);
     if (on_update) on_update(*rep);
   }
   if (stop_) {

@@ -54,12 +54,13 @@ class LearnerNode {
 
  private:
   void PublishPolicy();
+  void PublishProgress(const TrainReport& rep);  // for the monitor (tag/v1/learner/progress)
 
   LearnerOptions opt_;
   envsim::EnvSpec spec_;
   std::unique_ptr<LearnerSession> session_;
   dds::DdsContext dds_;
-  std::unique_ptr<dds::EnvelopeWriter> policy_writer_, control_writer_;
+  std::unique_ptr<dds::EnvelopeWriter> policy_writer_, control_writer_, progress_writer_;
   std::unique_ptr<dds::EnvelopeReader> rollout_reader_;
   std::atomic<bool> stop_{false};
   uint64_t dropped_steps_ = 0, stale_slots_ = 0;

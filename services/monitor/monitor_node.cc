@@ -1,0 +1,72 @@
+#include "services/monitor/monitor_node.h"
+
+#include <spdlog/spdlog.h>
+
+#include <thread>
+
+#include "common/dds/topics.h"
+#include "messages.pb.h"
+#include "services/monitor/fleet_json.h"
+
+namespace tag::monitor {
+
+Status MonitorNode::Configure(const MonitorOptions& opt) {
+  opt_ = opt;
+  if (!(opt.max_rate_hz > 0)) return Status::Error("max_rate_hz must be positive");
+  server_ = std::make_unique<FoxgloveServer>(opt.server);
+  const std::vector<ChannelInfo> channels = MonitorChannels();
+  fleet_ = server_->AddChannel(channels[0]);
+  users_ = server_->AddChannel(channels[1]);
+  metrics_ = server_->AddChannel(channels[2]);
+  health_ = server_->AddChannel(channels[3]);
+  learner_ = server_->AddChannel(channels[4]);
+  if (Status s = server_->Start(); !s.ok()) return s;
+  if (Status s = dds_.Init(opt.domain, opt.profile_file, "tag-monitor"); !s.ok()) return s;
+  frame_reader_ = dds_.Reader(topics::kMonitor, dds::QosKind::kSnapshot,
+                              [this](dds::EnvelopeReader& r, dds::Sample s) { OnFrame(r, s); });
+  progress_reader_ =
+      dds_.Reader(topics::kProgress, dds::QosKind::kLatched,
+                  [this](dds::EnvelopeReader& r, dds::Sample s) { OnProgress(r, s); });
+  if (!frame_reader_ || !progress_reader_)
+    return Status::Error("cannot create the monitor's DDS readers");
+  return Status::Ok();
+}
+
+void MonitorNode::OnFrame(dds::EnvelopeReader& reader, const dds::Sample& sample) {
+  msg::FleetFrame f;
+  if (!reader.Decode(sample, &f)) return;
+  const int users = f.user_x_m_size();
+  if (f.nodes_size() < 1 || f.nodes_size() > 1025 || f.user_y_m_size() != users ||
+      f.user_node_size() != users || f.actors_size() != f.nodes_size() - 1) {
+    reader.DropBadContent("fleet frame of inconsistent sizes");
+    return;
+  }
+  ++counters_.frames_received;
+  // The last slot of an episode always goes out (its metrics end the curve).
+  const bool last_slot = f.slot() + 1 == f.episode_slots();
+  const auto now = std::chrono::steady_clock::now();
+  if (!last_slot && now - last_forward_ < std::chrono::duration<double>(1.0 / opt_.max_rate_hz)) {
+    ++counters_.frames_rate_limited;
+    return;
+  }
+  last_forward_ = now;
+  server_->Publish(fleet_, FleetJson(f));
+  server_->Publish(users_, UsersJson(f));
+  server_->Publish(metrics_, MetricsJson(f));
+  server_->Publish(health_, HealthJson(f));
+  ++counters_.frames_forwarded;
+}
+
+void MonitorNode::OnProgress(dds::EnvelopeReader& reader, const dds::Sample& sample) {
+  msg::LearnerProgress p;
+  if (!reader.Decode(sample, &p)) return;
+  server_->Publish(learner_, LearnerJson(p));
+  ++counters_.progress_forwarded;
+}
+
+void MonitorNode::Run() {
+  while (!stop_) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  server_->Stop();
+}
+
+}  // namespace tag::monitor

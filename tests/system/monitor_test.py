@@ -1,0 +1,260 @@
+#!/usr/bin/python3
+"""The monitor (services/monitor) against a real short distributed run, with a
+client written from the Foxglove WebSocket protocol's spec (ws-protocol
+docs/spec.md) on python3-websockets.
+
+    monitor_test.py BUILD_DIR SOURCE_DIR
+
+deploy/run_local.py --live 0 trains 48 episodes (4 environments, 100 slots,
+no random failure) and SIGKILLs actor 2 at episode 8, slot 60. A client:
+- is answered with the subprotocol foxglove.websocket.v1, then serverInfo,
+  then advertise of exactly /fleet, /users, /metrics, /health, /learner (JSON,
+  with a JSON Schema each);
+- subscribes and gets binary message data frames (opcode 0x01, its
+  subscription id, a receive time in ns) whose JSON is the fleet: the GBS at
+  the configured (500, 500, 25) m, 4 UAVs, 140 users inside the 1000 m area,
+  each served by one node (the nodes' counts add up to 140 and match the
+  users' own serving nodes); UAV 2 is alive in every frame before the kill
+  and failed in every frame after it, and actor 2's health says not present;
+- sees the learner's progress reach 48 of 48 episodes.
+Bad clients are closed, and only they: malformed JSON and a binary message
+(status, then close code 1008), an oversized message (1009); an unsubscribed
+client gets nothing while a subscribed one gets frames in the same window.
+A client asking for no subprotocol is refused (HTTP 400). Over HTTP the page
+and its script are served, an unknown path is 404, and a fault request is
+403 without --allow-faults.
+"""
+import asyncio
+import json
+import os
+import struct
+import subprocess
+import sys
+import threading
+import time
+import unittest
+import urllib.error
+import urllib.request
+
+import websockets
+import websockets.exceptions
+
+BUILD, SOURCE = (os.path.abspath(a) for a in sys.argv[1:3])
+LAUNCHER = os.path.join(SOURCE, "deploy", "run_local.py")
+SUB = "foxglove.websocket.v1"
+TOPICS = ["/fleet", "/users", "/metrics", "/health", "/learner"]
+KILL_EPISODE, KILL_SLOT = 8, 60
+
+
+class Run:
+    """The launcher with --live 0; the URL from its output."""
+
+    def __init__(self, run_dir, *extra):
+        self.proc = subprocess.Popen(
+            [sys.executable, LAUNCHER, "--bin-dir", BUILD, "--episodes", "48", "--envs", "4",
+             "--seed", "3", "--run-dir", run_dir, "--domain", str(os.getpid() % 150 + 60),
+             "--set", "episode.slots=100", "--set", "failure.mode=none", "--checkpoint-every",
+             "100", "--kill-actor", f"2:{KILL_EPISODE}:{KILL_SLOT}", "--live", "0"] + list(extra),
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.lines, self.url = [], None
+        self.ready = threading.Event()
+        threading.Thread(target=self.pump, daemon=True).start()
+
+    def pump(self):
+        for line in self.proc.stdout:
+            self.lines.append(line)
+            if line.startswith("[launcher] live view: "):
+                self.url = line.split()[-1]
+                self.ready.set()
+        self.proc.stdout.close()
+        self.ready.set()
+
+    def stop(self):
+        try:
+            self.proc.wait(timeout=300)
+        except subprocess.TimeoutExpired:
+            self.proc.terminate()
+            self.proc.wait(timeout=30)
+
+
+def frame(data):
+    """Decodes a message data frame: (subscription id, timestamp ns, JSON)."""
+    op, sub, ts = struct.unpack_from("<BIQ", data)
+    assert op == 0x01, f"opcode {op}"
+    return sub, ts, json.loads(data[13:].decode())
+
+
+async def recv_json(ws, timeout=30):
+    msg = await asyncio.wait_for(ws.recv(), timeout)
+    assert isinstance(msg, str), "expected a text message"
+    return json.loads(msg)
+
+
+async def closed_after(ws, send, timeout=10):
+    """Sends `send`, returns (status messages, close code) once the server closes."""
+    await ws.send(send)
+    statuses = []
+    try:
+        while True:
+            msg = await asyncio.wait_for(ws.recv(), timeout)
+            if isinstance(msg, str) and json.loads(msg).get("op") == "status":
+                statuses.append(json.loads(msg))
+    except websockets.exceptions.ConnectionClosed:
+        pass
+    return statuses, ws.close_code
+
+
+class MonitorTest(unittest.TestCase):
+    def test_protocol_fleet_failure_and_bad_clients(self):
+        run_dir = os.path.join(os.environ.get("TMPDIR", "/tmp"), f"tag_monitor_{os.getpid()}")
+        run = Run(run_dir)
+        try:
+            self.assertTrue(run.ready.wait(120) and run.url, "".join(run.lines))
+            self.http_checks(run.url)
+            asyncio.run(self.session(run.url.replace("http://", "ws://")))
+        finally:
+            run.stop()
+        out = "".join(run.lines)
+        self.assertEqual(run.proc.returncode, 0, out)
+        self.assertIn("1 actor kill(s)", out)
+
+    def http_checks(self, url):
+        page = urllib.request.urlopen(url, timeout=10).read().decode()
+        self.assertIn("TAG-MAPPO fleet monitor", page)
+        js = urllib.request.urlopen(url + "monitor.js", timeout=10)
+        self.assertEqual(js.headers["Content-Type"], "text/javascript; charset=utf-8")
+        with self.assertRaises(urllib.error.HTTPError) as e:
+            urllib.request.urlopen(url + "nope", timeout=10)
+        self.assertEqual(e.exception.code, 404)
+        with self.assertRaises(urllib.error.HTTPError) as e:
+            urllib.request.urlopen(urllib.request.Request(url + "fault/kill/1", method="POST"),
+                                   timeout=10)
+        self.assertEqual(e.exception.code, 403)
+
+    async def session(self, uri):
+        with self.assertRaises(websockets.exceptions.InvalidStatusCode) as e:
+            await websockets.connect(uri)
+        self.assertEqual(e.exception.status_code, 400)
+
+        ws = await websockets.connect(uri, subprotocols=[SUB], max_size=None)
+        self.assertEqual(ws.subprotocol, SUB)
+        info = await recv_json(ws)
+        self.assertEqual(info["op"], "serverInfo")
+        self.assertEqual(info["capabilities"], [])
+        self.assertEqual(info["metadata"]["allow_faults"], "false")
+        adv = await recv_json(ws)
+        self.assertEqual(adv["op"], "advertise")
+        self.assertEqual([c["topic"] for c in adv["channels"]], TOPICS)
+        for c in adv["channels"]:
+            self.assertEqual((c["encoding"], c["schemaEncoding"]), ("json", "jsonschema"))
+            self.assertEqual(json.loads(c["schema"])["type"], "object")
+        ids = {c["topic"]: c["id"] for c in adv["channels"]}
+        sub_of = {t: 100 + i for i, t in enumerate(TOPICS)}
+        await ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+            {"id": sub_of[t], "channelId": ids[t]} for t in TOPICS]}))
+        topic_of = {v: k for k, v in sub_of.items()}
+
+        got = {t: [] for t in TOPICS}
+        last_ts = {t: 0 for t in TOPICS}
+
+        async def read_all():  # the good client, until the run ends
+            try:
+                while True:
+                    msg = await asyncio.wait_for(ws.recv(), 60)
+                    self.assertIsInstance(msg, bytes, f"unexpected text message {msg}")
+                    sub, ts, body = frame(msg)
+                    self.assertIn(sub, topic_of)
+                    self.assertGreaterEqual(ts, last_ts[topic_of[sub]])  # per channel
+                    last_ts[topic_of[sub]] = ts
+                    got[topic_of[sub]].append(body)
+            except websockets.exceptions.ConnectionClosed:
+                pass  # the run ended and the monitor with it
+        reader = asyncio.create_task(read_all())
+        while len(got["/fleet"]) < 3 and not reader.done():
+            await asyncio.sleep(0.05)
+        self.assertGreaterEqual(len(got["/fleet"]), 3, "fewer than 3 fleet frames")
+        before, after = await self.bad_clients(uri, ids, got)
+        self.assertGreater(after, before, "the good client got no frame in the unsubscribed one's window")
+        await reader
+        self.check_fleet(got)
+
+    async def bad_clients(self, uri, ids, got):
+        """Bad clients closed; an unsubscribed one gets nothing while the good
+        client (whose count `got` grows meanwhile) does."""
+        for payload, code, why in (("not json", 1008, "not a JSON object"),
+                                   (b"\x01\x00\x00\x00\x00", 1008, "binary client messages"),
+                                   ("x" * 70000, 1009, None)):
+            bad = await websockets.connect(uri, subprotocols=[SUB], max_size=None)
+            await recv_json(bad)
+            await recv_json(bad)
+            statuses, close_code = await closed_after(bad, payload)
+            self.assertEqual(close_code, code, payload[:20])
+            if why:
+                self.assertEqual(len(statuses), 1, statuses)
+                self.assertEqual(statuses[0]["level"], 2)
+                self.assertIn(why, statuses[0]["message"])
+        quiet = await websockets.connect(uri, subprotocols=[SUB], max_size=None)
+        await recv_json(quiet)
+        await recv_json(quiet)
+        await quiet.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": ids["/metrics"]}]}))
+        first = await asyncio.wait_for(quiet.recv(), 30)  # positive control: it is subscribed
+        self.assertEqual(frame(first)[0], 1)
+        await quiet.send(json.dumps({"op": "unsubscribe", "subscriptionIds": [1]}))
+        await asyncio.sleep(0.3)  # frames already on the wire
+        drained = 0
+        try:
+            while True:
+                await asyncio.wait_for(quiet.recv(), 0.01)
+                drained += 1
+        except asyncio.TimeoutError:
+            pass
+        good_before = len(got["/fleet"])
+        with self.assertRaises(asyncio.TimeoutError):
+            await asyncio.wait_for(quiet.recv(), 1.5)
+        good_after = len(got["/fleet"])
+        await quiet.close()
+        return good_before, good_after
+
+    def check_fleet(self, got):
+        fleet, users, health = got["/fleet"], got["/users"], got["/health"]
+        self.assertGreater(len(fleet), 20)
+        users_at = {(u["episode"], u["slot"]): u for u in users}
+        after_kill = lambda f: (f["episode"], f["slot"]) >= (KILL_EPISODE, KILL_SLOT)
+        n_before = n_after = 0
+        for f in fleet:
+            self.assertEqual(len(f["nodes"]), 5)
+            gbs = f["nodes"][0]
+            self.assertEqual((gbs["kind"], gbs["x_m"], gbs["y_m"], gbs["z_m"]), ("gbs", 500, 500, 25))
+            self.assertEqual([n["uav"] for n in f["nodes"][1:]], [0, 1, 2, 3])
+            self.assertEqual(sum(n["serving_users"] for n in f["nodes"]), 140)
+            alive2 = f["nodes"][3]["alive"]
+            if after_kill(f):
+                self.assertFalse(alive2, (f["episode"], f["slot"]))
+                self.assertEqual(f["nodes"][3]["serving_users"], 0)
+                self.assertEqual(f["alive_uavs"], 3)
+                n_after += 1
+            else:
+                self.assertTrue(alive2, (f["episode"], f["slot"]))
+                self.assertEqual(f["alive_uavs"], 4)
+                n_before += 1
+            u = users_at.get((f["episode"], f["slot"]))
+            if u:
+                self.assertEqual(len(u["x_m"]), 140)
+                self.assertTrue(all(0 <= x <= 1000 for x in u["x_m"] + u["y_m"]))
+                counts = [u["node"].count(i) for i in range(5)]
+                self.assertEqual(counts, [n["serving_users"] for n in f["nodes"]])
+        self.assertGreater(n_before, 0)
+        self.assertGreater(n_after, 0)
+        late = [h for h in health if (h["episode"], h["slot"]) > (KILL_EPISODE, KILL_SLOT)]
+        self.assertTrue(late)
+        self.assertTrue(all(not h["actors"][2]["present"] for h in late))
+        self.assertTrue(all(h["actors"][0]["present"] for h in late))
+        progress = got["/learner"]
+        self.assertTrue(progress)
+        self.assertEqual(progress[-1]["episodes_total"], 48)
+        self.assertEqual(progress[-1]["episodes_done"], 48)
+        self.assertEqual(progress[-1]["method"], "tag-mappo")
+
+
+if __name__ == "__main__":
+    unittest.main(argv=sys.argv[:1])
