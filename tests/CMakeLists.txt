@@ -78,6 +78,13 @@ add_test(NAME monitor_protocol
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(monitor_protocol PROPERTIES LABELS system TIMEOUT 400 RUN_SERIAL TRUE)
 
+# The monitor's page in headless chromium (selenium): 4 UAVs, the kill
+# button, 3 UAVs, restart; screenshots in Testing/monitor_page/.
+add_test(NAME monitor_page
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/monitor_page_test.py
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/Testing/monitor_page)
+set_tests_properties(monitor_page PROPERTIES LABELS system TIMEOUT 400 RUN_SERIAL TRUE)
+
 add_test(NAME deploy_files
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/deploy_files_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(deploy_files PROPERTIES LABELS system TIMEOUT 60)

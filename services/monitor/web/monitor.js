@@ -167,22 +167,29 @@ function drawChart(canvas, series, lo, hi) {
 }
 
 function showHealth(h) {
+  // Rows are made once and then updated in place, so that a button stays
+  // the same element (a click is never lost to a redraw).
   const body = $("health").querySelector("tbody");
-  body.innerHTML = "";
-  for (const a of h.actors) {
-    const row = document.createElement("tr");
-    row.innerHTML = `<td>${a.agent}</td><td class="${a.present ? "" : "dead"}">${a.present ? "yes" : "no"}</td>` +
-      `<td>${a.policy_version}</td><td>${a.missed_slots}</td>` +
-      `<td>${a.round_trip_p50_us}</td><td>${a.round_trip_p99_us}</td><td></td>`;
+  while (body.rows.length > h.actors.length) body.deleteRow(-1);
+  while (body.rows.length < h.actors.length) {
+    const row = body.insertRow();
+    for (let c = 0; c < 7; ++c) row.insertCell();
+    const agent = body.rows.length - 1;
     if (state.allowFaults) {
-      const action = a.present ? "kill" : "restart";
       const b = document.createElement("button");
-      b.textContent = action;
-      b.onclick = () => fetch(`/fault/${action}/${a.agent}`, { method: "POST" });
-      row.lastChild.appendChild(b);
+      b.onclick = () => fetch(`/fault/${b.textContent}/${agent}`, { method: "POST" });
+      row.cells[6].appendChild(b);
     }
-    body.appendChild(row);
   }
+  h.actors.forEach((a, k) => {
+    const cells = body.rows[k].cells;
+    const values = [a.agent, a.present ? "yes" : "no", a.policy_version, a.missed_slots,
+                    a.round_trip_p50_us, a.round_trip_p99_us];
+    values.forEach((v, c) => { if (cells[c].textContent !== String(v)) cells[c].textContent = v; });
+    cells[1].className = a.present ? "" : "dead";
+    const b = cells[6].querySelector("button");
+    if (b) b.textContent = a.present ? "kill" : "restart";
+  });
 }
 
 function showLearner(p) {
