@@ -1,21 +1,22 @@
 # learn: the learning core (LibTorch, no DDS), in rooms:
 #   nets/   the LibTorch pieces both algorithms use: the actor and critic
-#           networks, FlatAdam, checkpoint parts
+#           networks, FlatAdam, checkpoint parts; and the hand-written
+#           forward/backward of MAPPO's default networks (eigen_backprop)
 #   mappo/  the MAPPO update: GAE, the rollout it consumes, its settings
 #   qmix/   the QMIX baseline: mixer, replay, learner, its session
 #   run/    a training run: the sessions' interface and the MAPPO session,
 #           the run folder's bookkeeping, checkpoint files, the in-process trainer
 # <torch/torch.h> is included only through nets/networks.h.
 tag_cc_library(NAME learn
-  HDRS nets/networks.h nets/flat_adam.h nets/checkpoint_archive.h
-       mappo/gae.h mappo/mappo_config.h mappo/rollout.h mappo/mappo.h
+  HDRS nets/networks.h nets/flat_adam.h nets/checkpoint_archive.h nets/eigen_backprop.h
+       mappo/gae.h mappo/mappo_config.h mappo/rollout.h mappo/mappo.h mappo/worker_lane.h
        qmix/qmix_config.h qmix/qmix.h qmix/qmix_session.h
        run/checkpoint_files.h run/run_book.h run/session.h run/trainer.h
-  SRCS nets/networks.cc nets/flat_adam.cc
+  SRCS nets/networks.cc nets/flat_adam.cc nets/eigen_backprop.cc
        mappo/gae.cc mappo/mappo_config.cc mappo/rollout.cc mappo/mappo.cc
        qmix/qmix_config.cc qmix/qmix.cc qmix/qmix_session.cc
        run/checkpoint_files.cc run/run_book.cc run/session.cc run/trainer.cc
-  DEPS tag::common tag::policy tag::envsim_core ${TORCH_LIBRARIES})
+  DEPS tag::common tag::policy tag::envsim_core Eigen3::Eigen ${CMAKE_DL_LIBS} ${TORCH_LIBRARIES})
 target_compile_options(tag_learn PUBLIC ${TORCH_CXX_FLAGS})
 
 tag_cc_binary(NAME learn_cli OUTPUT_NAME tag_learn SRCS tools/learn_main.cc DEPS tag::learn CLI11::CLI11)

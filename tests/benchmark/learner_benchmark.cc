@@ -2,7 +2,9 @@
 //   BM_ActorStep/256       actor forward + backward + Adam on one minibatch
 //   BM_TagCriticStep/256   TA-GAT critic forward (with ROS) + Huber + backward + Adam
 //   BM_MlpCriticStep/256   MLP-MAPPO critic, same
-//   BM_PpoUpdate/E         one whole MAPPO update on E episodes (10 epochs, minibatch 256);
+//   BM_PpoUpdate/E/critic/width/engine  one whole MAPPO update on E episodes (10 epochs,
+//                          minibatch 256), engine 2 eigen on two threads (the default),
+//                          1 eigen on one, 0 libtorch;
 //                          items_per_second = episodes per second
 //   BM_QmixTrain/B         one QMIX gradient step at batch B (sample from a full replay,
 //                          double-Q target, mixer, backward, Adam, Polyak targets)
@@ -83,6 +85,8 @@ void BM_PpoUpdate(benchmark::State& state) {
   PpoConfig cfg;
   cfg.critic = kind;
   cfg.critic_hidden = state.range(2);
+  cfg.engine = state.range(3) ? "eigen" : "libtorch";
+  cfg.update_threads = state.range(3) == 2 ? 2 : 1;
   MappoLearner learner(cfg, kObs, 11, kEgo, kSlots, kNd, kFlat, 1);
   Rollout r;
   r.obs_dim = kObs;
@@ -109,12 +113,17 @@ void BM_PpoUpdate(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(learner.Update(r, 0.0));
   state.SetItemsProcessed(state.iterations() * e);  // items/s = episodes updated per second
 }
-// Args: E, critic (1 tag, 0 mlp), critic_hidden.
+// Args: E, critic (1 tag, 0 mlp), critic_hidden, engine (2 eigen on two threads,
+// 1 eigen, 0 libtorch).
 BENCHMARK(BM_PpoUpdate)
-    ->Args({8, 1, 64})
-    ->Args({8, 1, 32})
-    ->Args({8, 0, 64})
-    ->Args({8, 0, 32})
+    ->Args({8, 1, 64, 2})
+    ->Args({8, 1, 64, 1})
+    ->Args({8, 1, 64, 0})
+    ->Args({8, 0, 64, 2})
+    ->Args({8, 0, 64, 1})
+    ->Args({8, 0, 64, 0})
+    ->Args({8, 1, 32, 1})
+    ->Args({8, 0, 32, 1})
     ->Unit(benchmark::kMillisecond);
 
 void BM_QmixTrain(benchmark::State& state) {

@@ -149,6 +149,51 @@ std::vector<float> MappoLearner::Values(const Rollout& r) {
   return std::vector<float>(v.data_ptr<float>(), v.data_ptr<float>() + rows);
 }
 
+void MappoLearner::EigenMinibatch(const Rollout& r, const int64_t* rows, int len,
+                                  const std::vector<float>& adv,
+                                  const std::vector<float>& target) {
+  const int od = r.obs_dim;
+  mb_obs_.resize(static_cast<size_t>(len) * od);
+  mb_actions_.resize(len);
+  mb_old_lp_.resize(len);
+  mb_adv_.resize(len);
+  mb_target_.resize(len);
+  for (int i = 0; i < len; ++i) {
+    const int64_t s = rows[i];
+    std::copy_n(r.obs.data() + s * od, od, mb_obs_.data() + static_cast<size_t>(i) * od);
+    mb_actions_[i] = r.actions[s];
+    mb_old_lp_[i] = r.log_probs[s];
+    mb_adv_[i] = adv[s];
+    mb_target_[i] = target[s];
+  }
+  // The same draws, in the same order, as the libtorch engine's.
+  if (cfg_.ros_actor) ShuffleNeighbourSlots(mb_obs_.data(), len, od, rng_);
+  if (cfg_.critic == "tag") {
+    const int ed = r.ego_dim, nd = r.neighbour_dim, S = slots_;
+    mb_ego_.resize(static_cast<size_t>(len) * ed);
+    mb_nb_.resize(static_cast<size_t>(len) * S * nd);
+    mb_mask_.resize(static_cast<size_t>(len) * S);
+    std::vector<int> perm(S);
+    for (int i = 0; i < len; ++i) {
+      const int64_t s = rows[i];
+      std::copy_n(r.ego.data() + s * ed, ed, mb_ego_.data() + static_cast<size_t>(i) * ed);
+      std::iota(perm.begin(), perm.end(), 0);
+      // ROS: one permutation per sample of its neighbour slots and mask.
+      if (cfg_.ros) std::shuffle(perm.begin(), perm.end(), rng_);
+      for (int j = 0; j < S; ++j) {
+        std::copy_n(r.neighbours.data() + (s * S + perm[j]) * nd, nd,
+                    mb_nb_.data() + (static_cast<size_t>(i) * S + j) * nd);
+        mb_mask_[static_cast<size_t>(i) * S + j] = r.mask[s * S + perm[j]];
+      }
+    }
+  } else {
+    const int fd = r.flat_dim;
+    mb_flat_.resize(static_cast<size_t>(len) * fd);
+    for (int i = 0; i < len; ++i)
+      std::copy_n(r.flat.data() + rows[i] * fd, fd, mb_flat_.data() + static_cast<size_t>(i) * fd);
+  }
+}
+
 UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
   UpdateStats st;
   const int n = r.T * r.E * r.K;
@@ -215,15 +260,59 @@ UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
   critic_opt_->set_lr(cfg_.critic_lr * lr_scale);
 
   const bool ros = cfg_.ros && tag;
+  const bool eigen = cfg_.engine == "eigen" && cfg_.actor == "mlp";
   std::vector<int64_t> perm_buf;
   double attention_entropy = 0, present_neighbours = 0;
   for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
     std::shuffle(live.begin(), live.end(), rng_);
     for (size_t b = 0; b < live.size(); b += cfg_.minibatch) {
       const int64_t len = std::min<int64_t>(cfg_.minibatch, live.size() - b);
+      if (eigen) {
+        const int64_t* rows = live.data() + b;
+        EigenMinibatch(r, rows, static_cast<int>(len), adv, target);
+        ActorLossStats as;
+        CriticLossStats cs;
+        const auto actor_pass = [&] {
+          actor_opt_->ZeroGrad();
+          as = MlpActorPpoBackward(actor_->DenseLayers(), mb_obs_.data(), static_cast<int>(len),
+                                   mb_actions_.data(), mb_old_lp_.data(), mb_adv_.data(),
+                                   cfg_.clip, st.entropy_coef, &actor_ws_);
+          actor_opt_->ClipGradNorm(cfg_.max_grad_norm);
+          actor_opt_->Step();
+        };
+        const auto critic_pass = [&] {
+          critic_opt_->ZeroGrad();
+          cs = tag ? TagCriticHuberBackward(static_cast<const TagCriticImpl&>(*critic_).Params(),
+                                            mb_ego_.data(), mb_nb_.data(), mb_mask_.data(),
+                                            static_cast<int>(len), slots_, mb_target_.data(),
+                                            cfg_.huber_delta, &critic_ws_)
+                   : MlpCriticHuberBackward(
+                         static_cast<const MlpCriticImpl&>(*critic_).DenseLayers(),
+                         mb_flat_.data(), static_cast<int>(len), mb_target_.data(),
+                         cfg_.huber_delta, &critic_ws_);
+          critic_opt_->ClipGradNorm(cfg_.max_grad_norm);
+          critic_opt_->Step();
+        };
+        if (cfg_.update_threads > 1) {
+          if (!lane_) lane_ = std::make_unique<WorkerLane>();
+          lane_->RunBoth(critic_pass, actor_pass);
+        } else {
+          actor_pass();
+          critic_pass();
+        }
+        if (epoch + 1 < cfg_.epochs) continue;
+        st.policy_loss += as.policy_loss;
+        st.value_loss += cs.value_loss;
+        st.entropy += as.entropy;
+        st.approx_kl += as.approx_kl;
+        st.clip_fraction += as.clip_fraction;
+        attention_entropy += cs.attention_entropy;
+        present_neighbours += cs.present_neighbours;
+        ++st.minibatches;
+        continue;
+      }
       const torch::Tensor idx =
           torch::from_blob(live.data() + b, {len}, torch::kInt64).clone();
-
       // Actor: PPO-clip with an entropy bonus.
       torch::Tensor obs = obs_all.index_select(0, idx);
       if (cfg_.ros_actor)  // index_select copied: shuffle the minibatch's own rows

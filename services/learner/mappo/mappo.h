@@ -26,6 +26,7 @@
 
 #include "services/learner/nets/flat_adam.h"
 #include "services/learner/mappo/mappo_config.h"
+#include "services/learner/mappo/worker_lane.h"
 #include "services/learner/mappo/rollout.h"
 #include "common/policy.h"
 #include "services/learner/nets/networks.h"
@@ -113,6 +114,14 @@ class MappoLearner {
   uint64_t policy_version_ = 0;
   int slots_ = 0;
   mutable std::mt19937_64 rng_;
+  // The eigen engine's gather of minibatch `rows` (ROS applied).
+  void EigenMinibatch(const Rollout& r, const int64_t* rows, int len, const std::vector<float>& adv,
+                      const std::vector<float>& target);
+  BackpropWorkspace actor_ws_, critic_ws_;
+  std::unique_ptr<WorkerLane> lane_;  // update_threads == 2
+  // The minibatch's rows, gathered for the eigen engine.
+  std::vector<float> mb_obs_, mb_old_lp_, mb_adv_, mb_target_, mb_ego_, mb_nb_, mb_mask_, mb_flat_;
+  std::vector<int64_t> mb_actions_;
 };
 
 }  // namespace tag::learn

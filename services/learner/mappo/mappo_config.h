@@ -33,6 +33,14 @@ struct PpoConfig {
   std::string critic_neighbours = "all";  // all active nodes (V(t)\{k}) or in_range (R_comm)
   int actor_hidden = 64;
   int critic_hidden = 64;          // both critics; the paper gives no width
+  // eigen: the MLP actor's and both critics' losses by hand (nets/eigen_backprop.h),
+  // the same maths about 2x faster; libtorch: LibTorch autograd (the attention
+  // actor always uses it).
+  std::string engine = "eigen";
+  // eigen engine: 2 runs the actor's and the critic's passes of a minibatch
+  // at once on two threads (results identical to 1; the synchronous service's
+  // actors and envsim idle during the update).
+  int update_threads = 2;
 };
 
 ConfigSchema PpoConfigSchema(PpoConfig& cfg);

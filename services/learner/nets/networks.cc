@@ -95,6 +95,46 @@ void ActorNetImpl::Import(const PolicyWeights& w) {
   }
 }
 
+namespace {
+// A Linear's weight, bias and their gradient buffers, read in place.
+DenseParams DenseOf(const torch::nn::Linear& l) {
+  DenseParams p;
+  p.weight = l->weight.data_ptr<float>();
+  p.weight_grad = l->weight.mutable_grad().data_ptr<float>();
+  if (l->bias.defined()) {
+    p.bias = l->bias.data_ptr<float>();
+    p.bias_grad = l->bias.mutable_grad().data_ptr<float>();
+  }
+  p.out = static_cast<int>(l->weight.size(0));
+  p.in = static_cast<int>(l->weight.size(1));
+  return p;
+}
+}  // namespace
+
+std::vector<DenseParams> ActorNetImpl::DenseLayers() const {
+  std::vector<DenseParams> out;
+  for (const auto& l : layers_) out.push_back(DenseOf(l));
+  return out;
+}
+
+TagCriticParams TagCriticImpl::Params() const {
+  TagCriticParams p;
+  p.ego_enc = DenseOf(ego_enc_);
+  p.neigh_enc = DenseOf(neigh_enc_);
+  p.w_q = DenseOf(w_q_);
+  p.w_k = DenseOf(w_k_);
+  p.w_v = DenseOf(w_v_);
+  if (o_.ego_skip) p.w_self = DenseOf(w_self_);
+  p.head1 = DenseOf(head1_);
+  p.head2 = DenseOf(head2_);
+  p.ego_skip = o_.ego_skip;
+  return p;
+}
+
+std::vector<DenseParams> MlpCriticImpl::DenseLayers() const {
+  return {DenseOf(l1_), DenseOf(l2_), DenseOf(l3_)};
+}
+
 CriticInput CriticInput::Index(const torch::Tensor& idx) const {
   CriticInput out;
   if (ego.defined()) out.ego = ego.index_select(0, idx);

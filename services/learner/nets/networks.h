@@ -24,6 +24,7 @@
 #include <torch/torch.h>
 
 #include "common/policy.h"
+#include "services/learner/nets/eigen_backprop.h"
 
 namespace tag::learn {
 
@@ -42,6 +43,8 @@ class ActorNetImpl : public torch::nn::Module {
   torch::Tensor LogProbs(const torch::Tensor& obs) { return torch::log_softmax(Outputs(obs), -1); }
   PolicyWeights Export(uint64_t version) const;
   void Import(const PolicyWeights& w);
+  // The layers for eigen_backprop.h (their gradients must be defined).
+  std::vector<DenseParams> DenseLayers() const;
   const PolicyArch& arch() const { return arch_; }
 
  private:
@@ -81,6 +84,7 @@ class TagCriticImpl : public CriticImpl {
  public:
   explicit TagCriticImpl(const TagCriticOptions& o);
   torch::Tensor Forward(const CriticInput& in, const torch::Tensor& perm) override;
+  TagCriticParams Params() const;  // for eigen_backprop.h
   // Attention weights alpha [B, S] of the last Forward (tests, diagnostics).
   const torch::Tensor& last_attention() const { return last_attention_; }
   // The topology mask [B, S] of the last Forward, after ROS.
@@ -98,6 +102,7 @@ class MlpCriticImpl : public CriticImpl {
  public:
   MlpCriticImpl(int flat_dim, int hidden = 64);
   torch::Tensor Forward(const CriticInput& in, const torch::Tensor& perm) override;
+  std::vector<DenseParams> DenseLayers() const;  // for eigen_backprop.h
 
  private:
   torch::nn::Linear l1_{nullptr}, l2_{nullptr}, l3_{nullptr};

@@ -1,0 +1,331 @@
+#include "services/learner/nets/eigen_backprop.h"
+
+#include <dlfcn.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+
+namespace tag::learn {
+
+namespace {
+
+using RowMat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using MapMat = Eigen::Map<RowMat>;
+using ConstMapMat = Eigen::Map<const RowMat>;
+
+// cblas_sgemm of whatever BLAS the process has loaded (LibTorch's OpenBLAS);
+// looked up, not linked, as UseOneThread() looks up OpenBLAS's thread count.
+using CblasSgemm = void (*)(int, int, int, int, int, int, float, const float*, int, const float*,
+                            int, float, float*, int);
+CblasSgemm FindSgemm() {
+  static const CblasSgemm f = reinterpret_cast<CblasSgemm>(dlsym(RTLD_DEFAULT, "cblas_sgemm"));
+  return f;
+}
+constexpr int kRowMajor = 101, kNoTrans = 111, kTrans = 112;
+
+// C[m x n] = op(A) op(B) + beta C, all row-major; op(A) is m x k.
+void Gemm(bool trans_a, bool trans_b, int m, int n, int k, const float* a, const float* b,
+          float beta, float* c) {
+  if (m == 0 || n == 0) return;
+  if (CblasSgemm sgemm = FindSgemm()) {
+    sgemm(kRowMajor, trans_a ? kTrans : kNoTrans, trans_b ? kTrans : kNoTrans, m, n, k, 1.0f, a,
+          trans_a ? m : k, b, trans_b ? k : n, beta, c, n);
+    return;
+  }
+  MapMat C(c, m, n);
+  if (beta == 0.0f) C.setZero();
+  else if (beta != 1.0f) C *= beta;
+  if (trans_a && trans_b)
+    C.noalias() += ConstMapMat(a, k, m).transpose() * ConstMapMat(b, n, k).transpose();
+  else if (trans_a)
+    C.noalias() += ConstMapMat(a, k, m).transpose() * ConstMapMat(b, k, n);
+  else if (trans_b)
+    C.noalias() += ConstMapMat(a, m, k) * ConstMapMat(b, n, k).transpose();
+  else
+    C.noalias() += ConstMapMat(a, m, k) * ConstMapMat(b, k, n);
+}
+
+float* Grow(std::vector<float>& v, size_t n) {
+  if (v.size() < n) v.resize(n);
+  return v.data();
+}
+
+// y[rows x out] = x W^T + b.
+void DenseForward(const DenseParams& p, const float* x, int rows, float* y) {
+  Gemm(false, true, rows, p.out, p.in, x, p.weight, 0.0f, y);
+  if (p.bias)
+    for (int r = 0; r < rows; ++r)
+      for (int o = 0; o < p.out; ++o) y[static_cast<size_t>(r) * p.out + o] += p.bias[o];
+}
+
+// Adds dW += dy^T x and db += sum(dy); dx = dy W if wanted.
+void DenseBackward(const DenseParams& p, const float* x, const float* dy, int rows, float* dx) {
+  Gemm(true, false, p.out, p.in, rows, dy, x, 1.0f, p.weight_grad);
+  if (p.bias_grad)
+    for (int r = 0; r < rows; ++r)
+      for (int o = 0; o < p.out; ++o) p.bias_grad[o] += dy[static_cast<size_t>(r) * p.out + o];
+  if (dx) Gemm(false, false, rows, p.in, p.out, dy, p.weight, 0.0f, dx);
+}
+
+using ArrayMap = Eigen::Map<Eigen::ArrayXf>;
+using ConstVecMap = Eigen::Map<const Eigen::VectorXf>;
+using VecMap = Eigen::Map<Eigen::VectorXf>;
+
+// Eigen's vectorised tanh (a rational approximation within a few float ulps
+// of std::tanh, which here was a scalar libm call and 15 % of the update).
+void Tanh(float* x, size_t n) {
+  ArrayMap a(x, static_cast<Eigen::Index>(n));
+  a = a.tanh();
+}
+
+void Relu(float* x, size_t n) {
+  for (size_t i = 0; i < n; ++i) x[i] = x[i] > 0.0f ? x[i] : 0.0f;
+}
+// dx *= (y > 0): ReLU's backward from its output, as LibTorch's.
+void ReluBackward(const float* y, float* dx, size_t n) {
+  // A select, not a branch: the compiler vectorises it (the signs are random,
+  // and a mispredicted branch per element was a fifth of the critic's time).
+  for (size_t i = 0; i < n; ++i) dx[i] = y[i] > 0.0f ? dx[i] : 0.0f;
+}
+
+// The Huber loss's mean and its gradient (clamp(v - t, -delta, delta) / rows).
+double Huber(const float* value, const float* target, int rows, double delta, float* dvalue) {
+  double loss = 0;
+  const float d = static_cast<float>(delta);
+  for (int i = 0; i < rows; ++i) {
+    const float r = value[i] - target[i];
+    const float a = std::fabs(r);
+    loss += a <= d ? 0.5 * r * r : delta * (a - 0.5 * delta);
+    dvalue[i] = std::clamp(r, -d, d) / static_cast<float>(rows);
+  }
+  return loss / rows;
+}
+
+}  // namespace
+
+bool BackpropUsesBlas() { return FindSgemm() != nullptr; }
+
+ActorLossStats MlpActorPpoBackward(const std::vector<DenseParams>& layers, const float* obs,
+                                   int rows, const int64_t* actions, const float* old_log_probs,
+                                   const float* advantages, double clip, double entropy_coef,
+                                   BackpropWorkspace* ws) {
+  const size_t L = layers.size();
+  ws->acts.resize(L + 1);
+  // acts[l + 1] = tanh(acts[l] W_l^T + b_l), the last layer without tanh.
+  const float* x = obs;
+  for (size_t l = 0; l < L; ++l) {
+    float* y = Grow(ws->acts[l + 1], static_cast<size_t>(rows) * layers[l].out);
+    DenseForward(layers[l], x, rows, y);
+    if (l + 1 < L) Tanh(y, static_cast<size_t>(rows) * layers[l].out);
+    x = y;
+  }
+  const int A = layers.back().out;
+  const float* z = ws->acts[L].data();
+  float* dz = Grow(ws->a, static_cast<size_t>(rows) * A);
+  float* lp = Grow(ws->b, A);
+  ActorLossStats st;
+  const float inv_rows = 1.0f / static_cast<float>(rows);
+  const float c = static_cast<float>(entropy_coef);
+  for (int i = 0; i < rows; ++i) {
+    const float* zi = z + static_cast<size_t>(i) * A;
+    float m = zi[0];
+    for (int j = 1; j < A; ++j) m = std::max(m, zi[j]);
+    float s = 0;
+    for (int j = 0; j < A; ++j) s += std::exp(zi[j] - m);
+    const float lse = m + std::log(s);
+    float h = 0;  // entropy of row i
+    for (int j = 0; j < A; ++j) {
+      lp[j] = zi[j] - lse;
+      h -= std::exp(lp[j]) * lp[j];
+    }
+    const int a = static_cast<int>(actions[i]);
+    const float ratio = std::exp(lp[a] - old_log_probs[i]);
+    const float adv = advantages[i];
+    const float s1 = ratio * adv;
+    const float s2 = std::clamp(ratio, static_cast<float>(1.0 - clip), static_cast<float>(1.0 + clip)) * adv;
+    // -mean(min(s1, s2)): the gradient flows through s1 when it is the
+    // smaller or equal (inside the clip range both are the same value and
+    // LibTorch's halves add up to this); through a clamped s2 it is zero.
+    const float g = s1 <= s2 ? -adv * ratio * inv_rows : 0.0f;  // dloss / dlp[a]
+    st.policy_loss -= std::min(s1, s2);
+    st.entropy += h;
+    st.approx_kl += old_log_probs[i] - lp[a];
+    st.clip_fraction += std::fabs(ratio - 1.0f) > clip;
+    float* dzi = dz + static_cast<size_t>(i) * A;
+    for (int j = 0; j < A; ++j) {
+      const float p = std::exp(lp[j]);
+      // log-softmax backward of g at a, plus -c * dH/dz = c p (lp + H) / rows.
+      dzi[j] = (j == a ? g : 0.0f) - p * g + c * p * (lp[j] + h) * inv_rows;
+    }
+  }
+  st.policy_loss /= rows;
+  st.entropy /= rows;
+  st.approx_kl /= rows;
+  st.clip_fraction /= rows;
+  // Back through the layers: dz -> d(acts[l]) -> tanh' -> ...
+  float* dy = dz;
+  for (size_t l = L; l-- > 0;) {
+    const float* in = l == 0 ? obs : ws->acts[l].data();
+    float* dx = l == 0 ? nullptr : Grow(l % 2 ? ws->c : ws->d, static_cast<size_t>(rows) * layers[l].in);
+    DenseBackward(layers[l], in, dy, rows, dx);
+    if (l == 0) break;
+    const float* y = ws->acts[l].data();  // tanh output of layer l - 1
+    for (size_t i = 0; i < static_cast<size_t>(rows) * layers[l].in; ++i) dx[i] *= 1.0f - y[i] * y[i];
+    dy = dx;
+  }
+  return st;
+}
+
+CriticLossStats TagCriticHuberBackward(const TagCriticParams& p, const float* ego,
+                                       const float* neighbours, const float* mask, int rows,
+                                       int slots, const float* target, double delta,
+                                       BackpropWorkspace* ws) {
+  const int B = rows, S = slots, D = p.ego_enc.out, d = p.w_q.out;
+  const size_t BS = static_cast<size_t>(B) * S, BD = static_cast<size_t>(B) * D;
+  const float scale = 1.0f / std::sqrt(static_cast<float>(d));
+  // Forward: h_k = relu(ego enc), h_j = relu(neighbour enc), q = W_q h_k,
+  // k_j = W_k h_j, alpha = masked softmax of q.k_j / sqrt(d), c = sum alpha_j
+  // W_v h_j, V = head2(relu(head1([W_self h_k, c]))).
+  float* h_k = Grow(ws->h_k, BD);
+  DenseForward(p.ego_enc, ego, B, h_k);
+  Relu(h_k, BD);
+  float* h_j = Grow(ws->h_j, BS * D);
+  DenseForward(p.neigh_enc, neighbours, static_cast<int>(BS), h_j);
+  Relu(h_j, BS * D);
+  float* q = Grow(ws->q, static_cast<size_t>(B) * d);
+  DenseForward(p.w_q, h_k, B, q);
+  float* keys = Grow(ws->keys, BS * d);
+  DenseForward(p.w_k, h_j, static_cast<int>(BS), keys);
+  float* v = Grow(ws->v, BS * D);
+  DenseForward(p.w_v, h_j, static_cast<int>(BS), v);
+  float* alpha = Grow(ws->alpha, BS);
+  CriticLossStats st;
+  for (int b = 0; b < B; ++b) {
+    float* e = alpha + static_cast<size_t>(b) * S;
+    // Per sample, small products in Eigen (vectorised; the loops were not).
+    VecMap(e, S).noalias() = ConstMapMat(keys + static_cast<size_t>(b) * S * d, S, d) *
+                             ConstVecMap(q + static_cast<size_t>(b) * d, d);
+    float m = -INFINITY;
+    for (int s = 0; s < S; ++s) {
+      // A large negative rather than -inf keeps an all-masked row finite.
+      e[s] = mask[static_cast<size_t>(b) * S + s] <= 0.5f ? -1e9f : e[s] * scale;
+      m = std::max(m, e[s]);
+    }
+    float sum = 0;
+    for (int s = 0; s < S; ++s) sum += (e[s] = std::exp(e[s] - m));
+    double ent = 0;
+    int present = 0;
+    for (int s = 0; s < S; ++s) {
+      e[s] /= sum;
+      ent -= e[s] * std::log(std::max(e[s], 1e-12f));
+      present += mask[static_cast<size_t>(b) * S + s] > 0.5f;
+    }
+    st.attention_entropy += ent;
+    st.present_neighbours += present;
+  }
+  st.attention_entropy /= B;
+  st.present_neighbours /= B;
+  const int F = p.ego_skip ? 2 * D : D, c_off = p.ego_skip ? D : 0;
+  float* fused = Grow(ws->fused, static_cast<size_t>(B) * F);
+  if (p.ego_skip) {
+    float* self = Grow(ws->self, BD);
+    DenseForward(p.w_self, h_k, B, self);
+    for (int b = 0; b < B; ++b)
+      std::copy_n(self + static_cast<size_t>(b) * D, D, fused + static_cast<size_t>(b) * F);
+  }
+  for (int b = 0; b < B; ++b)  // c = V_b^T alpha_b
+    VecMap(fused + static_cast<size_t>(b) * F + c_off, D).noalias() =
+        ConstMapMat(v + static_cast<size_t>(b) * S * D, S, D).transpose() *
+        ConstVecMap(alpha + static_cast<size_t>(b) * S, S);
+  float* g = Grow(ws->g, BD);
+  DenseForward(p.head1, fused, B, g);
+  Relu(g, BD);
+  float* value = Grow(ws->value, B);
+  DenseForward(p.head2, g, B, value);
+
+  // Backward, in reverse.
+  float* dvalue = Grow(ws->dvalue, B);
+  st.value_loss = Huber(value, target, B, delta, dvalue);
+  float* dg = Grow(ws->dg, BD);
+  DenseBackward(p.head2, g, dvalue, B, dg);
+  ReluBackward(g, dg, BD);
+  float* dfused = Grow(ws->dfused, static_cast<size_t>(B) * F);
+  DenseBackward(p.head1, fused, dg, B, dfused);
+  float* dh_k = Grow(ws->dh_k, BD);
+  if (p.ego_skip) {
+    float* dself = Grow(ws->dself, BD);
+    for (int b = 0; b < B; ++b)
+      std::copy_n(dfused + static_cast<size_t>(b) * F, D, dself + static_cast<size_t>(b) * D);
+    DenseBackward(p.w_self, h_k, dself, B, dh_k);
+  } else {
+    std::fill(dh_k, dh_k + BD, 0.0f);
+  }
+  // c = sum_s alpha_s v_s: dv_s = alpha_s dc, dalpha_s = dc . v_s; then the
+  // softmax's backward (a masked score was filled: no gradient), times the
+  // 1 / sqrt(d) of the scores.
+  float* dv = Grow(ws->dv, BS * D);
+  float* de = Grow(ws->de, BS);
+  for (int b = 0; b < B; ++b) {
+    const ConstVecMap dc(dfused + static_cast<size_t>(b) * F + c_off, D);
+    const ConstVecMap alpha_b(alpha + static_cast<size_t>(b) * S, S);
+    MapMat(dv + static_cast<size_t>(b) * S * D, S, D).noalias() = alpha_b * dc.transpose();
+    VecMap de_b(de + static_cast<size_t>(b) * S, S);
+    de_b.noalias() = ConstMapMat(v + static_cast<size_t>(b) * S * D, S, D) * dc;  // dalpha
+    const float weighted = alpha_b.dot(de_b);  // sum_s alpha_s dalpha_s
+    for (int s = 0; s < S; ++s) {
+      const size_t bs = static_cast<size_t>(b) * S + s;
+      de[bs] = mask[bs] <= 0.5f ? 0.0f : alpha[bs] * (de[bs] - weighted) * scale;
+    }
+  }
+  float* dh_j = Grow(ws->dh_j, BS * D);
+  DenseBackward(p.w_v, h_j, dv, static_cast<int>(BS), dh_j);
+  // score = q . k_s (scaled in de): dq = sum_s de_s k_s, dk_s = de_s q.
+  float* dq = Grow(ws->dq, static_cast<size_t>(B) * d);
+  float* dk = Grow(ws->dk, BS * d);
+  for (int b = 0; b < B; ++b) {
+    const ConstVecMap de_b(de + static_cast<size_t>(b) * S, S);
+    VecMap(dq + static_cast<size_t>(b) * d, d).noalias() =
+        ConstMapMat(keys + static_cast<size_t>(b) * S * d, S, d).transpose() * de_b;
+    MapMat(dk + static_cast<size_t>(b) * S * d, S, d).noalias() =
+        de_b * ConstVecMap(q + static_cast<size_t>(b) * d, d).transpose();
+  }
+  float* tmp = Grow(ws->tmp, BS * D);
+  DenseBackward(p.w_q, h_k, dq, B, tmp);
+  for (size_t i = 0; i < BD; ++i) dh_k[i] += tmp[i];
+  DenseBackward(p.w_k, h_j, dk, static_cast<int>(BS), tmp);
+  for (size_t i = 0; i < BS * D; ++i) dh_j[i] += tmp[i];
+  ReluBackward(h_k, dh_k, BD);
+  ReluBackward(h_j, dh_j, BS * D);
+  DenseBackward(p.ego_enc, ego, dh_k, B, nullptr);
+  DenseBackward(p.neigh_enc, neighbours, dh_j, static_cast<int>(BS), nullptr);
+  return st;
+}
+
+CriticLossStats MlpCriticHuberBackward(const std::vector<DenseParams>& layers, const float* flat,
+                                       int rows, const float* target, double delta,
+                                       BackpropWorkspace* ws) {
+  const size_t L = layers.size();
+  ws->acts.resize(L + 1);
+  const float* x = flat;
+  for (size_t l = 0; l < L; ++l) {
+    float* y = Grow(ws->acts[l + 1], static_cast<size_t>(rows) * layers[l].out);
+    DenseForward(layers[l], x, rows, y);
+    if (l + 1 < L) Relu(y, static_cast<size_t>(rows) * layers[l].out);
+    x = y;
+  }
+  CriticLossStats st;
+  float* dy = Grow(ws->a, rows);
+  st.value_loss = Huber(ws->acts[L].data(), target, rows, delta, dy);
+  for (size_t l = L; l-- > 0;) {
+    const float* in = l == 0 ? flat : ws->acts[l].data();
+    float* dx = l == 0 ? nullptr : Grow(l % 2 ? ws->c : ws->d, static_cast<size_t>(rows) * layers[l].in);
+    DenseBackward(layers[l], in, dy, rows, dx);
+    if (l == 0) break;
+    ReluBackward(ws->acts[l].data(), dx, static_cast<size_t>(rows) * layers[l].in);
+    dy = dx;
+  }
+  return st;
+}
+
+}  // namespace tag::learn

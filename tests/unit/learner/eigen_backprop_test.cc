@@ -1,0 +1,163 @@
+// The hand-written passes (nets/eigen_backprop.h) against LibTorch autograd
+// on the same modules and minibatch: every parameter's gradient and the loss
+// statistics agree to float rounding.  The inputs cover both sides of the PPO
+// clip, both branches of the Huber loss, masked slots and a row with every
+// slot masked (a failed ego), with and without the ego skip.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "services/learner/mappo/mappo.h"
+#include "services/learner/nets/networks.h"
+
+namespace tag::learn {
+namespace {
+
+torch::Tensor Random(std::initializer_list<int64_t> shape, float scale = 1.0f) {
+  return torch::randn(shape) * scale;
+}
+
+// Fresh zero gradients on every parameter (FlatAdam would give views).
+void ZeroGrads(torch::nn::Module& m) {
+  for (auto& p : m.parameters()) p.mutable_grad() = torch::zeros_like(p);
+}
+
+std::vector<torch::Tensor> Grads(torch::nn::Module& m) {
+  std::vector<torch::Tensor> g;
+  for (auto& p : m.parameters()) g.push_back(p.grad().clone());
+  return g;
+}
+
+void ExpectSameGrads(const std::vector<torch::Tensor>& want, const std::vector<torch::Tensor>& got,
+                     const std::vector<std::string>& names) {
+  ASSERT_EQ(want.size(), got.size());
+  for (size_t i = 0; i < want.size(); ++i) {
+    // Float rounding of other summation orders: well under 1e-4 of the
+    // tensor's largest gradient (a wrong term is off by percents).
+    const double scale = want[i].abs().max().item<double>();
+    const double diff = (want[i] - got[i]).abs().max().item<double>();
+    EXPECT_LT(diff, 1e-4 * scale + 1e-9) << names[i] << ": max |autograd - eigen| " << diff
+                                         << ", max |grad| " << scale;
+    EXPECT_GT(got[i].abs().max().item<double>(), 0.0) << names[i] << " got no gradient";
+  }
+}
+
+std::vector<std::string> Names(torch::nn::Module& m) {
+  std::vector<std::string> n;
+  for (const auto& p : m.named_parameters()) n.push_back(p.key());
+  return n;
+}
+
+TEST(EigenBackpropTest, MlpActorPpoLossMatchesAutograd) {
+  torch::manual_seed(7);
+  const int B = 37, A = 11;
+  StatusOr<PolicyArch> arch = PolicyArch::OfKind("mlp", 40, A, 64);
+  ASSERT_TRUE(arch.ok());
+  ActorNet actor(*arch);
+  {  // a last layer of ordinary size, so the policy is far from uniform
+    torch::NoGradGuard no_grad;
+    for (auto& p : actor->parameters()) p.normal_(0, 0.3);
+  }
+  const torch::Tensor obs = Random({B, 40});
+  const torch::Tensor actions = torch::randint(0, A, {B}, torch::kInt64);
+  const torch::Tensor adv = Random({B});
+  const double clip = 0.2, entropy_coef = 0.05;
+  torch::Tensor lp_now;
+  {
+    torch::NoGradGuard no_grad;
+    lp_now = actor->LogProbs(obs).gather(1, actions.unsqueeze(1)).squeeze(1);
+  }
+  // Old log-probs off by up to +-0.5: ratios inside and outside [0.8, 1.2].
+  const torch::Tensor old_lp = (lp_now + (torch::rand({B}) - 0.5)).contiguous();
+  const double outside =
+      ((torch::exp(lp_now - old_lp) - 1).abs() > clip).to(torch::kFloat64).mean().item<double>();
+  ASSERT_GT(outside, 0.2);
+  ASSERT_LT(outside, 0.8);
+
+  ZeroGrads(*actor);
+  const torch::Tensor lp_all = actor->LogProbs(obs);
+  const torch::Tensor new_lp = lp_all.gather(1, actions.unsqueeze(1)).squeeze(1);
+  const torch::Tensor policy_loss = PpoClipLoss(new_lp, old_lp, adv, clip);
+  const torch::Tensor entropy = -(torch::exp(lp_all) * lp_all).sum(-1).mean();
+  (policy_loss - entropy_coef * entropy).backward();
+  const std::vector<torch::Tensor> want = Grads(*actor);
+
+  ZeroGrads(*actor);
+  BackpropWorkspace ws;
+  const ActorLossStats st = MlpActorPpoBackward(
+      actor->DenseLayers(), obs.contiguous().data_ptr<float>(), B, actions.data_ptr<int64_t>(),
+      old_lp.data_ptr<float>(), adv.contiguous().data_ptr<float>(), clip, entropy_coef, &ws);
+  ExpectSameGrads(want, Grads(*actor), Names(*actor));
+  EXPECT_NEAR(st.policy_loss, policy_loss.item<double>(), 1e-5);
+  EXPECT_NEAR(st.entropy, entropy.item<double>(), 1e-5);
+  EXPECT_NEAR(st.approx_kl, (old_lp - new_lp).mean().item<double>(), 1e-5);
+  EXPECT_NEAR(st.clip_fraction, outside, 1e-9);
+}
+
+void CheckTagCritic(bool ego_skip) {
+  torch::manual_seed(ego_skip ? 11 : 12);
+  const int B = 29, S = 4, ego_dim = 23, nd = 11;
+  TagCriticOptions o;
+  o.ego_dim = ego_dim;
+  o.neighbour_dim = nd;
+  o.hidden = 64;
+  o.attn_dim = 32;
+  o.ego_skip = ego_skip;
+  TagCriticImpl critic(o);
+  CriticInput in;
+  in.ego = Random({B, ego_dim});
+  in.neighbours = Random({B, S, nd});
+  in.mask = (torch::rand({B, S}) > 0.3).to(torch::kFloat32);
+  in.mask[3].zero_();  // a failed ego: every slot masked
+  in.mask[4].fill_(1.0f);
+  // Targets far enough that some residuals pass the Huber delta of 0.5.
+  const torch::Tensor target = Random({B}, 1.0f);
+  const double delta = 0.5;
+
+  ZeroGrads(critic);
+  const torch::Tensor v = critic.Forward(in, torch::Tensor());
+  const torch::Tensor loss = ValueLoss(v, target, delta);
+  loss.backward();
+  const double beyond = ((v.detach() - target).abs() > delta).to(torch::kFloat64).mean().item<double>();
+  ASSERT_GT(beyond, 0.1);
+  ASSERT_LT(beyond, 0.9);
+  const std::vector<torch::Tensor> want = Grads(critic);
+  const torch::Tensor alpha = critic.last_attention();
+
+  ZeroGrads(critic);
+  BackpropWorkspace ws;
+  const CriticLossStats st = TagCriticHuberBackward(
+      critic.Params(), in.ego.data_ptr<float>(), in.neighbours.data_ptr<float>(),
+      in.mask.data_ptr<float>(), B, S, target.data_ptr<float>(), delta, &ws);
+  ExpectSameGrads(want, Grads(critic), Names(critic));
+  EXPECT_NEAR(st.value_loss, loss.item<double>(), 1e-5);
+  EXPECT_NEAR(st.attention_entropy,
+              -(alpha * torch::log(alpha.clamp_min(1e-12))).sum(-1).mean().item<double>(), 1e-5);
+  EXPECT_NEAR(st.present_neighbours, (in.mask > 0.5).sum(-1).to(torch::kFloat64).mean().item<double>(),
+              1e-9);
+}
+
+TEST(EigenBackpropTest, TagCriticHuberLossMatchesAutograd) { CheckTagCritic(true); }
+TEST(EigenBackpropTest, TagCriticWithoutEgoSkipMatchesAutograd) { CheckTagCritic(false); }
+
+TEST(EigenBackpropTest, MlpCriticHuberLossMatchesAutograd) {
+  torch::manual_seed(13);
+  const int B = 31, flat = 57;
+  MlpCriticImpl critic(flat, 64);
+  CriticInput in;
+  in.flat = Random({B, flat});
+  const torch::Tensor target = Random({B}, 1.0f);
+  ZeroGrads(critic);
+  const torch::Tensor loss = ValueLoss(critic.Forward(in, torch::Tensor()), target, 0.5);
+  loss.backward();
+  const std::vector<torch::Tensor> want = Grads(critic);
+  ZeroGrads(critic);
+  BackpropWorkspace ws;
+  const CriticLossStats st = MlpCriticHuberBackward(critic.DenseLayers(), in.flat.data_ptr<float>(),
+                                                    B, target.data_ptr<float>(), 0.5, &ws);
+  ExpectSameGrads(want, Grads(critic), Names(critic));
+  EXPECT_NEAR(st.value_loss, loss.item<double>(), 1e-5);
+}
+
+}  // namespace
+}  // namespace tag::learn
