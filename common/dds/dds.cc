@@ -37,8 +37,18 @@ namespace {
 
 uint64_t HandleId(const fdds::InstanceHandle_t& h) { return WriterId(h.value, sizeof(h.value)); }
 
+// Keys per topic (the agents of tag/v1/actor/action).  Fast DDS's default
+// is 10 instances per reader: with 16 UAVs the actions of the 6 agents whose
+// keys came last were rejected by envsim's reader, so every slot missed
+// their deadline (issue "Learner twice as fast ...", measured at K_U = 16).
+constexpr int32_t kMaxInstances = 1024;          // the actor's --agents range
+constexpr int32_t kMaxSamplesPerInstance = 400;  // Fast DDS's default
+
 template <typename Qos>
 void ApplyKind(Qos& q, QosKind kind, double lease_s) {
+  q.resource_limits().max_instances = kMaxInstances;
+  q.resource_limits().max_samples_per_instance = kMaxSamplesPerInstance;
+  q.resource_limits().max_samples = kMaxInstances * kMaxSamplesPerInstance;
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.endpoint().history_memory_policy =
       eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;  // payloads vary in size

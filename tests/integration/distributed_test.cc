@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <random>
@@ -167,7 +168,7 @@ class DistributedTest : public ::testing::Test {
                  dir_ / ("actor" + std::to_string(k) + ".log"));
   }
   void TearDown() override {
-    for (int k = 0; k < 4; ++k) procs_.Kill("actor" + std::to_string(k), SIGTERM);
+    for (int k = 0; k < 16; ++k) procs_.Kill("actor" + std::to_string(k), SIGTERM);
     procs_.Kill("envsim", SIGTERM);
     procs_.Kill("learner", SIGTERM);
     if (!HasFailure()) fs::remove_all(dir_);
@@ -216,6 +217,29 @@ TEST_F(DistributedTest, ShortTrainingRunCompletesAndTheWeightsVersionRises) {
   for (int k = 0; k < 4; ++k)
     EXPECT_TRUE(WaitFor(dir_ / ("actor" + std::to_string(k) + ".log"), "runs policy version 4", 5))
         << "actor " << k;
+}
+
+// Scale: 16 actor processes.  Fast DDS's default of 10 instances per reader
+// made envsim reject the actions of the 6 agents whose keys came last, so
+// every slot missed their deadline; common/dds raises the limit.
+TEST_F(DistributedTest, SixteenUavsMissNoActionAndHaveAFiniteRoundTrip) {
+  const std::vector<std::string> sim = {"--set", "uav.count=16", "--set", "episode.slots=20"};
+  StartLearner(4, sim);
+  StartEnvsim(sim);
+  for (int k = 0; k < 16; ++k) StartActor(k, {"--agents", "16"});
+  ASSERT_EQ(procs_.Wait("learner", 240), 0) << Slurp(dir_ / "learner.log");
+  ASSERT_EQ(procs_.Wait("envsim", 10), 0) << "envsim did not shut down with the learner";
+  const std::string log = Slurp(dir_ / "envsim.log");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"((\d+) slots, (\d+) missed actions, .*round trip p50 (\d+) us, p99 (\d+) us)")))
+      << log;
+  EXPECT_EQ(m[1].str(), "40");  // 2 iterations of 20 slots
+  EXPECT_EQ(m[2].str(), "0") << log;
+  const long p50 = std::stol(m[3].str()), p99 = std::stol(m[4].str());
+  std::printf("16 UAVs: obs -> action round trip p50 %ld us, p99 %ld us\n", p50, p99);
+  EXPECT_GT(p50, 0);  // slots where every answer came (0: none did)
+  EXPECT_LT(p99, 250000);  // within the 0.25 s deadline
+  ASSERT_EQ(Metrics(dir_ / "run").size(), 4u);
 }
 
 // A CSV's lines with the named columns (timings) removed.
