@@ -7,7 +7,7 @@
                         [--restart-after SECONDS] [--set key=value]... [--ppo key=value]...
                         [--qmix key=value]... [--profile XML] [--actor-scheduling batch|normal]
                         [--actor-cpus spread|none] [--round-trip-log]
-                        [--live [PORT]] [--allow-faults]
+                        [--live [PORT]] [--allow-faults] [--actors-per-process N]
     deploy/run_local.py --policy RUN/policy.tagw [--policy-arch mlp|attention] [--sample]
                         [--phase standard|merging|evacuation] [--episodes N] [--kill-actor ...]
 
@@ -86,11 +86,16 @@ def parse_args():
     p.add_argument("--live", nargs="?", const=8765, type=int, metavar="PORT",
                    help="start the monitor: the live view on http://127.0.0.1:PORT/ "
                         "(default 8765; 0: any free port)")
+    p.add_argument("--actors-per-process", type=int, default=1, metavar="N",
+                   help="UAVs per actor process (each UAV still on a liveliness writer of its "
+                        "own, so killing a process fails exactly its UAVs); default 1")
     p.add_argument("--allow-faults", action="store_true",
                    help="with --live: the page may kill or restart actors")
     a = p.parse_args()
     if a.live is not None and not 0 <= a.live <= 65535:
         p.error(f"--live {a.live}: a TCP port is 0 to 65535")
+    if not 1 <= a.actors_per_process <= a.agents:
+        p.error(f"--actors-per-process {a.actors_per_process}: between 1 and --agents {a.agents}")
     if a.allow_faults and a.live is None:
         p.error("--allow-faults is for --live")
     for f in a.kill_actor:
@@ -175,17 +180,32 @@ class Launcher:
         cmd, on_line = self.cmds[name]
         return self.start(name, cmd, on_line)
 
+    def actor_name(self, k):
+        """The process serving UAV k: actor<k>, or actors<a>-<b> with
+        --actors-per-process > 1."""
+        n = self.a.actors_per_process
+        if n == 1:
+            return f"actor{k}"
+        first = k - k % n
+        return f"actors{first}-{min(first + n, self.a.agents) - 1}"
+
     def start_actor(self, k):
+        """Starts the process serving UAV k (and, in groups, its neighbours)."""
         dds, _ = self.common()
         b = os.path.join(self.a.bin_dir, "services", "actor", "actor")
         cpus = sorted(os.sched_getaffinity(0))
-        pin = (["--cpu", str(cpus[k % len(cpus)])]
+        n = self.a.actors_per_process
+        group = k // n
+        pin = (["--cpu", str(cpus[group % len(cpus)])]
                if self.a.actor_cpus == "spread" and len(cpus) > 1 else [])
+        first = group * n
+        who = (["--agent", str(k)] if n == 1 else
+               ["--agents-range", f"{first}-{min(first + n, self.a.agents) - 1}"])
         # The actors run the architecture the learner trains (--ppo actor=...).
         arch = self.a.policy_arch or next(
             (s.split("=", 1)[1] for s in reversed(self.a.ppo) if s.startswith("actor=")), "mlp")
         weights = ["--policy", self.a.policy] if self.a.policy else []
-        self.start(f"actor{k}", [b, "--agent", str(k), "--agents", str(self.a.agents),
+        self.start(self.actor_name(k), [b] + who + ["--agents", str(self.a.agents),
                                  "--seed", str(self.a.seed), "--policy-arch", arch] + weights + [
                                  "--scheduling", self.a.actor_scheduling] + pin + dds)
 
@@ -204,7 +224,7 @@ class Launcher:
     def kill_actor(self, k, why):
         """SIGKILLs actor k if this launcher runs it; True if it did."""
         with self.lock:
-            proc = self.procs.get(f"actor{k}")
+            proc = self.procs.get(self.actor_name(k))
         if not proc or proc.poll() is not None:
             return False
         os.kill(proc.pid, signal.SIGKILL)  # a real node failure
@@ -225,7 +245,7 @@ class Launcher:
                 self.kill_actor(k, "asked by the live view")
             elif parts[1] == "restart-actor":
                 with self.lock:
-                    proc = self.procs.get(f"actor{k}")
+                    proc = self.procs.get(self.actor_name(k))
                 if proc and proc.poll() is not None:
                     print(f"[launcher] restarting actor {k}: asked by the live view", flush=True)
                     self.start_actor(k)
@@ -291,7 +311,7 @@ class Launcher:
                                             "--run-dir", self.run_dir, "--method", a.method,
                                             "--phase", a.phase] + (["--sample"] if a.sample else [])
                                 + scenario + sim + extra + dds, self.on_evaluation_line)
-            for k in range(a.agents):
+            for k in range(0, a.agents, a.actors_per_process):
                 self.start_actor(k)
             self.start_monitor()
             return envsim
@@ -315,7 +335,7 @@ class Launcher:
             self.start(f"envsim{i}", [be, "--id", str(i), "--envs", str(a.envs), "--seed",
                                       str(a.seed)] + scenario + sim + extra + dds,
                        self.on_envsim_line)
-        for k in range(a.agents):
+        for k in range(0, a.agents, a.actors_per_process):
             self.start_actor(k)
         self.start_monitor()
         return learner

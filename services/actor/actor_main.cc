@@ -1,20 +1,80 @@
-// actor: one UAV agent's policy service.  Stops on SIGINT/SIGTERM.
-//   actor --agent K [--agents 4] [--domain D] [--profile deploy/qos/local.xml]
-//         [--scheduling batch|normal] [--cpu N]
+// actor: one UAV agent's policy service (or several: --agents-range, one DDS
+// participant with a liveliness-asserting action writer per UAV, so killing
+// the process fails exactly its UAVs).  Stops on SIGINT/SIGTERM.
+//   actor --agent K | --agents-range A-B  [--agents 4] [--domain D]
+//         [--profile deploy/qos/local.xml] [--scheduling batch|normal] [--cpu N]
 #include <CLI/CLI.hpp>
 #include <sched.h>
 #include <spdlog/spdlog.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstring>
+#include <memory>
+#include <sstream>
+#include <thread>
+#include <vector>
 
 #include "common/signals.h"
 #include "services/actor/actor_node.h"
 
+namespace {
+
+struct StopFlag {
+  std::atomic<bool> stop{false};
+  void Stop() { stop = true; }
+};
+
+void LogCounters(int agent, const tag::actor::ActorCounters& c) {
+  spdlog::info("actor {}: stopped after {} answers ({} policies adopted, {} refused); "
+               "observation -> actions written p50 {:.0f} us, p99 {:.0f} us",
+               agent, c.answered, c.policies_adopted, c.policies_refused,
+               c.AnswerQuantileUs(0.5), c.AnswerQuantileUs(0.99));
+}
+
+// UAVs first..last on one participant, each with its own writer.
+int ServeRange(const tag::actor::ActorOptions& base, int first, int last) {
+  tag::dds::DdsContext dds;  // outlives the nodes (declared first)
+  if (tag::Status s = dds.Init(base.domain, base.profile_file,
+                               "tag-actors-" + std::to_string(first) + "-" + std::to_string(last),
+                               base.liveliness_lease_s);
+      !s.ok()) {
+    spdlog::error("actor: {}", s.message());
+    return EXIT_FAILURE;
+  }
+  std::vector<std::unique_ptr<tag::actor::ActorNode>> nodes;
+  for (int k = first; k <= last; ++k) {
+    tag::actor::ActorOptions o = base;
+    o.agent = k;
+    nodes.push_back(std::make_unique<tag::actor::ActorNode>());
+    if (tag::Status s = nodes.back()->Configure(o, &dds); !s.ok()) {
+      spdlog::error("actor {}: {}", k, s.message());
+      return EXIT_FAILURE;
+    }
+  }
+  spdlog::info("actors {}-{}: serving", first, last);
+  StopFlag flag;
+  tag::StopOnSignals(&flag);
+  while (!flag.stop) {
+    for (auto& n : nodes) n->Tick();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  for (size_t i = 0; i < nodes.size(); ++i) LogCounters(first + static_cast<int>(i), nodes[i]->counters());
+  nodes.clear();  // their readers go before the participant
+  return EXIT_SUCCESS;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"actor: a UAV agent's policy over DDS"};
   tag::actor::ActorOptions opt;
-  app.add_option("--agent", opt.agent, "UAV index (0-based)")->required();
+  auto* one = app.add_option("--agent", opt.agent, "UAV index (0-based)");
+  std::string range;
+  auto* many = app.add_option("--agents-range", range,
+                              "serve UAVs A to B (inclusive, 0-based) from this one process");
+  one->excludes(many);
+  many->excludes(one);
   app.add_option("--agents", opt.num_agents, "number of UAVs K_U")->check(CLI::Range(1, 1024));
   app.add_option("--domain", opt.domain, "DDS domain id")->check(CLI::Range(0, 232));
   app.add_option("--profile", opt.profile_file, "Fast DDS XML profiles")->required();
@@ -35,6 +95,22 @@ int main(int argc, char** argv) {
                  "deployment spreads the actors over the CPUs it may use")
       ->check(CLI::Range(0, CPU_SETSIZE - 1));
   CLI11_PARSE(app, argc, argv);
+  int first = opt.agent, last = opt.agent;
+  if (!*one && !*many) {
+    std::fprintf(stderr, "actor: give --agent K or --agents-range A-B\n");
+    return EXIT_FAILURE;
+  }
+  if (*many) {
+    char dash = 0;
+    std::istringstream in(range);
+    if (!(in >> first >> dash >> last) || dash != '-' || !in.eof() || first < 0 || last < first ||
+        last >= opt.num_agents) {
+      std::fprintf(stderr, "actor: --agents-range '%s' is not A-B with 0 <= A <= B < --agents %d\n",
+                   range.c_str(), opt.num_agents);
+      return EXIT_FAILURE;
+    }
+    opt.agent = first;
+  }
   // Like the policy below, before any thread exists.  On this project's
   // 2-vCPU VM the kernel left actors queued behind envsim on one CPU for
   // about 100 ms after every update (it shows no cache topology; wake-ups
@@ -69,6 +145,7 @@ int main(int argc, char** argv) {
                    std::strerror(errno));
   }
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launcher, tests)
+  if (*many) return ServeRange(opt, first, last);
   tag::actor::ActorNode node;
   if (tag::Status s = node.Configure(opt); !s.ok()) {
     spdlog::error("actor: {}", s.message());
@@ -76,10 +153,6 @@ int main(int argc, char** argv) {
   }
   tag::StopOnSignals(&node);
   node.Run();
-  const tag::actor::ActorCounters c = node.counters();
-  spdlog::info("actor {}: stopped after {} answers ({} policies adopted, {} refused); "
-               "observation -> actions written p50 {:.0f} us, p99 {:.0f} us",
-               opt.agent, c.answered, c.policies_adopted, c.policies_refused,
-               c.AnswerQuantileUs(0.5), c.AnswerQuantileUs(0.99));
+  LogCounters(opt.agent, node.counters());
   return EXIT_SUCCESS;
 }

@@ -32,7 +32,7 @@ class BusyMark {
 
 double ActorCounters::AnswerQuantileUs(double q) const { return Quantile(answer_us, q); }
 
-Status ActorNode::Configure(const ActorOptions& opt) {
+Status ActorNode::Configure(const ActorOptions& opt, dds::DdsContext* shared) {
   opt_ = opt;
   if (opt.agent < 0 || opt.agent >= opt.num_agents)
     return Status::Error("agent " + std::to_string(opt.agent) + " is outside [0, " +
@@ -52,20 +52,24 @@ Status ActorNode::Configure(const ActorOptions& opt) {
     spdlog::info("actor {}: runs policy version {} from {}", opt.agent, policy_.version(),
                  opt.policy_file);
   }
-  Status s = dds_.Init(opt.domain, opt.profile_file, "tag-actor-" + std::to_string(opt.agent),
-                       opt.liveliness_lease_s);
-  if (!s.ok()) return s;
+  dds::DdsContext* dds = shared;
+  if (!dds) {
+    Status s = dds_.Init(opt.domain, opt.profile_file, "tag-actor-" + std::to_string(opt.agent),
+                         opt.liveliness_lease_s);
+    if (!s.ok()) return s;
+    dds = &dds_;
+  }
   // The writer first: the readers' handlers answer on it from the moment
   // they exist.
-  action_writer_ = dds_.Writer(topics::kActions, dds::QosKind::kLiveStream);
+  action_writer_ = dds->Writer(topics::kActions, dds::QosKind::kLiveStream);
   if (!action_writer_) return Status::Error("cannot create the actor's action writer");
-  policy_reader_ = dds_.Reader(topics::kPolicy, dds::QosKind::kLatched,
+  policy_reader_ = dds->Reader(topics::kPolicy, dds::QosKind::kLatched,
                                [this](dds::EnvelopeReader& r, dds::Sample s) {
                                  std::lock_guard<std::mutex> lk(mu_);
                                  BusyMark busy(&handler_busy_since_);
                                  HandlePolicy(r, s);
                                });
-  obs_reader_ = dds_.Reader(topics::ObservationTopic(opt.agent), dds::QosKind::kStream,
+  obs_reader_ = dds->Reader(topics::ObservationTopic(opt.agent), dds::QosKind::kStream,
                             [this](dds::EnvelopeReader& r, dds::Sample s) {
                               std::lock_guard<std::mutex> lk(mu_);
                               BusyMark busy(&handler_busy_since_);
@@ -187,31 +191,32 @@ void ActorNode::Answer(const msg::Observations& obs, Clock::time_point received)
 
 void ActorNode::Run() {
   spdlog::info("actor {}: serving", opt_.agent);
-  // The readers' handlers do the work; this thread only keeps the UAV's
-  // liveliness asserted.  Each write asserts it (MANUAL_BY_TOPIC), so while
-  // actions flow an explicit assertion would only be one more message for
-  // envsim to wake for.  A handler stuck for kHungAfter stops the
-  // assertions: a hung answer path is a node failure, as a dead process is.
-  constexpr auto kAssertEvery = std::chrono::milliseconds(100);
-  constexpr auto kHungAfter = std::chrono::milliseconds(200);
-  auto next_assert = Clock::now();
-  bool hung_logged = false;
   while (!stop_) {
-    const auto now = Clock::now();
-    if (now >= next_assert) {
-      const int64_t busy = handler_busy_since_.load();
-      const bool hung = busy != 0 && now - Clock::time_point(Clock::duration(busy)) > kHungAfter;
-      if (hung && !hung_logged)
-        spdlog::error("actor {}: answering has been stuck for over {} ms; no longer asserting "
-                      "liveliness",
-                      opt_.agent, kHungAfter.count());
-      hung_logged = hung;
-      const auto last = Clock::time_point(Clock::duration(last_write_.load()));
-      if (!hung && now - last >= kAssertEvery) action_writer_->AssertLiveliness();
-      next_assert = now + kAssertEvery;
-    }
+    Tick();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+}
+
+void ActorNode::Tick() {
+  // The readers' handlers do the work; this only keeps the UAV's liveliness
+  // asserted.  Each write asserts it (MANUAL_BY_TOPIC), so while actions
+  // flow an explicit assertion would only be one more message for envsim to
+  // wake for.  A handler stuck for kHungAfter stops the assertions: a hung
+  // answer path is a node failure, as a dead process is.
+  constexpr auto kAssertEvery = std::chrono::milliseconds(100);
+  constexpr auto kHungAfter = std::chrono::milliseconds(200);
+  const auto now = Clock::now();
+  if (now < next_assert_) return;
+  const int64_t busy = handler_busy_since_.load();
+  const bool hung = busy != 0 && now - Clock::time_point(Clock::duration(busy)) > kHungAfter;
+  if (hung && !hung_logged_)
+    spdlog::error("actor {}: answering has been stuck for over {} ms; no longer asserting "
+                  "liveliness",
+                  opt_.agent, kHungAfter.count());
+  hung_logged_ = hung;
+  const auto last = Clock::time_point(Clock::duration(last_write_.load()));
+  if (!hung && now - last >= kAssertEvery) action_writer_->AssertLiveliness();
+  next_assert_ = now + kAssertEvery;
 }
 
 }  // namespace tag::actor

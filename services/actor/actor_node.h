@@ -53,9 +53,15 @@ struct ActorCounters {
 
 class ActorNode {
  public:
-  Status Configure(const ActorOptions& opt);
+  // With `shared`, the node makes its readers and writer on that participant
+  // (one process serving several UAVs: actor --agents-range), which must
+  // outlive the node; otherwise on a participant of its own.
+  Status Configure(const ActorOptions& opt, dds::DdsContext* shared = nullptr);
   // Serves until Stop().
   void Run();
+  // One round of Run()'s loop: asserts the UAV's liveliness when due.  A
+  // process serving several UAVs calls it for each, every few milliseconds.
+  void Tick();
   void Stop();
   ActorCounters counters() const;
   uint64_t policy_version() const;
@@ -79,6 +85,8 @@ class ActorNode {
   std::atomic<bool> stop_{false};
   std::atomic<int64_t> last_write_{0};  // steady_clock ticks of the last actions written
   std::atomic<int64_t> handler_busy_since_{0};  // a handler's start while it runs, else 0
+  std::chrono::steady_clock::time_point next_assert_{};
+  bool hung_logged_ = false;
   // Declared last, destroyed first: no handler runs once the readers are gone.
   dds::DdsContext dds_;
   std::unique_ptr<dds::EnvelopeWriter> action_writer_;

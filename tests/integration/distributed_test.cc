@@ -169,6 +169,8 @@ class DistributedTest : public ::testing::Test {
   }
   void TearDown() override {
     for (int k = 0; k < 16; ++k) procs_.Kill("actor" + std::to_string(k), SIGTERM);
+    procs_.Kill("actors0-3", SIGTERM);
+    procs_.Kill("actors4-7", SIGTERM);
     procs_.Kill("envsim", SIGTERM);
     procs_.Kill("learner", SIGTERM);
     if (!HasFailure()) fs::remove_all(dir_);
@@ -363,6 +365,37 @@ TEST_F(DistributedTest, ActorRefusesACpuItMayNotRunOnByName) {
   EXPECT_NE(log.find("--cpu " + std::to_string(refused) + " is not a CPU this process may run on"),
             std::string::npos)
       << log;
+}
+
+// actor --agents-range: one process, a liveliness writer per UAV; SIGKILL of
+// the process fails exactly its UAVs, and the other process's keep serving.
+TEST_F(DistributedTest, AKilledActorProcessOfARangeFailsExactlyItsUavs) {
+  const std::vector<std::string> sim = {"--set", "uav.count=8", "--set", "episode.slots=40",
+                                        "--set", "failure.mode=none"};
+  StartLearner(4, sim);
+  StartEnvsim(sim, {"--fault", "5:2:20"});  // announce agent 5 at episode 2, slot 20
+  role_ = "actor";
+  for (const char* range : {"0-3", "4-7"})
+    procs_.Start(std::string("actors") + range,
+                 With({kBin + "/services/actor/actor", "--agents-range", range, "--agents", "8"},
+                      Dds()),
+                 dir_ / ("actors" + std::string(range) + ".log"));
+  ASSERT_TRUE(WaitFor(dir_ / "envsim.log", "FAULT kill-actor 5", 120)) << Slurp(dir_ / "envsim.log");
+  procs_.Kill("actors4-7", SIGKILL);
+  ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
+  const std::string log = Slurp(dir_ / "envsim.log");
+  for (int k = 0; k < 8; ++k)
+    EXPECT_EQ(log.find("actor " + std::to_string(k) + " lost liveliness") != std::string::npos,
+              k >= 4)
+        << "UAV " << k << "\n" << log;
+  EXPECT_NE(log.find("0 missed actions, 0 stale, 0 bad, 4 liveliness failures"), std::string::npos)
+      << log;
+  const auto rows = Metrics(dir_ / "run");
+  ASSERT_EQ(rows.size(), 4u);
+  EXPECT_EQ(rows[0].at("alive_uavs_end"), "8");  // before the kill
+  EXPECT_EQ(rows[1].at("alive_uavs_end"), "8");
+  EXPECT_EQ(rows[2].at("alive_uavs_end"), "4");  // the killed process's UAVs are down
+  EXPECT_EQ(rows[3].at("alive_uavs_end"), "4");
 }
 
 TEST_F(DistributedTest, KilledActorFailsItsUavAndARestartedOneServesAgain) {
