@@ -9,7 +9,9 @@ deploy/run_local.py (learner, envsim, actors over DDS on loopback).
 A size is UAVS:USERS:UAVS_PER_ACTOR_PROCESS. Each run trains --episodes
 episodes; episodes/s is over the whole run after start-up (the learner's
 update included), the round trip and the missed actions are envsim's own
-summary at exit. Prints a markdown table.
+summary at exit, and the longest liveliness gap is the largest time any
+actor went without asserting its liveliness (its own log at exit): the
+margin to the 0.5 s lease under this load. Prints a markdown table.
 """
 import argparse
 import csv
@@ -22,6 +24,7 @@ import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
+GAP = re.compile(r"longest time without a liveliness assertion (\d+) ms")
 SUMMARY = re.compile(r"(\d+) slots, (\d+) missed actions, .*?(\d+) liveliness failures.*"
                      r"round trip p50 (\d+) us, p99 (\d+) us")
 
@@ -57,21 +60,26 @@ def main():
             with open(os.path.join(run, "metrics.csv")) as f:
                 metrics = list(csv.DictReader(f))
             wall = float(metrics[-1]["wall_time_s"])
+            gaps = []
+            for name in os.listdir(os.path.join(run, "logs")):
+                if name.startswith("actor"):
+                    with open(os.path.join(run, "logs", name)) as f:
+                        gaps += [int(g) for g in GAP.findall(f.read())]
             slots, missed, lost, p50, p99 = (int(x) for x in found.groups())
             row = (k, m, -(-k // per), slots, missed, lost, p50 / 1000, p99 / 1000,
-                   len(metrics) / wall)
+                   len(metrics) / wall, max(gaps) if gaps else float("nan"))
             rows.append(row)
             print(f"K_U {k:3d}  M {m:6d}  {row[2]:2d} actor processes  {slots} slots  "
                   f"{missed} missed  round trip p50 {row[6]:.2f} ms p99 {row[7]:.2f} ms  "
-                  f"{row[8]:.3f} episodes/s", flush=True)
+                  f"{row[8]:.3f} episodes/s  longest liveliness gap {row[9]} ms", flush=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     print("\n| K_U | M | actor processes | slots | missed actions | liveliness failures | "
-          "round trip p50 (ms) | p99 (ms) | episodes/s |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "round trip p50 (ms) | p99 (ms) | episodes/s | longest liveliness gap (ms; lease 500) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]} | {r[4]} | {r[5]} | {r[6]:.2f} | {r[7]:.2f} | "
-              f"{r[8]:.3f} |")
+              f"{r[8]:.3f} | {r[9]} |")
     print(f"\n({args.episodes} episodes of E = {args.envs} per run, synchronous, loopback UDP)")
     return 0
 

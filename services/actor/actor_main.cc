@@ -25,11 +25,13 @@ struct StopFlag {
   void Stop() { stop = true; }
 };
 
-void LogCounters(int agent, const tag::actor::ActorCounters& c) {
+void LogCounters(int agent, const tag::actor::ActorCounters& c, double lease_ms) {
   spdlog::info("actor {}: stopped after {} answers ({} policies adopted, {} refused); "
-               "observation -> actions written p50 {:.0f} us, p99 {:.0f} us",
+               "observation -> actions written p50 {:.0f} us, p99 {:.0f} us; longest time "
+               "without a liveliness assertion {:.0f} ms (lease {:.0f} ms)",
                agent, c.answered, c.policies_adopted, c.policies_refused,
-               c.AnswerQuantileUs(0.5), c.AnswerQuantileUs(0.99));
+               c.AnswerQuantileUs(0.5), c.AnswerQuantileUs(0.99), c.max_liveliness_gap_ms,
+               lease_ms);
 }
 
 // UAVs first..last on one participant, each with its own writer.
@@ -59,7 +61,8 @@ int ServeRange(const tag::actor::ActorOptions& base, int first, int last) {
     for (auto& n : nodes) n->Tick();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  for (size_t i = 0; i < nodes.size(); ++i) LogCounters(first + static_cast<int>(i), nodes[i]->counters());
+  for (size_t i = 0; i < nodes.size(); ++i)
+    LogCounters(first + static_cast<int>(i), nodes[i]->counters(), 1000 * base.liveliness_lease_s);
   nodes.clear();  // their readers go before the participant
   return EXIT_SUCCESS;
 }
@@ -153,6 +156,6 @@ int main(int argc, char** argv) {
   }
   tag::StopOnSignals(&node);
   node.Run();
-  LogCounters(opt.agent, node.counters());
+  LogCounters(opt.agent, node.counters(), 1000 * opt.liveliness_lease_s);
   return EXIT_SUCCESS;
 }

@@ -84,7 +84,10 @@ void ActorNode::Stop() { stop_ = true; }  // async-signal-safe: Run polls it eve
 
 ActorCounters ActorNode::counters() const {
   std::lock_guard<std::mutex> lk(mu_);
-  return counters_;
+  ActorCounters c = counters_;
+  c.max_liveliness_gap_ms =
+      std::chrono::duration<double, std::milli>(Clock::duration(max_gap_ticks_.load())).count();
+  return c;
 }
 
 uint64_t ActorNode::policy_version() const {
@@ -214,8 +217,15 @@ void ActorNode::Tick() {
                   "liveliness",
                   opt_.agent, kHungAfter.count());
   hung_logged_ = hung;
-  const auto last = Clock::time_point(Clock::duration(last_write_.load()));
-  if (!hung && now - last >= kAssertEvery) action_writer_->AssertLiveliness();
+  const auto last = Clock::time_point(Clock::duration(std::max(last_write_.load(), last_assert_)));
+  // Under CPU starvation this loop and the answers run late; the gap since
+  // the last assertion is how close the actor came to its lease.
+  if (last_assert_ != 0 || last_write_.load() != 0)
+    max_gap_ticks_.store(std::max<int64_t>(max_gap_ticks_.load(), (now - last).count()));
+  if (!hung && now - last >= kAssertEvery) {
+    action_writer_->AssertLiveliness();
+    last_assert_ = now.time_since_epoch().count();
+  }
   next_assert_ = now + kAssertEvery;
 }
 

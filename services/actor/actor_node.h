@@ -46,6 +46,9 @@ struct ActorOptions {
 
 struct ActorCounters {
   uint64_t answered = 0, policies_adopted = 0, policies_refused = 0, bad_observations = 0;
+  // The largest time without a liveliness assertion (an explicit one or a
+  // write), as seen when it ended: how close to the lease this actor came.
+  double max_liveliness_gap_ms = 0;
   // Per answer: from the observation's arrival to the actions written (us).
   std::vector<float> answer_us;
   double AnswerQuantileUs(double q) const;
@@ -86,6 +89,8 @@ class ActorNode {
   std::atomic<int64_t> last_write_{0};  // steady_clock ticks of the last actions written
   std::atomic<int64_t> handler_busy_since_{0};  // a handler's start while it runs, else 0
   std::chrono::steady_clock::time_point next_assert_{};
+  int64_t last_assert_ = 0;  // steady_clock ticks of the last explicit assertion
+  std::atomic<int64_t> max_gap_ticks_{0};
   bool hung_logged_ = false;
   // Declared last, destroyed first: no handler runs once the readers are gone.
   dds::DdsContext dds_;
