@@ -27,19 +27,19 @@ services:
     volumes: ["runs:/runs"]
     depends_on: [discovery]
     networks:
-      tagnet: {ipv4_address: 10.231.0.1}
+      tagnet: {ipv4_address: 10.231.0.11}
   envsim:
     <<: *service
     command: ["envsim", "--envs", "8"]
     depends_on: [discovery]
     networks:
-      tagnet: {ipv4_address: 10.231.0.2}
+      tagnet: {ipv4_address: 10.231.0.12}
   actors:
     <<: *service
     command: ["actors", "4"]
     depends_on: [discovery]
     networks:
-      tagnet: {ipv4_address: 10.231.0.3}
+      tagnet: {ipv4_address: 10.231.0.13}
 
 networks:
   tagnet:

@@ -42,6 +42,11 @@ for name, svc in services.items():
 subnet = ipaddress.ip_network(compose["networks"]["tagnet"]["ipam"]["config"][0]["subnet"])
 addrs = {n: ipaddress.ip_address(s["networks"]["tagnet"]["ipv4_address"]) for n, s in services.items()}
 check(all(a in subnet for a in addrs.values()), "compose: every address is in the network")
+# The network's first host address is its gateway: Docker and podman refuse
+# it to a container ("requested ip ... is subnet's gateway").
+check(all(a != next(subnet.hosts()) for a in addrs.values()),
+      f"compose: no container is given the gateway {next(subnet.hosts())}")
+check(len(set(addrs.values())) == len(addrs), "compose: every container has an address of its own")
 server = services["learner"]["environment"]["TAG_DISCOVERY_SERVER"].split(":")[0]
 check(ipaddress.ip_address(server) == addrs["discovery"], "compose: clients point at the discovery service")
 check(services["discovery"]["command"][1] == server, "compose: the server listens on its address")
@@ -53,7 +58,7 @@ check("bash deploy/setup.sh build" in docker, "Dockerfile: installs and builds w
 check(os.access(os.path.join(SRC, "deploy", "container_entry.sh"), os.X_OK), "entry point is executable")
 
 with tempfile.TemporaryDirectory() as d:
-    for args in (["--peers", "10.231.0.1,10.231.0.2,10.231.0.3"],
+    for args in (["--peers", "10.231.0.11,10.231.0.12,10.231.0.13"],
                  ["--discovery-server", "10.231.0.10:11811"]):
         out = os.path.join(d, "p.xml")
         rc = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "deploy", "make_profile.py"),
