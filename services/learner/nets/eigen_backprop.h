@@ -35,8 +35,8 @@ struct BackpropWorkspace {
   std::vector<std::vector<float>> acts;
   std::vector<float> a, b, c, d;  // the MLPs' gradient ping-pong and logits
   // TA-GAT: forward values and their gradients.
-  std::vector<float> h_k, h_j, q, keys, v, alpha, self, fused, g, value;
-  std::vector<float> dvalue, dg, dfused, dself, dh_k, dh_j, dv, de, dq, dk, tmp;
+  std::vector<float> h_k, h_j, q, u, alpha, hbar, cbar, self, fused, g, value;
+  std::vector<float> dvalue, dg, dfused, dself, dc, dhbar, dh_k, dh_j, de, du, dq;
 };
 
 struct ActorLossStats {
