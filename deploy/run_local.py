@@ -7,7 +7,7 @@
                         [--restart-after SECONDS] [--set key=value]... [--ppo key=value]...
                         [--qmix key=value]... [--profile XML] [--actor-scheduling batch|normal]
                         [--actor-cpus spread|none] [--round-trip-log]
-                        [--live [PORT]] [--allow-faults] [--actors-per-process N]
+                        [--live [PORT]] [--allow-faults] [--actors-per-process N] [--action-timeout S]
     deploy/run_local.py --policy RUN/policy.tagw [--policy-arch mlp|attention] [--sample]
                         [--phase standard|merging|evacuation] [--episodes N] [--kill-actor ...]
 
@@ -80,6 +80,9 @@ def parse_args():
                    help="with --policy: the actors sample their policy (default: greedy)")
     p.add_argument("--phase", choices=["standard", "merging", "evacuation"], default="standard",
                    help="with --policy: the mobility phase of every episode")
+    p.add_argument("--action-timeout", type=float, metavar="S",
+                   help="envsim's deadline for a slot's actions (default 0.25 s); a long one "
+                        "keeps a loaded machine's late actors from hovering")
     p.add_argument("--round-trip-log", action="store_true",
                    help="envsim writes every slot's obs->action round trip (us) to "
                         "logs/envsim<i>_round_trip_us.txt at exit")
@@ -329,6 +332,8 @@ class Launcher:
             extra = []
             for f in a.kill_actor:
                 extra += ["--fault", f]
+            if a.action_timeout is not None:
+                extra += ["--action-timeout", str(a.action_timeout)]
             if a.round_trip_log:
                 extra += ["--round-trip-log",
                            os.path.join(self.logs, f"envsim{i}_round_trip_us.txt")]
