@@ -161,3 +161,62 @@ TEST(EigenBackpropTest, MlpCriticHuberLossMatchesAutograd) {
 
 }  // namespace
 }  // namespace tag::learn
+
+namespace tag::learn {
+namespace {
+
+// A random rollout of T slots, E environments, K agents for either critic.
+Rollout RandomRollout(const std::string& critic, int T, int E, int K, uint64_t seed) {
+  Rollout r;
+  r.obs_dim = 40;
+  if (critic == "tag") {
+    r.ego_dim = 57;
+    r.slots = 4;
+    r.neighbour_dim = 11;
+  } else {
+    r.flat_dim = 77;
+  }
+  r.Resize(T, E, K);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<float> n(0, 1);
+  for (auto* v : {&r.obs, &r.ego, &r.neighbours, &r.flat, &r.rewards})
+    for (auto& x : *v) x = n(rng);
+  for (auto& x : r.mask) x = (rng() % 4) ? 1.0f : 0.0f;
+  for (auto& x : r.alive) x = 1;
+  for (auto& x : r.acted) x = 1;
+  for (auto& x : r.log_probs) x = -2.4f;
+  for (auto& a : r.actions) a = static_cast<int64_t>(rng() % 11);
+  return r;
+}
+
+std::vector<torch::Tensor> Params(MappoLearner& m) {
+  std::vector<torch::Tensor> p;
+  for (const auto& t : m.actor()->parameters()) p.push_back(t.detach().clone());
+  for (const auto& t : m.critic()->parameters()) p.push_back(t.detach().clone());
+  return p;
+}
+
+// update_threads only changes who computes: the actor's and the critic's
+// passes share nothing, so one thread and two give the same weights, bit for
+// bit, after several updates.
+TEST(EigenBackpropTest, TwoUpdateThreadsGiveTheSameWeightsAsOne) {
+  for (const std::string critic : {"tag", "mlp"}) {
+    std::vector<std::vector<torch::Tensor>> after;
+    for (int threads : {1, 2}) {
+      PpoConfig cfg;
+      cfg.critic = critic;
+      cfg.epochs = 3;
+      cfg.minibatch = 64;
+      cfg.update_threads = threads;
+      MappoLearner m(cfg, 40, 11, 57, 4, 11, 77, 5);
+      for (int u = 0; u < 3; ++u) m.Update(RandomRollout(critic, 20, 2, 4, 10 + u), 0.1 * u);
+      after.push_back(Params(m));
+    }
+    ASSERT_EQ(after[0].size(), after[1].size());
+    for (size_t i = 0; i < after[0].size(); ++i)
+      EXPECT_TRUE(torch::equal(after[0][i], after[1][i])) << critic << " parameter " << i;
+  }
+}
+
+}  // namespace
+}  // namespace tag::learn
