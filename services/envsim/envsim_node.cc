@@ -17,6 +17,7 @@ namespace tag::envsim {
 
 using Clock = std::chrono::steady_clock;
 constexpr auto kResendInterval = std::chrono::milliseconds(500);
+constexpr auto kMonitorInterval = std::chrono::milliseconds(50);  // the live view: <= 20 frames/s
 
 double EnvSimCounters::RoundTripQuantileUs(double q) const { return Quantile(round_trip_us, q); }
 
@@ -316,7 +317,14 @@ Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_
 
 void EnvSimNode::PublishFleetFrame(uint64_t iteration, int64_t episode, MobilityPhase phase,
                                    const StepResult& result) {
+  // At most kMonitorInterval apart, and the episode's last slot always: a
+  // live view needs no more, and a frame per slot (about 2000 a second)
+  // cost envsim and the monitor a third of a training run's time.
+  const auto now = Clock::now();
+  const bool last_slot = result.slot + 1 == venv_->spec().episode_slots;
+  if (!last_slot && now - last_frame_ < kMonitorInterval) return;
   if (monitor_writer_->Matched() == 0) return;  // nobody watches: build nothing
+  last_frame_ = now;
   std::vector<ActorHealthView> actors(health_.size());
   for (size_t k = 0; k < health_.size(); ++k) {
     actors[k].present = present_[k];

@@ -116,12 +116,13 @@ class EnvSimNode {
   std::vector<bool> present_;             // agent has a live actor
   std::atomic<bool> stop_{false};
   EnvSimCounters counters_;
-  // The live view (tag/v1/env/monitor): envsim 0's environment 0, written
-  // only while a monitor is matched.  Per-agent health for it: each actor's
+  // The live view (tag/v1/env/monitor): envsim 0's environment 0, at most
+  // 20 frames a second, written only while a monitor is matched.  Per-agent health for it: each actor's
   // latest policy version, missed deadlines and recent round trips.
   void PublishFleetFrame(uint64_t iteration, int64_t episode, MobilityPhase phase,
                          const StepResult& result);
   std::unique_ptr<dds::EnvelopeWriter> monitor_writer_;
+  std::chrono::steady_clock::time_point last_frame_{};
   struct AgentHealth {
     uint64_t policy_version = 0, missed_slots = 0;
     std::vector<double> round_trip_us;  // a ring of the latest kHealthWindow

@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 65535));
   app.add_option("--bind", opt.server.bind, "address to listen on (default loopback only)");
   app.add_option("--web-dir", opt.server.web_dir, "the page's files")->check(CLI::ExistingDirectory);
-  app.add_option("--max-rate", opt.max_rate_hz, "frames forwarded per second at most")
+  app.add_option("--max-rate", opt.max_rate_hz, "frames forwarded per second at most (default 5)")
       ->check(CLI::Range(0.1, 1000.0));
   bool allow_faults = false;
   app.add_flag("--allow-faults", allow_faults,

@@ -3,7 +3,7 @@
 // (tag/v1/env/monitor) and the learner's progress (tag/v1/learner/progress),
 // served over the Foxglove WebSocket protocol and as a page of its own
 // (FoxgloveServer).  Frames are forwarded at most `max_rate_hz` times a
-// second: a page needs no more, and the rest are dropped here (counted),
+// second (5 by default): a page needs no more, and the rest are dropped here (counted),
 // never queued.
 #ifndef SERVICES_MONITOR_MONITOR_NODE_H_
 #define SERVICES_MONITOR_MONITOR_NODE_H_
@@ -23,7 +23,7 @@ struct MonitorOptions {
   int domain = 0;
   std::string profile_file;
   ServerOptions server;
-  double max_rate_hz = 20;
+  double max_rate_hz = 5;  // a live view needs no more; a page's drawing costs the run's cores
 };
 
 struct MonitorCounters {

@@ -72,7 +72,7 @@ function onBinary(view) {
 function scheduleDraw() {
   if (state.drawPending) return;
   state.drawPending = true;
-  requestAnimationFrame(() => { state.drawPending = false; drawMap(); });
+  requestAnimationFrame(() => { state.drawPending = false; drawMap(); drawCharts(); });
 }
 
 function drawMap() {
@@ -138,15 +138,22 @@ function buildCharts() {
   }
 }
 
+// Metrics are stored as they come and drawn with the map, once per frame
+// the browser paints: a page that redraws per message costs the machine
+// that trains (both share its cores in the local deployment).
 function addMetrics(m) {
-  for (const [key, , lo, hi] of CHARTS) {
+  for (const [key] of CHARTS) {
     const series = state.series[key];
     series.push(m[key]);
     if (series.length > CHART_POINTS) series.shift();
     $(`value-${key}`).textContent = m[key];
-    drawChart($(`chart-${key}`), series, lo, hi);
   }
   $("charts").dataset.points = state.series.coverage.length;
+  scheduleDraw();
+}
+
+function drawCharts() {
+  for (const [key, , lo, hi] of CHARTS) drawChart($(`chart-${key}`), state.series[key], lo, hi);
 }
 
 function drawChart(canvas, series, lo, hi) {
