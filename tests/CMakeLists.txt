@@ -104,7 +104,7 @@ set_tests_properties(bench_round_trip_smoke PROPERTIES LABELS integration TIMEOU
 # longer soaks: more --kills and --episodes).
 set(TAG_SOAK_DIR ${PROJECT_BINARY_DIR}/test_runs/fault_soak)
 add_test(NAME fault_injection_soak
-  COMMAND bash -c "rm -rf '${TAG_SOAK_DIR}' && /usr/bin/python3 '${PROJECT_SOURCE_DIR}/deploy/fault_soak.py' --kills 12 --episodes 200 --envs 2 --set episode.slots=100 --min-gap 0.5 --max-gap 1.5 --seed 3 --run-dir '${TAG_SOAK_DIR}'")
+  COMMAND bash -c "rm -rf '${TAG_SOAK_DIR}' && /usr/bin/python3 '${PROJECT_SOURCE_DIR}/deploy/fault_soak.py' --kills 12 --episodes 600 --envs 2 --set episode.slots=100 --min-gap 0.5 --max-gap 1.5 --seed 3 --run-dir '${TAG_SOAK_DIR}'")
 set_tests_properties(fault_injection_soak PROPERTIES LABELS integration TIMEOUT 600 RUN_SERIAL TRUE)
 
 # libFuzzer targets for every decoder (policy blob, snapshot, config, wire),

@@ -217,7 +217,11 @@ class MonitorTest(unittest.TestCase):
 
     def check_fleet(self, got):
         fleet, users, health = got["/fleet"], got["/users"], got["/health"]
-        self.assertGreater(len(fleet), 20)
+        # The monitor forwards each episode's last slot whatever its rate:
+        # env 0 of every iteration after the kill (bases 12, 16, ..., 44;
+        # 48 episodes of 4 environments, 100 slots) is here at slot 99.
+        last = {f["episode"] for f in fleet if f["slot"] == 99}
+        self.assertEqual(set(range(12, 48, 4)) - last, set())
         users_at = {(u["episode"], u["slot"]): u for u in users}
         after_kill = lambda f: (f["episode"], f["slot"]) >= (KILL_EPISODE, KILL_SLOT)
         n_before = n_after = 0
