@@ -16,7 +16,8 @@ defaults, seed 1, urban.
 
 --monitor compares the distributed run without the live view against the
 same run with the monitor started and a page connected to it (headless
-chromium, as a user's browser): the cost of watching.
+chromium, as a user's browser, started on a blank page before the run so
+that its own start-up is not counted): the cost of watching.
 
 Prints one line per run, then per variant the median ms/episode and the
 ratio old / new (or watched / unwatched).
@@ -44,8 +45,10 @@ def steady_ms_per_episode(run_dir, envs):
     return 1000.0 * (t1 - t0) / (len(rows) - 1 - first)
 
 
-def open_page(url):
-    """A headless chromium showing the monitor's page (the caller quits it)."""
+def open_browser():
+    """A headless chromium on a blank page (the caller quits it).  Started
+    before the run: its start-up (about 4 CPU-seconds here) is not the
+    page's cost and must not fall in the measured window."""
     from selenium import webdriver
     from selenium.webdriver.chrome.options import Options
     from selenium.webdriver.chrome.service import Service
@@ -54,7 +57,7 @@ def open_page(url):
         opts.add_argument(a)
     opts.binary_location = "/usr/bin/chromium"
     browser = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=opts)
-    browser.get(url)
+    browser.get("about:blank")
     return browser
 
 
@@ -68,20 +71,22 @@ def run_once(mode, bin_dir, args, run_dir, watch=False):
     cmd = [sys.executable, os.path.join(HERE, "run_local.py"), "--bin-dir", bin_dir, "--episodes",
            str(args.episodes), "--envs", str(args.envs), "--seed", "1", "--run-dir", run_dir,
            "--checkpoint-every", "1000"] + (["--live", "0"] if watch else [])
+    browser = open_browser() if watch else None
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    browser, lines = None, []
+    lines, shown = [], False
     try:
         for line in proc.stdout:
             lines.append(line)
-            if watch and browser is None and line.startswith("[launcher] live view: "):
-                browser = open_page(line.split()[-1])
+            if watch and not shown and line.startswith("[launcher] live view: "):
+                browser.get(line.split()[-1])
+                shown = True
         proc.wait()
     finally:
         if browser:
             browser.quit()
     if proc.returncode != 0:
         raise RuntimeError(f"run_local.py exit {proc.returncode}:\n" + "".join(lines[-20:]))
-    if watch and browser is None:
+    if watch and not shown:
         raise RuntimeError("the monitor never said where it listens")
     return steady_ms_per_episode(run_dir, args.envs)
 
