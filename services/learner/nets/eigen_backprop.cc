@@ -102,6 +102,42 @@ double Huber(const float* value, const float* target, int rows, double delta, fl
   return loss / rows;
 }
 
+// An MLP's forward pass: acts[l + 1] = act(acts[l] W_l^T + b_l), the last
+// layer without the activation; returns the output (acts[L]).
+enum class Activation { kTanh, kRelu };
+const float* MlpForward(const std::vector<DenseParams>& layers, const float* x, int rows,
+                        Activation act, BackpropWorkspace* ws) {
+  const size_t L = layers.size();
+  ws->acts.resize(L + 1);
+  for (size_t l = 0; l < L; ++l) {
+    const size_t n = static_cast<size_t>(rows) * layers[l].out;
+    float* y = Grow(ws->acts[l + 1], n);
+    DenseForward(layers[l], x, rows, y);
+    if (l + 1 < L) act == Activation::kTanh ? Tanh(y, n) : Relu(y, n);
+    x = y;
+  }
+  return ws->acts[L].data();
+}
+
+// Its backward from dy = dloss/doutput (overwritten on the way): adds every
+// layer's gradients; the input's gradient is not needed.
+void MlpBackward(const std::vector<DenseParams>& layers, const float* x, int rows, float* dy,
+                 Activation act, BackpropWorkspace* ws) {
+  for (size_t l = layers.size(); l-- > 0;) {
+    const float* in = l == 0 ? x : ws->acts[l].data();
+    const size_t n = static_cast<size_t>(rows) * layers[l].in;
+    float* dx = l == 0 ? nullptr : Grow(l % 2 ? ws->c : ws->d, n);
+    DenseBackward(layers[l], in, dy, rows, dx);
+    if (l == 0) break;
+    const float* y = ws->acts[l].data();  // the activation's output of layer l - 1
+    if (act == Activation::kTanh)
+      for (size_t i = 0; i < n; ++i) dx[i] *= 1.0f - y[i] * y[i];
+    else
+      ReluBackward(y, dx, n);
+    dy = dx;
+  }
+}
+
 }  // namespace
 
 bool BackpropUsesBlas() { return FindSgemm() != nullptr; }
@@ -110,18 +146,8 @@ ActorLossStats MlpActorPpoBackward(const std::vector<DenseParams>& layers, const
                                    int rows, const int64_t* actions, const float* old_log_probs,
                                    const float* advantages, double clip, double entropy_coef,
                                    BackpropWorkspace* ws) {
-  const size_t L = layers.size();
-  ws->acts.resize(L + 1);
-  // acts[l + 1] = tanh(acts[l] W_l^T + b_l), the last layer without tanh.
-  const float* x = obs;
-  for (size_t l = 0; l < L; ++l) {
-    float* y = Grow(ws->acts[l + 1], static_cast<size_t>(rows) * layers[l].out);
-    DenseForward(layers[l], x, rows, y);
-    if (l + 1 < L) Tanh(y, static_cast<size_t>(rows) * layers[l].out);
-    x = y;
-  }
+  const float* z = MlpForward(layers, obs, rows, Activation::kTanh, ws);
   const int A = layers.back().out;
-  const float* z = ws->acts[L].data();
   float* dz = Grow(ws->a, static_cast<size_t>(rows) * A);
   float* lp = Grow(ws->b, A);
   ActorLossStats st;
@@ -163,17 +189,7 @@ ActorLossStats MlpActorPpoBackward(const std::vector<DenseParams>& layers, const
   st.entropy /= rows;
   st.approx_kl /= rows;
   st.clip_fraction /= rows;
-  // Back through the layers: dz -> d(acts[l]) -> tanh' -> ...
-  float* dy = dz;
-  for (size_t l = L; l-- > 0;) {
-    const float* in = l == 0 ? obs : ws->acts[l].data();
-    float* dx = l == 0 ? nullptr : Grow(l % 2 ? ws->c : ws->d, static_cast<size_t>(rows) * layers[l].in);
-    DenseBackward(layers[l], in, dy, rows, dx);
-    if (l == 0) break;
-    const float* y = ws->acts[l].data();  // tanh output of layer l - 1
-    for (size_t i = 0; i < static_cast<size_t>(rows) * layers[l].in; ++i) dx[i] *= 1.0f - y[i] * y[i];
-    dy = dx;
-  }
+  MlpBackward(layers, obs, rows, dz, Activation::kTanh, ws);
   return st;
 }
 
@@ -306,26 +322,11 @@ CriticLossStats TagCriticHuberBackward(const TagCriticParams& p, const float* eg
 CriticLossStats MlpCriticHuberBackward(const std::vector<DenseParams>& layers, const float* flat,
                                        int rows, const float* target, double delta,
                                        BackpropWorkspace* ws) {
-  const size_t L = layers.size();
-  ws->acts.resize(L + 1);
-  const float* x = flat;
-  for (size_t l = 0; l < L; ++l) {
-    float* y = Grow(ws->acts[l + 1], static_cast<size_t>(rows) * layers[l].out);
-    DenseForward(layers[l], x, rows, y);
-    if (l + 1 < L) Relu(y, static_cast<size_t>(rows) * layers[l].out);
-    x = y;
-  }
+  const float* value = MlpForward(layers, flat, rows, Activation::kRelu, ws);
   CriticLossStats st;
-  float* dy = Grow(ws->a, rows);
-  st.value_loss = Huber(ws->acts[L].data(), target, rows, delta, dy);
-  for (size_t l = L; l-- > 0;) {
-    const float* in = l == 0 ? flat : ws->acts[l].data();
-    float* dx = l == 0 ? nullptr : Grow(l % 2 ? ws->c : ws->d, static_cast<size_t>(rows) * layers[l].in);
-    DenseBackward(layers[l], in, dy, rows, dx);
-    if (l == 0) break;
-    ReluBackward(ws->acts[l].data(), dx, static_cast<size_t>(rows) * layers[l].in);
-    dy = dx;
-  }
+  float* dvalue = Grow(ws->a, rows);
+  st.value_loss = Huber(value, target, rows, delta, dvalue);
+  MlpBackward(layers, flat, rows, dvalue, Activation::kRelu, ws);
   return st;
 }
 
