@@ -12,9 +12,7 @@ actor again and the map is back at 4. Screenshots of the page with 4 and with
 3 UAVs go to SCREENSHOT_DIR (default: the run folder), to be looked at.
 """
 import os
-import subprocess
 import sys
-import threading
 import time
 import unittest
 
@@ -23,6 +21,9 @@ from selenium.webdriver.chrome.options import Options
 from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.by import By
 from selenium.common.exceptions import NoSuchElementException, StaleElementReferenceException
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from live_run import LiveRun  # noqa: E402
 
 BUILD, SOURCE = (os.path.abspath(a) for a in sys.argv[1:3])
 SHOTS = os.path.abspath(sys.argv[3]) if len(sys.argv) > 3 else None
@@ -34,15 +35,8 @@ class PageTest(unittest.TestCase):
         self.run_dir = os.path.join(os.environ.get("TMPDIR", "/tmp"), f"tag_page_{os.getpid()}")
         self.shots = SHOTS or self.run_dir
         os.makedirs(self.shots, exist_ok=True)
-        self.proc = subprocess.Popen(
-            [sys.executable, LAUNCHER, "--bin-dir", BUILD, "--episodes", "400", "--envs", "4",
-             "--seed", "3", "--run-dir", self.run_dir, "--domain", str(os.getpid() % 150 + 60),
-             "--set", "episode.slots=100", "--set", "failure.mode=none", "--checkpoint-every",
-             "1000", "--live", "0", "--allow-faults"],
-            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        self.lines, self.url = [], None
-        self.ready = threading.Event()
-        threading.Thread(target=self.pump, daemon=True).start()
+        self.run = LiveRun(LAUNCHER, BUILD, self.run_dir, 400, "--checkpoint-every", "1000",
+                           "--allow-faults")
         opts = Options()
         for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1300,900",
                   "--disable-dev-shm-usage"):
@@ -50,20 +44,13 @@ class PageTest(unittest.TestCase):
         opts.binary_location = "/usr/bin/chromium"
         self.browser = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=opts)
 
-    def pump(self):
-        for line in self.proc.stdout:
-            self.lines.append(line)
-            if line.startswith("[launcher] live view: "):
-                self.url = line.split()[-1]
-                self.ready.set()
-        self.proc.stdout.close()
-        self.ready.set()
-
     def tearDown(self):
         self.browser.quit()
-        if self.proc.poll() is None:
-            self.proc.terminate()  # the launcher stops every process it started
-        self.proc.wait(timeout=60)
+        self.run.stop()  # the launcher stops every process it started
+
+    @property
+    def lines(self):
+        return self.run.lines
 
     def text(self, element_id):
         return self.browser.find_element(By.ID, element_id).text
@@ -100,8 +87,8 @@ class PageTest(unittest.TestCase):
         self.fail(f"no '{action}' button for actor {agent}")
 
     def test_map_charts_and_fault_buttons(self):
-        self.assertTrue(self.ready.wait(120) and self.url, "".join(self.lines))
-        self.browser.get(self.url)
+        self.assertTrue(self.run.ready.wait(120) and self.run.url, "".join(self.lines))
+        self.browser.get(self.run.url)
         self.wait_for("4 UAVs alive", lambda: self.text("alive-uavs") == "4")
         self.wait_for("the connection", lambda: self.text("connection") == "connected")
         first = self.points()

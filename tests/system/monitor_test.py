@@ -28,9 +28,7 @@ import asyncio
 import json
 import os
 import struct
-import subprocess
 import sys
-import threading
 import time
 import unittest
 import urllib.error
@@ -39,42 +37,14 @@ import urllib.request
 import websockets
 import websockets.exceptions
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from live_run import LiveRun  # noqa: E402
+
 BUILD, SOURCE = (os.path.abspath(a) for a in sys.argv[1:3])
 LAUNCHER = os.path.join(SOURCE, "deploy", "run_local.py")
 SUB = "foxglove.websocket.v1"
 TOPICS = ["/fleet", "/users", "/metrics", "/health", "/learner"]
 KILL_EPISODE, KILL_SLOT = 8, 60
-
-
-class Run:
-    """The launcher with --live 0; the URL from its output."""
-
-    def __init__(self, run_dir, *extra):
-        self.proc = subprocess.Popen(
-            [sys.executable, LAUNCHER, "--bin-dir", BUILD, "--episodes", "48", "--envs", "4",
-             "--seed", "3", "--run-dir", run_dir, "--domain", str(os.getpid() % 150 + 60),
-             "--set", "episode.slots=100", "--set", "failure.mode=none", "--checkpoint-every",
-             "100", "--kill-actor", f"2:{KILL_EPISODE}:{KILL_SLOT}", "--live", "0"] + list(extra),
-            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        self.lines, self.url = [], None
-        self.ready = threading.Event()
-        threading.Thread(target=self.pump, daemon=True).start()
-
-    def pump(self):
-        for line in self.proc.stdout:
-            self.lines.append(line)
-            if line.startswith("[launcher] live view: "):
-                self.url = line.split()[-1]
-                self.ready.set()
-        self.proc.stdout.close()
-        self.ready.set()
-
-    def stop(self):
-        try:
-            self.proc.wait(timeout=300)
-        except subprocess.TimeoutExpired:
-            self.proc.terminate()
-            self.proc.wait(timeout=30)
 
 
 def frame(data):
@@ -107,13 +77,14 @@ async def closed_after(ws, send, timeout=10):
 class MonitorTest(unittest.TestCase):
     def test_protocol_fleet_failure_and_bad_clients(self):
         run_dir = os.path.join(os.environ.get("TMPDIR", "/tmp"), f"tag_monitor_{os.getpid()}")
-        run = Run(run_dir)
+        run = LiveRun(LAUNCHER, BUILD, run_dir, 48, "--checkpoint-every", "100",
+                      "--kill-actor", f"2:{KILL_EPISODE}:{KILL_SLOT}")
         try:
             self.assertTrue(run.ready.wait(120) and run.url, "".join(run.lines))
             self.http_checks(run.url)
             asyncio.run(self.session(run.url.replace("http://", "ws://")))
         finally:
-            run.stop()
+            run.wait()
         out = "".join(run.lines)
         self.assertEqual(run.proc.returncode, 0, out)
         self.assertIn("1 actor kill(s)", out)
