@@ -29,7 +29,6 @@ import json
 import os
 import struct
 import sys
-import time
 import unittest
 import urllib.error
 import urllib.request
