@@ -294,7 +294,17 @@ std::unique_ptr<EnvelopeReader> DdsContext::Reader(const std::string& topic, Qos
   r->reader_ = r->subscriber_->create_datareader(TopicFor(topic), q, r->listener_.get(),
                                                   fdds::StatusMask::all());
   if (!r->reader_) return nullptr;
+  reader_drops_.emplace_back(topic, r->drops_);
   return r;
+}
+
+std::vector<std::string> DdsContext::DropReport() const {
+  std::vector<std::string> lines;
+  for (const auto& [topic, d] : reader_drops_)
+    lines.push_back(fmt::format(
+        "dds drops on {}: {} of another schema version, {} unparsable, {} of bad content", topic,
+        d->bad_version.load(), d->bad_payload.load(), d->bad_content.load()));
+  return lines;
 }
 
 }  // namespace tag::dds

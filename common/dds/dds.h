@@ -117,18 +117,18 @@ class EnvelopeReader {
   void Interrupt();
   int Matched() const;
   const std::string& topic() const { return topic_; }
-  DropCounters& drops() { return drops_; }
+  DropCounters& drops() { return *drops_; }
 
   // Decodes a sample's payload into `msg`, counting and logging (once per
   // reason) what it drops.  `what` names the message kind in the log.
   template <typename Msg>
   bool Decode(const Sample& s, Msg* msg) {
-    if (s.schema_version != kSchemaVersion) return Drop(&drops_.bad_version, "schema version");
-    if (!msg->ParseFromString(s.payload)) return Drop(&drops_.bad_payload, "unparsable payload");
+    if (s.schema_version != kSchemaVersion) return Drop(&drops_->bad_version, "schema version");
+    if (!msg->ParseFromString(s.payload)) return Drop(&drops_->bad_payload, "unparsable payload");
     return true;
   }
   // Counts a message whose content is inconsistent (wrong sizes, indices).
-  bool DropBadContent(const std::string& why) { return Drop(&drops_.bad_content, why); }
+  bool DropBadContent(const std::string& why) { return Drop(&drops_->bad_content, why); }
 
  private:
   friend class DdsContext;
@@ -151,7 +151,8 @@ class EnvelopeReader {
   bool interrupted_ = false;
   std::mutex log_mu_;
   std::map<std::string, bool> logged_;
-  DropCounters drops_;
+  // Shared with the context, whose DropReport outlives the reader.
+  std::shared_ptr<DropCounters> drops_ = std::make_shared<DropCounters>();
 };
 
 class DdsContext {
@@ -173,11 +174,16 @@ class DdsContext {
   // loaded 2-core VM (perf: 46 % of it in futex wake-ups and task switches).
   std::unique_ptr<EnvelopeReader> Reader(const std::string& topic, QosKind kind,
                                          SampleHandler handler = {});
+  // One line per reader this context made, in creation order: what it
+  // dropped, by reason ("dds drops on TOPIC: V of another schema version,
+  // P unparsable, C of bad content").  The services print it when they stop.
+  std::vector<std::string> DropReport() const;
 
  private:
   eprosima::fastdds::dds::Topic* TopicFor(const std::string& name);
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  std::vector<std::pair<std::string, std::shared_ptr<const DropCounters>>> reader_drops_;
   double lease_s_ = 0.5;
 };
 

@@ -64,6 +64,8 @@ int ServeRange(const tag::actor::ActorOptions& base, int first, int last) {
   for (size_t i = 0; i < nodes.size(); ++i)
     LogCounters(first + static_cast<int>(i), nodes[i]->counters(), 1000 * base.liveliness_lease_s);
   nodes.clear();  // their readers go before the participant
+  for (const std::string& line : dds.DropReport())
+    spdlog::info("actors {}-{}: {}", first, last, line);
   return EXIT_SUCCESS;
 }
 
@@ -157,5 +159,6 @@ int main(int argc, char** argv) {
   tag::StopOnSignals(&node);
   node.Run();
   LogCounters(opt.agent, node.counters(), 1000 * opt.liveliness_lease_s);
+  for (const std::string& line : node.DropReport()) spdlog::info("actor {}: {}", opt.agent, line);
   return EXIT_SUCCESS;
 }

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <fstream>
 #include <random>
 #include <thread>
@@ -90,6 +91,8 @@ ActorCounters ActorNode::counters() const {
   return c;
 }
 
+std::vector<std::string> ActorNode::DropReport() const { return dds_.DropReport(); }
+
 uint64_t ActorNode::policy_version() const {
   std::lock_guard<std::mutex> lk(mu_);
   return policy_.empty() ? 0 : policy_.version();
@@ -133,11 +136,11 @@ void ActorNode::HandlePolicy(dds::EnvelopeReader& reader, const dds::Sample& s) 
 }
 
 void ActorNode::HandleObservation(dds::EnvelopeReader& reader, const dds::Sample& s) {
-  if (s.key != static_cast<uint32_t>(opt_.agent)) return;  // another agent's
   msg::Observations o;
   if (!reader.Decode(s, &o)) return;
+  // This agent's own topic: any other key or agent is a bad message.
   const size_t e_count = o.num_envs();
-  if (o.agent() != static_cast<uint32_t>(opt_.agent) ||
+  if (s.key != static_cast<uint32_t>(opt_.agent) || o.agent() != static_cast<uint32_t>(opt_.agent) ||
       o.obs_dim() != static_cast<uint32_t>(arch_.obs_dim()) ||
       o.obs_size() != static_cast<int>(e_count * o.obs_dim()) ||
       o.alive_size() != static_cast<int>(e_count) || e_count == 0 || e_count > 4096) {
@@ -145,6 +148,12 @@ void ActorNode::HandleObservation(dds::EnvelopeReader& reader, const dds::Sample
     reader.DropBadContent("observation of wrong agent or sizes");
     return;
   }
+  for (float v : o.obs())
+    if (!std::isfinite(v)) {
+      ++counters_.bad_observations;
+      reader.DropBadContent("non-finite observation");
+      return;
+    }
   if (policy_.empty() || policy_.version() < o.min_policy_version()) {
     pending_[o.envsim_id()] = std::move(o);  // answered once the weights arrive
     return;

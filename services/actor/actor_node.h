@@ -68,6 +68,9 @@ class ActorNode {
   void Stop();
   ActorCounters counters() const;
   uint64_t policy_version() const;
+  // What this node's readers dropped (dds::DdsContext::DropReport's lines);
+  // none on a shared participant, whose owner reports for all its nodes.
+  std::vector<std::string> DropReport() const;
 
  private:
   static constexpr size_t kMaxLatencySamples = 1 << 20;

@@ -393,16 +393,18 @@ Status EnvSimNode::Run() {
       spdlog::info("envsim {}: shutdown by the learner", opt_.envsim_id);
       break;
     }
-    if (c.learner_instance() != last_instance) {  // a (re)started learner
-      last_instance = c.learner_instance();
-      last_iteration = -1;
-    }
-    if (static_cast<int64_t>(c.iteration()) <= last_iteration) continue;  // already ran
+    // Content first: a bad command is counted, and does not reset the
+    // iteration bookkeeping below.
     StatusOr<MobilityPhase> phase = ParsePhase(c.phase());
     if (!phase.ok()) {
       control_reader_->DropBadContent("unknown phase");
       continue;
     }
+    if (c.learner_instance() != last_instance) {  // a (re)started learner
+      last_instance = c.learner_instance();
+      last_iteration = -1;
+    }
+    if (static_cast<int64_t>(c.iteration()) <= last_iteration) continue;  // already ran
     const auto t_start = Clock::now();
     const uint64_t missed_before = counters_.missed_actions;
     std::vector<EpisodeRow> rows;

@@ -90,6 +90,7 @@ class EnvSimNode {
   Status Run();
   void Stop() { stop_ = true; }
   const EnvSimCounters& counters() const { return counters_; }
+  std::vector<std::string> DropReport() const { return dds_.DropReport(); }
 
  private:
   // `record` (evaluation) gets every slot's trace row; `rows` the episodes.

@@ -29,8 +29,7 @@ void EncodeStep(const StepRecord& rec, bool final, msg::RolloutStep* out) {
   }
 }
 
-Status DecodeStep(const msg::RolloutStep& in, int E, int K, int obs_dim, int state_dim,
-                  StepRecord* rec) {
+Status ValidateStep(const msg::RolloutStep& in, int E, int K, int obs_dim, int state_dim) {
   const int nd = CriticGraphLayout::kNeighbourDim;
   auto expect = [](const char* field, int got, size_t want) -> Status {
     if (got != static_cast<int>(want))
@@ -58,15 +57,26 @@ Status DecodeStep(const msg::RolloutStep& in, int E, int K, int obs_dim, int sta
     for (int a : in.actions())
       if (a < 0 || a >= kNumActions) return Status::Error("rollout step: action out of range");
   }
-  for (float v : in.obs())
-    if (!std::isfinite(v)) return Status::Error("rollout step: non-finite observation");
-  for (float v : in.rewards())
-    if (!std::isfinite(v)) return Status::Error("rollout step: non-finite reward");
+  auto finite = [](const char* field, const auto& values) -> Status {
+    for (float v : values)
+      if (!std::isfinite(v)) return Status::Error(std::string("rollout step: non-finite ") + field);
+    return Status::Ok();
+  };
+  for (Status s : {finite("observation", in.obs()), finite("global state", in.global_state()),
+                   finite("neighbour feature", in.neighbours()), finite("mask", in.mask()),
+                   finite("log-probability", in.log_probs()), finite("reward", in.rewards())})
+    if (!s.ok()) return s;
+  return Status::Ok();
+}
+
+void FillStep(const msg::RolloutStep& in, StepRecord* rec) {
+  const int E = static_cast<int>(in.num_envs()), K = static_cast<int>(in.num_agents());
+  const size_t n = static_cast<size_t>(E) * K;
   rec->num_envs = E;
   rec->num_agents = K;
-  rec->obs_dim = obs_dim;
-  rec->state_dim = state_dim;
-  rec->neighbour_dim = nd;
+  rec->obs_dim = static_cast<int>(in.obs_dim());
+  rec->state_dim = static_cast<int>(in.state_dim());
+  rec->neighbour_dim = static_cast<int>(in.neighbour_dim());
   rec->obs.assign(in.obs().begin(), in.obs().end());
   rec->global_state.assign(in.global_state().begin(), in.global_state().end());
   rec->neighbours.assign(in.neighbours().begin(), in.neighbours().end());
@@ -84,6 +94,12 @@ Status DecodeStep(const msg::RolloutStep& in, int E, int K, int obs_dim, int sta
     rec->log_probs.assign(in.log_probs().begin(), in.log_probs().end());
     rec->rewards.assign(in.rewards().begin(), in.rewards().end());
   }
+}
+
+Status DecodeStep(const msg::RolloutStep& in, int E, int K, int obs_dim, int state_dim,
+                  StepRecord* rec) {
+  if (Status s = ValidateStep(in, E, K, obs_dim, state_dim); !s.ok()) return s;
+  FillStep(in, rec);
   return Status::Ok();
 }
 

@@ -18,8 +18,14 @@ class EpisodeMetrics;
 namespace tag::envsim {
 
 void EncodeStep(const StepRecord& rec, bool final, msg::RolloutStep* out);
-// Fills `rec` from `in`, which must have `num_envs` x `num_agents` entries of
-// `obs_dim` / `state_dim` (the final step carries no actions).
+// Checks that `in` has `num_envs` x `num_agents` entries of `obs_dim` /
+// `state_dim` (the final step carries no actions), actions in range and
+// every number finite: what a step must be before anything reads it.
+Status ValidateStep(const msg::RolloutStep& in, int num_envs, int num_agents, int obs_dim,
+                    int state_dim);
+// Fills `rec` from a step that passed ValidateStep.
+void FillStep(const msg::RolloutStep& in, StepRecord* rec);
+// Both.
 Status DecodeStep(const msg::RolloutStep& in, int num_envs, int num_agents, int obs_dim,
                   int state_dim, StepRecord* rec);
 

@@ -56,5 +56,6 @@ int main(int argc, char** argv) {
                c.frames_rate_limited.load(), s.clients_accepted.load(),
                s.clients_closed_bad_input.load(), s.frames_sent.load(),
                s.frames_superseded.load());
+  for (const std::string& line : node.DropReport()) spdlog::info("monitor: {}", line);
   return EXIT_SUCCESS;
 }

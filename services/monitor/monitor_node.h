@@ -39,6 +39,7 @@ class MonitorNode {
   void Stop() { stop_ = true; }
   uint16_t port() const { return server_->port(); }
   const MonitorCounters& counters() const { return counters_; }
+  std::vector<std::string> DropReport() const { return dds_.DropReport(); }
   const ServerCounters& server_counters() const { return server_->counters(); }
 
  private:

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -506,57 +507,185 @@ TEST_F(DistributedTest, AsynchronousModeKeepsThePolicyLagBounded) {
   EXPECT_EQ(left_out, stale * 8) << "the stale slots counted are the samples left out";
 }
 
-TEST_F(DistributedTest, GarbageAndWrongVersionsOnEveryTopicOnlyCountAsDrops) {
+// What a process said it dropped on `topic` when it stopped (the
+// "dds drops on TOPIC: V of another schema version, P unparsable, C of bad
+// content" line of dds::DdsContext::DropReport): {V, P, C}, or {-1} if absent.
+std::vector<long> DropsOn(const std::string& log, const std::string& topic) {
+  std::smatch m;
+  const std::regex line("dds drops on " + topic +
+                        R"(: (\d+) of another schema version, (\d+) unparsable, (\d+) of bad content)");
+  if (!std::regex_search(log, m, line)) return {-1};
+  return {std::stol(m[1]), std::stol(m[2]), std::stol(m[3])};
+}
+
+// A hostile publisher on every topic the services read: on each, 2 messages
+// of another schema version, 2 that do not parse, and well-formed messages
+// each wrong in one way (an index, a size, a NaN).  Each process must drop
+// them all and count them exactly, by topic and by reason, while training
+// runs as if nothing were sent.
+TEST_F(DistributedTest, HostileMessagesOnEveryTopicAreDroppedAndCountedExactly) {
   const std::vector<std::string> sim = {"--set", "episode.slots=20"};
-  // A hostile publisher on the same domain, on every topic of the contract.
+  constexpr int E = 2, K = 4, kObsDim = 40, kStateDim = 133, kNeighbourDim = 11;  // K_U = 4
   tag::dds::DdsContext evil;
-  ASSERT_TRUE(evil.Init(std::stoi(domain_), kProfile, "tag-test-garbage").ok());
-  std::vector<std::unique_ptr<tag::dds::EnvelopeWriter>> writers;
-  for (int k = 0; k < 4; ++k)
-    writers.push_back(evil.Writer(tag::topics::ObservationTopic(k), tag::dds::QosKind::kStream));
-  writers.push_back(evil.Writer(tag::topics::kActions, tag::dds::QosKind::kLiveStream));
-  writers.push_back(evil.Writer(tag::topics::kRollout, tag::dds::QosKind::kStream));
-  writers.push_back(evil.Writer(tag::topics::kPolicy, tag::dds::QosKind::kLatched));
-  writers.push_back(evil.Writer(tag::topics::kControl, tag::dds::QosKind::kLatched));
-  for (auto& w : writers) ASSERT_NE(w, nullptr);
-  std::atomic<bool> done{false};
-  std::atomic<int> sent{0};
-  std::thread garbage([&] {
-    std::mt19937 rng(7);
-    while (!done) {
-      for (auto& w : writers) {
-        std::string junk(rng() % 300, '\0');
-        for (char& c : junk) c = static_cast<char>(rng());
-        w->WriteRaw(rng() % 4, tag::dds::kSchemaVersion, junk);  // does not parse
-        w->WriteRaw(rng() % 4, tag::dds::kSchemaVersion + 7, "");  // another schema version
-        sent += 2;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_TRUE(evil.Init(std::stoi(domain_), kProfile, "tag-test-hostile").ok());
+  using tag::dds::QosKind;
+  namespace topics = tag::topics;
+  // Sends the two kinds every reader drops undecoded, then each message of
+  // `bad`; paced so that reliable delivery brings each one.  A latched
+  // writer keeps one sample per key, so there each message gets a key of
+  // its own (key, key + 1, ...): none replaces another before delivery.
+  auto attack = [&](tag::dds::EnvelopeWriter& w, uint32_t key,
+                    const std::vector<std::pair<uint32_t, std::string>>& bad,
+                    uint32_t key_step = 0) {
+    const auto pause = std::chrono::milliseconds(30);
+    for (uint32_t i = 0; i < 2; ++i) {
+      EXPECT_TRUE(w.WriteRaw(key + 2 * i * key_step, tag::dds::kSchemaVersion + 1 + i, ""));
+      std::this_thread::sleep_for(pause);
+      EXPECT_TRUE(w.WriteRaw(key + (2 * i + 1) * key_step, tag::dds::kSchemaVersion,
+                             std::string("\x0a\xff\x01", 3)));
+      std::this_thread::sleep_for(pause);
     }
-  });
-  // Every process must meet the garbage, and a short run can end before a
-  // loaded machine has matched the hostile writers.  So each process is
-  // started only once the one before it has dropped a message while it
-  // waits: the learner (reading rollouts, with no envsim yet), envsim
-  // (waiting for the first slot's actions, with no actor yet), the actors.
-  StartLearner(8, sim);
-  EXPECT_TRUE(WaitFor(dir_ / "learner.log", "dropped a message", 60)) << Slurp(dir_ / "learner.log");
+    for (const auto& [k, payload] : bad) {
+      EXPECT_TRUE(w.WriteRaw(k, tag::dds::kSchemaVersion, payload));
+      std::this_thread::sleep_for(pause);
+    }
+  };
+  auto wait_matched = [](tag::dds::EnvelopeWriter& w, const std::string& who) {
+    for (int i = 0; i < 600 && w.Matched() < 1; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    ASSERT_GE(w.Matched(), 1) << who << " never matched the hostile writer";
+  };
+  auto bytes = [](const google::protobuf::MessageLite& m) { return m.SerializeAsString(); };
+
+  // The learner, reading rollout steps (no envsim yet).
+  StartLearner(16, sim);
+  auto rollout = evil.Writer(topics::kRollout, QosKind::kStream);
+  ASSERT_NE(rollout, nullptr);
+  wait_matched(*rollout, "the learner");
+  tag::msg::RolloutStep step;  // a well-formed first slot of envsim 0 ...
+  step.set_num_envs(E);
+  step.set_num_agents(K);
+  step.set_obs_dim(kObsDim);
+  step.set_state_dim(kStateDim);
+  step.set_neighbour_dim(kNeighbourDim);
+  for (int i = 0; i < E * K * kObsDim; ++i) step.add_obs(0.5f);
+  for (int i = 0; i < E * kStateDim; ++i) step.add_global_state(0.5f);
+  for (int i = 0; i < E * K * K * kNeighbourDim; ++i) step.add_neighbours(0.f);
+  for (int i = 0; i < E * K * K; ++i) step.add_mask(1.f);
+  for (int i = 0; i < E * K; ++i) {
+    step.add_alive(true);
+    step.add_actions(0);
+    step.add_log_probs(-2.f);
+  }
+  for (int e = 0; e < E; ++e) step.add_rewards(1.f);
+  // ... each copy wrong in one way (5 in all).
+  auto unknown_envsim = step, wrong_key = step, wrong_shape = step, nan_reward = step,
+       final_without_episodes = step;
+  unknown_envsim.set_envsim_id(9);
+  wrong_shape.set_num_envs(3);
+  nan_reward.set_rewards(1, std::nanf(""));
+  final_without_episodes.set_final(true);
+  attack(*rollout, 0,
+         {{9, bytes(unknown_envsim)}, {1, bytes(wrong_key)}, {0, bytes(wrong_shape)},
+          {0, bytes(nan_reward)}, {0, bytes(final_without_episodes)}});
+
+  // envsim, reading actions (no actor yet) and the learner's commands.
   StartEnvsim(sim);
-  EXPECT_TRUE(WaitFor(dir_ / "envsim.log", "dropped a message", 25)) << Slurp(dir_ / "envsim.log");
-  for (int k = 0; k < 4; ++k) StartActor(k);
-  EXPECT_TRUE(WaitFor(dir_ / "actor0.log", "dropped a message", 60)) << Slurp(dir_ / "actor0.log");
-  const int code = procs_.Wait("learner", 120);
-  done = true;
-  garbage.join();
-  const std::string logs = "--- learner\n" + Slurp(dir_ / "learner.log") + "--- envsim\n" +
-                           Slurp(dir_ / "envsim.log") + "--- actor0\n" +
-                           Slurp(dir_ / "actor0.log");
-  ASSERT_EQ(code, 0) << logs;
-  EXPECT_GT(sent.load(), 100);
+  auto actions = evil.Writer(topics::kActions, QosKind::kLiveStream);
+  auto control = evil.Writer(topics::kControl, QosKind::kLatched);
+  ASSERT_NE(actions, nullptr);
+  ASSERT_NE(control, nullptr);
+  wait_matched(*actions, "envsim");
+  wait_matched(*control, "envsim");
+  tag::msg::Actions a;
+  a.set_agent(0);
+  for (int e = 0; e < E; ++e) {
+    a.add_actions(0);
+    a.add_log_probs(-2.f);
+  }
+  auto agent_nine = a, three_envs = a, action_out_of_range = a, nan_log_prob = a;  // 4
+  agent_nine.set_agent(9);
+  three_envs.add_actions(0);
+  three_envs.add_log_probs(-2.f);
+  action_out_of_range.set_actions(0, 99);
+  nan_log_prob.set_log_probs(1, std::nanf(""));
+  attack(*actions, 0,
+         {{9, bytes(agent_nine)}, {0, bytes(three_envs)}, {0, bytes(action_out_of_range)},
+          {0, bytes(nan_log_prob)}});
+  tag::msg::Control sideways;  // 1: a command for a phase that does not exist
+  sideways.set_iteration(1000);
+  sideways.set_phase("sideways");
+  sideways.set_learner_instance(12345);
+  attack(*control, 100, {{104, bytes(sideways)}}, 1);
+
+  // The actors, each reading its observations and the weights.
+  for (int k = 0; k < K; ++k) StartActor(k);
+  std::vector<std::unique_ptr<tag::dds::EnvelopeWriter>> obs;
+  for (int k = 0; k < K; ++k) {
+    obs.push_back(evil.Writer(topics::ObservationTopic(k), QosKind::kStream));
+    ASSERT_NE(obs.back(), nullptr);
+  }
+  for (int k = 0; k < K; ++k) {
+    wait_matched(*obs[k], "actor " + std::to_string(k));
+    tag::msg::Observations o;
+    o.set_agent(k);
+    o.set_num_envs(E);
+    o.set_obs_dim(kObsDim);
+    for (int i = 0; i < E * kObsDim; ++i) o.add_obs(0.5f);
+    for (int e = 0; e < E; ++e) o.add_alive(true);
+    o.set_min_policy_version(1000000);  // were one taken, it would wait, never answered
+    auto other_key = o, other_agent = o, short_obs = o, nan_obs = o;  // 4
+    other_agent.set_agent((k + 1) % K);
+    short_obs.mutable_obs()->RemoveLast();
+    nan_obs.set_obs(3, std::nanf(""));
+    const uint32_t own = k, next = (k + 1) % K;
+    attack(*obs[k], own,
+           {{next, bytes(other_key)}, {own, bytes(other_agent)}, {own, bytes(short_obs)},
+            {own, bytes(nan_obs)}});
+  }
+  // Weights: once every actor runs version 1, a blob that does not decode
+  // (version 10^9) and valid weights older than version 1: both refused.
+  for (int k = 0; k < K; ++k)
+    ASSERT_TRUE(WaitFor(dir_ / ("actor" + std::to_string(k) + ".log"), "runs policy version 1", 60))
+        << "actor " << k;
+  auto policy = evil.Writer(topics::kPolicy, QosKind::kLatched);
+  ASSERT_NE(policy, nullptr);
+  wait_matched(*policy, "the actors");
+  tag::PolicyWeights old_weights;
+  old_weights.arch = tag::PolicyArch::Mlp(kObsDim, 11);
+  old_weights.version = 0;
+  for (const auto& [rows, cols] : old_weights.arch.LayerShapes()) {
+    old_weights.weight.push_back(Eigen::MatrixXf::Zero(rows, cols));
+    old_weights.bias.push_back(Eigen::VectorXf::Zero(rows));
+  }
+  tag::msg::Policy garbled, older;
+  garbled.set_version(1000000000);
+  garbled.set_blob("not a policy blob");
+  older.set_version(0);
+  older.set_blob(tag::EncodePolicyBlob(old_weights));
+  attack(*policy, 200, {{204, bytes(garbled)}, {205, bytes(older)}}, 1);
+
+  ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
+  ASSERT_EQ(procs_.Wait("envsim", 15), 0) << Slurp(dir_ / "envsim.log");
+  for (int k = 0; k < K; ++k) procs_.Kill("actor" + std::to_string(k), SIGTERM);
+  // Training went on as if nothing were sent: every episode, one update per
+  // iteration, none acted with the hostile weights.
   const auto rows = Metrics(dir_ / "run");
-  ASSERT_EQ(rows.size(), 8u) << logs;
+  ASSERT_EQ(rows.size(), 16u);
   for (size_t i = 0; i < rows.size(); ++i)
-    EXPECT_EQ(rows[i].at("policy_version"), std::to_string(i / 2)) << logs;
+    EXPECT_EQ(rows[i].at("policy_version"), std::to_string(i / 2));
+  // Each drop counted once, by topic and reason: {schema version, unparsable, content}.
+  const std::string learner = Slurp(dir_ / "learner.log"), envsim = Slurp(dir_ / "envsim.log");
+  EXPECT_EQ(DropsOn(learner, topics::kRollout), (std::vector<long>{2, 2, 5})) << learner;
+  EXPECT_EQ(DropsOn(envsim, topics::kActions), (std::vector<long>{2, 2, 4})) << envsim;
+  EXPECT_EQ(DropsOn(envsim, topics::kControl), (std::vector<long>{2, 2, 1})) << envsim;
+  for (int k = 0; k < K; ++k) {
+    const std::string log = Slurp(dir_ / ("actor" + std::to_string(k) + ".log"));
+    EXPECT_EQ(DropsOn(log, topics::ObservationTopic(k)), (std::vector<long>{2, 2, 4})) << log;
+    EXPECT_EQ(DropsOn(log, topics::kPolicy), (std::vector<long>{2, 2, 0})) << log;
+    EXPECT_TRUE(log.find("policies adopted, 2 refused)") != std::string::npos) << log;
+    EXPECT_TRUE(log.find("runs policy version 1000000000") == std::string::npos) << log;
+  }
 }
 
 TEST_F(DistributedTest, SecurityTrainsAndKeepsStrangersAndWrongRolesOut) {

@@ -77,6 +77,8 @@ int main(int argc, char** argv) {
                opt.envsim_id, c.slots, c.missed_actions, c.stale_actions, c.bad_actions,
                c.liveliness_failures, c.resent_observations, c.RoundTripQuantileUs(0.5),
                c.RoundTripQuantileUs(0.99));
+  for (const std::string& line : node.DropReport())
+    spdlog::info("envsim {}: {}", opt.envsim_id, line);
   if (!round_trip_log.empty()) {
     // Written at exit, whatever the outcome: a benchmark pools these.
     std::ofstream out(round_trip_log);

@@ -115,28 +115,37 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
         ++dropped_steps_;
         continue;
       }
-      // A late step of an old iteration, or one made for a learner before a restart.
-      if (step.iteration() != iteration || step.learner_instance() != instance_) continue;
+      // Content first, whatever the step's iteration: every malformed step
+      // is counted, not only those of the current iteration.
       const int id = static_cast<int>(step.envsim_id());
       const bool final = step.final();
-      if (!final && step.slot() == 0 && id >= 0 && id < N && rows_seen[id] > 0 &&
-          rows[id].empty()) {
+      auto validate = [&]() -> Status {
+        if (id < 0 || id >= N || s->key != step.envsim_id())
+          return Status::Error("rollout step of an unknown envsim");
+        if (final && step.episodes_size() != Ee)
+          return Status::Error("final rollout step without its episodes");
+        return envsim::ValidateStep(step, Ee, K, spec_.obs_dim, spec_.state_dim);
+      };
+      if (Status valid = validate(); !valid.ok()) {
+        ++dropped_steps_;
+        rollout_reader_->DropBadContent(valid.message());
+        continue;
+      }
+      // A late step of an old iteration, or one made for a learner before a restart.
+      if (step.iteration() != iteration || step.learner_instance() != instance_) continue;
+      if (!final && step.slot() == 0 && rows_seen[id] > 0 && rows[id].empty()) {
         // The envsim restarted and runs this iteration again from its start:
         // its rows so far are replaced as they come.
         spdlog::warn("learner: envsim {} restarted iteration {}; taking its rollout anew", id,
                      iteration);
         rows_seen[id] = 0;
       }
-      Status ok = (id < 0 || id >= N || s->key != step.envsim_id() ||
-                   step.slot() != static_cast<uint32_t>(final ? T : rows_seen[id]) ||
-                   (final && step.episodes_size() != Ee))
-                      ? Status::Error("rollout step out of order or of an unknown envsim")
-                      : envsim::DecodeStep(step, Ee, K, spec_.obs_dim, spec_.state_dim, &rec);
-      if (!ok.ok()) {
+      if (step.slot() != static_cast<uint32_t>(final ? T : rows_seen[id])) {
         ++dropped_steps_;
-        rollout_reader_->DropBadContent(ok.message());
+        rollout_reader_->DropBadContent("rollout step out of order");
         continue;
       }
+      envsim::FillStep(step, &rec);
       last_step = Clock::now();
       if (!final) oldest_version = std::min<uint64_t>(oldest_version, step.policy_version());
       if (opt_.async && !final &&

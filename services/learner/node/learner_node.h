@@ -50,6 +50,7 @@ class LearnerNode {
   Status Run(const std::function<void(const TrainReport&)>& on_update);
   void Stop() { stop_ = true; }
   uint64_t dropped_steps() const { return dropped_steps_; }
+  std::vector<std::string> DropReport() const { return dds_.DropReport(); }
   uint64_t stale_slots() const { return stale_slots_; }
 
  private:

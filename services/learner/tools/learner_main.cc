@@ -79,6 +79,7 @@ int main(int argc, char** argv) {
                 1e3 * r.seconds_per_episode, r.env_steps_per_s, eta);
     std::fflush(stdout);
   });
+  for (const std::string& line : node.DropReport()) spdlog::info("learner: {}", line);
   if (!s.ok()) {
     spdlog::error("learner: {}", s.message());
     return EXIT_FAILURE;
