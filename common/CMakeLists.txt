@@ -9,6 +9,12 @@ tag_cc_library(NAME policy
   SRCS policy.cc
   DEPS tag::common Eigen3::Eigen)
 
+# The receivers' checks of the wire contract's messages (no DDS).
+tag_cc_library(NAME wire_checks
+  HDRS wire_checks.h
+  SRCS wire_checks.cc
+  DEPS tag::common tag::idl)
+
 # DDS helpers (Fast DDS participant from XML profiles, envelope writers and
 # readers with drop counters); used by the service nodes only.
 tag_cc_library(NAME dds

@@ -2,13 +2,13 @@
 
 #include <spdlog/spdlog.h>
 
-#include <cmath>
 #include <fstream>
 #include <random>
 #include <thread>
 
 #include "common/dds/topics.h"
 #include "common/quantile.h"
+#include "common/wire_checks.h"
 #include "messages.pb.h"
 #include "services/envsim/network_env.h"
 #include "services/envsim/vector_env.h"
@@ -139,21 +139,11 @@ void ActorNode::HandleObservation(dds::EnvelopeReader& reader, const dds::Sample
   msg::Observations o;
   if (!reader.Decode(s, &o)) return;
   // This agent's own topic: any other key or agent is a bad message.
-  const size_t e_count = o.num_envs();
-  if (s.key != static_cast<uint32_t>(opt_.agent) || o.agent() != static_cast<uint32_t>(opt_.agent) ||
-      o.obs_dim() != static_cast<uint32_t>(arch_.obs_dim()) ||
-      o.obs_size() != static_cast<int>(e_count * o.obs_dim()) ||
-      o.alive_size() != static_cast<int>(e_count) || e_count == 0 || e_count > 4096) {
+  if (Status ok = wire::CheckObservations(o, s.key, opt_.agent, arch_.obs_dim()); !ok.ok()) {
     ++counters_.bad_observations;
-    reader.DropBadContent("observation of wrong agent or sizes");
+    reader.DropBadContent(ok.message());
     return;
   }
-  for (float v : o.obs())
-    if (!std::isfinite(v)) {
-      ++counters_.bad_observations;
-      reader.DropBadContent("non-finite observation");
-      return;
-    }
   if (policy_.empty() || policy_.version() < o.min_policy_version()) {
     pending_[o.envsim_id()] = std::move(o);  // answered once the weights arrive
     return;

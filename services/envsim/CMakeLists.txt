@@ -30,6 +30,6 @@ tag_cc_library(NAME rollout_codec
 tag_cc_library(NAME envsim_node
   HDRS envsim_node.h
   SRCS envsim_node.cc
-  DEPS tag::envsim_core tag::rollout_codec tag::dds)
+  DEPS tag::envsim_core tag::rollout_codec tag::dds tag::wire_checks)
 tag_cc_binary(NAME envsim_node_cli OUTPUT_NAME envsim_node SRCS tools/envsim_node_main.cc
   DEPS tag::envsim_node CLI11::CLI11)

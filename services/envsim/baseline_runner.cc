@@ -7,14 +7,6 @@
 
 namespace tag::envsim {
 
-StatusOr<MobilityPhase> ParsePhase(const std::string& name) {
-  if (name == "standard") return MobilityPhase::kStandard;
-  if (name == "merging") return MobilityPhase::kMerging;
-  if (name == "evacuation") return MobilityPhase::kEvacuation;
-  return Status::Error("unknown phase '" + name +
-                       "' (expected schedule, standard, merging or evacuation)");
-}
-
 Status RunBaseline(const SimConfig& cfg, const BaselineRunOptions& opt, RunFolder& run,
                    const SlotCallback& on_slot, const EpisodeCallback& on_episode) {
   StatusOr<std::unique_ptr<Controller>> controller =

@@ -37,9 +37,6 @@ using EpisodeCallback = std::function<void(const EpisodeRow&)>;
 Status RunBaseline(const SimConfig& cfg, const BaselineRunOptions& opt, RunFolder& run,
                    const SlotCallback& on_slot, const EpisodeCallback& on_episode);
 
-// "standard", "merging", "evacuation"; error otherwise.
-StatusOr<MobilityPhase> ParsePhase(const std::string& name);
-
 }  // namespace tag::envsim
 
 #endif  // SERVICES_ENVSIM_BASELINE_RUNNER_H_

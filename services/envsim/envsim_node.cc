@@ -9,6 +9,7 @@
 
 #include "common/dds/topics.h"
 #include "common/quantile.h"
+#include "common/wire_checks.h"
 #include "messages.pb.h"
 #include "services/envsim/baseline_runner.h"
 #include "services/envsim/rollout_codec.h"
@@ -91,21 +92,12 @@ int EnvSimNode::AcceptActions(const dds::Sample& sample, uint64_t iteration, int
   const int E = venv_->size(), K = venv_->spec().num_agents;
   msg::Actions a;
   if (!action_reader_->Decode(sample, &a)) return -1;
-  if (a.agent() >= static_cast<uint32_t>(K) || sample.key != a.agent() ||
-      a.actions_size() != E || a.log_probs_size() != E) {
+  if (Status ok = wire::CheckActions(a, sample.key, E, K, kNumActions); !ok.ok()) {
     ++counters_.bad_actions;
-    action_reader_->DropBadContent("actions of wrong agent or sizes");
+    action_reader_->DropBadContent(ok.message());
     return -1;
   }
   const int k = static_cast<int>(a.agent());
-  bool valid = true;
-  for (int e = 0; e < E; ++e)
-    valid &= a.actions(e) >= 0 && a.actions(e) < kNumActions && std::isfinite(a.log_probs(e));
-  if (!valid) {
-    ++counters_.bad_actions;
-    action_reader_->DropBadContent("action out of range or non-finite log-probability");
-    return -1;
-  }
   writer_agent_[sample.writer] = k;
   if (!present_[k]) {
     present_[k] = true;  // a restarted actor: it serves from the next episode

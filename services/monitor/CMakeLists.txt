@@ -10,7 +10,7 @@ tag_cc_library(NAME monitor_core
 tag_cc_library(NAME monitor_node
   HDRS monitor_node.h
   SRCS monitor_node.cc
-  DEPS tag::monitor_core tag::dds)
+  DEPS tag::monitor_core tag::dds tag::wire_checks)
 
 tag_cc_binary(NAME monitor_cli OUTPUT_NAME monitor SRCS monitor_main.cc
   DEPS tag::monitor_node CLI11::CLI11)

@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "common/dds/topics.h"
+#include "common/wire_checks.h"
 #include "messages.pb.h"
 #include "services/monitor/fleet_json.h"
 
@@ -35,10 +36,8 @@ Status MonitorNode::Configure(const MonitorOptions& opt) {
 void MonitorNode::OnFrame(dds::EnvelopeReader& reader, const dds::Sample& sample) {
   msg::FleetFrame f;
   if (!reader.Decode(sample, &f)) return;
-  const int users = f.user_x_m_size();
-  if (f.nodes_size() < 1 || f.nodes_size() > 1025 || f.user_y_m_size() != users ||
-      f.user_node_size() != users || f.actors_size() != f.nodes_size() - 1) {
-    reader.DropBadContent("fleet frame of inconsistent sizes");
+  if (Status ok = wire::CheckFleetFrame(f); !ok.ok()) {
+    reader.DropBadContent(ok.message());
     return;
   }
   ++counters_.frames_received;

@@ -38,7 +38,10 @@ build config_fuzz "$SRC/tests/fuzz/config_fuzz.cc" "$E/sim_config.cc" "$SRC/comm
 build snapshot_fuzz "$SRC/tests/fuzz/snapshot_fuzz.cc" "$E/snapshot.cc" "$E/sim_config.cc" \
   "$SRC/common/config_schema.cc" "$E/model/channel_model.cc" "$E/model/channel_kernel.cc" \
   "$E/model/slot_evaluator.cc" "$E/model/propulsion_model.cc" -- -lyaml-cpp
-build wire_fuzz "$SRC/tests/fuzz/wire_fuzz.cc" "$E/rollout_codec.cc" "$BUILD/generated/idl/messages.pb.cc" -- -lprotobuf
+build wire_fuzz "$SRC/tests/fuzz/wire_fuzz.cc" "$E/rollout_codec.cc" "$SRC/common/wire_checks.cc" \
+  "$SRC/common/policy.cc" "$E/model/user_mobility.cc" "$E/model/random.cc" "$E/model/channel_kernel.cc" \
+  "$SRC/services/monitor/fleet_json.cc" \
+  "$BUILD/generated/idl/messages.pb.cc" -- -lprotobuf
 
 passed=0 failed=0
 for t in policy_blob snapshot config wire; do

@@ -2,12 +2,19 @@
 // Fast DDS XML profile registry is per process).
 //   dds_probe --profile F --domain D --listen S          count policy/observation samples for S s
 //   dds_probe --profile F --domain D --publish-policy S  try to publish weights for S s
+//   dds_probe --profile F --domain D --capture DIR --listen S
+//       write the first message of each kind seen in S s (and the first final
+//       rollout step) as DIR/captured_<kind>.bin: the wire fuzzer's kind byte,
+//       then the payload (tests/fuzz/wire_fuzz.cc; its seed corpus)
 // Prints one result line.  The weights it publishes are a valid PolicyBlob of
 // the actors' architecture (K_U = 4) with version 1000000000: an actor that
 // adopted them would say "runs policy version 1000000000".
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <fstream>
+#include <map>
 #include <thread>
+#include <vector>
 
 #include "common/dds/dds.h"
 #include "common/dds/topics.h"
@@ -23,6 +30,8 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain);
   app.add_option("--listen", listen);
   app.add_option("--publish-policy", publish);
+  std::string capture;
+  app.add_option("--capture", capture);
   CLI11_PARSE(app, argc, argv);
   tag::dds::DdsContext dds;
   if (tag::Status s = dds.Init(domain, profile, "tag-probe"); !s.ok()) {
@@ -30,6 +39,39 @@ int main(int argc, char** argv) {
     return 0;
   }
   using namespace std::chrono;
+  if (!capture.empty()) {
+    using tag::dds::QosKind;
+    struct Kind {
+      const char* name;
+      uint8_t fuzz_kind;  // tests/fuzz/wire_fuzz.cc's first byte
+      std::unique_ptr<tag::dds::EnvelopeReader> reader;
+    };
+    std::vector<Kind> kinds;
+    kinds.push_back({"rollout", 0, dds.Reader(tag::topics::kRollout, QosKind::kStream)});
+    kinds.push_back({"observations", 1, dds.Reader(tag::topics::ObservationTopic(0), QosKind::kStream)});
+    kinds.push_back({"actions", 2, dds.Reader(tag::topics::kActions, QosKind::kLiveStream)});
+    kinds.push_back({"policy", 3, dds.Reader(tag::topics::kPolicy, QosKind::kLatched)});
+    kinds.push_back({"control", 4, dds.Reader(tag::topics::kControl, QosKind::kLatched)});
+    kinds.push_back({"fleet", 5, dds.Reader(tag::topics::kMonitor, QosKind::kSnapshot)});
+    std::map<std::string, std::string> files;  // name -> bytes
+    const auto end = steady_clock::now() + duration<double>(listen);
+    while (steady_clock::now() < end) {
+      for (Kind& k : kinds) {
+        auto s = k.reader ? k.reader->Take(milliseconds(2)) : std::nullopt;
+        if (!s || s->schema_version != tag::dds::kSchemaVersion) continue;
+        std::string name = k.name;
+        if (name == "rollout") {
+          tag::msg::RolloutStep step;
+          if (step.ParseFromString(s->payload) && step.final()) name = "rollout_final";
+        }
+        if (!files.count(name)) files[name] = std::string(1, static_cast<char>(k.fuzz_kind)) + s->payload;
+      }
+    }
+    for (const auto& [name, bytes] : files)
+      std::ofstream(capture + "/captured_" + name + ".bin", std::ios::binary) << bytes;
+    std::printf("probe: captured %zu kinds\n", files.size());
+    return 0;
+  }
   if (listen > 0) {
     auto policy = dds.Reader(tag::topics::kPolicy, tag::dds::QosKind::kLatched);
     auto obs = dds.Reader(tag::topics::ObservationTopic(0), tag::dds::QosKind::kStream);

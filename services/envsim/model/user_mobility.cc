@@ -6,6 +6,13 @@
 
 namespace tag::envsim {
 
+StatusOr<MobilityPhase> ParsePhase(const std::string& name) {
+  if (name == "standard") return MobilityPhase::kStandard;
+  if (name == "merging") return MobilityPhase::kMerging;
+  if (name == "evacuation") return MobilityPhase::kEvacuation;
+  return Status::Error("unknown phase '" + name + "' (expected standard, merging or evacuation)");
+}
+
 const char* PhaseName(MobilityPhase phase) {
   switch (phase) {
     case MobilityPhase::kStandard: return "standard";

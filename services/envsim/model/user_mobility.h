@@ -23,6 +23,9 @@ namespace tag::envsim {
 enum class MobilityPhase { kStandard, kMerging, kEvacuation };
 
 const char* PhaseName(MobilityPhase phase);
+// "standard", "merging", "evacuation"; error otherwise (what envsim checks in
+// the learner's commands, too).
+StatusOr<MobilityPhase> ParsePhase(const std::string& name);
 // The paper's schedule: standard < merging_from <= merging < evacuation_from <= evacuation.
 MobilityPhase PhaseForEpisode(int episode, const PhaseConfig& cfg);
 
