@@ -86,6 +86,14 @@ add_test(NAME monitor_page
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/Testing/monitor_page)
 set_tests_properties(monitor_page PROPERTIES LABELS system TIMEOUT 400 RUN_SERIAL TRUE)
 
+# The containers for real: the image from deploy/containers/Dockerfile on a
+# debootstrapped Debian 12 base (podman; cached within the machine, about
+# 10 minutes the first time), the compose topology on a network of its own,
+# actor 2 SIGKILLed inside its container, everything it made removed.
+add_test(NAME containers_podman
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/container_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(containers_podman PROPERTIES LABELS container TIMEOUT 1800 RUN_SERIAL TRUE)
+
 add_test(NAME deploy_files
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/deploy_files_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(deploy_files PROPERTIES LABELS system TIMEOUT 60)

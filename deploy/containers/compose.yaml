@@ -1,9 +1,9 @@
 # The multi-host deployment as containers: the topology that
 # tests/system/multihost_test.sh runs in network namespaces (learner, envsim
 # and the 4 actors on three hosts, Discovery Server discovery), plus the
-# discovery server itself.  No container engine runs on the development
-# machines; the test checks that this file parses and names real roles.
-#   docker compose -f deploy/compose.yaml up --build
+# discovery server itself.  tests/system/container_test.py starts it from this
+# file with podman (a short run, actor 2 killed in its container).
+#   docker compose -f deploy/containers/compose.yaml up --build
 name: tag-mappo
 
 x-service: &service
@@ -16,9 +16,11 @@ services:
   discovery:
     <<: *service
     build:
-      context: ..
-      dockerfile: deploy/Dockerfile
+      context: ../..
+      dockerfile: deploy/containers/Dockerfile
     command: ["discovery-server", "10.231.0.10", "11811"]
+    # As a container's first process it ignores SIGTERM; it stops on SIGINT.
+    stop_signal: SIGINT
     networks:
       tagnet: {ipv4_address: 10.231.0.10}
   learner:

@@ -3,11 +3,11 @@
 # environment, then runs one role.
 #   TAG_DISCOVERY_SERVER=ADDR:PORT   discovery through a Fast DDS Discovery Server
 #   TAG_PEERS=ADDR,ADDR,...          or unicast initial peers
-#   role: learner ARGS | envsim ARGS | actors [K_U] | discovery-server ADDR PORT
+#   role: learner ARGS | envsim ARGS | actors [K_U] | monitor ARGS | discovery-server ADDR PORT
 set -euo pipefail
-BIN=/opt/tag/build/services
+BIN=/opt/tag/bin
 PROFILE=/tmp/tag_profile.xml
-role=${1:?role: learner, envsim, actors or discovery-server}
+role=${1:?role: learner, envsim, actors, monitor or discovery-server}
 shift
 if [[ $role == discovery-server ]]; then
   exec fast-discovery-server -i 0 -l "${1:?address}" -p "${2:?port}"
@@ -17,19 +17,31 @@ if [[ -n ${TAG_DISCOVERY_SERVER:-} ]]; then
 elif [[ -n ${TAG_PEERS:-} ]]; then
   /usr/bin/python3 /opt/tag/deploy/make_profile.py --peers "$TAG_PEERS" -o "$PROFILE"
 else
-  echo "container_entry: set TAG_DISCOVERY_SERVER or TAG_PEERS" >&2
+  echo "entry.sh: set TAG_DISCOVERY_SERVER or TAG_PEERS" >&2
   exit 2
 fi
 case $role in
-  learner) exec "$BIN/learner/learner" --profile "$PROFILE" "$@" ;;
-  envsim) exec "$BIN/envsim/envsim_node" --profile "$PROFILE" "$@" ;;
+  learner) exec "$BIN/learner" --profile "$PROFILE" "$@" ;;
+  envsim) exec "$BIN/envsim_node" --profile "$PROFILE" "$@" ;;
+  # The page must be reachable from outside the container: --bind 0.0.0.0
+  # and publish the port (-p 127.0.0.1:8765:8765) to keep it on the host.
+  monitor) exec "$BIN/monitor" --profile "$PROFILE" --web-dir /opt/tag/web "$@" ;;
   actors)
-    # All UAV actors of a host in one container, as the namespace test runs them;
-    # SIGTERM reaches every one.
+    # All UAV actors of a host in one container, as the namespace test runs them.
+    # SIGTERM or SIGINT reaches every one still running; the container's exit
+    # code is 0 when each of those stopped cleanly (one that died before,
+    # a node failure, does not count).
     n=${1:-4}
     pids=()
-    for ((k = 0; k < n; k++)); do "$BIN/actor/actor" --agent "$k" --agents "$n" --profile "$PROFILE" & pids+=($!); done
-    trap 'kill "${pids[@]}" 2>/dev/null' TERM INT
+    for ((k = 0; k < n; k++)); do "$BIN/actor" --agent "$k" --agents "$n" --profile "$PROFILE" & pids+=($!); done
+    stop_actors() {
+      local running=() status=0
+      for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && running+=("$p"); done
+      kill "${running[@]}" 2>/dev/null
+      for p in "${running[@]}"; do wait "$p" || status=$?; done
+      exit "$status"
+    }
+    trap stop_actors TERM INT
     wait ;;
-  *) echo "container_entry: unknown role '$role'" >&2; exit 2 ;;
+  *) echo "entry.sh: unknown role '$role'" >&2; exit 2 ;;
 esac

@@ -31,11 +31,11 @@ def check(cond, what):
         failures.append(what)
 
 
-compose = yaml.safe_load(open(os.path.join(SRC, "deploy", "compose.yaml")))
+compose = yaml.safe_load(open(os.path.join(SRC, "deploy", "containers", "compose.yaml")))
 services = compose["services"]
 check(set(services) == {"discovery", "learner", "envsim", "actors"},
       "compose: discovery, learner, envsim and actors services")
-entry = open(os.path.join(SRC, "deploy", "container_entry.sh")).read()
+entry = open(os.path.join(SRC, "deploy", "containers", "entry.sh")).read()
 roles = set(re.findall(r"^\s+([a-z-]+)\)", entry, re.M)) | {"discovery-server"}
 for name, svc in services.items():
     check(svc["command"][0] in roles, f"compose: {name} runs a known role ({svc['command'][0]})")
@@ -52,10 +52,21 @@ check(ipaddress.ip_address(server) == addrs["discovery"], "compose: clients poin
 check(services["discovery"]["command"][1] == server, "compose: the server listens on its address")
 check(any("/runs" in v for v in services["learner"].get("volumes", [])), "compose: the run folder is a volume")
 
-docker = open(os.path.join(SRC, "deploy", "Dockerfile")).read()
-check(re.search(r"^FROM debian:12", docker, re.M) is not None, "Dockerfile: Debian 12 base")
-check("bash deploy/setup.sh build" in docker, "Dockerfile: installs and builds with deploy/setup.sh")
-check(os.access(os.path.join(SRC, "deploy", "container_entry.sh"), os.X_OK), "entry point is executable")
+docker = open(os.path.join(SRC, "deploy", "containers", "Dockerfile")).read()
+stages = re.split(r"^FROM ", docker, flags=re.M)[1:]
+check(re.search(r"^ARG BASE=debian:12$", docker, re.M) is not None and len(stages) == 2
+      and all(st.startswith("${BASE}") for st in stages),
+      "Dockerfile: two stages, both on Debian 12 (or the base given)")
+check("bash deploy/setup.sh services" in stages[0], "Dockerfile: the build stage builds with deploy/setup.sh")
+check("bash deploy/setup.sh packages runtime" in stages[1] and "setup.sh services" not in stages[1]
+      and "COPY . ." not in stages[1], "Dockerfile: the final stage has run-time packages and binaries only")
+built = set(re.findall(r"/opt/tag/build/services/\w+/(\w+)", stages[1]))
+check(built == {"learner", "envsim_node", "actor", "monitor"}, f"Dockerfile: the four services copied ({sorted(built)})")
+check(os.access(os.path.join(SRC, "deploy", "containers", "entry.sh"), os.X_OK), "entry point is executable")
+check(compose["services"]["discovery"]["build"]["dockerfile"] == "deploy/containers/Dockerfile"
+      and os.path.normpath(os.path.join(SRC, "deploy", "containers",
+                                        compose["services"]["discovery"]["build"]["context"])) == os.path.normpath(SRC),
+      "compose: builds the Dockerfile from the repository's root")
 
 with tempfile.TemporaryDirectory() as d:
     for args in (["--peers", "10.231.0.11,10.231.0.12,10.231.0.13"],
