@@ -10,11 +10,21 @@ the run finish and checks that:
 - the learner completed every episode;
 - metrics.csv numbers the episodes 0..N-1, each once, never going back;
 - no checkpoint was ever half-written (the learner sets an unreadable one
-  aside as *.bad);
+  aside as *.bad), and every checkpoint left loads: a learner resumes from
+  each one alone ("resumed at episode N") in a copy of the run folder;
 - every kill it was asked for happened before the run finished;
 - at the end every process stopped on SIGTERM by itself (none had to be
-  SIGKILLed), and no process of its DDS domain is left (read from /proc);
-- no Fast DDS shared-memory file was added.
+  SIGKILLed), and no process of its DDS domain is left (read from /proc,
+  before anything is cleaned up);
+- with the shared-memory profile (--profile deploy/qos/local_shm.xml):
+  segments were in use during the run, and once the killed processes'
+  segments are cleaned none of the run's is left (a segment some process
+  still held would be).
+- the run never stalls: an episode finishes at least every --stall seconds.
+The default profile is the local deployment's (UDP on loopback): with
+shared memory, SIGKILLs can leave a port that no writer reaches again (seen
+in 1 of 3 soaks of 12 kills: three actors received nothing more, every slot
+missed its deadline); the stall check reports it.
 It prints what it did, one line a kill, then a summary line.
 """
 import argparse
@@ -22,8 +32,12 @@ import csv
 import glob
 import os
 import random
+import re
+import shutil
 import signal
+import subprocess
 import sys
+import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -41,23 +55,32 @@ def main():
     p.add_argument("--min-gap", type=float, default=0.5, help="seconds between kills, at least")
     p.add_argument("--max-gap", type=float, default=3.0)
     p.add_argument("--timeout", type=float, default=600)
+    p.add_argument("--profile", default=os.path.join(run_local.ROOT, "deploy", "qos", "local.xml"),
+                   help="Fast DDS profiles (default: the local deployment's, UDP on loopback; "
+                        "deploy/qos/local_shm.xml adds shared memory)")
+    p.add_argument("--stall", type=float, default=60.0,
+                   help="seconds without a finished episode that count as a stalled run")
     a = p.parse_args()
     sys.argv = [sys.argv[0], "--episodes", str(a.episodes), "--envs", str(a.envs), "--seed",
-                str(a.seed), "--checkpoint-every", "1"] + sum((["--set", s] for s in a.set), [])
+                str(a.seed), "--checkpoint-every", "1", "--profile", a.profile] + \
+        sum((["--set", s] for s in a.set), [])
     if a.run_dir:
         if os.path.exists(os.path.join(a.run_dir, "metrics.csv")):
             sys.exit(f"fault_soak: {a.run_dir} already holds a run; give a new --run-dir")
         sys.argv += ["--run-dir", a.run_dir]
     launcher = run_local.Launcher(run_local.parse_args())
-    shm_before = set(glob.glob("/dev/shm/fastrtps_*"))
+    shm_before = run_local.shared_memory_files()
+    uses_shm = re.search(r"<type>\s*SHM\s*</type>", open(a.profile).read()) is not None
     rng = random.Random(a.seed)
     kinds = {"actor": 0, "envsim": 0, "learner": 0}
     launcher.start_all()
+    shm_in_use = 0
     t_end = time.time() + a.timeout
     forced = []
     try:
         for i in range(a.kills):
             time.sleep(rng.uniform(a.min_gap, a.max_gap))
+            shm_in_use = max(shm_in_use, len(run_local.shared_memory_files() - shm_before))
             learner = launcher.procs["learner"]
             if learner.poll() is not None:
                 print(f"[soak] the run finished before kill {i + 1}", flush=True)
@@ -72,13 +95,17 @@ def main():
                   f"restarting", flush=True)
             time.sleep(0.3)
             launcher.restart(victim)
-        learner = launcher.procs["learner"]
-        code = learner.wait(timeout=max(1, t_end - time.time()))
+        code = wait_for_learner(launcher, t_end, a.stall)
     except Exception as e:  # a timeout or a wedged process: report and fail
         print(f"[soak] FAILED: {e!r}", flush=True)
         code = 1
     finally:
-        forced = launcher.stop_all()
+        forced = launcher.stop_processes()
+    # Before any cleanup: what the processes left.
+    domain_left = run_local.domain_processes(launcher.domain)
+    shm_left_by_kills = len(run_local.shared_memory_files() - shm_before)
+    run_local.clean_shared_memory(launcher.domain)
+    shm_after_clean = run_local.shared_memory_files() - shm_before
 
     problems = []
     if code != 0:
@@ -88,7 +115,6 @@ def main():
         problems.append(f"only {total} of {a.kills} kills happened before the run finished")
     if forced:
         problems.append(f"ignored SIGTERM and were SIGKILLed: {forced}")
-    domain_left = run_local.domain_processes(launcher.domain)
     if domain_left:
         problems.append(f"processes of DDS domain {launcher.domain} left: pids {domain_left}")
     rows = list(csv.DictReader(open(os.path.join(launcher.run_dir, "metrics.csv"))))
@@ -99,14 +125,82 @@ def main():
     bad = glob.glob(os.path.join(launcher.run_dir, "checkpoints", "*.bad"))
     if bad:
         problems.append(f"{len(bad)} unreadable checkpoint(s)")
-    new_shm = set(glob.glob("/dev/shm/fastrtps_*")) - shm_before
-    if new_shm:
-        problems.append(f"{len(new_shm)} new shared-memory files")
+    loaded, unloadable = load_each_checkpoint(launcher)
+    if unloadable:
+        problems.append(f"checkpoints that no learner resumes from: {unloadable}")
+    if not loaded:
+        problems.append("no checkpoint left to load")
+    if uses_shm and shm_in_use == 0:
+        problems.append("the shared-memory profile was given but no segment was ever in use")
+    if shm_after_clean:
+        problems.append(f"{len(shm_after_clean)} shared-memory files still held after the cleanup")
+    print(f"[soak] every checkpoint left loads: {', '.join(loaded)}; shared memory: up to "
+          f"{shm_in_use} segment files in use, {shm_left_by_kills} left by killed processes, "
+          f"{len(shm_after_clean)} after the cleanup", flush=True)
     print(f"[soak] {total} kills survived (actor {kinds['actor']}, envsim {kinds['envsim']}, "
           f"learner {kinds['learner']}); {len(rows)} episodes; "
           + ("OK" if not problems else "PROBLEMS: " + "; ".join(problems)), flush=True)
     print(f"{0 if problems else 1} passed, {1 if problems else 0} failed")
     return 1 if problems else 0
+
+
+def episodes_recorded(run_dir):
+    try:
+        with open(os.path.join(run_dir, "metrics.csv")) as f:
+            return max(0, sum(1 for _ in f) - 1)
+    except FileNotFoundError:
+        return 0
+
+
+def wait_for_learner(launcher, t_end, stall_s):
+    """The learner's exit code once it finishes; raises if no episode was
+    recorded for `stall_s` seconds or the soak's time is up."""
+    last, last_change = episodes_recorded(launcher.run_dir), time.time()
+    while True:
+        code = launcher.procs["learner"].poll()
+        if code is not None:
+            return code
+        now = time.time()
+        done = episodes_recorded(launcher.run_dir)
+        if done != last:
+            last, last_change = done, now
+        if now - last_change > stall_s:
+            raise RuntimeError(f"stalled: no episode finished for {stall_s:.0f} s (at episode {done})")
+        if now > t_end:
+            raise RuntimeError(f"the soak's time ran out at episode {done}")
+        time.sleep(0.5)
+
+
+def load_each_checkpoint(launcher):
+    """Resumes a learner from each checkpoint of the run, alone in a copy of
+    the run folder, with as many episodes as it holds: it must say "resumed at
+    episode N" and stop at once (no envsim is needed; one that does not load
+    is set aside, and the learner starts afresh and waits).  Returns the
+    names that loaded and those that did not."""
+    cmd = list(launcher.cmds["learner"][0])
+    checkpoints = sorted(glob.glob(os.path.join(launcher.run_dir, "checkpoints", "ckpt-*.pt")))
+    loaded, unloadable = [], []
+    for ckpt in checkpoints:
+        episodes = int(re.search(r"ckpt-(\d+)\.pt$", ckpt).group(1))
+        work = tempfile.mkdtemp(prefix="tag_soak_ckpt_")
+        try:
+            os.makedirs(os.path.join(work, "checkpoints"))
+            for f in ("config.yaml", "metrics.csv", "train.csv"):
+                shutil.copy(os.path.join(launcher.run_dir, f), work)
+            shutil.copy(ckpt, os.path.join(work, "checkpoints"))
+            run = cmd[:]
+            run[run.index("--run-dir") + 1] = work
+            run[run.index("--episodes") + 1] = str(episodes)
+            try:
+                done = subprocess.run(run, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                      text=True, timeout=30)
+                ok = done.returncode == 0 and f"resumed at episode {episodes} " in done.stdout
+            except subprocess.TimeoutExpired:  # it started afresh and waits for an envsim
+                ok = False
+            (loaded if ok else unloadable).append(os.path.basename(ckpt))
+        finally:
+            shutil.rmtree(work, ignore_errors=True)
+    return loaded, unloadable
 
 
 if __name__ == "__main__":

@@ -35,7 +35,9 @@ started.
 """
 import argparse
 import datetime
+import glob
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -346,8 +348,16 @@ class Launcher:
         return learner
 
     def stop_all(self, grace=10.0):
-        """SIGTERM to every process, SIGKILL after `grace` s; returns the names of
-        those that had to be killed."""
+        """SIGTERM to every process, SIGKILL after `grace` s, then the shared-
+        memory segments left by killed processes are removed; returns the
+        names of those that had to be killed."""
+        forced = self.stop_processes(grace)
+        clean_shared_memory(self.domain)
+        return forced
+
+    def stop_processes(self, grace=10.0):
+        """stop_all without the shared-memory cleanup (the fault soak checks
+        what is left before it)."""
         self.stopping = True
         forced = []
         with self.lock:
@@ -366,9 +376,32 @@ class Launcher:
                 forced.append(name)
                 p.kill()
                 p.wait()
-        subprocess.run(["fastdds", "shm", "clean"], stdout=subprocess.DEVNULL,
-                       stderr=subprocess.DEVNULL)
         return forced
+
+
+def shared_memory_files():
+    """Fast DDS's shared-memory segments, ports and their locks here."""
+    return set(glob.glob("/dev/shm/fastrtps_*") + glob.glob("/dev/shm/sem.fastrtps_*"))
+
+
+def clean_shared_memory(domain=None):
+    """Removes the segments no live process holds (those of killed ones) with
+    `fastdds shm clean`.  That leaves the port files of a SIGKILLed
+    participant (seen in the fault soak: 9 after 12 kills), so with `domain`,
+    once no process of it is left, its ports go too: a domain's ports are
+    7400 + 250 * domain + [0, 250), as for UDP."""
+    subprocess.run(["fastdds", "shm", "clean"], stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL)
+    if domain is None or domain_processes(domain):
+        return
+    first = 7400 + 250 * domain
+    for path in shared_memory_files():
+        m = re.search(r"fastrtps_port(\d+)", path)
+        if m and first <= int(m.group(1)) < first + 250:
+            try:
+                os.remove(path)
+            except FileNotFoundError:
+                pass
 
 
 def main():
