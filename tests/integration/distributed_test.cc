@@ -454,19 +454,40 @@ TEST_F(DistributedTest, StoppedActorIsAFailureAndServesAgainOnceContinued) {
   EXPECT_NE(Slurp(dir_ / "envsim.log").find("actor 1 is back"), std::string::npos);
 }
 
-TEST_F(DistributedTest, KilledLearnerResumesFromItsCheckpoint) {
+// The learner SIGKILLed mid-run (envsim and the actors go on) and started
+// again: it resumes from its newest checkpoint, and the finished run is the
+// uninterrupted one exactly - every episode, every update, the final weights
+// byte for byte, as tag_learn train gives them in one go.
+TEST_F(DistributedTest, KilledLearnerResumesAndTheRunEqualsAnUninterruptedOne) {
   const std::vector<std::string> sim = {"--set", "episode.slots=20"};
-  StartLearner(16, sim);
-  StartEnvsim(sim);
-  for (int k = 0; k < 4; ++k) StartActor(k);
+  const std::vector<std::string> seed = {"--seed", "3"};
+  StartLearner(16, sim, seed);
+  StartEnvsim(sim, With(seed, {"--action-timeout", "30"}));  // no slot may miss its deadline
+  for (int k = 0; k < 4; ++k) StartActor(k, seed);
   ASSERT_TRUE(WaitFor(dir_ / "learner.log", "episode      6/16", 60)) << Slurp(dir_ / "learner.log");
   procs_.Kill("learner", SIGKILL);
-  StartLearner(16, sim);
+  StartLearner(16, sim, seed);
   ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
-  EXPECT_NE(Slurp(dir_ / "learner.log").find("resumed at episode"), std::string::npos);
-  const auto rows = Metrics(dir_ / "run");
-  ASSERT_EQ(rows.size(), 16u);  // never repeated, never going back
-  for (size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(rows[i].at("episode"), std::to_string(i));
+  const std::string log = Slurp(dir_ / "learner.log");
+  std::smatch resumed;
+  ASSERT_TRUE(std::regex_search(log, resumed, std::regex(R"(resumed at episode (\d+))"))) << log;
+  std::printf("killed after episode 6; resumed at episode %s\n", resumed[1].str().c_str());
+  EXPECT_GE(std::stoi(resumed[1]), 6);
+  procs_.Start("tag_learn",
+               With({kBin + "/services/learner/tag_learn", "train", "--episodes", "16", "--envs", "2",
+                     "--run-dir", (dir_ / "whole").string(), "--quiet"},
+                    With(sim, seed)),
+               dir_ / "tag_learn.log");
+  ASSERT_EQ(procs_.Wait("tag_learn", 120), 0) << Slurp(dir_ / "tag_learn.log");
+  const auto cut = CsvWithout(dir_ / "run" / "metrics.csv", {"wall_time_s"});
+  ASSERT_EQ(cut.size(), 1u + 16u);  // never repeated, never going back
+  EXPECT_EQ(cut, CsvWithout(dir_ / "whole" / "metrics.csv", {"wall_time_s"}));
+  const std::set<std::string> timings = {"env_steps_per_s", "wall_time_s"};
+  EXPECT_EQ(CsvWithout(dir_ / "run" / "train.csv", timings),
+            CsvWithout(dir_ / "whole" / "train.csv", timings));
+  const std::string weights = Slurp(dir_ / "run" / "policy.tagw");
+  EXPECT_GT(weights.size(), 1000u);
+  EXPECT_TRUE(weights == Slurp(dir_ / "whole" / "policy.tagw")) << "final weights differ";
 }
 
 TEST_F(DistributedTest, AsynchronousModeKeepsThePolicyLagBounded) {

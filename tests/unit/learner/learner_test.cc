@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include "services/envsim/network_env.h"
 #include "services/learner/mappo/gae.h"
@@ -254,7 +255,14 @@ TEST_P(ResumeTest, ResumedRunEqualsUninterruptedRun) {
   const auto cut = MetricsRows(base / "cut");
   ASSERT_EQ(whole.size(), 1u + 8u);
   EXPECT_EQ(whole, cut);
-  EXPECT_TRUE(fs::exists(base / "cut" / "policy.tagw"));
+  // The weights too: the optimiser's state and the random streams were restored.
+  auto slurp = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  const std::string weights = slurp(base / "whole" / "policy.tagw");
+  EXPECT_GT(weights.size(), 1000u);
+  EXPECT_TRUE(weights == slurp(base / "cut" / "policy.tagw")) << "final weights differ";
   fs::remove_all(base);
 }
 
