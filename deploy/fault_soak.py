@@ -69,6 +69,10 @@ def main():
             sys.exit(f"fault_soak: {a.run_dir} already holds a run; give a new --run-dir")
         sys.argv += ["--run-dir", a.run_dir]
     launcher = run_local.Launcher(run_local.parse_args())
+    # Terminated itself (a test's timeout, Ctrl-C): unwind through the
+    # finally below, which stops every process it started.
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, lambda signum, _frame: sys.exit(128 + signum))
     shm_before = run_local.shared_memory_files()
     uses_shm = re.search(r"<type>\s*SHM\s*</type>", open(a.profile).read()) is not None
     rng = random.Random(a.seed)
