@@ -23,7 +23,7 @@ the run finish and checks that:
 - the run never stalls: an episode finishes at least every --stall seconds.
 The default profile is the local deployment's (UDP on loopback): with
 shared memory, SIGKILLs can leave a port that no writer reaches again (seen
-in 1 of 3 soaks of 12 kills: three actors received nothing more, every slot
+in 2 of 8 soaks of 12 kills: three actors received nothing more, every slot
 missed its deadline); the stall check reports it.
 It prints what it did, one line a kill, then a summary line.
 """
