@@ -96,12 +96,6 @@ void FillStep(const msg::RolloutStep& in, StepRecord* rec) {
   }
 }
 
-Status DecodeStep(const msg::RolloutStep& in, int E, int K, int obs_dim, int state_dim,
-                  StepRecord* rec) {
-  if (Status s = ValidateStep(in, E, K, obs_dim, state_dim); !s.ok()) return s;
-  FillStep(in, rec);
-  return Status::Ok();
-}
 
 void EncodeEpisode(const EpisodeRow& r, int64_t missed, msg::EpisodeMetrics* out) {
   out->set_episode(r.episode);

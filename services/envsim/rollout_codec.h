@@ -25,9 +25,6 @@ Status ValidateStep(const msg::RolloutStep& in, int num_envs, int num_agents, in
                     int state_dim);
 // Fills `rec` from a step that passed ValidateStep.
 void FillStep(const msg::RolloutStep& in, StepRecord* rec);
-// Both.
-Status DecodeStep(const msg::RolloutStep& in, int num_envs, int num_agents, int obs_dim,
-                  int state_dim, StepRecord* rec);
 
 void EncodeEpisode(const EpisodeRow& row, int64_t missed_actions, msg::EpisodeMetrics* out);
 EpisodeRow DecodeEpisode(const msg::EpisodeMetrics& in);

@@ -168,6 +168,10 @@ class DistributedTest : public ::testing::Test {
                       Dds()),
                  dir_ / ("actor" + std::to_string(k) + ".log"));
   }
+  // tag_learn train with `args` (2 environments, `episodes` episodes) into
+  // dir_/inprocess; the distributed run in dir_/run must equal it: metrics.csv
+  // but the wall time, train.csv but the timings, the final weights byte for byte.
+  void ExpectTheInProcessRunsTwin(int episodes, const std::vector<std::string>& args);
   void TearDown() override {
     for (int k = 0; k < 16; ++k) procs_.Kill("actor" + std::to_string(k), SIGTERM);
     procs_.Kill("actors0-3", SIGTERM);
@@ -264,6 +268,26 @@ std::vector<std::string> CsvWithout(const fs::path& file, const std::set<std::st
   return out;
 }
 
+void DistributedTest::ExpectTheInProcessRunsTwin(int episodes,
+                                                const std::vector<std::string>& args) {
+  procs_.Start("tag_learn",
+               With({kBin + "/services/learner/tag_learn", "train", "--episodes",
+                     std::to_string(episodes), "--envs", "2", "--run-dir",
+                     (dir_ / "inprocess").string(), "--quiet"},
+                    args),
+               dir_ / "tag_learn.log");
+  ASSERT_EQ(procs_.Wait("tag_learn", 120), 0) << Slurp(dir_ / "tag_learn.log");
+  const auto distributed = CsvWithout(dir_ / "run" / "metrics.csv", {"wall_time_s"});
+  ASSERT_EQ(distributed.size(), 1u + episodes);
+  EXPECT_EQ(distributed, CsvWithout(dir_ / "inprocess" / "metrics.csv", {"wall_time_s"}));
+  const std::set<std::string> timings = {"env_steps_per_s", "wall_time_s"};
+  EXPECT_EQ(CsvWithout(dir_ / "run" / "train.csv", timings),
+            CsvWithout(dir_ / "inprocess" / "train.csv", timings));
+  const std::string weights = Slurp(dir_ / "run" / "policy.tagw");
+  EXPECT_GT(weights.size(), 1000u);
+  EXPECT_TRUE(weights == Slurp(dir_ / "inprocess" / "policy.tagw")) << "final weights differ";
+}
+
 TEST_F(DistributedTest, ASynchronousRunEqualsTheInProcessTrainerByteForByte) {
   // The service's learning is the algorithm's: the same episodes, actions,
   // rewards, updates and final weights as tag_learn train with the same
@@ -274,21 +298,7 @@ TEST_F(DistributedTest, ASynchronousRunEqualsTheInProcessTrainerByteForByte) {
   StartEnvsim(sim, With(seed, {"--action-timeout", "30"}));  // no slot may miss its deadline
   for (int k = 0; k < 4; ++k) StartActor(k, seed);
   ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
-  procs_.Start("tag_learn",
-               With({kBin + "/services/learner/tag_learn", "train", "--episodes", "8", "--envs", "2",
-                     "--run-dir", (dir_ / "inprocess").string(), "--quiet"},
-                    With(sim, seed)),
-               dir_ / "tag_learn.log");
-  ASSERT_EQ(procs_.Wait("tag_learn", 120), 0) << Slurp(dir_ / "tag_learn.log");
-  const auto distributed = CsvWithout(dir_ / "run" / "metrics.csv", {"wall_time_s"});
-  ASSERT_EQ(distributed.size(), 1u + 8u);
-  EXPECT_EQ(distributed, CsvWithout(dir_ / "inprocess" / "metrics.csv", {"wall_time_s"}));
-  const std::set<std::string> timings = {"env_steps_per_s", "wall_time_s"};
-  EXPECT_EQ(CsvWithout(dir_ / "run" / "train.csv", timings),
-            CsvWithout(dir_ / "inprocess" / "train.csv", timings));
-  const std::string weights = Slurp(dir_ / "run" / "policy.tagw");
-  EXPECT_GT(weights.size(), 1000u);
-  EXPECT_TRUE(weights == Slurp(dir_ / "inprocess" / "policy.tagw")) << "final weights differ";
+  ExpectTheInProcessRunsTwin(8, With(sim, seed));
 }
 
 TEST_F(DistributedTest, ALateActorIsLeftOutOfTheLossesButNotRecordedAsDead) {
@@ -473,21 +483,7 @@ TEST_F(DistributedTest, KilledLearnerResumesAndTheRunEqualsAnUninterruptedOne) {
   ASSERT_TRUE(std::regex_search(log, resumed, std::regex(R"(resumed at episode (\d+))"))) << log;
   std::printf("killed after episode 6; resumed at episode %s\n", resumed[1].str().c_str());
   EXPECT_GE(std::stoi(resumed[1]), 6);
-  procs_.Start("tag_learn",
-               With({kBin + "/services/learner/tag_learn", "train", "--episodes", "16", "--envs", "2",
-                     "--run-dir", (dir_ / "whole").string(), "--quiet"},
-                    With(sim, seed)),
-               dir_ / "tag_learn.log");
-  ASSERT_EQ(procs_.Wait("tag_learn", 120), 0) << Slurp(dir_ / "tag_learn.log");
-  const auto cut = CsvWithout(dir_ / "run" / "metrics.csv", {"wall_time_s"});
-  ASSERT_EQ(cut.size(), 1u + 16u);  // never repeated, never going back
-  EXPECT_EQ(cut, CsvWithout(dir_ / "whole" / "metrics.csv", {"wall_time_s"}));
-  const std::set<std::string> timings = {"env_steps_per_s", "wall_time_s"};
-  EXPECT_EQ(CsvWithout(dir_ / "run" / "train.csv", timings),
-            CsvWithout(dir_ / "whole" / "train.csv", timings));
-  const std::string weights = Slurp(dir_ / "run" / "policy.tagw");
-  EXPECT_GT(weights.size(), 1000u);
-  EXPECT_TRUE(weights == Slurp(dir_ / "whole" / "policy.tagw")) << "final weights differ";
+  ExpectTheInProcessRunsTwin(16, With(sim, seed));  // rows never repeated, never going back
 }
 
 TEST_F(DistributedTest, AsynchronousModeKeepsThePolicyLagBounded) {
