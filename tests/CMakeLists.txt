@@ -23,6 +23,7 @@ tag_cc_test(NAME envsim_test LABELS unit
        unit/envsim/controllers_test.cc
        unit/envsim/sim_config_test.cc
        unit/envsim/snapshot_test.cc
+       unit/envsim/random_test.cc
   DEPS tag::envsim_core)
 
 # The C++ evaluator against the independent Python implementation of the spec.

@@ -15,9 +15,14 @@ tag_cc_library(NAME envsim_core
 tag_cc_binary(NAME envsim SRCS tools/envsim_main.cc DEPS tag::envsim_core CLI11::CLI11)
 
 # The channel kernel alone is built with -ffast-math so GCC vectorises its
-# exp/asin/log through glibc's libmvec (see model/channel_kernel.h).
+# exp/asin/log through glibc's libmvec (see model/channel_kernel.h).  Its
+# AVX-512 clone uses 512-bit vectors (GCC's generic tuning stops at 256):
+# eight doubles a call, 25 % off a slot on a Zen 5 (README, Benchmarks).
 set_source_files_properties(model/channel_kernel.cc PROPERTIES
-  COMPILE_OPTIONS "-O3;-ffast-math;-fopenmp-simd")
+  COMPILE_OPTIONS "-O3;-ffast-math;-fopenmp-simd;-mprefer-vector-width=512")
+# The random engine's loops are integer only: vectorised, the same words.
+set_source_files_properties(model/random.cc PROPERTIES
+  COMPILE_OPTIONS "-O3;-mprefer-vector-width=512")
 
 # The envsim's wire codecs: the rollout fragment (envsim and learner share
 # it) and the live view's fleet frame.

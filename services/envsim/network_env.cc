@@ -32,6 +32,13 @@ UavNetworkEnv::UavNetworkEnv(const SimConfig& cfg)
   speeds_.assign(cfg.uav.count, 0.0);
   uavs_.resize(cfg.uav.count);
   start_pos_m_.resize(cfg.uav.count);
+  served_sum_x_m_.resize(k_count);
+  served_sum_y_m_.resize(k_count);
+  grid_share_.resize(cfg.users.count + 1);
+  const float per_user = 1.0f / static_cast<float>(cfg.users.count);
+  grid_share_[0] = 0.0f;
+  for (int c = 1; c <= cfg.users.count; ++c) grid_share_[c] = grid_share_[c - 1] + per_user;
+  grid_cell_.resize(cfg.users.count);
   Reset(0);
 }
 
@@ -145,6 +152,13 @@ void UavNetworkEnv::Associate(bool count_handoffs) {
   last_metrics_ = evaluator_.Evaluate(rx_mw_, active_, speeds_,
                                       count_handoffs ? prev_serving_ : kNoPrevious, detail_);
   prev_serving_ = detail_.serving;
+  const UserPositions& users = mobility_.positions();
+  std::fill(served_sum_x_m_.begin(), served_sum_x_m_.end(), 0.0);
+  std::fill(served_sum_y_m_.begin(), served_sum_y_m_.end(), 0.0);
+  for (int m = 0; m < users.size(); ++m) {
+    served_sum_x_m_[detail_.serving[m]] += users.x_m[m];
+    served_sum_y_m_[detail_.serving[m]] += users.y_m[m];
+  }
 }
 
 void UavNetworkEnv::Observation(int agent, float* out) const {
@@ -197,28 +211,29 @@ void UavNetworkEnv::Observation(int agent, float* out) const {
   const int m_count = users.size();
   const double x0 = me.pos_m.x() - 1.5 * kObsGridCell_m;
   const double y0 = me.pos_m.y() - 1.5 * kObsGridCell_m;
-  float* grid = out + ObservationLayout::Grid(n);
-  const float per_user = 1.0f / static_cast<float>(m_count);
-  const int node = agent + 1;
-  double sx = 0, sy = 0;
-  int served = 0;
   constexpr double kInvCell = 1.0 / kObsGridCell_m;
-  for (int m = 0; m < m_count; ++m) {
-    const double gx = (users.x_m[m] - x0) * kInvCell;
-    const double gy = (users.y_m[m] - y0) * kInvCell;
-    if (gx >= 0 && gx < 3 && gy >= 0 && gy < 3)
-      grid[static_cast<int>(gy) * 3 + static_cast<int>(gx)] += per_user;
-    if (detail_.serving[m] == node) {
-      sx += users.x_m[m];
-      sy += users.y_m[m];
-      ++served;
-    }
+  int* cell = grid_cell_.data();
+  const double* ux = users.x_m.data();
+  const double* uy = users.y_m.data();
+  for (int m = 0; m < m_count; ++m) {  // vectorised: no branch, no scatter
+    const double gx = (ux[m] - x0) * kInvCell;
+    const double gy = (uy[m] - y0) * kInvCell;
+    const bool inside = gx >= 0 && gx < 3 && gy >= 0 && gy < 3;
+    cell[m] = inside ? static_cast<int>(gy) * 3 + static_cast<int>(gx) : 9;
   }
+  float* grid = out + ObservationLayout::Grid(n);
+  for (int c = 0; c < 9; ++c) {
+    int in_cell = 0;
+    for (int m = 0; m < m_count; ++m) in_cell += cell[m] == c;
+    grid[c] = grid_share_[in_cell];
+  }
+  const int node = agent + 1;
+  const int served = detail_.load[node];
   float* srv = out + ObservationLayout::Served(n);
   srv[0] = static_cast<float>(served) / m_count;
   if (served > 0) {
-    srv[1] = (sx / served - me.pos_m.x()) / kObsDistanceScale_m;
-    srv[2] = (sy / served - me.pos_m.y()) / kObsDistanceScale_m;
+    srv[1] = (served_sum_x_m_[node] / served - me.pos_m.x()) / kObsDistanceScale_m;
+    srv[2] = (served_sum_y_m_[node] / served - me.pos_m.y()) / kObsDistanceScale_m;
   }
 }
 
@@ -268,13 +283,6 @@ void UavNetworkEnv::CriticNeighbours(int agent, float* neighbours, float* mask) 
   const UavState& me = uavs_[agent];
   if (!me.alive) return;
 
-  // Served-user centroids per node, for the neighbour features.
-  const UserPositions& users = mobility_.positions();
-  std::vector<double> cx(n + 1, 0.0), cy(n + 1, 0.0);
-  for (int m = 0; m < users.size(); ++m) {
-    cx[detail_.serving[m]] += users.x_m[m];
-    cy[detail_.serving[m]] += users.y_m[m];
-  }
   auto fill = [&](float* f, const Eigen::Vector3d& pos, const Eigen::Vector3d& vel, int node,
                   bool is_gbs, bool in_range) {
     for (int i = 0; i < 3; ++i) {
@@ -285,8 +293,8 @@ void UavNetworkEnv::CriticNeighbours(int agent, float* neighbours, float* mask) 
     f[6] = static_cast<float>(load) / spec_.num_users;
     f[7] = is_gbs ? 1.0f : 0.0f;
     if (load > 0) {
-      f[8] = (cx[node] / load - me.pos_m.x()) / kObsDistanceScale_m;
-      f[9] = (cy[node] / load - me.pos_m.y()) / kObsDistanceScale_m;
+      f[8] = (served_sum_x_m_[node] / load - me.pos_m.x()) / kObsDistanceScale_m;
+      f[9] = (served_sum_y_m_[node] / load - me.pos_m.y()) / kObsDistanceScale_m;
     }
     f[CriticGraphLayout::kInRange] = in_range ? 1.0f : 0.0f;
   };

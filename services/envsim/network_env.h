@@ -154,6 +154,16 @@ class UavNetworkEnv {
   std::vector<Eigen::Vector3d> start_pos_m_;  // UAV positions as a slot began
   SlotDetail detail_;
   SlotMetrics last_metrics_;
+  // Per node, the sums of its served users' coordinates in user order (the
+  // served centroids of the observations and the critic's neighbour slots),
+  // made once per association instead of once per agent.
+  std::vector<double> served_sum_x_m_, served_sum_y_m_;
+  // grid_share_[c] = 1/M added c times in float, as the grid's cells were
+  // once accumulated one user at a time: counting, then looking up, gives
+  // the same floats without a branch per user.
+  std::vector<float> grid_share_;
+  // Per user, the observing UAV's 3 x 3 grid cell (9: outside), reused.
+  mutable std::vector<int> grid_cell_;
 };
 
 }  // namespace tag::envsim

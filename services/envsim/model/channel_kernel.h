@@ -7,6 +7,8 @@
 #ifndef SERVICES_ENVSIM_MODEL_CHANNEL_KERNEL_H_
 #define SERVICES_ENVSIM_MODEL_CHANNEL_KERNEL_H_
 
+#include <cstdint>
+
 namespace tag::envsim::kernel {
 
 struct GbsLink {
@@ -41,7 +43,7 @@ void ShannonRates(const double* sinr, const int* serving, const int* load, doubl
 
 // n standard normal draws by the Box-Muller transform, from 64-bit words
 // `bits` (n rounded up to even words are read).
-void BoxMuller(const unsigned long long* bits, int n, double* out);
+void BoxMuller(const uint64_t* bits, int n, double* out);
 
 }  // namespace tag::envsim::kernel
 

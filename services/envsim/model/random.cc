@@ -1,14 +1,86 @@
 #include "services/envsim/model/random.h"
 
+#include <algorithm>
+
 #include "services/envsim/model/channel_kernel.h"
 
 namespace tag::envsim {
+
+namespace {
+constexpr int kShift = 156;  // m: the recurrence's middle word
+constexpr uint64_t kTwist = 0xb5026f5aa96619e9ULL;
+constexpr uint64_t kUpper = ~uint64_t{0} << 31;  // the top w - r = 33 bits
+constexpr uint64_t kLower = ~kUpper;
+
+inline uint64_t Twist(uint64_t high_of, uint64_t low_of, uint64_t mid) {
+  const uint64_t y = (high_of & kUpper) | (low_of & kLower);
+  return mid ^ (y >> 1) ^ (kTwist & (0 - (y & 1)));  // branchless (y & 1) ? a : 0
+}
+}  // namespace
+
+void Mt19937_64::Seed(result_type seed) {
+  // [rand.eng.mers]: x_i = f (x_{i-1} xor (x_{i-1} >> (w - 2))) + i.
+  state_[0] = seed;
+  for (int i = 1; i < kStateWords; ++i)
+    state_[i] = 6364136223846793005ULL * (state_[i - 1] ^ (state_[i - 1] >> 62)) + i;
+  next_ = kStateWords;
+}
+
+void Mt19937_64::Seed(std::seed_seq& seq) {
+  // [rand.eng.mers]: k = 2 32-bit words per state word, low word first; an
+  // all-zero state (its top 33 bits of x_0 included) becomes x_0 = 2^63.
+  uint32_t words[2 * kStateWords];
+  seq.generate(words, words + 2 * kStateWords);
+  bool zero = true;
+  for (int i = 0; i < kStateWords; ++i) {
+    state_[i] = uint64_t{words[2 * i]} | (uint64_t{words[2 * i + 1]} << 32);
+    zero = zero && (i == 0 ? (state_[0] & kUpper) == 0 : state_[i] == 0);
+  }
+  if (zero) state_[0] = uint64_t{1} << 63;
+  next_ = kStateWords;
+}
+
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+void Mt19937_64::Regenerate() {
+  // libstdc++'s _M_gen_rand, in the same three parts; each loop's lanes are
+  // independent (word k reads k + 1 before it is written, and k + 156 or
+  // k - 156, all outside the lanes written together).
+  uint64_t* x = state_;
+  for (int k = 0; k < kStateWords - kShift; ++k) x[k] = Twist(x[k], x[k + 1], x[k + kShift]);
+  for (int k = kStateWords - kShift; k < kStateWords - 1; ++k)
+    x[k] = Twist(x[k], x[k + 1], x[k + kShift - kStateWords]);
+  x[kStateWords - 1] = Twist(x[kStateWords - 1], x[0], x[kShift - 1]);
+  next_ = 0;
+}
+
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+void Mt19937_64::Fill(result_type* out, int n) {
+  while (n > 0) {
+    if (next_ == kStateWords) Regenerate();
+    const int take = std::min(n, kStateWords - next_);
+    const uint64_t* from = state_ + next_;
+    for (int i = 0; i < take; ++i) out[i] = Temper(from[i]);
+    next_ += take;
+    out += take;
+    n -= take;
+  }
+}
+
+void Mt19937_64::discard(unsigned long long z) {
+  for (; z > 0; --z) (*this)();
+}
+
+bool operator==(const Mt19937_64& a, const Mt19937_64& b) {
+  // Equal when their futures are: compare the untempered words still to come
+  // and the state they regenerate from (as libstdc++ compares state and index).
+  return a.next_ == b.next_ && std::equal(a.state_, a.state_ + Mt19937_64::kStateWords, b.state_);
+}
 
 const double* NormalSampler::Draw(Rng& rng, int n) {
   const int words = 2 * ((n + 1) / 2);
   bits_.resize(words);
   normals_.resize(words);
-  for (int i = 0; i < words; ++i) bits_[i] = rng();
+  rng.Fill(bits_.data(), words);
   kernel::BoxMuller(bits_.data(), n, normals_.data());
   return normals_.data();
 }

@@ -5,12 +5,60 @@
 #define SERVICES_ENVSIM_MODEL_RANDOM_H_
 
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <vector>
 
 namespace tag::envsim {
 
-using Rng = std::mt19937_64;
+// MT19937-64 with the output of std::mt19937_64, word for word, for the same
+// seed (an integer or a seed sequence, as [rand.eng.mers] defines them), and
+// a bulk Fill.  libstdc++ regenerates the 312-word state and tempers each
+// word one at a time; here both loops are vectorised (the state's recurrence
+// reads words 1 and 156 ahead, so eight lanes are independent), which took
+// the generator from a seventh of a slot's cost to almost nothing.  The
+// equality with std::mt19937_64 is tested (random_test.cc).
+class Mt19937_64 {
+ public:
+  using result_type = uint64_t;
+  static constexpr int kStateWords = 312;
+  static constexpr result_type kDefaultSeed = 5489u;
+
+  Mt19937_64() { Seed(kDefaultSeed); }
+  explicit Mt19937_64(result_type seed) { Seed(seed); }
+  explicit Mt19937_64(std::seed_seq& seq) { Seed(seq); }
+
+  void Seed(result_type seed);
+  void Seed(std::seed_seq& seq);
+
+  static constexpr result_type min() { return 0; }
+  static constexpr result_type max() { return std::numeric_limits<result_type>::max(); }
+
+  result_type operator()() {
+    if (next_ == kStateWords) Regenerate();
+    return Temper(state_[next_++]);
+  }
+  // The next n outputs, as n calls of operator() would give them.
+  void Fill(result_type* out, int n);
+  void discard(unsigned long long z);
+
+  friend bool operator==(const Mt19937_64& a, const Mt19937_64& b);
+
+  static result_type Temper(result_type z) {
+    z ^= (z >> 29) & 0x5555555555555555ULL;
+    z ^= (z << 17) & 0x71d67fffeda60000ULL;
+    z ^= (z << 37) & 0xfff7eee000000000ULL;
+    return z ^ (z >> 43);
+  }
+
+ private:
+  void Regenerate();
+
+  result_type state_[kStateWords];
+  int next_ = kStateWords;  // index of the next word to temper
+};
+
+using Rng = Mt19937_64;
 
 enum class RandomStream : uint32_t { kInit = 0, kUsers = 1, kUavNoise = 2, kFailures = 3 };
 
@@ -29,7 +77,7 @@ class NormalSampler {
   const double* Draw(Rng& rng, int n);
 
  private:
-  std::vector<unsigned long long> bits_;
+  std::vector<uint64_t> bits_;
   std::vector<double> normals_;
 };
 
