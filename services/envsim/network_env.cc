@@ -218,15 +218,24 @@ void UavNetworkEnv::Observation(int agent, float* out) const {
   for (int m = 0; m < m_count; ++m) {  // vectorised: no branch, no scatter
     const double gx = (ux[m] - x0) * kInvCell;
     const double gy = (uy[m] - y0) * kInvCell;
-    const bool inside = gx >= 0 && gx < 3 && gy >= 0 && gy < 3;
+    const bool inside = (gx >= 0) & (gx < 3) & (gy >= 0) & (gy < 3);  // '&': no branch
     cell[m] = inside ? static_cast<int>(gy) * 3 + static_cast<int>(gx) : 9;
   }
   float* grid = out + ObservationLayout::Grid(n);
-  for (int c = 0; c < 9; ++c) {
-    int in_cell = 0;
-    for (int m = 0; m < m_count; ++m) in_cell += cell[m] == c;
-    grid[c] = grid_share_[in_cell];
+  // Four histograms, one per user of each group of four: consecutive users
+  // mostly fall in the same cell (outside), and one histogram would chain
+  // every increment on the last.
+  int counts[4][10] = {};
+  int m = 0;
+  for (; m + 4 <= m_count; m += 4) {
+    ++counts[0][cell[m]];
+    ++counts[1][cell[m + 1]];
+    ++counts[2][cell[m + 2]];
+    ++counts[3][cell[m + 3]];
   }
+  for (; m < m_count; ++m) ++counts[0][cell[m]];
+  for (int c = 0; c < 9; ++c)
+    grid[c] = grid_share_[counts[0][c] + counts[1][c] + counts[2][c] + counts[3][c]];
   const int node = agent + 1;
   const int served = detail_.load[node];
   float* srv = out + ObservationLayout::Served(n);

@@ -202,52 +202,57 @@ TEST(NetworkEnvTest, ObservationUserCuesCountEachCellAndTheServedCentroid) {
   // association: per 200 m cell of the UAV-centred 3 x 3 grid (row-major in
   // y), the users in [x0 + 200 i, x0 + 200 (i + 1)) x [y0 + 200 j, ...) over
   // M; the served share and the served users' centroid offset / 1000.
-  SimConfig cfg = *ScenarioPreset("urban");
-  cfg.failure.mode = "none";
-  UavNetworkEnv env(cfg);
-  env.Reset(5);
-  const int n = env.spec().num_agents, m_count = env.spec().num_users;
-  std::vector<float> o(env.spec().obs_dim);
-  int users_in_grids = 0, served_seen = 0;
-  for (int slot = 0; slot < 40; ++slot) {
-    env.Step({slot % kNumActions, 2, 7, 9});
-    const UserPositions& users = env.users();
-    for (int k = 0; k < n; ++k) {
-      env.Observation(k, o.data());
-      const UavState& me = env.uavs()[k];
-      const double x0 = me.pos_m.x() - 300.0, y0 = me.pos_m.y() - 300.0;
-      for (int j = 0; j < 3; ++j) {
-        for (int i = 0; i < 3; ++i) {
-          int count = 0;
-          for (int m = 0; m < m_count; ++m) {
-            const double x = users.x_m[m], y = users.y_m[m];
-            count += x >= x0 + 200.0 * i && x < x0 + 200.0 * (i + 1) && y >= y0 + 200.0 * j &&
-                     y < y0 + 200.0 * (j + 1);
+  // M = 143 too: the counting runs four users at a time and then the rest.
+  for (int users_count : {140, 143}) {
+    SimConfig cfg = *ScenarioPreset("urban");
+    cfg.failure.mode = "none";
+    cfg.users.count = users_count;
+    UavNetworkEnv env(cfg);
+    env.Reset(5);
+    const int n = env.spec().num_agents, m_count = env.spec().num_users;
+    std::vector<float> o(env.spec().obs_dim);
+    int users_in_grids = 0, served_seen = 0;
+    for (int slot = 0; slot < 40; ++slot) {
+      env.Step({slot % kNumActions, 2, 7, 9});
+      const UserPositions& users = env.users();
+      for (int k = 0; k < n; ++k) {
+        env.Observation(k, o.data());
+        const UavState& me = env.uavs()[k];
+        const double x0 = me.pos_m.x() - 300.0, y0 = me.pos_m.y() - 300.0;
+        for (int j = 0; j < 3; ++j) {
+          for (int i = 0; i < 3; ++i) {
+            int count = 0;
+            for (int m = 0; m < m_count; ++m) {
+              const double x = users.x_m[m], y = users.y_m[m];
+              count += x >= x0 + 200.0 * i && x < x0 + 200.0 * (i + 1) && y >= y0 + 200.0 * j &&
+                       y < y0 + 200.0 * (j + 1);
+            }
+            users_in_grids += count;
+            ASSERT_NEAR(o[ObservationLayout::Grid(n) + 3 * j + i], double(count) / m_count, 1e-6)
+                << "M = " << m_count << ", slot " << slot << " UAV " << k << " cell " << i << ","
+                << j;
           }
-          users_in_grids += count;
-          ASSERT_NEAR(o[ObservationLayout::Grid(n) + 3 * j + i], double(count) / m_count, 1e-6)
-              << "slot " << slot << " UAV " << k << " cell " << i << "," << j;
         }
+        double sx = 0, sy = 0;
+        int served = 0;
+        for (int m = 0; m < m_count; ++m) {
+          if (env.detail().serving[m] != k + 1) continue;
+          sx += users.x_m[m];
+          sy += users.y_m[m];
+          ++served;
+        }
+        const float* srv = &o[ObservationLayout::Served(n)];
+        ASSERT_NEAR(srv[0], double(served) / m_count, 1e-6) << "slot " << slot << " UAV " << k;
+        if (served == 0) continue;
+        ++served_seen;
+        ASSERT_NEAR(srv[1], (sx / served - me.pos_m.x()) / 1000.0, 1e-6) << "slot " << slot;
+        ASSERT_NEAR(srv[2], (sy / served - me.pos_m.y()) / 1000.0, 1e-6) << "slot " << slot;
       }
-      double sx = 0, sy = 0;
-      int served = 0;
-      for (int m = 0; m < m_count; ++m) {
-        if (env.detail().serving[m] != k + 1) continue;
-        sx += users.x_m[m];
-        sy += users.y_m[m];
-        ++served;
-      }
-      const float* srv = &o[ObservationLayout::Served(n)];
-      ASSERT_NEAR(srv[0], double(served) / m_count, 1e-6) << "slot " << slot << " UAV " << k;
-      if (served == 0) continue;
-      ++served_seen;
-      ASSERT_NEAR(srv[1], (sx / served - me.pos_m.x()) / 1000.0, 1e-6) << "slot " << slot;
-      ASSERT_NEAR(srv[2], (sy / served - me.pos_m.y()) / 1000.0, 1e-6) << "slot " << slot;
     }
+    // Positive controls: the grids held users and UAVs served some.
+    EXPECT_GT(users_in_grids, 0) << "M = " << m_count;
+    EXPECT_GT(served_seen, 0) << "M = " << m_count;
   }
-  // Positive controls: the grids held users and UAVs served some.
-  EXPECT_GT(users_in_grids, 0);
-  EXPECT_GT(served_seen, 0);
 }
 
 TEST(NetworkEnvTest, FirstSlotHasNoHandoffs) {
