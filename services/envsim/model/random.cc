@@ -16,6 +16,25 @@ inline uint64_t Twist(uint64_t high_of, uint64_t low_of, uint64_t mid) {
   const uint64_t y = (high_of & kUpper) | (low_of & kLower);
   return mid ^ (y >> 1) ^ (kTwist & (0 - (y & 1)));  // branchless (y & 1) ? a : 0
 }
+
+// The two loops live in free functions: clang refuses to clone a member
+// function that the header's inline operator() has already used.
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+void RegenerateState(uint64_t* x) {
+  // libstdc++'s _M_gen_rand, in the same three parts; each loop's lanes are
+  // independent (word k reads k + 1 before it is written, and k + 156 or
+  // k - 156, all outside the lanes written together).
+  constexpr int n = Mt19937_64::kStateWords;
+  for (int k = 0; k < n - kShift; ++k) x[k] = Twist(x[k], x[k + 1], x[k + kShift]);
+  for (int k = n - kShift; k < n - 1; ++k) x[k] = Twist(x[k], x[k + 1], x[k + kShift - n]);
+  x[n - 1] = Twist(x[n - 1], x[0], x[kShift - 1]);
+}
+
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+void TemperWords(const uint64_t* from, int n, uint64_t* out) {
+  for (int i = 0; i < n; ++i) out[i] = Mt19937_64::Temper(from[i]);
+}
+
 }  // namespace
 
 void Mt19937_64::Seed(result_type seed) {
@@ -27,8 +46,9 @@ void Mt19937_64::Seed(result_type seed) {
 }
 
 void Mt19937_64::Seed(std::seed_seq& seq) {
-  // [rand.eng.mers]: k = 2 32-bit words per state word, low word first; an
-  // all-zero state (its top 33 bits of x_0 included) becomes x_0 = 2^63.
+  // [rand.eng.mers]: k = 2 32-bit words per state word, low word first; a
+  // state that is zero (x_0 in its top 33 bits, every other word in all)
+  // becomes x_0 = 2^63.
   uint32_t words[2 * kStateWords];
   seq.generate(words, words + 2 * kStateWords);
   bool zero = true;
@@ -40,26 +60,16 @@ void Mt19937_64::Seed(std::seed_seq& seq) {
   next_ = kStateWords;
 }
 
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 void Mt19937_64::Regenerate() {
-  // libstdc++'s _M_gen_rand, in the same three parts; each loop's lanes are
-  // independent (word k reads k + 1 before it is written, and k + 156 or
-  // k - 156, all outside the lanes written together).
-  uint64_t* x = state_;
-  for (int k = 0; k < kStateWords - kShift; ++k) x[k] = Twist(x[k], x[k + 1], x[k + kShift]);
-  for (int k = kStateWords - kShift; k < kStateWords - 1; ++k)
-    x[k] = Twist(x[k], x[k + 1], x[k + kShift - kStateWords]);
-  x[kStateWords - 1] = Twist(x[kStateWords - 1], x[0], x[kShift - 1]);
+  RegenerateState(state_);
   next_ = 0;
 }
 
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 void Mt19937_64::Fill(result_type* out, int n) {
   while (n > 0) {
     if (next_ == kStateWords) Regenerate();
     const int take = std::min(n, kStateWords - next_);
-    const uint64_t* from = state_ + next_;
-    for (int i = 0; i < take; ++i) out[i] = Temper(from[i]);
+    TemperWords(state_ + next_, take, out);
     next_ += take;
     out += take;
     n -= take;
