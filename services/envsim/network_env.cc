@@ -38,7 +38,6 @@ UavNetworkEnv::UavNetworkEnv(const SimConfig& cfg)
   const float per_user = 1.0f / static_cast<float>(cfg.users.count);
   grid_share_[0] = 0.0f;
   for (int c = 1; c <= cfg.users.count; ++c) grid_share_[c] = grid_share_[c - 1] + per_user;
-  grid_cell_.resize(cfg.users.count);
   Reset(0);
 }
 
@@ -212,28 +211,32 @@ void UavNetworkEnv::Observation(int agent, float* out) const {
   const double x0 = me.pos_m.x() - 1.5 * kObsGridCell_m;
   const double y0 = me.pos_m.y() - 1.5 * kObsGridCell_m;
   constexpr double kInvCell = 1.0 / kObsGridCell_m;
-  int* cell = grid_cell_.data();
   const double* ux = users.x_m.data();
   const double* uy = users.y_m.data();
-  for (int m = 0; m < m_count; ++m) {  // vectorised: no branch, no scatter
-    const double gx = (ux[m] - x0) * kInvCell;
-    const double gy = (uy[m] - y0) * kInvCell;
-    const bool inside = (gx >= 0) & (gx < 3) & (gy >= 0) & (gy < 3);  // '&': no branch
-    cell[m] = inside ? static_cast<int>(gy) * 3 + static_cast<int>(gx) : 9;
-  }
-  float* grid = out + ObservationLayout::Grid(n);
   // Four histograms, one per user of each group of four: consecutive users
   // mostly fall in the same cell (outside), and one histogram would chain
   // every increment on the last.
   int counts[4][10] = {};
-  int m = 0;
-  for (; m + 4 <= m_count; m += 4) {
-    ++counts[0][cell[m]];
-    ++counts[1][cell[m + 1]];
-    ++counts[2][cell[m + 2]];
-    ++counts[3][cell[m + 3]];
+  constexpr int kChunk = 256;
+  int cell[kChunk];  // a chunk's cells (9: outside the grid)
+  for (int begin = 0; begin < m_count; begin += kChunk) {
+    const int len = std::min(kChunk, m_count - begin);
+    for (int i = 0; i < len; ++i) {  // vectorised: no branch, no scatter
+      const double gx = (ux[begin + i] - x0) * kInvCell;
+      const double gy = (uy[begin + i] - y0) * kInvCell;
+      const bool inside = (gx >= 0) & (gx < 3) & (gy >= 0) & (gy < 3);  // '&': no branch
+      cell[i] = inside ? static_cast<int>(gy) * 3 + static_cast<int>(gx) : 9;
+    }
+    int i = 0;
+    for (; i + 4 <= len; i += 4) {
+      ++counts[0][cell[i]];
+      ++counts[1][cell[i + 1]];
+      ++counts[2][cell[i + 2]];
+      ++counts[3][cell[i + 3]];
+    }
+    for (; i < len; ++i) ++counts[0][cell[i]];
   }
-  for (; m < m_count; ++m) ++counts[0][cell[m]];
+  float* grid = out + ObservationLayout::Grid(n);
   for (int c = 0; c < 9; ++c)
     grid[c] = grid_share_[counts[0][c] + counts[1][c] + counts[2][c] + counts[3][c]];
   const int node = agent + 1;

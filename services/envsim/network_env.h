@@ -162,8 +162,6 @@ class UavNetworkEnv {
   // once accumulated one user at a time: counting, then looking up, gives
   // the same floats without a branch per user.
   std::vector<float> grid_share_;
-  // Per user, the observing UAV's 3 x 3 grid cell (9: outside), reused.
-  mutable std::vector<int> grid_cell_;
 };
 
 }  // namespace tag::envsim

@@ -202,8 +202,9 @@ TEST(NetworkEnvTest, ObservationUserCuesCountEachCellAndTheServedCentroid) {
   // association: per 200 m cell of the UAV-centred 3 x 3 grid (row-major in
   // y), the users in [x0 + 200 i, x0 + 200 (i + 1)) x [y0 + 200 j, ...) over
   // M; the served share and the served users' centroid offset / 1000.
-  // M = 143 too: the counting runs four users at a time and then the rest.
-  for (int users_count : {140, 143}) {
+  // M = 143 and 301 too: the counting runs four users at a time and then the
+  // rest, in chunks of 256 users.
+  for (int users_count : {140, 143, 301}) {
     SimConfig cfg = *ScenarioPreset("urban");
     cfg.failure.mode = "none";
     cfg.users.count = users_count;
