@@ -76,16 +76,6 @@ void Mt19937_64::Fill(result_type* out, int n) {
   }
 }
 
-void Mt19937_64::discard(unsigned long long z) {
-  for (; z > 0; --z) (*this)();
-}
-
-bool operator==(const Mt19937_64& a, const Mt19937_64& b) {
-  // Equal when their futures are: compare the untempered words still to come
-  // and the state they regenerate from (as libstdc++ compares state and index).
-  return a.next_ == b.next_ && std::equal(a.state_, a.state_ + Mt19937_64::kStateWords, b.state_);
-}
-
 const double* NormalSampler::Draw(Rng& rng, int n) {
   const int words = 2 * ((n + 1) / 2);
   bits_.resize(words);

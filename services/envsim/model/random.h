@@ -40,9 +40,6 @@ class Mt19937_64 {
   }
   // The next n outputs, as n calls of operator() would give them.
   void Fill(result_type* out, int n);
-  void discard(unsigned long long z);
-
-  friend bool operator==(const Mt19937_64& a, const Mt19937_64& b);
 
   static result_type Temper(result_type z) {
     z ^= (z >> 29) & 0x5555555555555555ULL;

@@ -73,16 +73,5 @@ TEST(Mt19937_64Test, StdDistributionsDrawTheSameValues) {
   }
 }
 
-TEST(Mt19937_64Test, DiscardSkipsAndEqualityComparesFutures) {
-  Mt19937_64 skipped(11), stepped(11), other(12);
-  skipped.discard(500);
-  for (int i = 0; i < 499; ++i) stepped();
-  EXPECT_FALSE(skipped == stepped);
-  stepped();
-  EXPECT_TRUE(skipped == stepped);
-  EXPECT_EQ(skipped(), stepped());
-  EXPECT_FALSE(other == Mt19937_64(11));
-}
-
 }  // namespace
 }  // namespace tag::envsim
