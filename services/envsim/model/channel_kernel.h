@@ -1,9 +1,10 @@
 // The two hot loops of ChannelModel, over all users of one node.  They live
 // in their own translation unit, compiled with -ffast-math so that GCC
-// vectorises exp/asin/log through glibc's libmvec (4 doubles per call on
-// AVX2, 2 on plain x86-64; target_clones picks at load time).  libmvec is
-// accurate to 4 ulp, far inside the 1e-6 the spec checks allow; nothing in
-// this unit tests for NaN or infinity.
+// vectorises exp/asin/log through glibc's libmvec (8 doubles per call on
+// AVX-512, 4 on AVX2, 2 on plain x86-64; target_clones picks at load time).
+// libmvec is accurate to 4 ulp, far inside the 1e-6 the spec checks allow;
+// the variants round differently, so results are reproducible per vector
+// level, not across them.  Nothing in this unit tests for NaN or infinity.
 #ifndef SERVICES_ENVSIM_MODEL_CHANNEL_KERNEL_H_
 #define SERVICES_ENVSIM_MODEL_CHANNEL_KERNEL_H_
 
