@@ -168,10 +168,22 @@ class DistributedTest : public ::testing::Test {
                       Dds()),
                  dir_ / ("actor" + std::to_string(k) + ".log"));
   }
-  // tag_learn train with `args` (2 environments, `episodes` episodes) into
-  // dir_/inprocess; the distributed run in dir_/run must equal it: metrics.csv
-  // but the wall time, train.csv but the timings, the final weights byte for byte.
-  void ExpectTheInProcessRunsTwin(int episodes, const std::vector<std::string>& args);
+  // The runs compared byte for byte with tag_learn train: 20-slot episodes,
+  // seed 3, random failures on (death masking is in it too).
+  static inline const std::vector<std::string> kTwinSim = {"--set", "episode.slots=20"};
+  static inline const std::vector<std::string> kTwinSeed = {"--seed", "3"};
+  void StartLearnerOfTheTwin(int episodes) { StartLearner(episodes, kTwinSim, kTwinSeed); }
+  // The learner, envsim (no slot may miss its deadline) and 4 actors.
+  void StartTheTwinService(int episodes) {
+    StartLearnerOfTheTwin(episodes);
+    StartEnvsim(kTwinSim, With(kTwinSeed, {"--action-timeout", "30"}));
+    for (int k = 0; k < 4; ++k) StartActor(k, kTwinSeed);
+  }
+  // tag_learn train with the twin's settings (2 environments, `episodes`
+  // episodes) into dir_/inprocess; the distributed run in dir_/run must equal
+  // it: metrics.csv but the wall time, train.csv but the timings, the final
+  // weights byte for byte.
+  void ExpectTheInProcessRunsTwin(int episodes);
   void TearDown() override {
     for (int k = 0; k < 16; ++k) procs_.Kill("actor" + std::to_string(k), SIGTERM);
     procs_.Kill("actors0-3", SIGTERM);
@@ -268,13 +280,12 @@ std::vector<std::string> CsvWithout(const fs::path& file, const std::set<std::st
   return out;
 }
 
-void DistributedTest::ExpectTheInProcessRunsTwin(int episodes,
-                                                const std::vector<std::string>& args) {
+void DistributedTest::ExpectTheInProcessRunsTwin(int episodes) {
   procs_.Start("tag_learn",
                With({kBin + "/services/learner/tag_learn", "train", "--episodes",
                      std::to_string(episodes), "--envs", "2", "--run-dir",
                      (dir_ / "inprocess").string(), "--quiet"},
-                    args),
+                    With(kTwinSim, kTwinSeed)),
                dir_ / "tag_learn.log");
   ASSERT_EQ(procs_.Wait("tag_learn", 120), 0) << Slurp(dir_ / "tag_learn.log");
   const auto distributed = CsvWithout(dir_ / "run" / "metrics.csv", {"wall_time_s"});
@@ -292,13 +303,9 @@ TEST_F(DistributedTest, ASynchronousRunEqualsTheInProcessTrainerByteForByte) {
   // The service's learning is the algorithm's: the same episodes, actions,
   // rewards, updates and final weights as tag_learn train with the same
   // settings (random failures on, so death masking is in it too).
-  const std::vector<std::string> sim = {"--set", "episode.slots=20"};
-  const std::vector<std::string> seed = {"--seed", "3"};
-  StartLearner(8, sim, seed);
-  StartEnvsim(sim, With(seed, {"--action-timeout", "30"}));  // no slot may miss its deadline
-  for (int k = 0; k < 4; ++k) StartActor(k, seed);
+  StartTheTwinService(8);
   ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
-  ExpectTheInProcessRunsTwin(8, With(sim, seed));
+  ExpectTheInProcessRunsTwin(8);
 }
 
 TEST_F(DistributedTest, ALateActorIsLeftOutOfTheLossesButNotRecordedAsDead) {
@@ -469,21 +476,17 @@ TEST_F(DistributedTest, StoppedActorIsAFailureAndServesAgainOnceContinued) {
 // uninterrupted one exactly - every episode, every update, the final weights
 // byte for byte, as tag_learn train gives them in one go.
 TEST_F(DistributedTest, KilledLearnerResumesAndTheRunEqualsAnUninterruptedOne) {
-  const std::vector<std::string> sim = {"--set", "episode.slots=20"};
-  const std::vector<std::string> seed = {"--seed", "3"};
-  StartLearner(16, sim, seed);
-  StartEnvsim(sim, With(seed, {"--action-timeout", "30"}));  // no slot may miss its deadline
-  for (int k = 0; k < 4; ++k) StartActor(k, seed);
+  StartTheTwinService(16);
   ASSERT_TRUE(WaitFor(dir_ / "learner.log", "episode      6/16", 60)) << Slurp(dir_ / "learner.log");
   procs_.Kill("learner", SIGKILL);
-  StartLearner(16, sim, seed);
+  StartLearnerOfTheTwin(16);
   ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
   const std::string log = Slurp(dir_ / "learner.log");
   std::smatch resumed;
   ASSERT_TRUE(std::regex_search(log, resumed, std::regex(R"(resumed at episode (\d+))"))) << log;
   std::printf("killed after episode 6; resumed at episode %s\n", resumed[1].str().c_str());
   EXPECT_GE(std::stoi(resumed[1]), 6);
-  ExpectTheInProcessRunsTwin(16, With(sim, seed));  // rows never repeated, never going back
+  ExpectTheInProcessRunsTwin(16);  // rows never repeated, never going back
 }
 
 TEST_F(DistributedTest, AsynchronousModeKeepsThePolicyLagBounded) {
