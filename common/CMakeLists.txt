@@ -1,12 +1,24 @@
+# common/: what every part shares, no DDS and no LibTorch (CTest
+# library_layering checks it):
+#   status, config_schema, signals, quantile   small utilities
+#   agent_interface   the observation layout and the actions (sim <-> agents)
+#   phases            the mobility phases and their schedule by episode
+#   seeds             every seed of a run, from the run seed
+#   policy            the actor policy as UAVs run it (Eigen) and its weight blob
+#   action_choice     greedy / sampled / epsilon-greedy choice: one rule for all
+#   wire_checks       the receivers' checks of the wire contract's messages
+#   run_summary       the summary.json each service writes at exit
+#   dds/              Fast DDS helpers, for the service nodes only
 tag_cc_library(NAME common
-  HDRS status.h config_schema.h signals.h quantile.h
-  SRCS config_schema.cc
+  HDRS status.h config_schema.h signals.h quantile.h agent_interface.h phases.h seeds.h
+  SRCS config_schema.cc phases.cc seeds.cc
   DEPS yaml-cpp)
 
-# The actor policy as UAVs run it (Eigen, no LibTorch) and its weight blob.
+# The actor policy as UAVs run it (Eigen, no LibTorch), its weight blob, and
+# how an agent chooses its action from it.
 tag_cc_library(NAME policy
-  HDRS policy.h
-  SRCS policy.cc
+  HDRS policy.h action_choice.h
+  SRCS policy.cc action_choice.cc
   DEPS tag::common Eigen3::Eigen)
 
 # The receivers' checks of the wire contract's messages (no DDS).
@@ -15,9 +27,15 @@ tag_cc_library(NAME wire_checks
   SRCS wire_checks.cc
   DEPS tag::common tag::idl)
 
+# The summary.json a service writes at exit (nlohmann-json).
+tag_cc_library(NAME run_summary
+  HDRS run_summary.h
+  SRCS run_summary.cc
+  DEPS tag::common nlohmann_json::nlohmann_json)
+
 # DDS helpers (Fast DDS participant from XML profiles, envelope writers and
 # readers with drop counters); used by the service nodes only.
 tag_cc_library(NAME dds
   HDRS dds/dds.h dds/topics.h
   SRCS dds/dds.cc
-  DEPS tag::common tag::idl spdlog::spdlog)
+  DEPS tag::common tag::idl tag::run_summary spdlog::spdlog)

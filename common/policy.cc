@@ -258,26 +258,6 @@ void ActorPolicy::LogProbsBatch(const float* obs, int n, float* log_probs) const
   }
 }
 
-namespace {
-uint64_t SplitMix64(uint64_t& state) {
-  uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-}  // namespace
-
-ChoiceRandom::ChoiceRandom(uint64_t run_seed, uint64_t episode, uint32_t slot, uint32_t agent) {
-  // Each index is folded in through a full SplitMix64 step, so neighbouring
-  // (episode, slot, agent) triples start far apart.
-  uint64_t s = run_seed;
-  s = SplitMix64(s) ^ episode;
-  s = SplitMix64(s) ^ ((static_cast<uint64_t>(slot) << 32) | agent);
-  state_ = SplitMix64(s);
-}
-
-ChoiceRandom::result_type ChoiceRandom::operator()() { return SplitMix64(state_); }
-
 int ActorPolicy::SampleAt(const float* lp, double u) const {
   double cum = 0;
   for (int i = 0; i < num_actions(); ++i) {

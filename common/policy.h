@@ -35,6 +35,7 @@
 #include <string_view>
 #include <vector>
 
+#include "common/seeds.h"
 #include "common/status.h"
 
 namespace tag {
@@ -86,23 +87,6 @@ std::string EncodePolicyBlob(const PolicyWeights& w);
 // of another architecture than `expected` (naming the other kind when the
 // blob is the other kind's policy of the same sizes), or that holds NaN or Inf.
 StatusOr<PolicyWeights> DecodePolicyBlob(std::string_view bytes, const PolicyArch& expected);
-
-// The randomness of one agent's choice in one slot of one episode
-// (SplitMix64, Steele et al. 2014, as a uniform random bit generator),
-// derived from the run seed and those indices alone.  The in-process trainer
-// and the distributed actors draw from it, so a run samples the same actions
-// whatever its batching, envsims or timing.
-class ChoiceRandom {
- public:
-  using result_type = uint64_t;
-  ChoiceRandom(uint64_t run_seed, uint64_t episode, uint32_t slot, uint32_t agent);
-  static constexpr result_type min() { return 0; }
-  static constexpr result_type max() { return ~result_type{0}; }
-  result_type operator()();
-
- private:
-  uint64_t state_;
-};
 
 class ActorPolicy {
  public:

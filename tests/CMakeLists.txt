@@ -102,18 +102,18 @@ set_tests_properties(deploy_files PROPERTIES LABELS system TIMEOUT 60)
 # The round-trip benchmark command, one short run per variant: it still
 # drives the deployment and prints its table (numbers: README, Benchmarks).
 add_test(NAME bench_round_trip_smoke
-  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/deploy/bench_round_trip.py --runs 1
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/deploy/bench/bench_round_trip.py --runs 1
           --episodes 16 --envs 16 --bin-dir ${PROJECT_BINARY_DIR}
           --profile ${PROJECT_SOURCE_DIR}/deploy/qos/local.xml)
 set_tests_properties(bench_round_trip_smoke PROPERTIES LABELS integration TIMEOUT 300
   PASS_REGULAR_EXPRESSION "batch/spread \\| 199 \\|.*normal/spread \\| 199 \\|")
 
 # The fault-injection suite: random SIGKILL/SIGTERM of actors, envsim and
-# learner, each restarted; the run must complete intact (deploy/fault_soak.py;
+# learner, each restarted; the run must complete intact (deploy/soak/fault_soak.py;
 # longer soaks: more --kills and --episodes).
 set(TAG_SOAK_DIR ${PROJECT_BINARY_DIR}/test_runs/fault_soak)
 add_test(NAME fault_injection_soak
-  COMMAND bash -c "rm -rf '${TAG_SOAK_DIR}' && /usr/bin/python3 '${PROJECT_SOURCE_DIR}/deploy/fault_soak.py' --kills 12 --episodes 600 --envs 2 --set episode.slots=100 --min-gap 0.5 --max-gap 1.5 --seed 3 --run-dir '${TAG_SOAK_DIR}'")
+  COMMAND bash -c "rm -rf '${TAG_SOAK_DIR}' && /usr/bin/python3 '${PROJECT_SOURCE_DIR}/deploy/soak/fault_soak.py' --kills 12 --episodes 600 --envs 2 --set episode.slots=100 --min-gap 0.5 --max-gap 1.5 --seed 3 --run-dir '${TAG_SOAK_DIR}'")
 set_tests_properties(fault_injection_soak PROPERTIES LABELS integration TIMEOUT 600 RUN_SERIAL TRUE)
 
 # libFuzzer targets for every decoder (policy blob, snapshot, config, wire),

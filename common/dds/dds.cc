@@ -307,4 +307,20 @@ std::vector<std::string> DdsContext::DropReport() const {
   return lines;
 }
 
+std::map<std::string, DdsContext::TopicDrops> DdsContext::DropCounts() const {
+  std::map<std::string, TopicDrops> out;
+  for (const auto& [topic, d] : reader_drops_) {
+    TopicDrops& t = out[topic];
+    t.schema_version += d->bad_version.load();
+    t.unparsable += d->bad_payload.load();
+    t.bad_content += d->bad_content.load();
+  }
+  return out;
+}
+
+void DdsContext::AddDropsTo(RunSummary* summary) const {
+  for (const auto& [topic, d] : DropCounts())
+    summary->AddDrops(topic, d.schema_version, d.unparsable, d.bad_content);
+}
+
 }  // namespace tag::dds

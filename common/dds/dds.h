@@ -31,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "common/run_summary.h"
 #include "common/status.h"
 
 namespace eprosima::fastdds::dds {
@@ -178,6 +179,14 @@ class DdsContext {
   // dropped, by reason ("dds drops on TOPIC: V of another schema version,
   // P unparsable, C of bad content").  The services print it when they stop.
   std::vector<std::string> DropReport() const;
+  // The same counts, per reader's topic (a topic read twice adds up):
+  // the drops of a summary.json.
+  struct TopicDrops {
+    uint64_t schema_version = 0, unparsable = 0, bad_content = 0;
+  };
+  std::map<std::string, TopicDrops> DropCounts() const;
+  // Adds DropCounts to a summary's "drops" (every reader's topic, zeros too).
+  void AddDropsTo(RunSummary* summary) const;
 
  private:
   eprosima::fastdds::dds::Topic* TopicFor(const std::string& name);

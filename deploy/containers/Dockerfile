@@ -31,7 +31,8 @@ COPY --from=build /opt/tag/build/services/learner/learner \
                   /opt/tag/build/services/envsim/envsim_node \
                   /opt/tag/build/services/actor/actor \
                   /opt/tag/build/services/monitor/monitor bin/
-COPY deploy/containers/entry.sh deploy/make_profile.py deploy/
+COPY deploy/containers/entry.sh deploy/
+COPY deploy/qos/make_profile.py deploy/qos/
 COPY deploy/configs deploy/configs
 COPY services/monitor/web web
 ENTRYPOINT ["/opt/tag/deploy/entry.sh"]

@@ -13,9 +13,9 @@ if [[ $role == discovery-server ]]; then
   exec fast-discovery-server -i 0 -l "${1:?address}" -p "${2:?port}"
 fi
 if [[ -n ${TAG_DISCOVERY_SERVER:-} ]]; then
-  /usr/bin/python3 /opt/tag/deploy/make_profile.py --discovery-server "$TAG_DISCOVERY_SERVER" -o "$PROFILE"
+  /usr/bin/python3 /opt/tag/deploy/qos/make_profile.py --discovery-server "$TAG_DISCOVERY_SERVER" -o "$PROFILE"
 elif [[ -n ${TAG_PEERS:-} ]]; then
-  /usr/bin/python3 /opt/tag/deploy/make_profile.py --peers "$TAG_PEERS" -o "$PROFILE"
+  /usr/bin/python3 /opt/tag/deploy/qos/make_profile.py --peers "$TAG_PEERS" -o "$PROFILE"
 else
   echo "entry.sh: set TAG_DISCOVERY_SERVER or TAG_PEERS" >&2
   exit 2

@@ -3,6 +3,7 @@
 // the process fails exactly its UAVs).  Stops on SIGINT/SIGTERM.
 //   actor --agent K | --agents-range A-B  [--agents 4] [--domain D]
 //         [--profile deploy/qos/local.xml] [--scheduling batch|normal] [--cpu N]
+//         [--summary FILE]
 #include <CLI/CLI.hpp>
 #include <sched.h>
 #include <spdlog/spdlog.h>
@@ -15,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/run_summary.h"
 #include "common/signals.h"
 #include "services/actor/actor_node.h"
 
@@ -22,7 +24,7 @@ namespace {
 
 struct StopFlag {
   std::atomic<bool> stop{false};
-  void Stop() { stop = true; }
+  void Stop() { stop = true; }  // async-signal-safe: the loop polls it every 20 ms
 };
 
 void LogCounters(int agent, const tag::actor::ActorCounters& c, double lease_ms) {
@@ -34,14 +36,22 @@ void LogCounters(int agent, const tag::actor::ActorCounters& c, double lease_ms)
                lease_ms);
 }
 
-// UAVs first..last on one participant, each with its own writer.
-int ServeRange(const tag::actor::ActorOptions& base, int first, int last) {
+// UAVs first..last (one, or --agents-range) on the one participant of this
+// process, each with its own node and liveliness-asserting writer, until
+// SIGINT/SIGTERM; then the counters in the log and in `summary_path`.
+int Serve(const tag::actor::ActorOptions& base, int first, int last,
+          const std::string& summary_path) {
+  const std::string who = first == last ? "actor " + std::to_string(first)
+                                        : "actors " + std::to_string(first) + "-" +
+                                              std::to_string(last);
   tag::dds::DdsContext dds;  // outlives the nodes (declared first)
-  if (tag::Status s = dds.Init(base.domain, base.profile_file,
-                               "tag-actors-" + std::to_string(first) + "-" + std::to_string(last),
+  const std::string participant =
+      first == last ? "tag-actor-" + std::to_string(first)
+                    : "tag-actors-" + std::to_string(first) + "-" + std::to_string(last);
+  if (tag::Status s = dds.Init(base.domain, base.profile_file, participant,
                                base.liveliness_lease_s);
       !s.ok()) {
-    spdlog::error("actor: {}", s.message());
+    spdlog::error("{}: {}", who, s.message());
     return EXIT_FAILURE;
   }
   std::vector<std::unique_ptr<tag::actor::ActorNode>> nodes;
@@ -54,18 +64,36 @@ int ServeRange(const tag::actor::ActorOptions& base, int first, int last) {
       return EXIT_FAILURE;
     }
   }
-  spdlog::info("actors {}-{}: serving", first, last);
+  spdlog::info("{}: serving", who);
   StopFlag flag;
   tag::StopOnSignals(&flag);
   while (!flag.stop) {
     for (auto& n : nodes) n->Tick();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  for (size_t i = 0; i < nodes.size(); ++i)
-    LogCounters(first + static_cast<int>(i), nodes[i]->counters(), 1000 * base.liveliness_lease_s);
+  tag::RunSummary summary("actor");
+  summary["agents"] = nlohmann::json::array();
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    const int k = first + static_cast<int>(i);
+    const tag::actor::ActorCounters c = nodes[i]->counters();
+    LogCounters(k, c, 1000 * base.liveliness_lease_s);
+    summary["agents"].push_back({{"agent", k},
+                                 {"answered", c.answered},
+                                 {"policies_adopted", c.policies_adopted},
+                                 {"policies_refused", c.policies_refused},
+                                 {"bad_observations", c.bad_observations},
+                                 {"answer_us", {{"p50", c.AnswerQuantileUs(0.5)},
+                                                {"p99", c.AnswerQuantileUs(0.99)}}},
+                                 {"longest_liveliness_gap_ms", c.max_liveliness_gap_ms},
+                                 {"lease_ms", 1000 * base.liveliness_lease_s}});
+  }
   nodes.clear();  // their readers go before the participant
-  for (const std::string& line : dds.DropReport())
-    spdlog::info("actors {}-{}: {}", first, last, line);
+  for (const std::string& line : dds.DropReport()) spdlog::info("{}: {}", who, line);
+  dds.AddDropsTo(&summary);
+  if (tag::Status s = summary.Write(summary_path); !s.ok()) {
+    spdlog::error("{}: {}", who, s.message());
+    return EXIT_FAILURE;
+  }
   return EXIT_SUCCESS;
 }
 
@@ -99,6 +127,8 @@ int main(int argc, char** argv) {
                  "run on this CPU only (default: wherever the kernel puts it); the local "
                  "deployment spreads the actors over the CPUs it may use")
       ->check(CLI::Range(0, CPU_SETSIZE - 1));
+  std::string summary_path;
+  app.add_option("--summary", summary_path, "write the run's counters here as JSON at exit");
   CLI11_PARSE(app, argc, argv);
   int first = opt.agent, last = opt.agent;
   if (!*one && !*many) {
@@ -150,15 +180,5 @@ int main(int argc, char** argv) {
                    std::strerror(errno));
   }
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launcher, tests)
-  if (*many) return ServeRange(opt, first, last);
-  tag::actor::ActorNode node;
-  if (tag::Status s = node.Configure(opt); !s.ok()) {
-    spdlog::error("actor: {}", s.message());
-    return EXIT_FAILURE;
-  }
-  tag::StopOnSignals(&node);
-  node.Run();
-  LogCounters(opt.agent, node.counters(), 1000 * opt.liveliness_lease_s);
-  for (const std::string& line : node.DropReport()) spdlog::info("actor {}: {}", opt.agent, line);
-  return EXIT_SUCCESS;
+  return Serve(opt, first, last, summary_path);
 }

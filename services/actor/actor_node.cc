@@ -6,12 +6,12 @@
 #include <random>
 #include <thread>
 
+#include "common/action_choice.h"
+#include "common/agent_interface.h"
 #include "common/dds/topics.h"
 #include "common/quantile.h"
 #include "common/wire_checks.h"
 #include "messages.pb.h"
-#include "services/envsim/network_env.h"
-#include "services/envsim/vector_env.h"
 
 namespace tag::actor {
 
@@ -33,13 +33,13 @@ class BusyMark {
 
 double ActorCounters::AnswerQuantileUs(double q) const { return Quantile(answer_us, q); }
 
-Status ActorNode::Configure(const ActorOptions& opt, dds::DdsContext* shared) {
+Status ActorNode::Configure(const ActorOptions& opt, dds::DdsContext* dds) {
   opt_ = opt;
   if (opt.agent < 0 || opt.agent >= opt.num_agents)
     return Status::Error("agent " + std::to_string(opt.agent) + " is outside [0, " +
                          std::to_string(opt.num_agents) + ")");
   StatusOr<PolicyArch> arch = PolicyArch::OfKind(
-      opt.policy_arch, envsim::ObservationLayout::Size(opt.num_agents), envsim::kNumActions);
+      opt.policy_arch, ObservationLayout::Size(opt.num_agents), kNumActions);
   if (!arch.ok()) return arch.status();
   arch_ = *arch;
   if (!opt.policy_file.empty()) {
@@ -52,13 +52,6 @@ Status ActorNode::Configure(const ActorOptions& opt, dds::DdsContext* shared) {
     policy_ = ActorPolicy(std::move(*w));
     spdlog::info("actor {}: runs policy version {} from {}", opt.agent, policy_.version(),
                  opt.policy_file);
-  }
-  dds::DdsContext* dds = shared;
-  if (!dds) {
-    Status s = dds_.Init(opt.domain, opt.profile_file, "tag-actor-" + std::to_string(opt.agent),
-                         opt.liveliness_lease_s);
-    if (!s.ok()) return s;
-    dds = &dds_;
   }
   // The writer first: the readers' handlers answer on it from the moment
   // they exist.
@@ -81,7 +74,6 @@ Status ActorNode::Configure(const ActorOptions& opt, dds::DdsContext* shared) {
   return Status::Ok();
 }
 
-void ActorNode::Stop() { stop_ = true; }  // async-signal-safe: Run polls it every 20 ms
 
 ActorCounters ActorNode::counters() const {
   std::lock_guard<std::mutex> lk(mu_);
@@ -91,7 +83,6 @@ ActorCounters ActorNode::counters() const {
   return c;
 }
 
-std::vector<std::string> ActorNode::DropReport() const { return dds_.DropReport(); }
 
 uint64_t ActorNode::policy_version() const {
   std::lock_guard<std::mutex> lk(mu_);
@@ -162,26 +153,17 @@ void ActorNode::Answer(const msg::Observations& obs, Clock::time_point received)
   out.set_slot(obs.slot());
   out.set_agent(opt_.agent);
   out.set_policy_version(policy_.version());
+  // The in-process trainer and `envsim run --policy` choose by the same rule
+  // (common/action_choice.h): a synchronous run is the algorithm's, bit for bit.
+  const ChoiceMode mode = ChoiceModeFor(obs.greedy(), epsilon_);
   for (int e = 0; e < e_count; ++e) {
-    int a = envsim::kHoverAction;
-    float lp = 0.0f;
-    if (obs.alive(e)) {
-      // The in-process trainer draws from the same (seed, episode, slot,
-      // agent) randomness: a synchronous run is the algorithm's, bit for bit.
-      ChoiceRandom rng(opt_.seed, obs.first_episode() + e, obs.slot(), opt_.agent);
-      const float* l = &log_probs_[static_cast<size_t>(e) * n_actions];
-      if (obs.greedy()) {
-        a = policy_.GreedyFrom(l);
-        lp = l[a];
-      } else if (epsilon_ > 0) {
-        a = policy_.EpsilonGreedyFrom(l, epsilon_, rng);  // QMIX: log-probabilities unused
-      } else {
-        a = policy_.SampleFrom(l, rng);
-        lp = l[a];
-      }
-    }
-    out.add_actions(a);
-    out.add_log_probs(lp);
+    ActionChoice c{kHoverAction, 0.0f};
+    if (obs.alive(e))
+      c = ChooseAction(policy_, &log_probs_[static_cast<size_t>(e) * n_actions], mode, epsilon_,
+                       {opt_.seed, obs.first_episode() + e, obs.slot(),
+                        static_cast<uint32_t>(opt_.agent)});
+    out.add_actions(c.action);
+    out.add_log_probs(c.log_prob);
   }
   action_writer_->Write(opt_.agent, out);
   last_write_ = Clock::now().time_since_epoch().count();
@@ -191,13 +173,6 @@ void ActorNode::Answer(const msg::Observations& obs, Clock::time_point received)
         std::chrono::duration<float, std::micro>(Clock::now() - received).count());
 }
 
-void ActorNode::Run() {
-  spdlog::info("actor {}: serving", opt_.agent);
-  while (!stop_) {
-    Tick();
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-}
 
 void ActorNode::Tick() {
   // The readers' handlers do the work; this only keeps the UAV's liveliness

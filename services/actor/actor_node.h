@@ -14,6 +14,8 @@
 // MANUAL_BY_TOPIC liveliness: each write asserts it, and the main thread
 // asserts it when no action went out for 100 ms, unless a handler has been
 // stuck for 200 ms.  So its death, or a hang, is a node failure to envsim.
+// A process serves one UAV or several (actor --agents-range), each on a node
+// of its own, all on the participant the process owns (services/actor/actor_main.cc).
 #ifndef SERVICES_ACTOR_ACTOR_NODE_H_
 #define SERVICES_ACTOR_ACTOR_NODE_H_
 
@@ -56,21 +58,13 @@ struct ActorCounters {
 
 class ActorNode {
  public:
-  // With `shared`, the node makes its readers and writer on that participant
-  // (one process serving several UAVs: actor --agents-range), which must
-  // outlive the node; otherwise on a participant of its own.
-  Status Configure(const ActorOptions& opt, dds::DdsContext* shared = nullptr);
-  // Serves until Stop().
-  void Run();
-  // One round of Run()'s loop: asserts the UAV's liveliness when due.  A
-  // process serving several UAVs calls it for each, every few milliseconds.
+  // Makes the node's readers and writer on `dds`, which must outlive it.
+  Status Configure(const ActorOptions& opt, dds::DdsContext* dds);
+  // Asserts the UAV's liveliness when due; the process calls it for each
+  // node every few milliseconds (the readers' handlers do the answering).
   void Tick();
-  void Stop();
   ActorCounters counters() const;
   uint64_t policy_version() const;
-  // What this node's readers dropped (dds::DdsContext::DropReport's lines);
-  // none on a shared participant, whose owner reports for all its nodes.
-  std::vector<std::string> DropReport() const;
 
  private:
   static constexpr size_t kMaxLatencySamples = 1 << 20;
@@ -88,7 +82,6 @@ class ActorNode {
   // Per envsim: the newest observation waiting for newer weights.
   std::map<uint32_t, msg::Observations> pending_;
   ActorCounters counters_;
-  std::atomic<bool> stop_{false};
   std::atomic<int64_t> last_write_{0};  // steady_clock ticks of the last actions written
   std::atomic<int64_t> handler_busy_since_{0};  // a handler's start while it runs, else 0
   std::chrono::steady_clock::time_point next_assert_{};
@@ -96,7 +89,6 @@ class ActorNode {
   std::atomic<int64_t> max_gap_ticks_{0};
   bool hung_logged_ = false;
   // Declared last, destroyed first: no handler runs once the readers are gone.
-  dds::DdsContext dds_;
   std::unique_ptr<dds::EnvelopeWriter> action_writer_;
   std::unique_ptr<dds::EnvelopeReader> obs_reader_, policy_reader_;
 };

@@ -1,13 +1,25 @@
-# envsim_core: the simulator as a pure library (Eigen, yaml-cpp, nlohmann-json
-# and common (incl. the Eigen policy) only: no DDS, no protobuf, no LibTorch, no threads), unit-tested
-# and benchmarked alone.  The DDS node wraps it in a thin main.
+# The envsim service, in rooms:
+#   model/  the physics of one slot: channel, antennas, propulsion, SINR and
+#           association, user mobility, UAV kinematics, the random streams
+#   env/    the environment built on it: configuration, UavNetworkEnv and
+#           VectorEnv, observations and global state, slot snapshots
+#   run/    running whole episodes: the built-in controllers (K-Means, hover,
+#           random, a trained policy), the baseline runner, run folders
+#   node/   the DDS service: EnvSimNode and its wire codecs (rollout steps,
+#           the live view's fleet frame)
+#   tools/  the two mains: `envsim` (no DDS) and `envsim_node`
+#
+# envsim_core (model/, env/, run/): the simulator as a pure library (Eigen,
+# yaml-cpp, nlohmann-json and common, incl. the Eigen policy): no DDS, no
+# protobuf, no LibTorch, no threads (CTest library_layering checks it).  The
+# DDS node wraps it in a thin main.
 tag_cc_library(NAME envsim_core
-  HDRS sim_config.h network_env.h vector_env.h step_record.h controllers.h snapshot.h run_record.h
-       baseline_runner.h
+  HDRS env/sim_config.h env/network_env.h env/vector_env.h env/step_record.h env/snapshot.h
+       run/controllers.h run/run_record.h run/baseline_runner.h
        model/channel_model.h model/channel_kernel.h model/propulsion_model.h model/slot_evaluator.h
        model/user_mobility.h model/uav_kinematics.h model/random.h
-  SRCS sim_config.cc network_env.cc vector_env.cc step_record.cc controllers.cc snapshot.cc run_record.cc
-       baseline_runner.cc
+  SRCS env/sim_config.cc env/network_env.cc env/vector_env.cc env/step_record.cc env/snapshot.cc
+       run/controllers.cc run/run_record.cc run/baseline_runner.cc
        model/channel_model.cc model/channel_kernel.cc model/propulsion_model.cc model/slot_evaluator.cc
        model/user_mobility.cc model/uav_kinematics.cc model/random.cc
   DEPS tag::common tag::policy Eigen3::Eigen nlohmann_json::nlohmann_json)
@@ -24,17 +36,16 @@ set_source_files_properties(model/channel_kernel.cc PROPERTIES
 set_source_files_properties(model/random.cc PROPERTIES
   COMPILE_OPTIONS "-O3;-mprefer-vector-width=512")
 
-# The envsim's wire codecs: the rollout fragment (envsim and learner share
-# it) and the live view's fleet frame.
+# node/: the envsim's wire codecs (the rollout step, which envsim and the
+# learner share, and the live view's fleet frame) and the DDS node.
 tag_cc_library(NAME rollout_codec
-  HDRS rollout_codec.h fleet_frame.h
-  SRCS rollout_codec.cc fleet_frame.cc
-  DEPS tag::envsim_core tag::idl)
+  HDRS node/rollout_codec.h node/fleet_frame.h
+  SRCS node/rollout_codec.cc node/fleet_frame.cc
+  DEPS tag::envsim_core tag::idl tag::wire_checks)
 
-# envsim_node: the simulator wired to DDS topics.
 tag_cc_library(NAME envsim_node
-  HDRS envsim_node.h
-  SRCS envsim_node.cc
+  HDRS node/envsim_node.h
+  SRCS node/envsim_node.cc
   DEPS tag::envsim_core tag::rollout_codec tag::dds tag::wire_checks)
 tag_cc_binary(NAME envsim_node_cli OUTPUT_NAME envsim_node SRCS tools/envsim_node_main.cc
   DEPS tag::envsim_node CLI11::CLI11)

@@ -19,7 +19,14 @@ tag_cc_library(NAME learn
   DEPS tag::common tag::policy tag::envsim_core Eigen3::Eigen ${CMAKE_DL_LIBS} ${TORCH_LIBRARIES})
 target_compile_options(tag_learn PUBLIC ${TORCH_CXX_FLAGS})
 
-tag_cc_binary(NAME learn_cli OUTPUT_NAME tag_learn SRCS tools/learn_main.cc DEPS tag::learn CLI11::CLI11)
+# tools/: the two front ends, `tag_learn` (in-process) and `learner` (the
+# DDS service), and the training flags they share.
+tag_cc_library(NAME training_flags
+  HDRS tools/training_flags.h
+  SRCS tools/training_flags.cc
+  DEPS tag::learn CLI11::CLI11)
+tag_cc_binary(NAME learn_cli OUTPUT_NAME tag_learn SRCS tools/learn_main.cc
+  DEPS tag::learn tag::training_flags)
 
 # node/: the learning core wired to DDS topics (the learner service).
 tag_cc_library(NAME learner_node
@@ -27,4 +34,4 @@ tag_cc_library(NAME learner_node
   SRCS node/learner_node.cc
   DEPS tag::learn tag::rollout_codec tag::dds)
 tag_cc_binary(NAME learner_cli OUTPUT_NAME learner SRCS tools/learner_main.cc
-  DEPS tag::learner_node CLI11::CLI11)
+  DEPS tag::learner_node tag::training_flags)

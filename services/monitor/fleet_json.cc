@@ -100,6 +100,8 @@ std::vector<ChannelInfo> MonitorChannels() {
                {"policy_loss", num},
                {"value_loss", num},
                {"entropy", num},
+               {"epsilon", num},
+               {"td_loss", num},
                {"rollout_s", num},
                {"update_s", num},
                {"seconds_per_episode", num}})},
@@ -191,6 +193,8 @@ std::string LearnerJson(const msg::LearnerProgress& p) {
               {"policy_loss", Round(p.policy_loss(), 1e5)},
               {"value_loss", Round(p.value_loss(), 1e5)},
               {"entropy", Round(p.entropy(), 1e4)},
+              {"epsilon", Round(p.epsilon(), 1e4)},
+              {"td_loss", Round(p.td_loss(), 1e5)},
               {"rollout_s", Round(p.rollout_s(), 1e3)},
               {"update_s", Round(p.update_s(), 1e3)},
               {"seconds_per_episode", Round(p.seconds_per_episode(), 1e4)}}

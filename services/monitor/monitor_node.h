@@ -40,6 +40,7 @@ class MonitorNode {
   uint16_t port() const { return server_->port(); }
   const MonitorCounters& counters() const { return counters_; }
   std::vector<std::string> DropReport() const { return dds_.DropReport(); }
+  void AddDropsTo(RunSummary* summary) const { dds_.AddDropsTo(summary); }
   const ServerCounters& server_counters() const { return server_->counters(); }
 
  private:

@@ -5,7 +5,7 @@
 //   BM_Evaluate/4/140    channel + association + metrics only (no mobility, no obs)
 #include <benchmark/benchmark.h>
 
-#include "services/envsim/vector_env.h"
+#include "services/envsim/env/vector_env.h"
 
 namespace tag::envsim {
 namespace {

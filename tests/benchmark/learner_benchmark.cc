@@ -10,7 +10,7 @@
 //                          double-Q target, mixer, backward, Adam, Polyak targets)
 #include <benchmark/benchmark.h>
 
-#include "services/envsim/network_env.h"
+#include "services/envsim/env/network_env.h"
 #include "services/learner/mappo/mappo.h"
 #include "services/learner/qmix/qmix.h"
 

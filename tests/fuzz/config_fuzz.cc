@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string>
 
-#include "services/envsim/sim_config.h"
+#include "services/envsim/env/sim_config.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   YAML::Node root;

@@ -34,13 +34,13 @@ build() {  # name sources... -- libs...
   fi
 }
 build policy_blob_fuzz "$SRC/tests/fuzz/policy_blob_fuzz.cc" "$SRC/common/policy.cc"
-build config_fuzz "$SRC/tests/fuzz/config_fuzz.cc" "$E/sim_config.cc" "$SRC/common/config_schema.cc" -- -lyaml-cpp
-build snapshot_fuzz "$SRC/tests/fuzz/snapshot_fuzz.cc" "$E/snapshot.cc" "$E/sim_config.cc" \
-  "$SRC/common/config_schema.cc" "$E/model/channel_model.cc" "$E/model/channel_kernel.cc" \
-  "$E/model/slot_evaluator.cc" "$E/model/propulsion_model.cc" -- -lyaml-cpp
-build wire_fuzz "$SRC/tests/fuzz/wire_fuzz.cc" "$E/rollout_codec.cc" "$SRC/common/wire_checks.cc" \
-  "$SRC/common/policy.cc" "$E/model/user_mobility.cc" "$E/model/random.cc" "$E/model/channel_kernel.cc" \
-  "$SRC/services/monitor/fleet_json.cc" \
+build config_fuzz "$SRC/tests/fuzz/config_fuzz.cc" "$E/env/sim_config.cc" "$SRC/common/config_schema.cc" \
+  "$SRC/common/phases.cc" -- -lyaml-cpp
+build snapshot_fuzz "$SRC/tests/fuzz/snapshot_fuzz.cc" "$E/env/snapshot.cc" "$E/env/sim_config.cc" \
+  "$SRC/common/config_schema.cc" "$SRC/common/phases.cc" "$E/model/channel_model.cc" \
+  "$E/model/channel_kernel.cc" "$E/model/slot_evaluator.cc" "$E/model/propulsion_model.cc" -- -lyaml-cpp
+build wire_fuzz "$SRC/tests/fuzz/wire_fuzz.cc" "$E/node/rollout_codec.cc" "$SRC/common/wire_checks.cc" \
+  "$SRC/common/policy.cc" "$SRC/common/phases.cc" "$SRC/services/monitor/fleet_json.cc" \
   "$BUILD/generated/idl/messages.pb.cc" -- -lprotobuf
 
 passed=0 failed=0

@@ -2,7 +2,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "services/envsim/snapshot.h"
+#include "services/envsim/env/snapshot.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const auto j = nlohmann::json::parse(data, data + size, nullptr, /*allow_exceptions=*/false);

@@ -1,7 +1,7 @@
 // Fuzzes what the services do with a message off the wire, past protobuf:
 // the first byte picks the message kind, the rest is its payload.  Each
 // message that parses goes through the receiver's own check (common/
-// wire_checks.h, envsim::ValidateStep, DecodePolicyBlob, ParsePhase), and
+// wire_checks.h incl. CheckRolloutStep, DecodePolicyBlob, ParsePhase), and
 // whatever passes is then used as the receiver uses it (the policy's forward
 // pass, the monitor's JSON, the rollout record), with the sizes the check
 // promises asserted: a check that lets a bad message through is a crash here,
@@ -14,11 +14,12 @@
 #include <string_view>
 #include <vector>
 
+#include "common/phases.h"
 #include "common/policy.h"
 #include "common/wire_checks.h"
 #include "messages.pb.h"
-#include "services/envsim/model/user_mobility.h"
-#include "services/envsim/rollout_codec.h"
+#include "services/envsim/env/network_env.h"
+#include "services/envsim/node/rollout_codec.h"
 #include "services/monitor/fleet_json.h"
 
 namespace {
@@ -47,7 +48,10 @@ const tag::ActorPolicy& ZeroPolicy() {
 void Rollout(const uint8_t* p, int n) {
   tag::msg::RolloutStep step;
   if (!step.ParseFromArray(p, n)) return;
-  if (!tag::envsim::ValidateStep(step, kEnvs, kAgents, kObsDim, kStateDim).ok()) return;
+  if (!tag::wire::CheckRolloutStep(step, kEnvs, kAgents, kObsDim, kStateDim,
+                                   tag::envsim::CriticGraphLayout::kNeighbourDim)
+           .ok())
+    return;
   tag::envsim::StepRecord rec;
   tag::envsim::FillStep(step, &rec);
   const size_t agents = static_cast<size_t>(kEnvs) * kAgents;
@@ -98,8 +102,8 @@ void Policy(const uint8_t* p, int n) {
 void Control(const uint8_t* p, int n) {
   tag::msg::Control c;
   if (!c.ParseFromArray(p, n)) return;
-  auto phase = tag::envsim::ParsePhase(c.phase());
-  if (phase.ok()) Require(c.phase() == tag::envsim::PhaseName(*phase));
+  auto phase = tag::ParsePhase(c.phase());
+  if (phase.ok()) Require(c.phase() == tag::PhaseName(*phase));
 }
 
 void Fleet(const uint8_t* p, int n) {

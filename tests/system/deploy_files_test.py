@@ -72,7 +72,7 @@ with tempfile.TemporaryDirectory() as d:
     for args in (["--peers", "10.231.0.11,10.231.0.12,10.231.0.13"],
                  ["--discovery-server", "10.231.0.10:11811"]):
         out = os.path.join(d, "p.xml")
-        rc = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "deploy", "make_profile.py"),
+        rc = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "deploy", "qos", "make_profile.py"),
                              *args, "-o", out]).returncode
         ok = rc == 0
         if ok:
@@ -80,7 +80,7 @@ with tempfile.TemporaryDirectory() as d:
             ns = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
             ok = root.find(".//f:participant[@profile_name='tag_participant']", ns) is not None
         check(ok, f"make_profile {args[0]}: valid profile with tag_participant")
-    bad = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "deploy", "make_profile.py"),
+    bad = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "deploy", "qos", "make_profile.py"),
                           "--peers", "not-an-address", "-o", os.path.join(d, "x.xml")],
                          capture_output=True, text=True)
     check(bad.returncode != 0 and "not an IPv4 address" in bad.stderr,

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
-"""The study pipeline: deploy/experiments.py (skip, resume, conflicts,
-distributed mode), deploy/plots.py and deploy/claims.py.
+"""The study pipeline: deploy/study/experiments.py (skip, resume, conflicts,
+distributed mode), deploy/study/plots.py and deploy/study/claims.py.
 
     experiments_test.py BUILD_DIR SOURCE_DIR
 
@@ -18,9 +18,9 @@ import unittest
 
 BUILD, SOURCE = (os.path.abspath(a) for a in sys.argv[1:3])
 PY = "/usr/bin/python3"
-RUNNER = os.path.join(SOURCE, "deploy", "experiments.py")
-PLOTS = os.path.join(SOURCE, "deploy", "plots.py")
-CLAIMS = os.path.join(SOURCE, "deploy", "claims.py")
+RUNNER = os.path.join(SOURCE, "deploy", "study", "experiments.py")
+PLOTS = os.path.join(SOURCE, "deploy", "study", "plots.py")
+CLAIMS = os.path.join(SOURCE, "deploy", "study", "claims.py")
 
 TINY = """name: tiny
 methods: [{methods}]

@@ -22,7 +22,7 @@ import unittest
 BUILD, SOURCE = (os.path.abspath(a) for a in sys.argv[1:3])
 LAUNCHER = os.path.join(SOURCE, "deploy", "run_local.py")
 sys.path.insert(0, os.path.join(SOURCE, "deploy"))
-from run_local import domain_processes  # noqa: E402
+from tagtools.launcher import domain_processes  # noqa: E402
 
 
 class LauncherStopTest(unittest.TestCase):

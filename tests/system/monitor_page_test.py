@@ -16,9 +16,6 @@ import sys
 import time
 import unittest
 
-from selenium import webdriver
-from selenium.webdriver.chrome.options import Options
-from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.by import By
 from selenium.common.exceptions import NoSuchElementException, StaleElementReferenceException
 
@@ -26,6 +23,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from live_run import LiveRun  # noqa: E402
 
 BUILD, SOURCE = (os.path.abspath(a) for a in sys.argv[1:3])
+sys.path.insert(0, os.path.join(SOURCE, "deploy"))
+from tagtools.browser import open_browser  # noqa: E402
 SHOTS = os.path.abspath(sys.argv[3]) if len(sys.argv) > 3 else None
 LAUNCHER = os.path.join(SOURCE, "deploy", "run_local.py")
 
@@ -37,12 +36,7 @@ class PageTest(unittest.TestCase):
         os.makedirs(self.shots, exist_ok=True)
         self.run = LiveRun(LAUNCHER, BUILD, self.run_dir, 400, "--checkpoint-every", "1000",
                            "--allow-faults")
-        opts = Options()
-        for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1300,900",
-                  "--disable-dev-shm-usage"):
-            opts.add_argument(a)
-        opts.binary_location = "/usr/bin/chromium"
-        self.browser = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=opts)
+        self.browser = open_browser(window="1300,900")
 
     def tearDown(self):
         self.browser.quit()

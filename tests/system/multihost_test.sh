@@ -62,9 +62,9 @@ one_run() {  # mode: peers | server
   mkdir -p "$dir"
   profile="$dir/profile.xml"
   if [[ $mode == peers ]]; then
-    /usr/bin/python3 "$SRC/deploy/make_profile.py" --peers "$(IFS=,; echo "${ADDR[*]}")" -o "$profile"
+    /usr/bin/python3 "$SRC/deploy/qos/make_profile.py" --peers "$(IFS=,; echo "${ADDR[*]}")" -o "$profile"
   else
-    /usr/bin/python3 "$SRC/deploy/make_profile.py" --discovery-server "${ADDR[0]}:11811" -o "$profile"
+    /usr/bin/python3 "$SRC/deploy/qos/make_profile.py" --discovery-server "${ADDR[0]}:11811" -o "$profile"
     run_on learner "$dir/server.log" fast-discovery-server -i 0 -l "${ADDR[0]}" -p 11811
   fi
   local sim=(--set episode.slots=40 --set failure.mode=none)

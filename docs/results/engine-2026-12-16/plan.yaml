@@ -3,7 +3,7 @@
 # replaces?  The maths is the same; only the order of float sums differs, so
 # the two may part after the first update and must agree within seed noise
 # (issue "Learner twice as fast": 3 seeds or more, mean coverage over the last 20 %).
-# Paired by seed: deploy/ablations.py runs/engine --reference tag-mappo.
+# Paired by seed: deploy/study/ablations.py runs/engine --reference tag-mappo.
 #
 # The ablation plan's schedule (1000 episodes, urban, merging from 320,
 # evacuation from 660, the quick plan's learning rates), TAG-MAPPO and

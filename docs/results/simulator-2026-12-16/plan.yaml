@@ -7,8 +7,8 @@
 # part and must agree within seed noise (issue "Learner twice as fast": 3
 # seeds or more, mean coverage over the last 20 %).  Run it twice, once per
 # build, with the same plan:
-#   deploy/experiments.py --runs-root runs/sim-old --bin-dir OLD_BUILD --stage train run simulator
-#   deploy/experiments.py --runs-root runs/sim-new --bin-dir NEW_BUILD --stage train run simulator
+#   deploy/study/experiments.py --runs-root runs/sim-old --bin-dir OLD_BUILD --stage train run simulator
+#   deploy/study/experiments.py --runs-root runs/sim-new --bin-dir NEW_BUILD --stage train run simulator
 # The schedule of the engine plan (1000 episodes, urban, merging from 320,
 # evacuation from 660, the quick plan's learning rates).
 name: simulator

@@ -16,7 +16,7 @@
 
 #include <Eigen/Core>
 
-#include "services/envsim/sim_config.h"
+#include "services/envsim/env/sim_config.h"
 
 namespace tag::envsim {
 

@@ -7,7 +7,7 @@
 #ifndef SERVICES_ENVSIM_MODEL_PROPULSION_MODEL_H_
 #define SERVICES_ENVSIM_MODEL_PROPULSION_MODEL_H_
 
-#include "services/envsim/sim_config.h"
+#include "services/envsim/env/sim_config.h"
 
 namespace tag::envsim {
 

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "services/envsim/model/propulsion_model.h"
-#include "services/envsim/sim_config.h"
+#include "services/envsim/env/sim_config.h"
 
 namespace tag::envsim {
 

@@ -15,13 +15,11 @@
 #include <array>
 #include <vector>
 
+#include "common/agent_interface.h"
 #include "services/envsim/model/random.h"
-#include "services/envsim/sim_config.h"
+#include "services/envsim/env/sim_config.h"
 
 namespace tag::envsim {
-
-inline constexpr int kNumActions = 11;
-inline constexpr int kHoverAction = 0;
 
 struct UavState {
   Eigen::Vector3d pos_m = Eigen::Vector3d::Zero();

@@ -14,20 +14,14 @@
 #include <string>
 #include <vector>
 
+#include "common/phases.h"
 #include "services/envsim/model/channel_model.h"
 #include "services/envsim/model/random.h"
-#include "services/envsim/sim_config.h"
+#include "services/envsim/env/sim_config.h"
 
 namespace tag::envsim {
 
-enum class MobilityPhase { kStandard, kMerging, kEvacuation };
-
-const char* PhaseName(MobilityPhase phase);
-// "standard", "merging", "evacuation"; error otherwise (what envsim checks in
-// the learner's commands, too).
-StatusOr<MobilityPhase> ParsePhase(const std::string& name);
-// The paper's schedule: standard < merging_from <= merging < evacuation_from <= evacuation.
-MobilityPhase PhaseForEpisode(int episode, const PhaseConfig& cfg);
+// The phases and their schedule: common/phases.h.
 
 class UserMobility {
  public:

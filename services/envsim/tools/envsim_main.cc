@@ -8,8 +8,8 @@
 #include <filesystem>
 #include <iostream>
 
-#include "services/envsim/baseline_runner.h"
-#include "services/envsim/snapshot.h"
+#include "services/envsim/run/baseline_runner.h"
+#include "services/envsim/env/snapshot.h"
 
 using namespace tag::envsim;
 using tag::Status;

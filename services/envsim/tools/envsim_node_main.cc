@@ -5,8 +5,9 @@
 
 #include <fstream>
 
+#include "common/run_summary.h"
 #include "common/signals.h"
-#include "services/envsim/envsim_node.h"
+#include "services/envsim/node/envsim_node.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"envsim_node: E environments in lockstep over DDS"};
@@ -27,6 +28,8 @@ int main(int argc, char** argv) {
   // 0: every live actor misses every slot after the first (tests the late path).
   app.add_option("--action-timeout", opt.action_timeout_s, "per-slot action deadline (s)")
       ->check(CLI::Range(0.0, 600.0));
+  std::string summary_path;
+  app.add_option("--summary", summary_path, "write the run's counters here as JSON at exit");
   std::string round_trip_log;
   app.add_option("--round-trip-log", round_trip_log,
                  "at exit, write every complete slot's obs->action round trip (us), one a line");
@@ -79,6 +82,20 @@ int main(int argc, char** argv) {
                c.RoundTripQuantileUs(0.99));
   for (const std::string& line : node.DropReport())
     spdlog::info("envsim {}: {}", opt.envsim_id, line);
+  tag::RunSummary summary("envsim");
+  summary["envsim_id"] = opt.envsim_id;
+  summary["slots"] = c.slots;
+  summary["missed_actions"] = c.missed_actions;
+  summary["stale_actions"] = c.stale_actions;
+  summary["bad_actions"] = c.bad_actions;
+  summary["liveliness_failures"] = c.liveliness_failures;  // actor deaths seen
+  summary["resent_observation_rounds"] = c.resent_observations;
+  summary["faults_announced"] = c.faults_announced;
+  summary["round_trip_us"] = {{"count", c.round_trip_us.size()},
+                              {"p50", c.RoundTripQuantileUs(0.5)},
+                              {"p99", c.RoundTripQuantileUs(0.99)}};
+  node.AddDropsTo(&summary);
+  if (tag::Status w = summary.Write(summary_path); !w.ok()) spdlog::error("envsim_node: {}", w.message());
   if (!round_trip_log.empty()) {
     // Written at exit, whatever the outcome: a benchmark pools these.
     std::ofstream out(round_trip_log);

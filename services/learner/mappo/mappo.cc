@@ -222,7 +222,7 @@ UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
     int hovers = 0;
     for (int64_t i : live) {
       if (after[i / r.K]) after_live.push_back(i);
-      hovers += r.actions[i] == envsim::kHoverAction;
+      hovers += r.actions[i] == kHoverAction;
     }
     st.explained_variance_after_failure = ExplainedVariance(values, ret, after_live);
     st.hover_share = static_cast<double>(hovers) / live.size();

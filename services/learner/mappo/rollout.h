@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "services/envsim/step_record.h"
+#include "services/envsim/env/step_record.h"
 
 namespace tag::learn {
 

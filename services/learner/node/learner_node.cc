@@ -8,9 +8,10 @@
 #include <thread>
 
 #include "common/dds/topics.h"
+#include "common/wire_checks.h"
+#include "common/phases.h"
 #include "messages.pb.h"
-#include "services/envsim/rollout_codec.h"
-#include "services/envsim/model/user_mobility.h"
+#include "services/envsim/node/rollout_codec.h"
 
 namespace tag::learn {
 
@@ -36,11 +37,16 @@ Status LearnerNode::Configure(const LearnerOptions& opt) {
   if (!policy_writer_ || !control_writer_ || !progress_writer_ || !rollout_reader_)
     return Status::Error("cannot create the learner's DDS readers and writers");
   instance_ = std::random_device{}() * 4294967296ULL + std::random_device{}() + 1;
-  if (session_->resumed())
+  if (session_->resumed()) {
+    resumed_at_episode_ = session_->episodes_done();
     spdlog::info("learner: resumed at episode {} (policy version {})",
                  session_->episodes_done(), session_->policy_version());
+  }
   return Status::Ok();
 }
+
+int64_t LearnerNode::episodes_done() const { return session_ ? session_->episodes_done() : 0; }
+
 
 void LearnerNode::PublishPolicy() {
   msg::Policy p;
@@ -63,6 +69,8 @@ void LearnerNode::PublishProgress(const TrainReport& rep) {
   p.set_policy_loss(rep.policy_loss);
   p.set_value_loss(rep.value_loss);
   p.set_entropy(rep.entropy);
+  p.set_epsilon(rep.qmix.epsilon);
+  p.set_td_loss(rep.qmix.td_loss);
   p.set_rollout_s(rep.rollout_s);
   p.set_update_s(rep.update_s);
   p.set_seconds_per_episode(rep.seconds_per_episode);
@@ -83,7 +91,7 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
     c.set_iteration(iteration);
     c.set_policy_version(opt_.async ? 0 : session_->policy_version());
     c.set_first_episode(first);
-    c.set_phase(envsim::PhaseName(envsim::PhaseForEpisode(first, opt_.sim.phase)));
+    c.set_phase(PhaseName(PhaseForEpisode(first, opt_.sim.phase)));
     c.set_learner_instance(instance_);
     control_writer_->Write(0, c);
   };
@@ -124,7 +132,8 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
           return Status::Error("rollout step of an unknown envsim");
         if (final && step.episodes_size() != Ee)
           return Status::Error("final rollout step without its episodes");
-        return envsim::ValidateStep(step, Ee, K, spec_.obs_dim, spec_.state_dim);
+        return wire::CheckRolloutStep(step, Ee, K, spec_.obs_dim, spec_.state_dim,
+                                      envsim::CriticGraphLayout::kNeighbourDim);
       };
       if (Status valid = validate(); !valid.ok()) {
         ++dropped_steps_;

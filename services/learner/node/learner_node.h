@@ -19,7 +19,7 @@
 
 #include "common/dds/dds.h"
 #include "common/status.h"
-#include "services/envsim/sim_config.h"
+#include "services/envsim/env/sim_config.h"
 #include "services/learner/run/session.h"
 
 namespace tag::learn {
@@ -51,7 +51,12 @@ class LearnerNode {
   void Stop() { stop_ = true; }
   uint64_t dropped_steps() const { return dropped_steps_; }
   std::vector<std::string> DropReport() const { return dds_.DropReport(); }
+  void AddDropsTo(RunSummary* summary) const { dds_.AddDropsTo(summary); }
   uint64_t stale_slots() const { return stale_slots_; }
+  // Where this start began: the episode of the checkpoint it resumed from
+  // (-1: a fresh run), and the episodes done now.
+  int64_t resumed_at_episode() const { return resumed_at_episode_; }
+  int64_t episodes_done() const;
 
  private:
   void PublishPolicy();
@@ -66,6 +71,7 @@ class LearnerNode {
   std::atomic<bool> stop_{false};
   uint64_t dropped_steps_ = 0, stale_slots_ = 0;
   uint64_t instance_ = 0;  // random per start (Control.learner_instance)
+  int64_t resumed_at_episode_ = -1;
 };
 
 }  // namespace tag::learn

@@ -25,7 +25,7 @@
 #include <string>
 
 #include "common/policy.h"
-#include "services/envsim/step_record.h"
+#include "services/envsim/env/step_record.h"
 #include "services/learner/nets/flat_adam.h"
 #include "services/learner/nets/networks.h"
 #include "services/learner/qmix/qmix_config.h"

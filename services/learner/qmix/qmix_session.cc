@@ -85,8 +85,8 @@ StatusOr<TrainReport> QmixSession::Update(std::vector<envsim::EpisodeRow> rows,
   if (Status s = m.book.RecordUpdate(rows, behaviour_version, &rep); !s.ok()) return s;
   const int n = static_cast<int>(rows.size());
   rep.policy_version = m.learner->policy_version();
-  rep.value_loss = st.loss;       // the TD loss
-  rep.entropy = epsilon;          // QMIX explores by epsilon, not entropy
+  rep.qmix.td_loss = st.loss;
+  rep.qmix.epsilon = epsilon;
   rep.rollout_s = rollout_s;
   rep.update_s = update_s;
   rep.seconds_per_episode = n ? (rollout_s + update_s) / n : 0;

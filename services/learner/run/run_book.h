@@ -18,7 +18,7 @@
 
 #include "common/policy.h"
 #include "common/status.h"
-#include "services/envsim/run_record.h"
+#include "services/envsim/run/run_record.h"
 
 namespace tag::learn {
 

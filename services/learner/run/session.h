@@ -16,9 +16,9 @@
 
 #include "common/policy.h"
 #include "common/status.h"
-#include "services/envsim/network_env.h"
-#include "services/envsim/run_record.h"
-#include "services/envsim/step_record.h"
+#include "services/envsim/env/network_env.h"
+#include "services/envsim/run/run_record.h"
+#include "services/envsim/env/step_record.h"
 #include "services/learner/mappo/mappo_config.h"
 #include "services/learner/qmix/qmix_config.h"
 #include "services/learner/mappo/rollout.h"
@@ -30,7 +30,11 @@ struct TrainReport {
   int64_t update = 0;
   uint64_t policy_version = 0;
   double reward = 0, coverage = 0;   // means over the update's episodes
-  double policy_loss = 0, value_loss = 0, entropy = 0;
+  double policy_loss = 0, value_loss = 0, entropy = 0;  // MAPPO's (0 for QMIX)
+  struct QmixNumbers {
+    double epsilon = 0;  // the exploration of the rollout just learnt from
+    double td_loss = 0;
+  } qmix;                // QMIX's (0 for MAPPO)
   double env_steps_per_s = 0;        // agent-slots per second, this update
   double seconds_per_episode = 0;
   double rollout_s = 0, update_s = 0;

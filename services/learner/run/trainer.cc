@@ -3,8 +3,9 @@
 #include <chrono>
 #include <sstream>
 
-#include "services/envsim/step_record.h"
-#include "services/envsim/vector_env.h"
+#include "common/action_choice.h"
+#include "services/envsim/env/step_record.h"
+#include "services/envsim/env/vector_env.h"
 
 namespace tag::learn {
 
@@ -56,17 +57,18 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
     if (opt.stop_after_updates >= 0 && updates_this_run >= opt.stop_after_updates) break;
     const auto t0 = std::chrono::steady_clock::now();
     const int64_t first = session.episodes_done();
-    const envsim::MobilityPhase phase = envsim::PhaseForEpisode(first, sim.phase);
-    for (int e = 0; e < E; ++e) venv.env(e).Reset(envsim::EpisodeSeed(opt.seed, first + e), phase);
+    const MobilityPhase phase = PhaseForEpisode(first, sim.phase);
+    venv.Reset(first, phase);
     session.BeginRollout();
     std::vector<envsim::EpisodeAccumulator> acc(E);
     const uint64_t behaviour_version = session.policy_version();
     const double epsilon = session.exploration_epsilon();
+    const ChoiceMode mode = ChoiceModeFor(/*greedy=*/false, epsilon);
     for (int t = 0; t < T; ++t) {
       envsim::CaptureState(venv, rec);
-      // Each agent's E observations as one batch, and each choice from its
-      // own (seed, episode, slot, agent) randomness: exactly what an actor
-      // process computes for an envsim of E environments.
+      // Each agent's E observations as one batch, and each choice by the
+      // actors' rule (common/action_choice.h): exactly what an actor process
+      // computes for an envsim of E environments.
       for (int k = 0; k < K; ++k) {
         for (int e = 0; e < E; ++e)
           std::copy_n(&rec.obs[(static_cast<size_t>(e) * K + k) * obs_dim], obs_dim,
@@ -76,13 +78,12 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
           const size_t i = static_cast<size_t>(e) * K + k;
           if (!rec.alive[i]) continue;
           const float* lp = &log_probs[static_cast<size_t>(e) * spec.num_actions];
-          ChoiceRandom rng(opt.seed, first + e, t, k);
-          if (epsilon > 0) {  // QMIX explores epsilon-greedy; MAPPO samples its policy
-            rec.actions[i] = policy.EpsilonGreedyFrom(lp, epsilon, rng);
-          } else {
-            rec.actions[i] = policy.SampleFrom(lp, rng);
-            rec.log_probs[i] = lp[rec.actions[i]];
-          }
+          const ActionChoice c =
+              ChooseAction(policy, lp, mode, epsilon,
+                           {opt.seed, static_cast<uint64_t>(first + e), static_cast<uint32_t>(t),
+                            static_cast<uint32_t>(k)});
+          rec.actions[i] = c.action;
+          if (mode == ChoiceMode::kSample) rec.log_probs[i] = c.log_prob;
         }
       }
       for (int i = 0; i < E * K; ++i) actions[i] = rec.actions[i];
@@ -101,7 +102,7 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
     std::vector<envsim::EpisodeRow> rows;
     for (int e = 0; e < E; ++e) {
       rows.push_back(acc[e].Finish());
-      rows.back().phase = envsim::PhaseName(phase);
+      rows.back().phase = PhaseName(phase);
     }
     StatusOr<TrainReport> rep = session.Update(std::move(rows), behaviour_version, rollout_s);
     if (!rep.ok()) return rep.status();

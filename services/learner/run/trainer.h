@@ -16,8 +16,8 @@
 #include <string>
 
 #include "common/status.h"
-#include "services/envsim/run_record.h"
-#include "services/envsim/sim_config.h"
+#include "services/envsim/run/run_record.h"
+#include "services/envsim/env/sim_config.h"
 #include "services/learner/mappo/mappo_config.h"
 #include "services/learner/qmix/qmix_config.h"
 #include "services/learner/run/session.h"

@@ -1,33 +1,41 @@
-// learner: TAG-MAPPO / MLP-MAPPO training as a DDS service (the GBS control
-// plane).  SIGINT/SIGTERM: a final checkpoint, then exit.
+// learner: TAG-MAPPO / MLP-MAPPO / QMIX training as a DDS service (the GBS
+// control plane).  SIGINT/SIGTERM: a final checkpoint, then exit.  Bad input
+// exits with status 2 and a line naming what is wrong, as tag_learn does.
 #include <CLI/CLI.hpp>
 #include <cstdio>
-#include <filesystem>
-#include <sstream>
 #include <spdlog/spdlog.h>
 
+#include "common/run_summary.h"
 #include "common/signals.h"
 #include "services/learner/node/learner_node.h"
+#include "services/learner/tools/training_flags.h"
+
+namespace {
+
+void PrintProgress(const tag::learn::TrainReport& r, bool qmix) {
+  const double eta = (r.episodes_total - r.episodes_done) * r.seconds_per_episode;
+  std::printf("episode %6lld/%lld  reward %7.2f  coverage %.3f  %s %.3f  policy v%llu  "
+              "%.1f ms/episode  %.0f agent-steps/s  ETA %.0f s\n",
+              static_cast<long long>(r.episodes_done), static_cast<long long>(r.episodes_total),
+              r.reward, r.coverage, qmix ? "epsilon" : "entropy", qmix ? r.qmix.epsilon : r.entropy,
+              static_cast<unsigned long long>(r.policy_version), 1e3 * r.seconds_per_episode,
+              r.env_steps_per_s, eta);
+  std::fflush(stdout);
+}
+
+int Fail(const std::string& message) {
+  spdlog::error("learner: {}", message);
+  return tag::learn::kBadInputExit;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"learner: MAPPO training over DDS"};
+  CLI::App app{"learner: MAPPO or QMIX training over DDS"};
+  tag::learn::TrainingFlags flags;
+  tag::learn::AddTrainingFlags(&app, &flags);
+  app.get_option("--run-dir")->required();
   tag::learn::LearnerOptions opt;
-  std::string scenario, config_path;
-  std::vector<std::string> overrides, ppo_overrides, qmix_overrides;
-  app.add_option("--method", opt.session.method, "tag-mappo, mlp-mappo or qmix")
-      ->check(CLI::IsMember({"tag-mappo", "mlp-mappo", "qmix"}));
-  app.add_option("--scenario", scenario, "urban, suburban or rural")
-      ->check(CLI::IsMember(tag::envsim::ScenarioNames()));
-  app.add_option("--config", config_path, "simulator YAML config");
-  app.add_option("--set", overrides, "simulator override key=value (repeatable)");
-  app.add_option("--ppo", ppo_overrides, "MAPPO override key=value (repeatable)");
-  app.add_option("--qmix", qmix_overrides, "QMIX override key=value (repeatable)");
-  app.add_option("--episodes", opt.session.episodes, "episodes to train")->check(CLI::Range(1, 1000000000));
-  app.add_option("--seed", opt.session.seed, "run seed");
-  app.add_option("--run-dir", opt.session.run_dir, "run folder (an existing one is resumed)")
-      ->required();
-  app.add_option("--checkpoint-every", opt.session.checkpoint_every, "updates between checkpoints")
-      ->check(CLI::Range(1, 1000000000));
   app.add_option("--envsims", opt.num_envsims, "envsim processes")->check(CLI::Range(1, 1024));
   app.add_option("--envs", opt.envs_per_envsim, "environments per envsim")
       ->check(CLI::Range(1, 4096));
@@ -36,50 +44,46 @@ int main(int argc, char** argv) {
   app.add_option("--max-policy-lag", opt.max_policy_lag, "async: oldest usable weights (versions)")
       ->check(CLI::Range(0, 1000));
   app.add_option("--profile", opt.profile_file, "Fast DDS XML profiles")->required();
+  std::string summary_path;
+  app.add_option("--summary", summary_path, "write the run's counters here as JSON at exit");
   CLI11_PARSE(app, argc, argv);
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launcher, tests)
-  auto sim = tag::envsim::LoadSimConfig(config_path, overrides, scenario);
-  if (!sim.ok()) {
-    spdlog::error("learner: {}", sim.status().message());
-    return EXIT_FAILURE;
-  }
-  opt.sim = *sim;
-  opt.session.scenario = sim->scenario;
-  tag::ConfigSchema schema = tag::learn::PpoConfigSchema(opt.ppo);
-  for (const auto& o : ppo_overrides)
-    if (tag::Status s = schema.Override(o); !s.ok()) {
-      spdlog::error("learner: --ppo: {}", s.message());
-      return EXIT_FAILURE;
-    }
-  tag::ConfigSchema qmix_schema = tag::learn::QmixConfigSchema(opt.qmix);
-  for (const auto& o : qmix_overrides)
-    if (tag::Status s = qmix_schema.Override(o); !s.ok()) {
-      spdlog::error("learner: --qmix: {}", s.message());
-      return EXIT_FAILURE;
-    }
-  const bool qmix = opt.session.method == "qmix";
-  if ((qmix && !ppo_overrides.empty()) || (!qmix && !qmix_overrides.empty())) {
-    spdlog::error("learner: --ppo is for the MAPPO methods, --qmix for method qmix");
-    return EXIT_FAILURE;
-  }
-  opt.session.config_yaml = tag::envsim::SimConfigToYaml(*sim);
+  tag::StatusOr<tag::learn::TrainingSettings> settings = tag::learn::ReadTrainingFlags(flags);
+  if (!settings.ok()) return Fail(settings.status().message());
+  opt.sim = settings->sim;
+  opt.ppo = settings->ppo;
+  opt.qmix = settings->qmix;
+  opt.session.method = flags.method;
+  opt.session.scenario = opt.sim.scenario;
+  opt.session.episodes = flags.episodes;
+  opt.session.seed = flags.seed;
+  opt.session.run_dir = flags.run_dir;
+  opt.session.checkpoint_every = flags.checkpoint_every;
+  opt.session.config_yaml = tag::envsim::SimConfigToYaml(opt.sim);
   tag::learn::LearnerNode node;
   if (tag::Status s = node.Configure(opt); !s.ok()) {
     spdlog::error("learner: {}", s.message());
     return EXIT_FAILURE;
   }
   tag::StopOnSignals(&node);
+  const bool qmix = flags.method == "qmix";
+  int64_t updates = 0;
   tag::Status s = node.Run([&](const tag::learn::TrainReport& r) {
-    const double eta = (r.episodes_total - r.episodes_done) * r.seconds_per_episode;
-    std::printf("episode %6lld/%lld  reward %7.2f  coverage %.3f  %s %.3f  policy v%llu  "
-                "%.1f ms/episode  %.0f agent-steps/s  ETA %.0f s\n",
-                static_cast<long long>(r.episodes_done), static_cast<long long>(r.episodes_total),
-                r.reward, r.coverage, qmix ? "epsilon" : "entropy", r.entropy,
-                static_cast<unsigned long long>(r.policy_version),
-                1e3 * r.seconds_per_episode, r.env_steps_per_s, eta);
-    std::fflush(stdout);
+    ++updates;
+    PrintProgress(r, qmix);
   });
   for (const std::string& line : node.DropReport()) spdlog::info("learner: {}", line);
+  tag::RunSummary summary("learner");
+  summary["method"] = flags.method;
+  summary["episodes_asked"] = flags.episodes;
+  summary["episodes_done"] = node.episodes_done();
+  summary["resumed_at_episode"] = node.resumed_at_episode();  // -1: a fresh start
+  summary["updates_this_start"] = updates;
+  summary["dropped_rollout_steps"] = node.dropped_steps();
+  summary["stale_slots"] = node.stale_slots();
+  summary["error"] = s.ok() ? "" : s.message();
+  node.AddDropsTo(&summary);
+  if (tag::Status w = summary.Write(summary_path); !w.ok()) spdlog::error("learner: {}", w.message());
   if (!s.ok()) {
     spdlog::error("learner: {}", s.message());
     return EXIT_FAILURE;

@@ -1,4 +1,4 @@
-#include "services/envsim/controllers.h"
+#include "services/envsim/run/controllers.h"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +13,7 @@ double MeanCoverage(const std::string& name, const SimConfig& cfg, int episodes)
   int slots = 0;
   for (int e = 0; e < episodes; ++e) {
     env.Reset(500 + e);
-    c->Reset(env, e);
+    c->Reset(env, 0, e);
     while (!env.IsDone()) {
       c->Act(env, actions);
       cov += env.Step(actions).metrics.coverage;
@@ -41,7 +41,7 @@ TEST(ControllersTest, KMeansReclustersIntoOneGroupFewerAfterAFailure) {
   UavNetworkEnv env(cfg);
   env.Reset(3);
   KMeansController km;
-  km.Reset(env, 0);
+  km.Reset(env, 0, 0);
   std::vector<int> actions;
   for (int s = 0; s < 40; ++s) {
     km.Act(env, actions);

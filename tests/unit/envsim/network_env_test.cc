@@ -1,10 +1,10 @@
-#include "services/envsim/network_env.h"
+#include "services/envsim/env/network_env.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "services/envsim/vector_env.h"
+#include "services/envsim/env/vector_env.h"
 
 namespace tag::envsim {
 namespace {
@@ -270,7 +270,7 @@ TEST(VectorEnvTest, BatchEqualsIndividualEnvironments) {
   std::vector<UavNetworkEnv> single;
   for (int i = 0; i < 3; ++i) {
     single.emplace_back(cfg);
-    single.back().Reset(EpisodeSeed(100 + i, 7));
+    single.back().Reset(EpisodeSeed(100, 7 + i));  // the batch starting at episode 7
   }
   std::vector<int> actions(12);
   std::vector<StepResult> results;

@@ -1,4 +1,4 @@
-#include "services/envsim/sim_config.h"
+#include "services/envsim/env/sim_config.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "services/envsim/snapshot.h"
+#include "services/envsim/env/snapshot.h"
 
 #include <gtest/gtest.h>
 

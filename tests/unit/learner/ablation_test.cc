@@ -9,7 +9,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "services/envsim/network_env.h"
+#include "services/envsim/env/network_env.h"
 #include "services/learner/mappo/mappo.h"
 #include "services/learner/nets/networks.h"
 #include "services/learner/mappo/rollout.h"

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <iterator>
 
-#include "services/envsim/network_env.h"
+#include "services/envsim/env/network_env.h"
 #include "services/learner/mappo/gae.h"
 #include "services/learner/mappo/mappo.h"
 #include "services/learner/nets/networks.h"

@@ -1,0 +1,205 @@
+#!/usr/bin/python3
+"""Fault-injection soak: the local deployment under repeated process deaths.
+
+    deploy/soak/fault_soak.py [--kills 20] [--episodes 400] [--envs 4] [--seed 0]
+                         [--run-dir DIR] [--set key=value]...
+
+At random moments it sends SIGKILL or SIGTERM to a random process (an actor,
+the envsim or the learner), then restarts it. When the kills are done it lets
+the run finish and checks that:
+- the learner completed every episode;
+- metrics.csv numbers the episodes 0..N-1, each once, never going back;
+- no checkpoint was ever half-written (the learner sets an unreadable one
+  aside as *.bad), and every checkpoint left loads: a learner resumes from
+  each one alone ("resumed at episode N") in a copy of the run folder;
+- every kill it was asked for happened before the run finished;
+- at the end every process stopped on SIGTERM by itself (none had to be
+  SIGKILLed), and no process of its DDS domain is left (read from /proc,
+  before anything is cleaned up);
+- with the shared-memory profile (--profile deploy/qos/local_shm.xml):
+  segments were in use during the run, and once the killed processes'
+  segments are cleaned none of the run's is left (a segment some process
+  still held would be).
+- the run never stalls: an episode finishes at least every --stall seconds.
+The default profile is the local deployment's (UDP on loopback): with
+shared memory, SIGKILLs can leave a port that no writer reaches again (seen
+in 2 of 8 soaks of 12 kills: three actors received nothing more, every slot
+missed its deadline); the stall check reports it.
+It prints what it did, one line a kill, then a summary line.
+"""
+import argparse
+import glob
+import os
+import random
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from tagtools import launcher as run_local  # noqa: E402
+from tagtools import paths as tp  # noqa: E402
+from tagtools.runs import episodes_recorded, read_rows  # noqa: E402
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--kills", type=int, default=20)
+    p.add_argument("--episodes", type=int, default=400)
+    p.add_argument("--envs", type=int, default=4)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--run-dir")
+    p.add_argument("--set", action="append", default=[])
+    p.add_argument("--min-gap", type=float, default=0.5, help="seconds between kills, at least")
+    p.add_argument("--max-gap", type=float, default=3.0)
+    p.add_argument("--timeout", type=float, default=600)
+    p.add_argument("--agents", type=int, default=4, help="UAVs, one actor process each")
+    p.add_argument("--profile", default=tp.QOS_LOCAL,
+                   help="Fast DDS profiles (default: the local deployment's, UDP on loopback; "
+                        "deploy/qos/local_shm.xml adds shared memory)")
+    p.add_argument("--stall", type=float, default=60.0,
+                   help="seconds without a finished episode that count as a stalled run")
+    a = p.parse_args()
+    argv = ["--episodes", str(a.episodes), "--envs", str(a.envs), "--seed", str(a.seed),
+            "--checkpoint-every", "1", "--profile", a.profile, "--agents", str(a.agents),
+            "--set", f"uav.count={a.agents}"] + sum((["--set", s] for s in a.set), [])
+    if a.run_dir:
+        if os.path.exists(os.path.join(a.run_dir, "metrics.csv")):
+            sys.exit(f"fault_soak: {a.run_dir} already holds a run; give a new --run-dir")
+        argv += ["--run-dir", a.run_dir]
+    launcher = run_local.Launcher(run_local.parse_args(argv))
+    # Terminated itself (a test's timeout, Ctrl-C): unwind through the
+    # finally below, which stops every process it started.
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, lambda signum, _frame: sys.exit(128 + signum))
+    shm_before = run_local.shared_memory_files()
+    uses_shm = re.search(r"<type>\s*SHM\s*</type>", open(a.profile).read()) is not None
+    rng = random.Random(a.seed)
+    kinds = {"actor": 0, "envsim": 0, "learner": 0}
+    launcher.start_all()
+    shm_in_use = 0
+    t_end = time.time() + a.timeout
+    forced = []
+    try:
+        for i in range(a.kills):
+            time.sleep(rng.uniform(a.min_gap, a.max_gap))
+            shm_in_use = max(shm_in_use, len(run_local.shared_memory_files() - shm_before))
+            learner = launcher.procs["learner"]
+            if learner.poll() is not None:
+                print(f"[soak] the run finished before kill {i + 1}", flush=True)
+                break
+            victim = rng.choice(["learner", "envsim0"] + [f"actor{k}" for k in range(a.agents)])
+            sig = rng.choice([signal.SIGKILL, signal.SIGTERM])
+            proc = launcher.procs[victim]
+            proc.send_signal(sig)
+            proc.wait(timeout=30)
+            kinds[victim.rstrip("0123456789")] += 1
+            print(f"[soak] kill {i + 1}: {signal.Signals(sig).name} {victim} (pid {proc.pid}); "
+                  f"restarting", flush=True)
+            time.sleep(0.3)
+            launcher.restart(victim)
+        code = wait_for_learner(launcher, t_end, a.stall)
+    except Exception as e:  # a timeout or a wedged process: report and fail
+        print(f"[soak] FAILED: {e!r}", flush=True)
+        code = 1
+    finally:
+        forced = launcher.stop_processes()
+    # Before any cleanup: what the processes left.
+    domain_left = run_local.domain_processes(launcher.domain)
+    shm_left_by_kills = len(run_local.shared_memory_files() - shm_before)
+    run_local.clean_shared_memory(launcher.domain)
+    shm_after_clean = run_local.shared_memory_files() - shm_before
+
+    problems = []
+    if code != 0:
+        problems.append(f"learner exit {code}")
+    total = sum(kinds.values())
+    if total != a.kills:
+        problems.append(f"only {total} of {a.kills} kills happened before the run finished")
+    if forced:
+        problems.append(f"ignored SIGTERM and were SIGKILLed: {forced}")
+    if domain_left:
+        problems.append(f"processes of DDS domain {launcher.domain} left: pids {domain_left}")
+    rows = read_rows(os.path.join(launcher.run_dir, "metrics.csv"))
+    episodes = [int(r["episode"]) for r in rows]
+    if episodes != list(range(a.episodes)):
+        problems.append(f"metrics.csv episodes are not 0..{a.episodes - 1} once each "
+                        f"({len(episodes)} rows)")
+    bad = glob.glob(os.path.join(launcher.run_dir, "checkpoints", "*.bad"))
+    if bad:
+        problems.append(f"{len(bad)} unreadable checkpoint(s)")
+    loaded, unloadable = load_each_checkpoint(launcher)
+    if unloadable:
+        problems.append(f"checkpoints that no learner resumes from: {unloadable}")
+    if not loaded:
+        problems.append("no checkpoint left to load")
+    if uses_shm and shm_in_use == 0:
+        problems.append("the shared-memory profile was given but no segment was ever in use")
+    if shm_after_clean:
+        problems.append(f"{len(shm_after_clean)} shared-memory files still held after the cleanup")
+    print(f"[soak] every checkpoint left loads: {', '.join(loaded)}; shared memory: up to "
+          f"{shm_in_use} segment files in use, {shm_left_by_kills} left by killed processes, "
+          f"{len(shm_after_clean)} after the cleanup", flush=True)
+    print(f"[soak] {total} kills survived (actor {kinds['actor']}, envsim {kinds['envsim']}, "
+          f"learner {kinds['learner']}); {len(rows)} episodes; "
+          + ("OK" if not problems else "PROBLEMS: " + "; ".join(problems)), flush=True)
+    print(f"{0 if problems else 1} passed, {1 if problems else 0} failed")
+    return 1 if problems else 0
+
+
+def wait_for_learner(launcher, t_end, stall_s):
+    """The learner's exit code once it finishes; raises if no episode was
+    recorded for `stall_s` seconds or the soak's time is up."""
+    last, last_change = episodes_recorded(launcher.run_dir), time.time()
+    while True:
+        code = launcher.procs["learner"].poll()
+        if code is not None:
+            return code
+        now = time.time()
+        done = episodes_recorded(launcher.run_dir)
+        if done != last:
+            last, last_change = done, now
+        if now - last_change > stall_s:
+            raise RuntimeError(f"stalled: no episode finished for {stall_s:.0f} s (at episode {done})")
+        if now > t_end:
+            raise RuntimeError(f"the soak's time ran out at episode {done}")
+        time.sleep(0.5)
+
+
+def load_each_checkpoint(launcher):
+    """Resumes a learner from each checkpoint of the run, alone in a copy of
+    the run folder, with as many episodes as it holds: it must say "resumed at
+    episode N" and stop at once (no envsim is needed; one that does not load
+    is set aside, and the learner starts afresh and waits).  Returns the
+    names that loaded and those that did not."""
+    cmd = list(launcher.cmds["learner"][0])
+    checkpoints = sorted(glob.glob(os.path.join(launcher.run_dir, "checkpoints", "ckpt-*.pt")))
+    loaded, unloadable = [], []
+    for ckpt in checkpoints:
+        episodes = int(re.search(r"ckpt-(\d+)\.pt$", ckpt).group(1))
+        work = tempfile.mkdtemp(prefix="tag_soak_ckpt_")
+        try:
+            os.makedirs(os.path.join(work, "checkpoints"))
+            for f in ("config.yaml", "metrics.csv", "train.csv"):
+                shutil.copy(os.path.join(launcher.run_dir, f), work)
+            shutil.copy(ckpt, os.path.join(work, "checkpoints"))
+            run = cmd[:]
+            run[run.index("--run-dir") + 1] = work
+            run[run.index("--episodes") + 1] = str(episodes)
+            try:
+                done = subprocess.run(run, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                      text=True, timeout=30)
+                ok = done.returncode == 0 and f"resumed at episode {episodes} " in done.stdout
+            except subprocess.TimeoutExpired:  # it started afresh and waits for an envsim
+                ok = False
+            (loaded if ok else unloadable).append(os.path.basename(ckpt))
+        finally:
+            shutil.rmtree(work, ignore_errors=True)
+    return loaded, unloadable
+
+
+if __name__ == "__main__":
+    sys.exit(main())

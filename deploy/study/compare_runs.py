@@ -1,0 +1,52 @@
+#!/usr/bin/python3
+"""Whether two run folders hold the same training, byte for byte: metrics.csv
+(all but wall_time_s), train.csv (all but its timings) and policy.tagw.
+
+    deploy/study/compare_runs.py RUN_A RUN_B
+
+For a synchronous distributed run and its in-process twin (the same method,
+scenario, seed, episodes, E and checkpoint interval) they must be equal
+(README: "The service is the algorithm, bit for bit"). Exit status 0 if
+equal, 1 otherwise, naming the first difference.
+"""
+import csv
+import filecmp
+import os
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from tagtools.runs import TIMING_COLUMNS as TIMINGS  # noqa: E402
+
+
+def table(path):
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    keep = [i for i, c in enumerate(rows[0]) if c not in TIMINGS]
+    return [[r[i] for i in keep] for r in rows]
+
+
+def main():
+    if len(sys.argv) != 3:
+        print(__doc__, file=sys.stderr)
+        return 2
+    a, b = sys.argv[1:]
+    same = True
+    for name in ("metrics.csv", "train.csv"):
+        ta, tb = table(os.path.join(a, name)), table(os.path.join(b, name))
+        diff = next((i for i, (x, y) in enumerate(zip(ta, tb)) if x != y), None)
+        if len(ta) != len(tb) or diff is not None:
+            same = False
+            print(f"{name}: differ ({len(ta)} and {len(tb)} lines; first differing line "
+                  f"{diff + 1 if diff is not None else min(len(ta), len(tb)) + 1})")
+        else:
+            print(f"{name}: equal, {len(ta) - 1} rows (timings left out)")
+    if filecmp.cmp(os.path.join(a, "policy.tagw"), os.path.join(b, "policy.tagw"), shallow=False):
+        print("policy.tagw: identical")
+    else:
+        same = False
+        print("policy.tagw: differ")
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,379 @@
+"""The local deployment's processes: the flags of deploy/run_local.py, the
+Launcher that starts the learner, envsim(s), actors and monitor, pumps their
+logs, kills and restarts actors for scripted faults and stops everything,
+and the cleanup of Fast DDS's shared memory.  deploy/run_local.py is its
+command; the fault soak (deploy/soak/fault_soak.py) drives it too.
+"""
+import argparse
+import datetime
+import glob
+import os
+import re
+import signal
+import subprocess
+import threading
+import time
+
+from tagtools import paths as tp
+from tagtools.methods import LEARNED, PHASES, SCENARIO_ORDER
+from tagtools.runs import run_name
+
+ROOT = tp.ROOT
+
+
+def parse_args(argv=None, description=None):
+    """run_local.py's flags, checked; `argv` None: the command line."""
+    p = argparse.ArgumentParser(description=description,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--method", default="tag-mappo", choices=LEARNED)
+    p.add_argument("--scenario", default="urban", choices=SCENARIO_ORDER)
+    p.add_argument("--episodes", type=int, default=5000)
+    p.add_argument("--envs", type=int, default=8, help="environments per envsim")
+    p.add_argument("--envsims", type=int, default=1)
+    p.add_argument("--agents", type=int, default=4, help="UAVs (must match uav.count)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--run-dir")
+    p.add_argument("--domain", type=int, help="DDS domain (default: derived from the PID)")
+    p.add_argument("--profile", default=tp.QOS_LOCAL)
+    p.add_argument("--bin-dir", default=tp.DEFAULT_BUILD)
+    p.add_argument("--kill-actor", action="append", default=[], metavar="K:EPISODE:SLOT")
+    p.add_argument("--restart-after", type=float, help="restart a killed actor after S seconds")
+    p.add_argument("--set", action="append", default=[], help="simulator override key=value")
+    p.add_argument("--ppo", action="append", default=[], help="MAPPO override key=value")
+    p.add_argument("--qmix", action="append", default=[], help="QMIX override key=value")
+    p.add_argument("--checkpoint-every", type=int, default=10)
+    p.add_argument("--async", dest="async_mode", action="store_true",
+                   help="asynchronous training with a bounded policy lag")
+    p.add_argument("--max-policy-lag", type=int, default=2)
+    p.add_argument("--actor-scheduling", choices=["batch", "normal"], default="batch",
+                   help="Linux scheduling policy of the actors (see the actor's --scheduling)")
+    p.add_argument("--actor-cpus", choices=["spread", "none"], default="spread",
+                   help="spread: actor k runs on the k-th CPU this launcher may use (modulo "
+                        "their number; the actor's --cpu); none: the kernel places them")
+    p.add_argument("--policy", help="evaluate this trained policy (a policy.tagw) over the "
+                   "service: envsim and the actors, no learner")
+    p.add_argument("--policy-arch", choices=["mlp", "attention"],
+                   help="the actors' architecture (default: --ppo actor=..., else mlp)")
+    p.add_argument("--sample", action="store_true",
+                   help="with --policy: the actors sample their policy (default: greedy)")
+    p.add_argument("--phase", choices=PHASES, default="standard",
+                   help="with --policy: the mobility phase of every episode")
+    p.add_argument("--action-timeout", type=float, metavar="S",
+                   help="envsim's deadline for a slot's actions (default 0.25 s); a long one "
+                        "keeps a loaded machine's late actors from hovering")
+    p.add_argument("--round-trip-log", action="store_true",
+                   help="envsim writes every slot's obs->action round trip (us) to "
+                        "logs/envsim<i>_round_trip_us.txt at exit")
+    p.add_argument("--live", nargs="?", const=8765, type=int, metavar="PORT",
+                   help="start the monitor: the live view on http://127.0.0.1:PORT/ "
+                        "(default 8765; 0: any free port)")
+    p.add_argument("--actors-per-process", type=int, default=1, metavar="N",
+                   help="UAVs per actor process (each UAV still on a liveliness writer of its "
+                        "own, so killing a process fails exactly its UAVs); default 1")
+    p.add_argument("--allow-faults", action="store_true",
+                   help="with --live: the page may kill or restart actors")
+    a = p.parse_args(argv)
+    if a.live is not None and not 0 <= a.live <= 65535:
+        p.error(f"--live {a.live}: a TCP port is 0 to 65535")
+    if not 1 <= a.actors_per_process <= a.agents:
+        p.error(f"--actors-per-process {a.actors_per_process}: between 1 and --agents {a.agents}")
+    if a.allow_faults and a.live is None:
+        p.error("--allow-faults is for --live")
+    for f in a.kill_actor:
+        parts = f.split(":")
+        if len(parts) != 3 or not all(x.isdigit() for x in parts) or int(parts[0]) >= a.agents:
+            p.error(f"--kill-actor {f!r} is not K:EPISODE:SLOT with K < {a.agents}")
+    if a.episodes < 1 or a.envs < 1 or a.envsims < 1:
+        p.error("--episodes, --envs and --envsims must be positive")
+    if a.policy is not None:
+        if not os.path.isfile(a.policy):
+            p.error(f"--policy: no file {a.policy!r}")
+        if a.envsims != 1:
+            p.error("--policy evaluates with one envsim")
+    elif a.sample:
+        p.error("--sample is for --policy")
+    for name in ("learner", "envsim_node", "actor") + (("monitor",) if a.live is not None else ()):
+        if not os.access(tp.binary(a.bin_dir, name), os.X_OK):
+            p.error(f"--bin-dir {a.bin_dir!r}: no executable {tp.relative_binary(name)} "
+                    "(build first: bash deploy/setup.sh build)")
+    if not os.path.isfile(a.profile):
+        p.error(f"--profile: no file {a.profile!r}")
+    return a
+
+
+def domain_processes(domain):
+    """PIDs of the processes whose command line names `--domain <domain>`."""
+    pids = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                args = f.read().split(b"\0")
+        except OSError:
+            continue
+        if any(x == b"--domain" and y == str(domain).encode() for x, y in zip(args, args[1:])):
+            pids.append(int(pid))
+    return pids
+
+
+class Launcher:
+    def __init__(self, args):
+        self.a = args
+        stamp = datetime.datetime.utcnow().strftime("%Y%m%d-%H%M%S")
+        self.run_dir = args.run_dir or os.path.join(
+            "runs", f"{run_name(args.method, args.scenario, args.seed)}-{stamp}")
+        self.logs = os.path.join(self.run_dir, "logs")
+        os.makedirs(self.logs, exist_ok=True)
+        self.domain = args.domain if args.domain is not None else os.getpid() % 200 + 10
+        self.procs = {}   # name -> Popen
+        self.cmds = {}    # name -> (command, line handler): restart() starts it again
+        self.lock = threading.Lock()
+        self.stopping = False
+        self.stop_signal = None  # set by the signal handler; the main loop stops everything
+        self.kills = 0
+
+    def common(self):
+        sim = []
+        for s in self.a.set:
+            sim += ["--set", s]
+        return ["--domain", str(self.domain), "--profile", self.a.profile], sim
+
+    def start(self, name, cmd, on_line=None):
+        self.cmds[name] = (cmd, on_line)
+        log = open(os.path.join(self.logs, f"{name}.log"), "a")
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                text=True, bufsize=1, start_new_session=True)
+        with self.lock:
+            self.procs[name] = proc
+
+        def pump():
+            for line in proc.stdout:
+                log.write(line)
+                log.flush()
+                if on_line:
+                    on_line(line)
+            log.close()
+        threading.Thread(target=pump, daemon=True).start()
+        return proc
+
+    def restart(self, name):
+        cmd, on_line = self.cmds[name]
+        return self.start(name, cmd, on_line)
+
+    def actor_name(self, k):
+        """The process serving UAV k: actor<k>, or actors<a>-<b> with
+        --actors-per-process > 1."""
+        n = self.a.actors_per_process
+        if n == 1:
+            return f"actor{k}"
+        first = k - k % n
+        return f"actors{first}-{min(first + n, self.a.agents) - 1}"
+
+    def start_actor(self, k):
+        """Starts the process serving UAV k (and, in groups, its neighbours)."""
+        dds, _ = self.common()
+        b = tp.binary(self.a.bin_dir, "actor")
+        cpus = sorted(os.sched_getaffinity(0))
+        n = self.a.actors_per_process
+        group = k // n
+        pin = (["--cpu", str(cpus[group % len(cpus)])]
+               if self.a.actor_cpus == "spread" and len(cpus) > 1 else [])
+        first = group * n
+        who = (["--agent", str(k)] if n == 1 else
+               ["--agents-range", f"{first}-{min(first + n, self.a.agents) - 1}"])
+        # The actors run the architecture the learner trains (--ppo actor=...).
+        arch = self.a.policy_arch or next(
+            (s.split("=", 1)[1] for s in reversed(self.a.ppo) if s.startswith("actor=")), "mlp")
+        weights = ["--policy", self.a.policy] if self.a.policy else []
+        self.start(self.actor_name(k), [b] + who + ["--agents", str(self.a.agents),
+                                 "--seed", str(self.a.seed), "--policy-arch", arch] + weights + [
+                                 "--scheduling", self.a.actor_scheduling] + pin + dds)
+
+    def on_envsim_line(self, line):
+        if not line.startswith("FAULT kill-actor"):
+            return
+        k = int(line.split()[2])
+        if self.kill_actor(k, line.strip()) and self.a.restart_after is not None:
+            def restart():
+                time.sleep(self.a.restart_after)
+                if not self.stopping:
+                    print(f"[launcher] restarting actor {k}", flush=True)
+                    self.start_actor(k)
+            threading.Thread(target=restart, daemon=True).start()
+
+    def kill_actor(self, k, why):
+        """SIGKILLs actor k if this launcher runs it; True if it did."""
+        with self.lock:
+            proc = self.procs.get(self.actor_name(k))
+        if not proc or proc.poll() is not None:
+            return False
+        os.kill(proc.pid, signal.SIGKILL)  # a real node failure
+        self.kills += 1
+        print(f"[launcher] SIGKILL actor {k} (pid {proc.pid}): {why}", flush=True)
+        return True
+
+    def on_monitor_line(self, line):
+        if line.startswith("MONITOR listening on "):
+            print(f"[launcher] live view: {line.split()[-1]}", flush=True)
+            return
+        parts = line.split()
+        # From the page (--allow-faults): only actors this launcher started.
+        if len(parts) == 3 and parts[0] == "FAULT" and parts[2].isdigit() and \
+                int(parts[2]) < self.a.agents and not self.stopping:
+            k = int(parts[2])
+            if parts[1] == "kill-actor":
+                self.kill_actor(k, "asked by the live view")
+            elif parts[1] == "restart-actor":
+                with self.lock:
+                    proc = self.procs.get(self.actor_name(k))
+                if proc and proc.poll() is not None:
+                    print(f"[launcher] restarting actor {k}: asked by the live view", flush=True)
+                    self.start_actor(k)
+
+    def start_monitor(self):
+        if self.a.live is None:
+            return
+        dds, _ = self.common()
+        b = tp.binary(self.a.bin_dir, "monitor")
+        self.start("monitor", [b, "--port", str(self.a.live), "--web-dir", tp.MONITOR_WEB]
+                   + (["--allow-faults"] if self.a.allow_faults else []) + dds,
+                   self.on_monitor_line)
+
+    @staticmethod
+    def on_learner_line(line):
+        if line.startswith("episode") or line.startswith("learner:") or "error" in line:
+            print(line.rstrip(), flush=True)
+
+    def on_evaluation_line(self, line):
+        if "evaluation:" in line or "error" in line:
+            print(line.rstrip(), flush=True)
+        self.on_envsim_line(line)
+
+    def run(self):
+        # The process whose end is the run's: the learner, or in evaluation envsim.
+        learner = self.start_all()
+        # Poll rather than wait(): a signal handler must never have to wait on
+        # a Popen that the interrupted main thread is waiting on (it holds its
+        # lock: the launcher hung for good on Ctrl-C).
+        while learner.poll() is None and self.stop_signal is None:
+            time.sleep(0.1)
+        if self.stop_signal is not None:
+            print(f"[launcher] signal {self.stop_signal}: stopping every process", flush=True)
+            return 128 + self.stop_signal
+        code = learner.returncode
+        # The learner told the envsims to shut down; give them a moment.
+        deadline = time.time() + 5
+        for name, p in list(self.procs.items()):
+            if name.startswith("envsim"):
+                p.wait(timeout=max(0.1, deadline - time.time())) if p.poll() is None else None
+        return code
+
+    def start_all(self):
+        a = self.a
+        dds, sim = self.common()
+        scenario = ["--scenario", a.scenario]
+        ppo = []
+        for s in a.ppo:
+            ppo += ["--ppo", s]
+        for s in a.qmix:
+            ppo += ["--qmix", s]
+        bl = tp.binary(a.bin_dir, "learner")
+        be = tp.binary(a.bin_dir, "envsim_node")
+        if a.policy:
+            print(f"[launcher] evaluating {a.policy} ({a.method}) on {a.scenario}: {a.episodes} "
+                  f"episodes, {'sampled' if a.sample else 'greedy'}, {a.phase} phase, 1 envsim x "
+                  f"{a.envs} envs, {a.agents} actors, no learner, DDS domain {self.domain} -> "
+                  f"{self.run_dir}", flush=True)
+            extra = sum((["--fault", f] for f in a.kill_actor), [])
+            envsim = self.start("envsim0", [be, "--id", "0", "--envs", str(a.envs), "--seed",
+                                            str(a.seed), "--evaluate", str(a.episodes),
+                                            "--run-dir", self.run_dir, "--method", a.method,
+                                            "--phase", a.phase] + (["--sample"] if a.sample else [])
+                                + scenario + sim + extra + dds, self.on_evaluation_line)
+            for k in range(0, a.agents, a.actors_per_process):
+                self.start_actor(k)
+            self.start_monitor()
+            return envsim
+        print(f"[launcher] {a.method} on {a.scenario}: {a.episodes} episodes, {a.envsims} envsim(s) "
+              f"x {a.envs} envs, {a.agents} actors, DDS domain {self.domain} -> {self.run_dir}",
+              flush=True)
+        learner = self.start("learner", [bl, "--method", a.method, "--episodes", str(a.episodes),
+                                         "--seed", str(a.seed), "--run-dir", self.run_dir,
+                                         "--envsims", str(a.envsims), "--envs", str(a.envs),
+                                         "--checkpoint-every", str(a.checkpoint_every),
+                                         "--max-policy-lag", str(a.max_policy_lag)]
+                             + (["--async"] if a.async_mode else [])
+                             + scenario + sim + ppo + dds, self.on_learner_line)
+        for i in range(a.envsims):
+            extra = []
+            for f in a.kill_actor:
+                extra += ["--fault", f]
+            if a.action_timeout is not None:
+                extra += ["--action-timeout", str(a.action_timeout)]
+            if a.round_trip_log:
+                extra += ["--round-trip-log",
+                           os.path.join(self.logs, f"envsim{i}_round_trip_us.txt")]
+            self.start(f"envsim{i}", [be, "--id", str(i), "--envs", str(a.envs), "--seed",
+                                      str(a.seed)] + scenario + sim + extra + dds,
+                       self.on_envsim_line)
+        for k in range(0, a.agents, a.actors_per_process):
+            self.start_actor(k)
+        self.start_monitor()
+        return learner
+
+    def stop_all(self, grace=10.0):
+        """SIGTERM to every process, SIGKILL after `grace` s, then the shared-
+        memory segments left by killed processes are removed; returns the
+        names of those that had to be killed."""
+        forced = self.stop_processes(grace)
+        clean_shared_memory(self.domain)
+        return forced
+
+    def stop_processes(self, grace=10.0):
+        """stop_all without the shared-memory cleanup (the fault soak checks
+        what is left before it)."""
+        self.stopping = True
+        forced = []
+        with self.lock:
+            procs = dict(self.procs)
+        # The learner first (it checkpoints), then everyone else.
+        order = sorted(procs.items(), key=lambda kv: kv[0] != "learner")
+        for _, p in order:
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        deadline = time.time() + grace
+        for name, p in order:
+            try:
+                p.wait(timeout=max(0.1, deadline - time.time()))
+            except subprocess.TimeoutExpired:
+                print(f"[launcher] {name} ignored SIGTERM: SIGKILL", flush=True)
+                forced.append(name)
+                p.kill()
+                p.wait()
+        return forced
+
+
+def shared_memory_files():
+    """Fast DDS's shared-memory segments, ports and their locks here."""
+    return set(glob.glob("/dev/shm/fastrtps_*") + glob.glob("/dev/shm/sem.fastrtps_*"))
+
+
+def clean_shared_memory(domain=None):
+    """Removes the segments no live process holds (those of killed ones) with
+    `fastdds shm clean`.  That leaves the port files of a SIGKILLed
+    participant (seen in the fault soak: 9 after 12 kills), so with `domain`,
+    once no process of it is left, its ports go too: a domain's ports are
+    7400 + 250 * domain + [0, 250), as for UDP."""
+    subprocess.run(["fastdds", "shm", "clean"], stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL)
+    if domain is None or domain_processes(domain):
+        return
+    first = 7400 + 250 * domain
+    for path in shared_memory_files():
+        m = re.search(r"fastrtps_port(\d+)", path)
+        if m and first <= int(m.group(1)) < first + 250:
+            try:
+                os.remove(path)
+            except FileNotFoundError:
+                pass
+
+

@@ -1,0 +1,160 @@
+// UavNetworkEnv: the 3D aerial-ground network of the paper as an environment.
+//
+// One GBS (node 0) and K_U UAV base stations (nodes 1..K_U; agent k is node
+// k + 1) serve M moving ground users.  Each Step is one slot: alive UAVs move
+// by their actions (a failure due at slot t happened as slot t began), users move, then
+// association, SINR, rates, metrics and the shared reward are computed.
+// Everything random comes from streams derived from the Reset seed, so a seed
+// fixes the trajectory bit for bit.
+//
+//   UavNetworkEnv env(cfg);
+//   env.Reset(/*seed=*/7, MobilityPhase::kStandard);
+//   while (!env.IsDone()) {
+//     env.Observations(obs.data());              // K_U x obs_dim floats
+//     StepResult r = env.Step(actions);           // actions: one per agent
+//   }
+#ifndef SERVICES_ENVSIM_ENV_NETWORK_ENV_H_
+#define SERVICES_ENVSIM_ENV_NETWORK_ENV_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "services/envsim/model/channel_model.h"
+#include "services/envsim/model/random.h"
+#include "services/envsim/model/slot_evaluator.h"
+#include "services/envsim/model/uav_kinematics.h"
+#include "services/envsim/model/user_mobility.h"
+#include "services/envsim/env/sim_config.h"
+
+namespace tag::envsim {
+
+// Shapes of what the environment gives and takes.
+struct EnvSpec {
+  int num_agents = 0;     // K_U
+  int num_users = 0;      // M
+  int num_actions = kNumActions;
+  int obs_dim = 0;        // local observation, see ObservationLayout
+  int state_dim = 0;      // flat global state, see GlobalState
+  int episode_slots = 0;  // T
+};
+
+// The local observation's layout: ObservationLayout (common/agent_interface.h).
+
+// Global state layout: per UAV [x/L, y/L, (z - H_min)/(H_max - H_min),
+// v/V_max (3), alive, load share] (8 each; all zeros for a failed UAV: the
+// zero padding of an MLP critic), the GBS load share (1), then a 10 x 10 grid
+// of user counts / M over the area (100), row-major in y.
+struct GlobalStateLayout {
+  static constexpr int kPerUav = 8;
+  static constexpr int kGridSide = 10;
+  static int Size(int num_agents) { return kPerUav * num_agents + 1 + kGridSide * kGridSide; }
+};
+
+// Neighbour slots of agent k's ego-centric graph for a graph critic (paper
+// section V-B): K_U slots, the GBS first (always present), then the other
+// UAVs by index, each [dp / 1000 (3), v / V_max (3), load share, is_gbs,
+// served-centroid offset from the ego / 1000 (2), within R_comm of the ego
+// (1; the GBS reaches every UAV)]; the mask is 1 where the slot is an active
+// node (the GBS, or an alive UAV, at any distance: the learner may narrow it
+// to the in-range ones).  Absent slots are all zeros; a failed ego has an
+// all-zero mask.  The ego's own features (its observation and the global
+// state) are the learner's to assemble (services/learner/mappo/rollout.h).
+struct CriticGraphLayout {
+  static constexpr int kNeighbourDim = 11;
+  static constexpr int kInRange = 10;  // feature index of the R_comm flag
+  static int Slots(int num_agents) { return num_agents; }
+};
+
+struct StepResult {
+  SlotMetrics metrics;
+  int slot = 0;          // index of the slot just simulated
+  int separations = 0;   // safety push-apart events in this slot
+  double mean_uav_distance_m = 0;  // distance flown in this slot, mean over the K_U UAVs
+  bool done = false;
+};
+
+class UavNetworkEnv {
+ public:
+  explicit UavNetworkEnv(const SimConfig& cfg);
+
+  const EnvSpec& spec() const { return spec_; }
+  const SimConfig& config() const { return cfg_; }
+
+  // Starts an episode; draws users, UAV take-off points, shadowing and the
+  // episode's failure plan from `seed`.
+  void Reset(uint64_t seed, MobilityPhase phase = MobilityPhase::kStandard);
+  // One slot.  `actions[k]` is agent k's action; ignored for failed UAVs.
+  StepResult Step(const std::vector<int>& actions);
+  bool IsDone() const { return slot_ >= cfg_.episode.slots; }
+  int slot() const { return slot_; }
+
+  // Fails agent k (0-based) from now on: it stops serving, interfering and
+  // moving until the episode ends.  Used for liveliness loss; idempotent.
+  void FailUav(int agent);
+  bool UavAlive(int agent) const { return uavs_[agent].alive; }
+  int AliveCount() const;
+
+  // Local observation of agent k (obs_dim floats; all zeros if failed).
+  void Observation(int agent, float* out) const;
+  // All agents' observations, agent-major (K_U x obs_dim).
+  void Observations(float* out) const;
+  // Flat global state for centralised critics (state_dim floats).
+  void GlobalState(float* out) const;
+  // Agent k's neighbour slots and mask (CriticGraphLayout): slots x 10 and
+  // slots floats.
+  void CriticNeighbours(int agent, float* neighbours, float* mask) const;
+
+  const std::vector<UavState>& uavs() const { return uavs_; }
+  const UserPositions& users() const { return mobility_.positions(); }
+  // Each user's serving node in the last slot stepped (0: the GBS, k: UAV k).
+  const std::vector<int>& serving_nodes() const { return prev_serving_; }
+  const UserMobility& mobility() const { return mobility_; }
+  const SlotDetail& detail() const { return detail_; }  // of the last slot (or Reset)
+  const SlotMetrics& last_metrics() const { return last_metrics_; }
+  const UavKinematics& kinematics() const { return kinematics_; }
+  // The failure planned for this episode: agent and slot, or -1 / -1.
+  int planned_failure_agent() const { return fail_agent_; }
+  int planned_failure_slot() const { return fail_slot_; }
+
+ private:
+  void Associate(bool count_handoffs);
+  // The 10 x 10 grid of user counts / M over the area (GlobalStateLayout).
+  void UserGrid(float* out) const;
+  void PlanFailure();
+  void ApplyDueFailure();
+
+  SimConfig cfg_;
+  EnvSpec spec_;
+  ChannelModel channel_;
+  SlotEvaluator evaluator_;
+  UavKinematics kinematics_;
+  UserMobility mobility_;
+  Rng init_rng_, user_rng_, uav_rng_, fail_rng_;
+
+  std::vector<UavState> uavs_;
+  int slot_ = 0;
+  int fail_agent_ = -1, fail_slot_ = -1;
+  Eigen::ArrayXd gbs_shadow_gain_;
+  // Per-slot work buffers, reused.
+  NodePositions nodes_;
+  Eigen::ArrayXXd rx_mw_;
+  std::vector<bool> active_;
+  std::vector<double> speeds_;
+  std::vector<int> prev_serving_;
+  std::vector<Eigen::Vector3d> start_pos_m_;  // UAV positions as a slot began
+  SlotDetail detail_;
+  SlotMetrics last_metrics_;
+  // Per node, the sums of its served users' coordinates in user order (the
+  // served centroids of the observations and the critic's neighbour slots),
+  // made once per association instead of once per agent.
+  std::vector<double> served_sum_x_m_, served_sum_y_m_;
+  // grid_share_[c] = 1/M added c times in float, as the grid's cells were
+  // once accumulated one user at a time: counting, then looking up, gives
+  // the same floats without a branch per user.
+  std::vector<float> grid_share_;
+};
+
+}  // namespace tag::envsim
+
+#endif  // SERVICES_ENVSIM_ENV_NETWORK_ENV_H_

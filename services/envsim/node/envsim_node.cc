@@ -1,0 +1,417 @@
+#include "services/envsim/node/envsim_node.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <sstream>
+#include <thread>
+
+#include "common/dds/topics.h"
+#include "common/quantile.h"
+#include "common/wire_checks.h"
+#include "messages.pb.h"
+#include "services/envsim/run/baseline_runner.h"
+#include "services/envsim/node/rollout_codec.h"
+
+namespace tag::envsim {
+
+using Clock = std::chrono::steady_clock;
+constexpr auto kResendInterval = std::chrono::milliseconds(500);
+constexpr auto kMonitorInterval = std::chrono::milliseconds(50);  // the live view: <= 20 frames/s
+
+double EnvSimCounters::RoundTripQuantileUs(double q) const { return Quantile(round_trip_us, q); }
+
+StatusOr<FaultSpec> ParseFaultSpec(const std::string& text) {
+  FaultSpec f;
+  char c1 = 0, c2 = 0;
+  std::istringstream in(text);
+  if (!(in >> f.agent >> c1 >> f.episode >> c2 >> f.slot) || c1 != ':' || c2 != ':' ||
+      f.agent < 0 || f.episode < 0 || f.slot < 0)
+    return Status::Error("fault '" + text + "' is not agent:episode:slot (non-negative)");
+  return f;
+}
+
+Status EnvSimNode::Configure(const EnvSimOptions& opt) {
+  opt_ = opt;
+  if (Status s = ValidateSimConfig(opt.sim); !s.ok()) return s;
+  if (opt.num_envs < 1) return Status::Error("num_envs must be at least 1");
+  for (const FaultSpec& f : opt.faults)
+    if (f.agent >= opt.sim.uav.count)
+      return Status::Error("fault names agent " + std::to_string(f.agent) + " of " +
+                           std::to_string(opt.sim.uav.count));
+  venv_ = std::make_unique<VectorEnv>(opt.sim, opt.num_envs, opt.seed);
+  present_.assign(opt.sim.uav.count, true);
+  Status s = dds_.Init(opt.domain, opt.profile_file, "tag-envsim-" + std::to_string(opt.envsim_id),
+                       opt.liveliness_lease_s);
+  if (!s.ok()) return s;
+  obs_writers_.clear();
+  for (int k = 0; k < opt.sim.uav.count; ++k) {
+    obs_writers_.push_back(dds_.Writer(topics::ObservationTopic(k), dds::QosKind::kStream));
+    if (!obs_writers_.back()) return Status::Error("cannot create the observation writer of agent " +
+                                                   std::to_string(k));
+  }
+  rollout_writer_ = dds_.Writer(topics::kRollout, dds::QosKind::kStream);
+  health_.assign(opt.sim.uav.count, AgentHealth{});
+  if (opt.envsim_id == 0) {
+    monitor_writer_ = dds_.Writer(topics::kMonitor, dds::QosKind::kSnapshot);
+    if (!monitor_writer_) return Status::Error("cannot create the envsim's monitor writer");
+  }
+  action_reader_ = dds_.Reader(topics::kActions, dds::QosKind::kLiveStream);
+  control_reader_ = dds_.Reader(topics::kControl, dds::QosKind::kLatched);
+  if (!rollout_writer_ || !action_reader_ || !control_reader_)
+    return Status::Error("cannot create the envsim's DDS readers and writers");
+  return Status::Ok();
+}
+
+void EnvSimNode::DrainLiveliness(StepRecord* rec) {
+  for (const dds::LivelinessEvent& ev : action_reader_->TakeLiveliness()) {
+    if (ev.alive) continue;  // a writer is known by its first actions, not its match
+    auto it = writer_agent_.find(ev.writer);
+    if (it == writer_agent_.end()) continue;
+    const int k = it->second;
+    writer_agent_.erase(it);
+    if (!present_[k]) continue;
+    present_[k] = false;
+    venv_->FailUav(k);  // in every environment at once
+    ++counters_.liveliness_failures;
+    if (rec) {  // it no longer acts in this slot either
+      for (int e = 0; e < rec->num_envs; ++e) {
+        rec->alive[e * rec->num_agents + k] = 0;
+        rec->acted[e * rec->num_agents + k] = 0;
+      }
+    }
+    spdlog::warn("envsim {}: actor {} lost liveliness: UAV {} failed in all {} environments",
+                 opt_.envsim_id, k, k, venv_->size());
+  }
+}
+
+int EnvSimNode::AcceptActions(const dds::Sample& sample, uint64_t iteration, int t,
+                              uint64_t min_version, const std::vector<bool>& waiting,
+                              StepRecord* rec, uint64_t* policy_version) {
+  const int E = venv_->size(), K = venv_->spec().num_agents;
+  msg::Actions a;
+  if (!action_reader_->Decode(sample, &a)) return -1;
+  if (Status ok = wire::CheckActions(a, sample.key, E, K, kNumActions); !ok.ok()) {
+    ++counters_.bad_actions;
+    action_reader_->DropBadContent(ok.message());
+    return -1;
+  }
+  const int k = static_cast<int>(a.agent());
+  writer_agent_[sample.writer] = k;
+  if (!present_[k]) {
+    present_[k] = true;  // a restarted actor: it serves from the next episode
+    spdlog::info("envsim {}: actor {} is back; its UAV serves from the next episode",
+                 opt_.envsim_id, k);
+  }
+  if (a.envsim_id() != static_cast<uint32_t>(opt_.envsim_id) || a.iteration() != iteration ||
+      a.slot() != static_cast<uint32_t>(t) || a.policy_version() < min_version || !waiting[k]) {
+    ++counters_.stale_actions;
+    return -1;
+  }
+  for (int e = 0; e < E; ++e) {
+    const size_t i = static_cast<size_t>(e) * K + k;
+    if (!rec->alive[i]) continue;
+    rec->actions[i] = a.actions(e);
+    rec->log_probs[i] = a.log_probs(e);
+  }
+  *policy_version = a.policy_version();
+  return k;
+}
+
+Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_t first_episode,
+                                MobilityPhase phase, bool greedy, uint64_t learner_instance,
+                                RunFolder* record, std::vector<EpisodeRow>* rows,
+                                uint64_t* oldest_acted) {
+  const int E = venv_->size(), K = venv_->spec().num_agents, T = venv_->spec().episode_slots;
+  const int obs_dim = venv_->spec().obs_dim;
+  const int64_t base = first_episode + static_cast<int64_t>(opt_.envsim_id) * E;
+  venv_->Reset(base, phase);
+  DrainLiveliness(nullptr);
+  for (int k = 0; k < K; ++k)
+    if (!present_[k]) venv_->FailUav(k);  // no live actor: the UAV is down from the start
+
+  std::vector<EpisodeAccumulator> acc(E);
+  int64_t missed_this_episode = 0;
+  StepRecord rec;
+  std::vector<int> actions(E * K);
+  std::vector<StepResult> results;
+  // Each agent's observations of the current slot, kept for a resend; built
+  // in place (no copy between the writes of one slot).
+  std::vector<msg::Observations> sent(K);
+  std::vector<bool> waiting(K, false);
+  msg::RolloutStep step_msg;
+  bool step_pending = false;  // step_msg holds a slot not yet sent
+  for (int t = 0; t < T; ++t) {
+    if (stop_) return Status::Ok();
+    for (const FaultSpec& f : opt_.faults)
+      if (f.episode == base && f.slot == t) {
+        std::printf("FAULT kill-actor %d episode %lld slot %d\n", f.agent,
+                    static_cast<long long>(f.episode), f.slot);
+        std::fflush(stdout);
+        ++counters_.faults_announced;
+        const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                              std::chrono::duration<double>(kFaultHoldS));
+        while (present_[f.agent] && !stop_ && Clock::now() < until) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+          DrainLiveliness(nullptr);
+        }
+        if (present_[f.agent])
+          spdlog::warn("envsim {}: actor {} still alive {:.0f} s after its announced fault; "
+                       "going on",
+                       opt_.envsim_id, f.agent, kFaultHoldS);
+      }
+    DrainLiveliness(nullptr);
+    CaptureState(*venv_, rec);
+    const auto published = Clock::now();
+    uint64_t oldest_version = UINT64_MAX;
+    std::fill(waiting.begin(), waiting.end(), false);
+    int outstanding = 0;
+    for (int k = 0; k < K; ++k) {
+      bool any = false;
+      msg::Observations& obs_msg = sent[k];
+      obs_msg.Clear();
+      obs_msg.set_envsim_id(opt_.envsim_id);
+      obs_msg.set_iteration(iteration);
+      obs_msg.set_slot(t);
+      obs_msg.set_agent(k);
+      obs_msg.set_num_envs(E);
+      obs_msg.set_obs_dim(obs_dim);
+      obs_msg.set_min_policy_version(min_version);
+      obs_msg.set_greedy(greedy);
+      obs_msg.set_first_episode(base);
+      for (int e = 0; e < E; ++e) {
+        const size_t i = static_cast<size_t>(e) * K + k;
+        obs_msg.mutable_obs()->Add(&rec.obs[i * obs_dim], &rec.obs[i * obs_dim] + obs_dim);
+        obs_msg.add_alive(rec.alive[i] != 0);
+        any |= rec.alive[i] != 0;
+      }
+      if (!any) {
+        // An absent agent is probed every slot (all environments dead): a
+        // restarted actor answers, is recognised by its writer, and its UAV
+        // serves from the next episode.
+        if (!present_[k]) obs_writers_[k]->Write(k, obs_msg);
+        continue;
+      }
+      obs_writers_[k]->Write(k, obs_msg);
+      waiting[k] = true;
+      ++outstanding;
+    }
+    const auto deadline =
+        Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                           t == 0 ? opt_.first_slot_timeout_s : opt_.action_timeout_s));
+    auto next_resend = Clock::now() + kResendInterval;
+    while (outstanding > 0 && !stop_) {
+      const auto now = Clock::now();
+      if (now >= deadline) break;
+      if (now >= next_resend) {
+        // The first exchange after a peer's death was seen to vanish without
+        // a trace; asking again is harmless (an actor's answer to a slot is
+        // the same every time, and a duplicate is counted stale).
+        for (int k = 0; k < K; ++k)
+          if (waiting[k]) obs_writers_[k]->Write(k, sent[k]);
+        ++counters_.resent_observations;
+        next_resend = now + kResendInterval;
+      }
+      // Woken once all outstanding answers are in (or at 50 ms, to watch
+      // liveliness), not once per answer.
+      const std::vector<dds::Sample> batch = action_reader_->TakeAtLeast(
+          outstanding, std::min<Clock::duration>(deadline - now, std::chrono::milliseconds(50)));
+      DrainLiveliness(&rec);
+      for (int k = 0; k < K; ++k)
+        if (waiting[k] && !present_[k]) {
+          waiting[k] = false;
+          --outstanding;
+        }
+      for (const dds::Sample& sample : batch) {
+        uint64_t version = 0;
+        const int k = AcceptActions(sample, iteration, t, min_version, waiting, &rec, &version);
+        if (k < 0) continue;
+        AgentHealth& h = health_[k];
+        h.policy_version = version;
+        const double rt_us =
+            std::chrono::duration<double, std::micro>(sample.received - published).count();
+        if (h.round_trip_us.size() < kHealthWindow) h.round_trip_us.push_back(rt_us);
+        else h.round_trip_us[h.next] = rt_us;
+        h.next = (h.next + 1) % kHealthWindow;
+        oldest_version = std::min(oldest_version, version);
+        waiting[k] = false;
+        --outstanding;
+      }
+    }
+    if (outstanding == 0 && t > 0)  // slot 0 also waits for new weights: not a round trip
+      counters_.round_trip_us.push_back(
+          std::chrono::duration<double, std::micro>(Clock::now() - published).count());
+    // The previous slot's rollout step goes out only now: the learner decodes
+    // it while this process steps, not while the actors compute (two cores).
+    if (step_pending) {
+      rollout_writer_->Write(opt_.envsim_id, step_msg);
+      step_pending = false;
+    }
+    for (int k = 0; k < K; ++k) {
+      if (!waiting[k]) continue;
+      // Alive but late: hover this slot, and keep the sample out of the
+      // losses (its action was not drawn from the policy).  The UAV stays
+      // alive in the record: GAE's return chain and the critic's view of
+      // the fleet must not see a failure that did not happen.
+      ++counters_.missed_actions;
+      ++missed_this_episode;
+      ++health_[k].missed_slots;
+      if (t == 0 || counters_.missed_actions % 100 == 1)
+        spdlog::warn("envsim {}: actor {} missed the deadline of slot {} (iteration {})",
+                     opt_.envsim_id, k, t, iteration);
+      for (int e = 0; e < E; ++e) rec.acted[e * K + k] = 0;
+    }
+    for (int i = 0; i < E * K; ++i) actions[i] = rec.actions[i];
+    venv_->Step(actions, results);
+    ++counters_.slots;
+    if (monitor_writer_) PublishFleetFrame(iteration, base, phase, results[0]);
+    if (oldest_version != UINT64_MAX) *oldest_acted = std::min(*oldest_acted, oldest_version);
+    for (int e = 0; e < E; ++e) {
+      rec.rewards[e] = static_cast<float>(results[e].metrics.reward);
+      acc[e].Add(results[e]);
+      if (record && base + e < opt_.evaluate.episodes) {
+        // Who served in this slot: the state the actions were chosen in.
+        const std::vector<uint8_t> alive(rec.alive.begin() + e * K, rec.alive.begin() + (e + 1) * K);
+        if (Status s = record->AppendTrace(base + e, opt_.evaluate.method, opt_.sim.scenario,
+                                           opt_.seed, results[e], venv_->env(e), alive);
+            !s.ok())
+          return s;
+      }
+    }
+    step_msg.Clear();
+    step_msg.set_envsim_id(opt_.envsim_id);
+    step_msg.set_iteration(iteration);
+    step_msg.set_slot(t);
+    step_msg.set_policy_version(oldest_version == UINT64_MAX ? min_version : oldest_version);
+    step_msg.set_learner_instance(learner_instance);
+    EncodeStep(rec, /*final=*/false, &step_msg);
+    step_pending = true;
+  }
+  if (step_pending) rollout_writer_->Write(opt_.envsim_id, step_msg);
+  CaptureState(*venv_, rec);  // the bootstrap state
+  step_msg.Clear();
+  step_msg.set_envsim_id(opt_.envsim_id);
+  step_msg.set_iteration(iteration);
+  step_msg.set_slot(T);
+  step_msg.set_policy_version(min_version);
+  step_msg.set_learner_instance(learner_instance);
+  EncodeStep(rec, /*final=*/true, &step_msg);
+  for (int e = 0; e < E; ++e) {
+    EpisodeRow row = acc[e].Finish();
+    row.episode = base + e;
+    row.phase = PhaseName(phase);
+    EncodeEpisode(row, missed_this_episode, step_msg.add_episodes());
+    rows->push_back(row);
+  }
+  if (!record) rollout_writer_->Write(opt_.envsim_id, step_msg);
+  return Status::Ok();
+}
+
+void EnvSimNode::PublishFleetFrame(uint64_t iteration, int64_t episode, MobilityPhase phase,
+                                   const StepResult& result) {
+  // At most kMonitorInterval apart, and the episode's last slot always: a
+  // live view needs no more, and a frame per slot (about 2000 a second)
+  // cost envsim and the monitor a third of a training run's time.
+  const auto now = Clock::now();
+  const bool last_slot = result.slot + 1 == venv_->spec().episode_slots;
+  if (!last_slot && now - last_frame_ < kMonitorInterval) return;
+  if (monitor_writer_->Matched() == 0) return;  // nobody watches: build nothing
+  last_frame_ = now;
+  std::vector<ActorHealthView> actors(health_.size());
+  for (size_t k = 0; k < health_.size(); ++k) {
+    actors[k].present = present_[k];
+    actors[k].policy_version = health_[k].policy_version;
+    actors[k].missed_slots = health_[k].missed_slots;
+    actors[k].round_trip_p50_us = Quantile(health_[k].round_trip_us, 0.5);
+    actors[k].round_trip_p99_us = Quantile(health_[k].round_trip_us, 0.99);
+  }
+  msg::FleetFrame frame;
+  EncodeFleetFrame(venv_->env(0), result,
+                   FleetFrameHeader{opt_.envsim_id, iteration, episode, PhaseName(phase)}, actors,
+                   &frame);
+  monitor_writer_->Write(opt_.envsim_id, frame);
+}
+
+Status EnvSimNode::Evaluate() {
+  const EvaluationOptions& ev = opt_.evaluate;
+  StatusOr<MobilityPhase> phase = ParsePhase(ev.phase);
+  if (!phase.ok()) return phase.status();
+  StatusOr<RunFolder> folder = RunFolder::Open(ev.run_dir);
+  if (!folder.ok()) return folder.status();
+  if (Status s = folder->WriteConfig(SimConfigToYaml(opt_.sim) + "evaluation:\n  method: " +
+                                     ev.method + "\n  episodes: " + std::to_string(ev.episodes) +
+                                     "\n  phase: " + ev.phase + "\n  greedy: " +
+                                     (ev.greedy ? "true" : "false") + "\n  seed: " +
+                                     std::to_string(opt_.seed) + "\n");
+      !s.ok())
+    return s;
+  const auto start = Clock::now();
+  int64_t done = 0;
+  for (uint64_t iteration = 0; done < ev.episodes && !stop_; ++iteration) {
+    std::vector<EpisodeRow> rows;
+    uint64_t oldest = UINT64_MAX;
+    Status st = RunIteration(iteration, 0, done, *phase, ev.greedy, 0, &*folder, &rows, &oldest);
+    if (!st.ok()) return st;
+    if (stop_) break;  // a cut-off iteration is not recorded
+    for (EpisodeRow& row : rows) {
+      if (done >= ev.episodes) break;  // the last iteration may run past N
+      row.method = ev.method;
+      row.scenario = opt_.sim.scenario;
+      row.seed = opt_.seed;
+      row.policy_version = oldest == UINT64_MAX ? 0 : static_cast<int64_t>(oldest);
+      row.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
+      if (Status s = folder->AppendEpisode(row); !s.ok()) return s;
+      ++done;
+      spdlog::info("evaluation: episode {}/{} coverage {:.3f} reward {:.1f} alive at the end {}",
+                   done, ev.episodes, row.coverage, row.reward, row.alive_uavs_end);
+    }
+  }
+  return Status::Ok();
+}
+
+Status EnvSimNode::Run() {
+  if (opt_.evaluate.episodes > 0) return Evaluate();
+  spdlog::info("envsim {}: {} environments, waiting for the learner", opt_.envsim_id,
+               venv_->size());
+  int64_t last_iteration = -1;
+  uint64_t last_instance = 0;
+  while (!stop_) {
+    auto s = control_reader_->Take(std::chrono::milliseconds(50));
+    DrainLiveliness(nullptr);
+    if (!s) continue;
+    msg::Control c;
+    if (!control_reader_->Decode(*s, &c)) continue;
+    if (c.command() == msg::Control::SHUTDOWN) {
+      spdlog::info("envsim {}: shutdown by the learner", opt_.envsim_id);
+      break;
+    }
+    // Content first: a bad command is counted, and does not reset the
+    // iteration bookkeeping below.
+    StatusOr<MobilityPhase> phase = ParsePhase(c.phase());
+    if (!phase.ok()) {
+      control_reader_->DropBadContent("unknown phase");
+      continue;
+    }
+    if (c.learner_instance() != last_instance) {  // a (re)started learner
+      last_instance = c.learner_instance();
+      last_iteration = -1;
+    }
+    if (static_cast<int64_t>(c.iteration()) <= last_iteration) continue;  // already ran
+    const auto t_start = Clock::now();
+    const uint64_t missed_before = counters_.missed_actions;
+    std::vector<EpisodeRow> rows;
+    uint64_t oldest = UINT64_MAX;
+    Status st = RunIteration(c.iteration(), c.policy_version(),
+                             static_cast<int64_t>(c.first_episode()), *phase, c.greedy(),
+                             c.learner_instance(), nullptr, &rows, &oldest);
+    if (!st.ok()) return st;
+    spdlog::info("envsim {}: iteration {} done in {:.2f} s ({} missed actions)", opt_.envsim_id,
+                 c.iteration(), std::chrono::duration<double>(Clock::now() - t_start).count(),
+                 counters_.missed_actions - missed_before);
+    last_iteration = static_cast<int64_t>(c.iteration());
+  }
+  return Status::Ok();
+}
+
+}  // namespace tag::envsim
