@@ -25,7 +25,7 @@ tag_cc_library(NAME policy
 tag_cc_library(NAME wire_checks
   HDRS wire_checks.h
   SRCS wire_checks.cc
-  DEPS tag::common tag::idl)
+  DEPS tag::common tag::messages)
 
 # The summary.json a service writes at exit (nlohmann-json).
 tag_cc_library(NAME run_summary

@@ -8,6 +8,7 @@ namespace tag {
 void RunSummary::AddDrops(const std::string& topic, uint64_t schema_version, uint64_t unparsable,
                           uint64_t bad_content) {
   nlohmann::json& t = json_["drops"][topic];
+  if (!t.is_object()) t = nlohmann::json::object();
   t["schema_version"] = t.value("schema_version", uint64_t{0}) + schema_version;
   t["unparsable"] = t.value("unparsable", uint64_t{0}) + unparsable;
   t["bad_content"] = t.value("bad_content", uint64_t{0}) + bad_content;

@@ -144,3 +144,11 @@ add_test(NAME evaluation_over_dds
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/evaluation_test.py
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(evaluation_over_dds PROPERTIES LABELS system TIMEOUT 300 RUN_SERIAL TRUE)
+
+# The layering rule on the build's own target graph (cmake --graphviz of a
+# fresh configuration): the pure libraries reach no DDS and no LibTorch, the
+# actor no LibTorch and no simulator; the nodes reaching DDS is its control.
+add_test(NAME library_layering
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/layering_test.py
+          ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_runs/layering)
+set_tests_properties(library_layering PROPERTIES LABELS system TIMEOUT 120)

@@ -11,7 +11,7 @@
 //
 //   DdsContext dds;
 //   Status s = dds.Init(domain_id, "deploy/qos/local.xml", "tag-envsim");
-//   auto obs = dds.Writer(topics::kObservations, QosKind::kStream);
+//   auto obs = dds.Writer(topics::ObservationTopic(agent), QosKind::kStream);
 //   obs->Write(agent, msg);                      // msg: any protobuf message
 #ifndef COMMON_DDS_DDS_H_
 #define COMMON_DDS_DDS_H_

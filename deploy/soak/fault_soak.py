@@ -42,7 +42,7 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from tagtools import launcher as run_local  # noqa: E402
 from tagtools import paths as tp  # noqa: E402
-from tagtools.runs import episodes_recorded, read_rows  # noqa: E402
+from tagtools.runs import episodes_recorded, read_rows, read_summary  # noqa: E402
 
 
 def main():
@@ -171,10 +171,10 @@ def wait_for_learner(launcher, t_end, stall_s):
 
 def load_each_checkpoint(launcher):
     """Resumes a learner from each checkpoint of the run, alone in a copy of
-    the run folder, with as many episodes as it holds: it must say "resumed at
-    episode N" and stop at once (no envsim is needed; one that does not load
-    is set aside, and the learner starts afresh and waits).  Returns the
-    names that loaded and those that did not."""
+    the run folder, with as many episodes as it holds: its summary.json must
+    say it resumed at episode N, and it must stop at once (no envsim is
+    needed; one that does not load is set aside, and the learner starts
+    afresh and waits).  Returns the names that loaded and those that did not."""
     cmd = list(launcher.cmds["learner"][0])
     checkpoints = sorted(glob.glob(os.path.join(launcher.run_dir, "checkpoints", "ckpt-*.pt")))
     loaded, unloadable = [], []
@@ -189,11 +189,13 @@ def load_each_checkpoint(launcher):
             run = cmd[:]
             run[run.index("--run-dir") + 1] = work
             run[run.index("--episodes") + 1] = str(episodes)
+            summary = os.path.join(work, "learner.summary.json")
+            run[run.index("--summary") + 1] = summary
             try:
-                done = subprocess.run(run, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                      text=True, timeout=30)
-                ok = done.returncode == 0 and f"resumed at episode {episodes} " in done.stdout
-            except subprocess.TimeoutExpired:  # it started afresh and waits for an envsim
+                done = subprocess.run(run, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                      timeout=30)
+                ok = done.returncode == 0 and read_summary(summary)["resumed_at_episode"] == episodes
+            except (subprocess.TimeoutExpired, FileNotFoundError):  # it started afresh and waits
                 ok = False
             (loaded if ok else unloadable).append(os.path.basename(ckpt))
         finally:

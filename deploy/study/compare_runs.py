@@ -6,7 +6,7 @@
 
 For a synchronous distributed run and its in-process twin (the same method,
 scenario, seed, episodes, E and checkpoint interval) they must be equal
-(README: "The service is the algorithm, bit for bit"). Exit status 0 if
+(docs/service.md: "The service is the algorithm, bit for bit"). Exit status 0 if
 equal, 1 otherwise, naming the first difference.
 """
 import csv

@@ -137,7 +137,15 @@ class Launcher:
             sim += ["--set", s]
         return ["--domain", str(self.domain), "--profile", self.a.profile], sim
 
+    def summary_path(self, name):
+        """Where process `name` writes its summary.json at exit."""
+        return os.path.join(self.logs, f"{name}.summary.json")
+
     def start(self, name, cmd, on_line=None):
+        """Starts process `name` (its log: logs/<name>.log; its summary at exit:
+        logs/<name>.summary.json, by the --summary flag every service takes)."""
+        if "--summary" not in cmd:
+            cmd = cmd + ["--summary", self.summary_path(name)]
         self.cmds[name] = (cmd, on_line)
         log = open(os.path.join(self.logs, f"{name}.log"), "a")
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,

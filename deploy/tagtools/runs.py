@@ -108,8 +108,10 @@ def steady_ms_per_episode(run_dir, envs):
     """A run's steady speed: from the end of its first iteration (of `envs`
     episodes) to its last episode, by metrics.csv's wall_time_s, divided by
     the episodes in between, so process start-up and the first weights'
-    delivery are left out."""
+    delivery are left out; NaN for a run of one iteration."""
     rows = read_rows(os.path.join(run_dir, "metrics.csv"))
     first = envs - 1  # the last episode of the first iteration
+    if len(rows) - 1 - first <= 0:
+        return float("nan")
     t0, t1 = float(rows[first]["wall_time_s"]), float(rows[-1]["wall_time_s"])
     return 1000.0 * (t1 - t0) / (len(rows) - 1 - first)

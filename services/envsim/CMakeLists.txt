@@ -41,7 +41,7 @@ set_source_files_properties(model/random.cc PROPERTIES
 tag_cc_library(NAME rollout_codec
   HDRS node/rollout_codec.h node/fleet_frame.h
   SRCS node/rollout_codec.cc node/fleet_frame.cc
-  DEPS tag::envsim_core tag::idl tag::wire_checks)
+  DEPS tag::envsim_core tag::messages tag::wire_checks)
 
 tag_cc_library(NAME envsim_node
   HDRS node/envsim_node.h

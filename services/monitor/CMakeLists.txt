@@ -4,7 +4,7 @@ find_package(Boost 1.74 REQUIRED)
 tag_cc_library(NAME monitor_core
   HDRS foxglove_server.h fleet_json.h
   SRCS foxglove_server.cc fleet_json.cc
-  DEPS tag::common tag::idl Boost::headers nlohmann_json::nlohmann_json spdlog::spdlog
+  DEPS tag::common tag::messages Boost::headers nlohmann_json::nlohmann_json spdlog::spdlog
        Threads::Threads)
 
 tag_cc_library(NAME monitor_node

@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   tag::monitor::MonitorOptions opt;
   opt.server.web_dir = TAG_MONITOR_WEB_DIR;
   app.add_option("--domain", opt.domain, "DDS domain id")->check(CLI::Range(0, 232));
+  std::string summary_path;
+  app.add_option("--summary", summary_path, "write the run's counters here as JSON at exit");
   app.add_option("--profile", opt.profile_file, "Fast DDS XML profiles")->required();
   app.add_option("--port", opt.server.port, "TCP port (0: any free one, printed)")
       ->check(CLI::Range(0, 65535));
@@ -57,5 +59,18 @@ int main(int argc, char** argv) {
                s.clients_closed_bad_input.load(), s.frames_sent.load(),
                s.frames_superseded.load());
   for (const std::string& line : node.DropReport()) spdlog::info("monitor: {}", line);
+  tag::RunSummary summary("monitor");
+  summary["frames_received"] = c.frames_received.load();
+  summary["frames_forwarded"] = c.frames_forwarded.load();
+  summary["frames_rate_limited"] = c.frames_rate_limited.load();
+  summary["clients_accepted"] = s.clients_accepted.load();
+  summary["clients_closed_bad_input"] = s.clients_closed_bad_input.load();
+  summary["frames_sent"] = s.frames_sent.load();
+  summary["frames_superseded"] = s.frames_superseded.load();
+  node.AddDropsTo(&summary);
+  if (tag::Status w = summary.Write(summary_path); !w.ok()) {
+    spdlog::error("monitor: {}", w.message());
+    return EXIT_FAILURE;
+  }
   return EXIT_SUCCESS;
 }

@@ -6,7 +6,9 @@
 
 - Without failures, the service's greedy evaluation writes the same metrics
   and per-slot trace as the in-process `envsim run --policy` with the same
-  seed (rows sorted: the service steps its environments in lockstep).
+  seed (rows sorted: the service steps its environments in lockstep); so
+  does a sampled one (--sample on both: one choice rule,
+  common/action_choice.h), whose trace differs from the greedy one.
 - With --kill-actor 1:2:20, the actor process of UAV 1 dies at episode 2,
   slot 20: from that slot on UAV 1 is down in that iteration's episodes (2
   and 3, one actor serves both), and up in episodes 0 and 1.
@@ -52,13 +54,15 @@ class EvaluationTest(unittest.TestCase):
         self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
         return run
 
-    def test_greedy_evaluation_over_the_service_equals_the_in_process_one(self):
-        service = self.evaluate("service", "--set", "failure.mode=none")
-        local = os.path.join(self.tmp, "local")
+    def expect_the_service_equals_envsim_run(self, name, *choice):
+        """The service's evaluation and `envsim run --policy` with the same
+        seed and choice: the same metrics.csv and trace.csv; returns the trace."""
+        service = self.evaluate(name, "--set", "failure.mode=none", *choice)
+        local = os.path.join(self.tmp, name + "-local")
         subprocess.run([os.path.join(BUILD, "services", "envsim", "envsim"), "run", "--policy",
                         self.policy, "--method", "tag-mappo", "--episodes", "4", "--seed", "5",
                         "--phase", "standard", "--run-dir", local, "--quiet", "--set",
-                        "failure.mode=none"] + SIM, check=True, capture_output=True)
+                        "failure.mode=none"] + SIM + list(choice), check=True, capture_output=True)
         timings = {"wall_time_s", "policy_version"}
         strip = lambda r: {k: v for k, v in r.items() if k not in timings}  # noqa: E731
         served, alone = rows(os.path.join(service, "metrics.csv")), rows(os.path.join(local, "metrics.csv"))
@@ -70,6 +74,17 @@ class EvaluationTest(unittest.TestCase):
         served_trace = sorted(rows(os.path.join(service, "trace.csv")), key=key)
         self.assertEqual(len(served_trace), 4 * 40)
         self.assertEqual(served_trace, sorted(rows(os.path.join(local, "trace.csv")), key=key))
+        return served_trace
+
+    def test_greedy_evaluation_over_the_service_equals_the_in_process_one(self):
+        self.expect_the_service_equals_envsim_run("greedy")
+
+    def test_sampled_evaluation_over_the_service_equals_the_in_process_one(self):
+        sampled = self.expect_the_service_equals_envsim_run("sampled", "--sample")
+        # The control: sampling chose other actions than the argmax somewhere.
+        greedy = self.expect_the_service_equals_envsim_run("greedy-control")
+        moved = lambda t: [(r["uav0_x"], r["uav0_y"]) for r in t]  # noqa: E731
+        self.assertNotEqual(moved(sampled), moved(greedy))
 
     def test_a_killed_actor_is_a_real_failure_in_its_episodes(self):
         run = self.evaluate("killed", "--set", "failure.mode=none", "--kill-actor", "1:2:20")

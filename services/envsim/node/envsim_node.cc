@@ -119,193 +119,228 @@ int EnvSimNode::AcceptActions(const dds::Sample& sample, uint64_t iteration, int
   return k;
 }
 
-Status EnvSimNode::RunIteration(uint64_t iteration, uint64_t min_version, int64_t first_episode,
-                                MobilityPhase phase, bool greedy, uint64_t learner_instance,
-                                RunFolder* record, std::vector<EpisodeRow>* rows,
-                                uint64_t* oldest_acted) {
-  const int E = venv_->size(), K = venv_->spec().num_agents, T = venv_->spec().episode_slots;
-  const int obs_dim = venv_->spec().obs_dim;
-  const int64_t base = first_episode + static_cast<int64_t>(opt_.envsim_id) * E;
-  venv_->Reset(base, phase);
+void EnvSimNode::ResetForIteration(const IterationRequest& req) {
+  venv_->Reset(req.base_episode, req.phase);  // common/seeds.h: episode n's seed, wherever it runs
   DrainLiveliness(nullptr);
-  for (int k = 0; k < K; ++k)
+  for (int k = 0; k < venv_->spec().num_agents; ++k)
     if (!present_[k]) venv_->FailUav(k);  // no live actor: the UAV is down from the start
+}
 
+void EnvSimNode::InjectDueFaults(int64_t base_episode, int t) {
+  for (const FaultSpec& f : opt_.faults) {
+    if (f.episode != base_episode || f.slot != t) continue;
+    std::printf("FAULT kill-actor %d episode %lld slot %d\n", f.agent,
+                static_cast<long long>(f.episode), f.slot);
+    std::fflush(stdout);
+    ++counters_.faults_announced;
+    const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                          std::chrono::duration<double>(kFaultHoldS));
+    while (present_[f.agent] && !stop_ && Clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      DrainLiveliness(nullptr);
+    }
+    if (present_[f.agent])
+      spdlog::warn("envsim {}: actor {} still alive {:.0f} s after its announced fault; going on",
+                   opt_.envsim_id, f.agent, kFaultHoldS);
+  }
+}
+
+int EnvSimNode::PublishObservations(const IterationRequest& req, int t, const StepRecord& rec,
+                                    SlotExchange* x) {
+  const int E = venv_->size(), K = venv_->spec().num_agents, obs_dim = venv_->spec().obs_dim;
+  std::fill(x->waiting.begin(), x->waiting.end(), false);
+  int outstanding = 0;
+  for (int k = 0; k < K; ++k) {
+    bool any = false;
+    msg::Observations& obs_msg = x->sent[k];  // built in place, kept for a resend
+    obs_msg.Clear();
+    obs_msg.set_envsim_id(opt_.envsim_id);
+    obs_msg.set_iteration(req.iteration);
+    obs_msg.set_slot(t);
+    obs_msg.set_agent(k);
+    obs_msg.set_num_envs(E);
+    obs_msg.set_obs_dim(obs_dim);
+    obs_msg.set_min_policy_version(req.min_policy_version);
+    obs_msg.set_greedy(req.greedy);
+    obs_msg.set_first_episode(req.base_episode);
+    for (int e = 0; e < E; ++e) {
+      const size_t i = static_cast<size_t>(e) * K + k;
+      obs_msg.mutable_obs()->Add(&rec.obs[i * obs_dim], &rec.obs[i * obs_dim] + obs_dim);
+      obs_msg.add_alive(rec.alive[i] != 0);
+      any |= rec.alive[i] != 0;
+    }
+    if (!any) {
+      // An absent agent is probed every slot (all environments dead): a
+      // restarted actor answers, is recognised by its writer, and its UAV
+      // serves from the next episode.
+      if (!present_[k]) obs_writers_[k]->Write(k, obs_msg);
+      continue;
+    }
+    obs_writers_[k]->Write(k, obs_msg);
+    x->waiting[k] = true;
+    ++outstanding;
+  }
+  return outstanding;
+}
+
+uint64_t EnvSimNode::CollectActions(const IterationRequest& req, int t, int outstanding,
+                                    Clock::time_point published, SlotExchange* x,
+                                    StepRecord* rec) {
+  const int K = venv_->spec().num_agents;
+  uint64_t oldest_version = UINT64_MAX;
+  const auto deadline =
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                         t == 0 ? opt_.first_slot_timeout_s : opt_.action_timeout_s));
+  auto next_resend = Clock::now() + kResendInterval;
+  while (outstanding > 0 && !stop_) {
+    const auto now = Clock::now();
+    if (now >= deadline) break;
+    if (now >= next_resend) {
+      // The first exchange after a peer's death was seen to vanish without
+      // a trace; asking again is harmless (an actor's answer to a slot is
+      // the same every time, and a duplicate is counted stale).
+      for (int k = 0; k < K; ++k)
+        if (x->waiting[k]) obs_writers_[k]->Write(k, x->sent[k]);
+      ++counters_.resent_observations;
+      next_resend = now + kResendInterval;
+    }
+    // Woken once all outstanding answers are in (or at 50 ms, to watch
+    // liveliness), not once per answer.
+    const std::vector<dds::Sample> batch = action_reader_->TakeAtLeast(
+        outstanding, std::min<Clock::duration>(deadline - now, std::chrono::milliseconds(50)));
+    DrainLiveliness(rec);
+    for (int k = 0; k < K; ++k)
+      if (x->waiting[k] && !present_[k]) {
+        x->waiting[k] = false;
+        --outstanding;
+      }
+    for (const dds::Sample& sample : batch) {
+      uint64_t version = 0;
+      const int k = AcceptActions(sample, req.iteration, t, req.min_policy_version, x->waiting,
+                                  rec, &version);
+      if (k < 0) continue;
+      RecordRoundTrip(k, version, std::chrono::duration<double, std::micro>(
+                                      sample.received - published).count());
+      oldest_version = std::min(oldest_version, version);
+      x->waiting[k] = false;
+      --outstanding;
+    }
+  }
+  if (outstanding == 0 && t > 0)  // slot 0 also waits for new weights: not a round trip
+    counters_.round_trip_us.push_back(
+        std::chrono::duration<double, std::micro>(Clock::now() - published).count());
+  return oldest_version;
+}
+
+void EnvSimNode::RecordRoundTrip(int agent, uint64_t policy_version, double round_trip_us) {
+  AgentHealth& h = health_[agent];
+  h.policy_version = policy_version;
+  if (h.round_trip_us.size() < kHealthWindow) h.round_trip_us.push_back(round_trip_us);
+  else h.round_trip_us[h.next] = round_trip_us;
+  h.next = (h.next + 1) % kHealthWindow;
+}
+
+int EnvSimNode::HoverLateAgents(const IterationRequest& req, int t,
+                                const std::vector<bool>& waiting, StepRecord* rec) {
+  const int E = venv_->size(), K = venv_->spec().num_agents;
+  int late = 0;
+  for (int k = 0; k < K; ++k) {
+    if (!waiting[k]) continue;
+    // Alive but late: hover this slot, and keep the sample out of the
+    // losses (its action was not drawn from the policy).  The UAV stays
+    // alive in the record: GAE's return chain and the critic's view of
+    // the fleet must not see a failure that did not happen.
+    ++counters_.missed_actions;
+    ++late;
+    ++health_[k].missed_slots;
+    if (t == 0 || counters_.missed_actions % 100 == 1)
+      spdlog::warn("envsim {}: actor {} missed the deadline of slot {} (iteration {})",
+                   opt_.envsim_id, k, t, req.iteration);
+    for (int e = 0; e < E; ++e) rec->acted[e * K + k] = 0;
+  }
+  return late;
+}
+
+Status EnvSimNode::StepEnvironments(const IterationRequest& req, StepRecord* rec,
+                                    std::vector<EpisodeAccumulator>* acc) {
+  const int E = venv_->size(), K = venv_->spec().num_agents;
+  actions_.assign(rec->actions.begin(), rec->actions.begin() + E * K);
+  venv_->Step(actions_, results_);
+  ++counters_.slots;
+  if (monitor_writer_) PublishFleetFrame(req.iteration, req.base_episode, req.phase, results_[0]);
+  for (int e = 0; e < E; ++e) {
+    rec->rewards[e] = static_cast<float>(results_[e].metrics.reward);
+    (*acc)[e].Add(results_[e]);
+    if (!trace_ || req.base_episode + e >= opt_.evaluate.episodes) continue;
+    // Who served in this slot: the state the actions were chosen in.
+    const std::vector<uint8_t> alive(rec->alive.begin() + e * K, rec->alive.begin() + (e + 1) * K);
+    if (Status s = trace_->AppendTrace(req.base_episode + e, opt_.evaluate.method,
+                                       opt_.sim.scenario, opt_.seed, results_[e], venv_->env(e),
+                                       alive);
+        !s.ok())
+      return s;
+  }
+  return Status::Ok();
+}
+
+void EnvSimNode::EncodeRolloutStep(const IterationRequest& req, int t, const StepRecord& rec,
+                                   uint64_t policy_version, bool final, msg::RolloutStep* out) {
+  out->Clear();
+  out->set_envsim_id(opt_.envsim_id);
+  out->set_iteration(req.iteration);
+  out->set_slot(t);
+  out->set_policy_version(policy_version);
+  out->set_learner_instance(req.learner_instance);
+  EncodeStep(rec, final, out);
+}
+
+StatusOr<EnvSimNode::IterationResult> EnvSimNode::RunIteration(const IterationRequest& req) {
+  const int E = venv_->size(), K = venv_->spec().num_agents, T = venv_->spec().episode_slots;
+  ResetForIteration(req);
+  IterationResult result;
   std::vector<EpisodeAccumulator> acc(E);
   int64_t missed_this_episode = 0;
   StepRecord rec;
-  std::vector<int> actions(E * K);
-  std::vector<StepResult> results;
-  // Each agent's observations of the current slot, kept for a resend; built
-  // in place (no copy between the writes of one slot).
-  std::vector<msg::Observations> sent(K);
-  std::vector<bool> waiting(K, false);
+  SlotExchange x;
+  x.sent.resize(K);
+  x.waiting.assign(K, false);
   msg::RolloutStep step_msg;
   bool step_pending = false;  // step_msg holds a slot not yet sent
   for (int t = 0; t < T; ++t) {
-    if (stop_) return Status::Ok();
-    for (const FaultSpec& f : opt_.faults)
-      if (f.episode == base && f.slot == t) {
-        std::printf("FAULT kill-actor %d episode %lld slot %d\n", f.agent,
-                    static_cast<long long>(f.episode), f.slot);
-        std::fflush(stdout);
-        ++counters_.faults_announced;
-        const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                              std::chrono::duration<double>(kFaultHoldS));
-        while (present_[f.agent] && !stop_ && Clock::now() < until) {
-          std::this_thread::sleep_for(std::chrono::milliseconds(5));
-          DrainLiveliness(nullptr);
-        }
-        if (present_[f.agent])
-          spdlog::warn("envsim {}: actor {} still alive {:.0f} s after its announced fault; "
-                       "going on",
-                       opt_.envsim_id, f.agent, kFaultHoldS);
-      }
+    if (stop_) return result;
+    InjectDueFaults(req.base_episode, t);
     DrainLiveliness(nullptr);
     CaptureState(*venv_, rec);
     const auto published = Clock::now();
-    uint64_t oldest_version = UINT64_MAX;
-    std::fill(waiting.begin(), waiting.end(), false);
-    int outstanding = 0;
-    for (int k = 0; k < K; ++k) {
-      bool any = false;
-      msg::Observations& obs_msg = sent[k];
-      obs_msg.Clear();
-      obs_msg.set_envsim_id(opt_.envsim_id);
-      obs_msg.set_iteration(iteration);
-      obs_msg.set_slot(t);
-      obs_msg.set_agent(k);
-      obs_msg.set_num_envs(E);
-      obs_msg.set_obs_dim(obs_dim);
-      obs_msg.set_min_policy_version(min_version);
-      obs_msg.set_greedy(greedy);
-      obs_msg.set_first_episode(base);
-      for (int e = 0; e < E; ++e) {
-        const size_t i = static_cast<size_t>(e) * K + k;
-        obs_msg.mutable_obs()->Add(&rec.obs[i * obs_dim], &rec.obs[i * obs_dim] + obs_dim);
-        obs_msg.add_alive(rec.alive[i] != 0);
-        any |= rec.alive[i] != 0;
-      }
-      if (!any) {
-        // An absent agent is probed every slot (all environments dead): a
-        // restarted actor answers, is recognised by its writer, and its UAV
-        // serves from the next episode.
-        if (!present_[k]) obs_writers_[k]->Write(k, obs_msg);
-        continue;
-      }
-      obs_writers_[k]->Write(k, obs_msg);
-      waiting[k] = true;
-      ++outstanding;
-    }
-    const auto deadline =
-        Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
-                           t == 0 ? opt_.first_slot_timeout_s : opt_.action_timeout_s));
-    auto next_resend = Clock::now() + kResendInterval;
-    while (outstanding > 0 && !stop_) {
-      const auto now = Clock::now();
-      if (now >= deadline) break;
-      if (now >= next_resend) {
-        // The first exchange after a peer's death was seen to vanish without
-        // a trace; asking again is harmless (an actor's answer to a slot is
-        // the same every time, and a duplicate is counted stale).
-        for (int k = 0; k < K; ++k)
-          if (waiting[k]) obs_writers_[k]->Write(k, sent[k]);
-        ++counters_.resent_observations;
-        next_resend = now + kResendInterval;
-      }
-      // Woken once all outstanding answers are in (or at 50 ms, to watch
-      // liveliness), not once per answer.
-      const std::vector<dds::Sample> batch = action_reader_->TakeAtLeast(
-          outstanding, std::min<Clock::duration>(deadline - now, std::chrono::milliseconds(50)));
-      DrainLiveliness(&rec);
-      for (int k = 0; k < K; ++k)
-        if (waiting[k] && !present_[k]) {
-          waiting[k] = false;
-          --outstanding;
-        }
-      for (const dds::Sample& sample : batch) {
-        uint64_t version = 0;
-        const int k = AcceptActions(sample, iteration, t, min_version, waiting, &rec, &version);
-        if (k < 0) continue;
-        AgentHealth& h = health_[k];
-        h.policy_version = version;
-        const double rt_us =
-            std::chrono::duration<double, std::micro>(sample.received - published).count();
-        if (h.round_trip_us.size() < kHealthWindow) h.round_trip_us.push_back(rt_us);
-        else h.round_trip_us[h.next] = rt_us;
-        h.next = (h.next + 1) % kHealthWindow;
-        oldest_version = std::min(oldest_version, version);
-        waiting[k] = false;
-        --outstanding;
-      }
-    }
-    if (outstanding == 0 && t > 0)  // slot 0 also waits for new weights: not a round trip
-      counters_.round_trip_us.push_back(
-          std::chrono::duration<double, std::micro>(Clock::now() - published).count());
+    const int outstanding = PublishObservations(req, t, rec, &x);
+    const uint64_t oldest_version = CollectActions(req, t, outstanding, published, &x, &rec);
     // The previous slot's rollout step goes out only now: the learner decodes
     // it while this process steps, not while the actors compute (two cores).
     if (step_pending) {
       rollout_writer_->Write(opt_.envsim_id, step_msg);
       step_pending = false;
     }
-    for (int k = 0; k < K; ++k) {
-      if (!waiting[k]) continue;
-      // Alive but late: hover this slot, and keep the sample out of the
-      // losses (its action was not drawn from the policy).  The UAV stays
-      // alive in the record: GAE's return chain and the critic's view of
-      // the fleet must not see a failure that did not happen.
-      ++counters_.missed_actions;
-      ++missed_this_episode;
-      ++health_[k].missed_slots;
-      if (t == 0 || counters_.missed_actions % 100 == 1)
-        spdlog::warn("envsim {}: actor {} missed the deadline of slot {} (iteration {})",
-                     opt_.envsim_id, k, t, iteration);
-      for (int e = 0; e < E; ++e) rec.acted[e * K + k] = 0;
-    }
-    for (int i = 0; i < E * K; ++i) actions[i] = rec.actions[i];
-    venv_->Step(actions, results);
-    ++counters_.slots;
-    if (monitor_writer_) PublishFleetFrame(iteration, base, phase, results[0]);
-    if (oldest_version != UINT64_MAX) *oldest_acted = std::min(*oldest_acted, oldest_version);
-    for (int e = 0; e < E; ++e) {
-      rec.rewards[e] = static_cast<float>(results[e].metrics.reward);
-      acc[e].Add(results[e]);
-      if (record && base + e < opt_.evaluate.episodes) {
-        // Who served in this slot: the state the actions were chosen in.
-        const std::vector<uint8_t> alive(rec.alive.begin() + e * K, rec.alive.begin() + (e + 1) * K);
-        if (Status s = record->AppendTrace(base + e, opt_.evaluate.method, opt_.sim.scenario,
-                                           opt_.seed, results[e], venv_->env(e), alive);
-            !s.ok())
-          return s;
-      }
-    }
-    step_msg.Clear();
-    step_msg.set_envsim_id(opt_.envsim_id);
-    step_msg.set_iteration(iteration);
-    step_msg.set_slot(t);
-    step_msg.set_policy_version(oldest_version == UINT64_MAX ? min_version : oldest_version);
-    step_msg.set_learner_instance(learner_instance);
-    EncodeStep(rec, /*final=*/false, &step_msg);
+    missed_this_episode += HoverLateAgents(req, t, x.waiting, &rec);
+    if (Status s = StepEnvironments(req, &rec, &acc); !s.ok()) return s;
+    result.oldest_policy_version = std::min(result.oldest_policy_version, oldest_version);
+    EncodeRolloutStep(req, t, rec,
+                      oldest_version == UINT64_MAX ? req.min_policy_version : oldest_version,
+                      /*final=*/false, &step_msg);
     step_pending = true;
   }
   if (step_pending) rollout_writer_->Write(opt_.envsim_id, step_msg);
-  CaptureState(*venv_, rec);  // the bootstrap state
-  step_msg.Clear();
-  step_msg.set_envsim_id(opt_.envsim_id);
-  step_msg.set_iteration(iteration);
-  step_msg.set_slot(T);
-  step_msg.set_policy_version(min_version);
-  step_msg.set_learner_instance(learner_instance);
-  EncodeStep(rec, /*final=*/true, &step_msg);
+  // The bootstrap state, with the episodes' metrics.
+  CaptureState(*venv_, rec);
+  EncodeRolloutStep(req, T, rec, req.min_policy_version, /*final=*/true, &step_msg);
   for (int e = 0; e < E; ++e) {
     EpisodeRow row = acc[e].Finish();
-    row.episode = base + e;
-    row.phase = PhaseName(phase);
+    row.episode = req.base_episode + e;
+    row.phase = PhaseName(req.phase);
     EncodeEpisode(row, missed_this_episode, step_msg.add_episodes());
-    rows->push_back(row);
+    result.episodes.push_back(row);
   }
-  if (!record) rollout_writer_->Write(opt_.envsim_id, step_msg);
-  return Status::Ok();
+  if (req.training) rollout_writer_->Write(opt_.envsim_id, step_msg);
+  return result;
 }
 
 void EnvSimNode::PublishFleetFrame(uint64_t iteration, int64_t episode, MobilityPhase phase,
@@ -349,12 +384,18 @@ Status EnvSimNode::Evaluate() {
   const auto start = Clock::now();
   int64_t done = 0;
   for (uint64_t iteration = 0; done < ev.episodes && !stop_; ++iteration) {
-    std::vector<EpisodeRow> rows;
-    uint64_t oldest = UINT64_MAX;
-    Status st = RunIteration(iteration, 0, done, *phase, ev.greedy, 0, &*folder, &rows, &oldest);
-    if (!st.ok()) return st;
+    IterationRequest req;
+    req.iteration = iteration;
+    req.base_episode = done + static_cast<int64_t>(opt_.envsim_id) * venv_->size();
+    req.phase = *phase;
+    req.greedy = ev.greedy;
+    trace_ = &*folder;
+    StatusOr<IterationResult> it = RunIteration(req);
+    trace_ = nullptr;
+    if (!it.ok()) return it.status();
     if (stop_) break;  // a cut-off iteration is not recorded
-    for (EpisodeRow& row : rows) {
+    const uint64_t oldest = it->oldest_policy_version;
+    for (EpisodeRow& row : it->episodes) {
       if (done >= ev.episodes) break;  // the last iteration may run past N
       row.method = ev.method;
       row.scenario = opt_.sim.scenario;
@@ -400,12 +441,17 @@ Status EnvSimNode::Run() {
     if (static_cast<int64_t>(c.iteration()) <= last_iteration) continue;  // already ran
     const auto t_start = Clock::now();
     const uint64_t missed_before = counters_.missed_actions;
-    std::vector<EpisodeRow> rows;
-    uint64_t oldest = UINT64_MAX;
-    Status st = RunIteration(c.iteration(), c.policy_version(),
-                             static_cast<int64_t>(c.first_episode()), *phase, c.greedy(),
-                             c.learner_instance(), nullptr, &rows, &oldest);
-    if (!st.ok()) return st;
+    IterationRequest req;
+    req.iteration = c.iteration();
+    req.min_policy_version = c.policy_version();
+    // This envsim's environments run the iteration's episodes from here on.
+    req.base_episode = static_cast<int64_t>(c.first_episode()) +
+                       static_cast<int64_t>(opt_.envsim_id) * venv_->size();
+    req.phase = *phase;
+    req.greedy = c.greedy();
+    req.learner_instance = c.learner_instance();
+    req.training = true;
+    if (StatusOr<IterationResult> it = RunIteration(req); !it.ok()) return it.status();
     spdlog::info("envsim {}: iteration {} done in {:.2f} s ({} missed actions)", opt_.envsim_id,
                  c.iteration(), std::chrono::duration<double>(Clock::now() - t_start).count(),
                  counters_.missed_actions - missed_before);

@@ -21,6 +21,7 @@
 #define SERVICES_ENVSIM_NODE_ENVSIM_NODE_H_
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -28,12 +29,14 @@
 #include <vector>
 
 #include "common/dds/dds.h"
+#include "common/phases.h"
 #include "common/status.h"
 #include "services/envsim/node/fleet_frame.h"
 #include "services/envsim/run/run_record.h"
 #include "services/envsim/env/sim_config.h"
 #include "services/envsim/env/step_record.h"
 #include "services/envsim/env/vector_env.h"
+#include "messages.pb.h"
 
 namespace tag::envsim {
 
@@ -95,11 +98,52 @@ class EnvSimNode {
   void AddDropsTo(RunSummary* summary) const { dds_.AddDropsTo(summary); }
 
  private:
-  // `record` (evaluation) gets every slot's trace row; `rows` the episodes.
-  Status RunIteration(uint64_t iteration, uint64_t min_version, int64_t first_episode,
-                      MobilityPhase phase, bool greedy, uint64_t learner_instance,
-                      RunFolder* record, std::vector<EpisodeRow>* rows,
-                      uint64_t* oldest_version);
+  using Clock = std::chrono::steady_clock;
+  // One iteration, as the learner's command (or the evaluation) asks for it.
+  struct IterationRequest {
+    uint64_t iteration = 0;
+    uint64_t min_policy_version = 0;  // actors answer with at least these weights
+    int64_t base_episode = 0;         // the episode of this envsim's environment 0
+    MobilityPhase phase = MobilityPhase::kStandard;
+    bool greedy = false;              // actors choose the argmax (evaluation)
+    uint64_t learner_instance = 0;    // echoed in every rollout step
+    bool training = false;            // the final step (bootstrap + metrics) goes to the learner
+  };
+  struct IterationResult {
+    std::vector<EpisodeRow> episodes;              // one per environment
+    uint64_t oldest_policy_version = UINT64_MAX;   // the oldest weights that acted (none: max)
+  };
+  // A slot's exchange with the actors: each agent's observations (kept for
+  // a resend) and whether its answer is still awaited.
+  struct SlotExchange {
+    std::vector<msg::Observations> sent;
+    std::vector<bool> waiting;
+  };
+
+  // An iteration, slot by slot: reset, then per slot the due faults, the
+  // observations out, the actions in (late agents hover), one step of every
+  // environment, the rollout step out; then the bootstrap state and the
+  // episodes' metrics.  In evaluation (trace_ set) every slot is traced.
+  StatusOr<IterationResult> RunIteration(const IterationRequest& req);
+  void ResetForIteration(const IterationRequest& req);
+  // Announces each scripted fault due at this slot and holds the slot until
+  // the actor's liveliness is lost (at most kFaultHoldS).
+  void InjectDueFaults(int64_t base_episode, int t);
+  // Returns how many agents' answers are awaited.
+  int PublishObservations(const IterationRequest& req, int t, const StepRecord& rec,
+                          SlotExchange* x);
+  // Waits for the answers until the slot's deadline (re-sending now and then);
+  // returns the oldest policy version that acted (UINT64_MAX: none).
+  uint64_t CollectActions(const IterationRequest& req, int t, int outstanding,
+                          Clock::time_point published, SlotExchange* x, StepRecord* rec);
+  void RecordRoundTrip(int agent, uint64_t policy_version, double round_trip_us);
+  // Agents still awaited hover and give no sample; returns how many.
+  int HoverLateAgents(const IterationRequest& req, int t, const std::vector<bool>& waiting,
+                      StepRecord* rec);
+  Status StepEnvironments(const IterationRequest& req, StepRecord* rec,
+                          std::vector<EpisodeAccumulator>* acc);
+  void EncodeRolloutStep(const IterationRequest& req, int t, const StepRecord& rec,
+                         uint64_t policy_version, bool final, msg::RolloutStep* out);
   Status Evaluate();
   void DrainLiveliness(StepRecord* rec);
   // Checks one actions sample against slot t: a valid answer that this slot
@@ -116,6 +160,9 @@ class EnvSimNode {
   std::unique_ptr<dds::EnvelopeWriter> rollout_writer_;
   std::unique_ptr<dds::EnvelopeReader> action_reader_, control_reader_;
   std::map<uint64_t, int> writer_agent_;  // action writer -> agent
+  RunFolder* trace_ = nullptr;            // evaluation: where every slot is traced
+  std::vector<int> actions_;              // a slot's actions, reused
+  std::vector<StepResult> results_;
   std::vector<bool> present_;             // agent has a live actor
   std::atomic<bool> stop_{false};
   EnvSimCounters counters_;

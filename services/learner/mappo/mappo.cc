@@ -194,189 +194,233 @@ void MappoLearner::EigenMinibatch(const Rollout& r, const int64_t* rows, int len
   }
 }
 
+// The samples that learn: the agent acted with the policy (a late actor's
+// hover, or a dead UAV, gives no loss).
+std::vector<int64_t> MappoLearner::LearningSamples(const Rollout& r, UpdateStats* st) const {
+  std::vector<int64_t> live;
+  const int n = r.T * r.E * r.K;
+  for (int i = 0; i < n; ++i) {
+    if (r.alive[i] && !r.acted[i]) ++st->late_samples;
+    if (r.acted[i]) live.push_back(i);
+  }
+  st->samples = static_cast<int>(live.size());
+  return live;
+}
+
+void MappoLearner::RecordDiagnostics(const Rollout& r, const std::vector<float>& values,
+                                     const std::vector<float>& ret,
+                                     const std::vector<int64_t>& live, UpdateStats* st) const {
+  st->explained_variance = ExplainedVariance(values, ret, live);
+  const std::vector<uint8_t> after = AfterFailureSlots(r.T, r.E, r.K, r.alive, 30);
+  std::vector<int64_t> after_live;
+  int hovers = 0;
+  for (int64_t i : live) {
+    if (after[i / r.K]) after_live.push_back(i);
+    hovers += r.actions[i] == kHoverAction;
+  }
+  st->explained_variance_after_failure = ExplainedVariance(values, ret, after_live);
+  st->hover_share = static_cast<double>(hovers) / live.size();
+}
+
+void MappoLearner::NormaliseAdvantagesAndTargets(const std::vector<int64_t>& live,
+                                                 const std::vector<float>& ret,
+                                                 std::vector<float>* adv,
+                                                 std::vector<float>* target) {
+  std::vector<float> live_ret;
+  live_ret.reserve(live.size());
+  for (int64_t i : live) live_ret.push_back(ret[i]);
+  if (cfg_.value_norm) value_norm_.Update(live_ret);
+  double mean = 0, spread = 0;
+  for (int64_t i : live) mean += (*adv)[i];
+  mean /= live.size();
+  for (int64_t i : live) spread += ((*adv)[i] - mean) * ((*adv)[i] - mean);
+  spread = std::sqrt(spread / live.size()) + 1e-8;
+  target->assign(adv->size(), 0.0f);
+  for (int64_t i : live) {
+    (*adv)[i] = static_cast<float>(((*adv)[i] - mean) / spread);
+    (*target)[i] = cfg_.value_norm
+                       ? static_cast<float>((ret[i] - value_norm_.mean) / value_norm_.std())
+                       : ret[i];
+  }
+}
+
+void MappoLearner::ApplySchedules(double progress, UpdateStats* st) {
+  const double frac = std::clamp(progress, 0.0, 1.0);
+  st->entropy_coef = cfg_.entropy_start + (cfg_.entropy_end - cfg_.entropy_start) * frac;
+  const double lr_scale = cfg_.anneal_lr ? std::max(1.0 - frac, 0.0) : 1.0;
+  st->actor_lr = cfg_.actor_lr * lr_scale;
+  actor_opt_->set_lr(cfg_.actor_lr * lr_scale);
+  critic_opt_->set_lr(cfg_.critic_lr * lr_scale);
+}
+
+void MinibatchStats::Add(const MinibatchStats& o) {
+  policy_loss += o.policy_loss;
+  value_loss += o.value_loss;
+  entropy += o.entropy;
+  approx_kl += o.approx_kl;
+  clip_fraction += o.clip_fraction;
+  attention_entropy += o.attention_entropy;
+  present_neighbours += o.present_neighbours;
+}
+
+MinibatchStats MappoLearner::EigenStep(const UpdateBatch& batch, const int64_t* rows, int len,
+                                       bool last_epoch) {
+  const bool tag = cfg_.critic == "tag";
+  EigenMinibatch(batch.rollout, rows, len, batch.adv, batch.target);
+  ActorLossStats actor_stats;
+  CriticLossStats critic_stats;
+  const auto actor_pass = [&] {
+    actor_opt_->ZeroGrad();
+    actor_stats = MlpActorPpoBackward(actor_->DenseLayers(), mb_obs_.data(), len,
+                                      mb_actions_.data(), mb_old_lp_.data(), mb_adv_.data(),
+                                      cfg_.clip, batch.entropy_coef, &actor_ws_);
+    actor_opt_->ClipGradNorm(cfg_.max_grad_norm);
+    actor_opt_->Step();
+  };
+  const auto critic_pass = [&] {
+    critic_opt_->ZeroGrad();
+    critic_stats =
+        tag ? TagCriticHuberBackward(static_cast<const TagCriticImpl&>(*critic_).Params(),
+                                     mb_ego_.data(), mb_nb_.data(), mb_mask_.data(), len, slots_,
+                                     mb_target_.data(), cfg_.huber_delta, &critic_ws_)
+            : MlpCriticHuberBackward(static_cast<const MlpCriticImpl&>(*critic_).DenseLayers(),
+                                     mb_flat_.data(), len, mb_target_.data(), cfg_.huber_delta,
+                                     &critic_ws_);
+    critic_opt_->ClipGradNorm(cfg_.max_grad_norm);
+    critic_opt_->Step();
+  };
+  if (cfg_.update_threads > 1) {
+    if (!lane_) lane_ = std::make_unique<WorkerLane>();
+    lane_->RunBoth(critic_pass, actor_pass);
+  } else {
+    actor_pass();
+    critic_pass();
+  }
+  MinibatchStats m;
+  if (!last_epoch) return m;
+  m.policy_loss = actor_stats.policy_loss;
+  m.value_loss = critic_stats.value_loss;
+  m.entropy = actor_stats.entropy;
+  m.approx_kl = actor_stats.approx_kl;
+  m.clip_fraction = actor_stats.clip_fraction;
+  m.attention_entropy = critic_stats.attention_entropy;
+  m.present_neighbours = critic_stats.present_neighbours;
+  return m;
+}
+
+MinibatchStats MappoLearner::TorchStep(const UpdateBatch& batch, const int64_t* rows, int len,
+                                       bool last_epoch) {
+  const bool tag = cfg_.critic == "tag";
+  const TorchBatch& t = *batch.torch;
+  const torch::Tensor idx =
+      torch::from_blob(const_cast<int64_t*>(rows), {len}, torch::kInt64).clone();
+  // Actor: PPO-clip with an entropy bonus.
+  torch::Tensor obs = t.obs.index_select(0, idx);
+  if (cfg_.ros_actor)  // index_select copied: shuffle the minibatch's own rows
+    ShuffleNeighbourSlots(obs.data_ptr<float>(), len, batch.rollout.obs_dim, rng_);
+  const torch::Tensor lp_all = actor_->LogProbs(obs);
+  const torch::Tensor new_lp =
+      lp_all.gather(1, t.actions.index_select(0, idx).unsqueeze(1)).squeeze(1);
+  const torch::Tensor old_lp = t.old_log_probs.index_select(0, idx);
+  const torch::Tensor a = t.advantages.index_select(0, idx);
+  const torch::Tensor policy_loss = PpoClipLoss(new_lp, old_lp, a, cfg_.clip);
+  const torch::Tensor entropy = -(torch::exp(lp_all) * lp_all).sum(-1).mean();
+  const torch::Tensor actor_loss = policy_loss - batch.entropy_coef * entropy;
+
+  // Critic: Huber loss on the normalised return, ROS on the neighbours.
+  torch::Tensor perm;
+  if (cfg_.ros && tag) {
+    perm_buf_.resize(static_cast<size_t>(len) * slots_);
+    for (int64_t s = 0; s < len; ++s) {
+      int64_t* p = perm_buf_.data() + s * slots_;
+      std::iota(p, p + slots_, 0);
+      std::shuffle(p, p + slots_, rng_);
+    }
+    perm = torch::from_blob(perm_buf_.data(), {len, slots_}, torch::kInt64);
+  }
+  const torch::Tensor v = critic_->Forward(t.critic.Index(idx), perm);
+  const torch::Tensor value_loss = ValueLoss(v, t.targets.index_select(0, idx), cfg_.huber_delta);
+  // One backward pass for both losses: their graphs share nothing, so
+  // each network gets exactly its own gradient.
+  actor_opt_->ZeroGrad();
+  critic_opt_->ZeroGrad();
+  (actor_loss + value_loss).backward();
+  actor_opt_->ClipGradNorm(cfg_.max_grad_norm);
+  critic_opt_->ClipGradNorm(cfg_.max_grad_norm);
+  actor_opt_->Step();
+  critic_opt_->Step();
+
+  MinibatchStats m;
+  if (!last_epoch) return m;  // statistics of the last epoch only
+  torch::NoGradGuard no_grad;
+  m.policy_loss = policy_loss.item<double>();
+  m.value_loss = value_loss.item<double>();
+  m.entropy = entropy.item<double>();
+  m.approx_kl = (old_lp - new_lp).mean().item<double>();
+  const torch::Tensor ratio = torch::exp(new_lp - old_lp);
+  m.clip_fraction = ((ratio - 1.0).abs() > cfg_.clip).to(torch::kFloat32).mean().item<double>();
+  if (tag) {
+    const auto& critic = static_cast<const TagCriticImpl&>(*critic_);
+    const torch::Tensor& alpha = critic.last_attention();
+    m.attention_entropy =
+        -(alpha * torch::log(alpha.clamp_min(1e-12))).sum(-1).mean().item<double>();
+    m.present_neighbours =
+        (critic.last_mask() > 0.5).sum(-1).to(torch::kFloat64).mean().item<double>();
+  }
+  return m;
+}
+
 UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
   UpdateStats st;
   const int n = r.T * r.E * r.K;
   const std::vector<float> values = Values(r);
-  std::vector<float> adv(n), ret(n);
+  std::vector<float> adv(n), ret(n), target;
   ComputeGae(r.T, r.E, r.K, r.rewards.data(), values.data(), r.alive.data(),
-             static_cast<float>(cfg_.gamma), static_cast<float>(cfg_.gae_lambda), adv.data(), ret.data());
-
-  // The samples that learn: the agent acted with the policy (a late actor's
-  // hover, or a dead UAV, gives no loss).
-  std::vector<int64_t> live;
-  std::vector<float> live_ret;
-  for (int i = 0; i < n; ++i) {
-    if (r.alive[i] && !r.acted[i]) ++st.late_samples;
-    if (r.acted[i]) {
-      live.push_back(i);
-      live_ret.push_back(ret[i]);
-    }
-  }
-  st.samples = static_cast<int>(live.size());
+             static_cast<float>(cfg_.gamma), static_cast<float>(cfg_.gae_lambda), adv.data(),
+             ret.data());
+  std::vector<int64_t> live = LearningSamples(r, &st);
   if (live.empty()) return st;
-  {
-    st.explained_variance = ExplainedVariance(values, ret, live);
-    const std::vector<uint8_t> after = AfterFailureSlots(r.T, r.E, r.K, r.alive, 30);
-    std::vector<int64_t> after_live;
-    int hovers = 0;
-    for (int64_t i : live) {
-      if (after[i / r.K]) after_live.push_back(i);
-      hovers += r.actions[i] == kHoverAction;
-    }
-    st.explained_variance_after_failure = ExplainedVariance(values, ret, after_live);
-    st.hover_share = static_cast<double>(hovers) / live.size();
-  }
-  if (cfg_.value_norm) value_norm_.Update(live_ret);
+  RecordDiagnostics(r, values, ret, live, &st);
+  NormaliseAdvantagesAndTargets(live, ret, &adv, &target);
+  ApplySchedules(progress, &st);
 
-  // Normalised advantages over the live samples; normalised value targets.
-  double am = 0, as = 0;
-  for (int64_t i : live) am += adv[i];
-  am /= live.size();
-  for (int64_t i : live) as += (adv[i] - am) * (adv[i] - am);
-  as = std::sqrt(as / live.size()) + 1e-8;
-  std::vector<float> target(n, 0.0f);
-  for (int64_t i : live) {
-    adv[i] = static_cast<float>((adv[i] - am) / as);
-    target[i] = cfg_.value_norm
-                    ? static_cast<float>((ret[i] - value_norm_.mean) / value_norm_.std())
-                    : ret[i];
-  }
-
-  const torch::Tensor obs_all = FromVector(r.obs.data(), n, r.obs_dim);
-  const bool tag = cfg_.critic == "tag";
-  const torch::Tensor act_all =
-      torch::from_blob(const_cast<int64_t*>(r.actions.data()), {n}, torch::kInt64);
-  const torch::Tensor old_lp_all = FromVector(r.log_probs.data(), n, 1).squeeze(1);
-  const torch::Tensor adv_all = FromVector(adv.data(), n, 1).squeeze(1);
-  const torch::Tensor target_all = FromVector(target.data(), n, 1).squeeze(1);
-  const CriticInput critic_all = Inputs(r, 0, n);
-
-  const double frac = std::clamp(progress, 0.0, 1.0);
-  st.entropy_coef = cfg_.entropy_start + (cfg_.entropy_end - cfg_.entropy_start) * frac;
-  const double lr_scale = cfg_.anneal_lr ? std::max(1.0 - frac, 0.0) : 1.0;
-  st.actor_lr = cfg_.actor_lr * lr_scale;
-  actor_opt_->set_lr(cfg_.actor_lr * lr_scale);
-  critic_opt_->set_lr(cfg_.critic_lr * lr_scale);
-
-  const bool ros = cfg_.ros && tag;
+  // The engine: the hand-written one for the MLP actor (eigen), else LibTorch
+  // autograd (nets/eigen_backprop.h; both give the same gradients).
   const bool eigen = cfg_.engine == "eigen" && cfg_.actor == "mlp";
-  std::vector<int64_t> perm_buf;
-  double attention_entropy = 0, present_neighbours = 0;
+  const auto step = eigen ? &MappoLearner::EigenStep : &MappoLearner::TorchStep;
+  UpdateBatch batch{r, adv, target, st.entropy_coef, nullptr};
+  TorchBatch torch_batch;
+  if (!eigen) {
+    torch_batch.obs = FromVector(r.obs.data(), n, r.obs_dim);
+    torch_batch.actions =
+        torch::from_blob(const_cast<int64_t*>(r.actions.data()), {n}, torch::kInt64);
+    torch_batch.old_log_probs = FromVector(r.log_probs.data(), n, 1).squeeze(1);
+    torch_batch.advantages = FromVector(adv.data(), n, 1).squeeze(1);
+    torch_batch.targets = FromVector(target.data(), n, 1).squeeze(1);
+    torch_batch.critic = Inputs(r, 0, n);
+    batch.torch = &torch_batch;
+  }
+  MinibatchStats sum;
   for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
     std::shuffle(live.begin(), live.end(), rng_);
+    const bool last_epoch = epoch + 1 == cfg_.epochs;
     for (size_t b = 0; b < live.size(); b += cfg_.minibatch) {
-      const int64_t len = std::min<int64_t>(cfg_.minibatch, live.size() - b);
-      if (eigen) {
-        const int64_t* rows = live.data() + b;
-        EigenMinibatch(r, rows, static_cast<int>(len), adv, target);
-        ActorLossStats as;
-        CriticLossStats cs;
-        const auto actor_pass = [&] {
-          actor_opt_->ZeroGrad();
-          as = MlpActorPpoBackward(actor_->DenseLayers(), mb_obs_.data(), static_cast<int>(len),
-                                   mb_actions_.data(), mb_old_lp_.data(), mb_adv_.data(),
-                                   cfg_.clip, st.entropy_coef, &actor_ws_);
-          actor_opt_->ClipGradNorm(cfg_.max_grad_norm);
-          actor_opt_->Step();
-        };
-        const auto critic_pass = [&] {
-          critic_opt_->ZeroGrad();
-          cs = tag ? TagCriticHuberBackward(static_cast<const TagCriticImpl&>(*critic_).Params(),
-                                            mb_ego_.data(), mb_nb_.data(), mb_mask_.data(),
-                                            static_cast<int>(len), slots_, mb_target_.data(),
-                                            cfg_.huber_delta, &critic_ws_)
-                   : MlpCriticHuberBackward(
-                         static_cast<const MlpCriticImpl&>(*critic_).DenseLayers(),
-                         mb_flat_.data(), static_cast<int>(len), mb_target_.data(),
-                         cfg_.huber_delta, &critic_ws_);
-          critic_opt_->ClipGradNorm(cfg_.max_grad_norm);
-          critic_opt_->Step();
-        };
-        if (cfg_.update_threads > 1) {
-          if (!lane_) lane_ = std::make_unique<WorkerLane>();
-          lane_->RunBoth(critic_pass, actor_pass);
-        } else {
-          actor_pass();
-          critic_pass();
-        }
-        if (epoch + 1 < cfg_.epochs) continue;
-        st.policy_loss += as.policy_loss;
-        st.value_loss += cs.value_loss;
-        st.entropy += as.entropy;
-        st.approx_kl += as.approx_kl;
-        st.clip_fraction += as.clip_fraction;
-        attention_entropy += cs.attention_entropy;
-        present_neighbours += cs.present_neighbours;
-        ++st.minibatches;
-        continue;
-      }
-      const torch::Tensor idx =
-          torch::from_blob(live.data() + b, {len}, torch::kInt64).clone();
-      // Actor: PPO-clip with an entropy bonus.
-      torch::Tensor obs = obs_all.index_select(0, idx);
-      if (cfg_.ros_actor)  // index_select copied: shuffle the minibatch's own rows
-        ShuffleNeighbourSlots(obs.data_ptr<float>(), static_cast<int>(len), r.obs_dim, rng_);
-      const torch::Tensor lp_all = actor_->LogProbs(obs);
-      const torch::Tensor new_lp = lp_all.gather(1, act_all.index_select(0, idx).unsqueeze(1))
-                                       .squeeze(1);
-      const torch::Tensor old_lp = old_lp_all.index_select(0, idx);
-      const torch::Tensor a = adv_all.index_select(0, idx);
-      const torch::Tensor policy_loss = PpoClipLoss(new_lp, old_lp, a, cfg_.clip);
-      const torch::Tensor entropy = -(torch::exp(lp_all) * lp_all).sum(-1).mean();
-      const torch::Tensor actor_loss = policy_loss - st.entropy_coef * entropy;
-
-      // Critic: Huber loss on the normalised return, ROS on the neighbours.
-      torch::Tensor perm;
-      if (ros) {
-        perm_buf.resize(len * slots_);
-        for (int64_t s = 0; s < len; ++s) {
-          int64_t* p = perm_buf.data() + s * slots_;
-          std::iota(p, p + slots_, 0);
-          std::shuffle(p, p + slots_, rng_);
-        }
-        perm = torch::from_blob(perm_buf.data(), {len, slots_}, torch::kInt64);
-      }
-      const torch::Tensor v = critic_->Forward(critic_all.Index(idx), perm);
-      const torch::Tensor value_loss =
-          ValueLoss(v, target_all.index_select(0, idx), cfg_.huber_delta);
-      // One backward pass for both losses: their graphs share nothing, so
-      // each network gets exactly its own gradient.
-      actor_opt_->ZeroGrad();
-      critic_opt_->ZeroGrad();
-      (actor_loss + value_loss).backward();
-      actor_opt_->ClipGradNorm(cfg_.max_grad_norm);
-      critic_opt_->ClipGradNorm(cfg_.max_grad_norm);
-      actor_opt_->Step();
-      critic_opt_->Step();
-
-      if (epoch + 1 < cfg_.epochs) continue;  // statistics of the last epoch only
-      torch::NoGradGuard no_grad;
-      st.policy_loss += policy_loss.item<double>();
-      st.value_loss += value_loss.item<double>();
-      st.entropy += entropy.item<double>();
-      st.approx_kl += (old_lp - new_lp).mean().item<double>();
-      const torch::Tensor ratio = torch::exp(new_lp - old_lp);
-      st.clip_fraction += ((ratio - 1.0).abs() > cfg_.clip).to(torch::kFloat32).mean().item<double>();
-      if (tag) {
-        const auto& critic = static_cast<const TagCriticImpl&>(*critic_);
-        const torch::Tensor& alpha = critic.last_attention();
-        attention_entropy +=
-            -(alpha * torch::log(alpha.clamp_min(1e-12))).sum(-1).mean().item<double>();
-        present_neighbours += (critic.last_mask() > 0.5).sum(-1).to(torch::kFloat64).mean().item<double>();
-      }
+      const int len = static_cast<int>(std::min<int64_t>(cfg_.minibatch, live.size() - b));
+      const MinibatchStats m = (this->*step)(batch, live.data() + b, len, last_epoch);
+      if (!last_epoch) continue;
+      sum.Add(m);
       ++st.minibatches;
     }
   }
   if (st.minibatches) {
-    st.policy_loss /= st.minibatches;
-    st.value_loss /= st.minibatches;
-    st.entropy /= st.minibatches;
-    st.approx_kl /= st.minibatches;
-    st.clip_fraction /= st.minibatches;
-    if (tag) {
-      st.attention_entropy = attention_entropy / st.minibatches;
-      st.present_neighbours = present_neighbours / st.minibatches;
+    st.policy_loss = sum.policy_loss / st.minibatches;
+    st.value_loss = sum.value_loss / st.minibatches;
+    st.entropy = sum.entropy / st.minibatches;
+    st.approx_kl = sum.approx_kl / st.minibatches;
+    st.clip_fraction = sum.clip_fraction / st.minibatches;
+    if (cfg_.critic == "tag") {
+      st.attention_entropy = sum.attention_entropy / st.minibatches;
+      st.present_neighbours = sum.present_neighbours / st.minibatches;
     }
   }
   ++policy_version_;

@@ -79,6 +79,14 @@ torch::Tensor PpoClipLoss(const torch::Tensor& new_log_prob, const torch::Tensor
 // (normalised) returns, quadratic within `delta` and linear beyond (Table II: 2).
 torch::Tensor ValueLoss(const torch::Tensor& value, const torch::Tensor& target, double delta);
 
+// One minibatch's losses and attention diagnostics (summed over the last
+// epoch's minibatches, then averaged into UpdateStats).
+struct MinibatchStats {
+  double policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_fraction = 0;
+  double attention_entropy = 0, present_neighbours = 0;
+  void Add(const MinibatchStats& o);
+};
+
 class MappoLearner {
  public:
   // ego_dim/slots/flat_dim describe the critic input (envsim CriticGraphLayout).
@@ -104,6 +112,38 @@ class MappoLearner {
   std::string Load(const std::string& path, const std::string& extra_key = "");
 
  private:
+  // The steps of Update, in order.
+  std::vector<int64_t> LearningSamples(const Rollout& r, UpdateStats* st) const;
+  void RecordDiagnostics(const Rollout& r, const std::vector<float>& values,
+                         const std::vector<float>& ret, const std::vector<int64_t>& live,
+                         UpdateStats* st) const;
+  // Advantages normalised over the learning samples; value targets the
+  // returns, normalised by the running statistics (updated first).
+  void NormaliseAdvantagesAndTargets(const std::vector<int64_t>& live,
+                                     const std::vector<float>& ret, std::vector<float>* adv,
+                                     std::vector<float>* target);
+  // Entropy coefficient and learning rates at `progress`.
+  void ApplySchedules(double progress, UpdateStats* st);
+
+  // The two engines behind one signature: one optimiser step of actor and
+  // critic on minibatch `rows`, the minibatch's statistics on the last epoch.
+  struct TorchBatch {  // the rollout as tensors (the LibTorch engine)
+    torch::Tensor obs, actions, old_log_probs, advantages, targets;
+    CriticInput critic;
+  };
+  struct UpdateBatch {
+    const Rollout& rollout;
+    const std::vector<float>& adv;     // normalised, per sample
+    const std::vector<float>& target;  // value targets, per sample
+    double entropy_coef;
+    const TorchBatch* torch;           // the LibTorch engine only
+  };
+  MinibatchStats EigenStep(const UpdateBatch& batch, const int64_t* rows, int len,
+                           bool last_epoch);
+  MinibatchStats TorchStep(const UpdateBatch& batch, const int64_t* rows, int len,
+                           bool last_epoch);
+  std::vector<int64_t> perm_buf_;  // TorchStep's ROS permutations, reused
+
   CriticInput Inputs(const Rollout& r, int row_begin, int rows) const;
 
   PpoConfig cfg_;
