@@ -28,6 +28,7 @@ import tempfile
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from tagtools import paths as tp  # noqa: E402
 from tagtools.runs import steady_ms_per_episode  # noqa: E402
+from tagtools.tables import markdown_table  # noqa: E402
 
 
 def parse_args():
@@ -114,16 +115,16 @@ def main():
             speeds[v].append(ms)
             print(f"run {r} {v:13s}: {len(rtt)} slots, p50 {quantile(rtt, 0.5)} us, "
                   f"p99 {quantile(rtt, 0.99)} us, {ms:.1f} ms/episode", flush=True)
-    print("\nactor scheduling/CPUs | slots | p50 us | p90 us | p99 us | p99.9 us | median run p99 us "
-          "| ms/episode (median)")
-    print("---|---|---|---|---|---|---|---")
+    table = []
     for v in a.variants:
         s = sorted(pooled[v])
-        if not s:
-            continue
-        print(f"{v} | {len(s)} | {quantile(s, 0.5)} | {quantile(s, 0.9)} | {quantile(s, 0.99)} | "
-              f"{quantile(s, 0.999)} | {statistics.median(p99s[v]):.0f} | "
-              f"{statistics.median(speeds[v]):.1f}")
+        if s:
+            table.append([v, len(s), quantile(s, 0.5), quantile(s, 0.9), quantile(s, 0.99),
+                          quantile(s, 0.999), f"{statistics.median(p99s[v]):.0f}",
+                          f"{statistics.median(speeds[v]):.1f}"])
+    print()
+    print("\n".join(markdown_table(["actor scheduling/CPUs", "slots", "p50 us", "p90 us", "p99 us",
+                                   "p99.9 us", "median run p99 us", "ms/episode (median)"], table)))
     if not a.out_dir and not failed:
         shutil.rmtree(base, ignore_errors=True)  # a failed run's logs stay for reading
     return 1 if failed else 0

@@ -22,9 +22,10 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from tagtools.methods import label  # noqa: E402
-from tagtools.runs import read_columns  # noqa: E402
+from tagtools.runs import parse_run_name, read_columns  # noqa: E402
 from tagtools.stats import TAIL_SHARE, level, paired_difference, seed_means, tail_mean  # noqa: E402
 from tagtools.study import end_of_training, open_study, recovery, write_report  # noqa: E402
+from tagtools.tables import markdown_table  # noqa: E402
 TRAINING = [("coverage", "coverage", 1.0, 3), ("handoffs", "handoffs / episode", 1.0, 0),
             ("energy_efficiency_bps_per_w", "EE (Mbit/J)", 1e-6, 3),
             ("uav_distance_m", "flown (m / UAV)", 1.0, 0), ("reward", "reward", 1.0, 1)]
@@ -50,7 +51,7 @@ def diagnostics(study_root, arm, scenario):
     for key, _ in DIAGNOSTICS:
         vals = []
         for folder in sorted(os.listdir(os.path.join(study_root, "train"))):
-            if not folder.startswith(f"{arm}-{scenario}-s"):
+            if parse_run_name(folder)[:2] != (arm, scenario):
                 continue
             path = os.path.join(study_root, "train", folder, "train.csv")
             if not os.path.exists(path):
@@ -74,22 +75,19 @@ def build(study, root, reference):
         lines += [f"## {scenario}: end of training (last {int(TAIL_SHARE * 100)} % of episodes)", "",
                   f"{ref_label} itself: " + "; ".join(
                       f"{name} {level(end_of_training(study, scenario, reference, col).values(), s, d)}"
-                      for col, name, s, d in TRAINING), "",
-                  "| arm - " + ref_label + " | " + " | ".join(n for _, n, _, _ in TRAINING) + " |",
-                  "|---" * (len(TRAINING) + 1) + "|"]
-        for arm in arms:
-            cells = [cell(end_of_training(study, scenario, arm, col),
-                          end_of_training(study, scenario, reference, col), s, d)
-                     for col, _, s, d in TRAINING]
-            lines.append(f"| {label(arm)} | " + " | ".join(cells) + " |")
+                      for col, name, s, d in TRAINING), ""]
+        lines += markdown_table(
+            ["arm - " + ref_label] + [n for _, n, _, _ in TRAINING],
+            [[label(arm)] + [cell(end_of_training(study, scenario, arm, col),
+                                  end_of_training(study, scenario, reference, col), s, d)
+                             for col, _, s, d in TRAINING] for arm in arms])
         if scenario in study.traces:
             for pairing in ("seeds", "episodes within seeds"):
                 lines += ["", f"## {scenario}: recovery after the failure, paired over {pairing}", ""]
                 ref = {k: recovery(study.traces, scenario, reference, k) for k, *_ in RECOVERY}
                 lines.append(f"{ref_label} itself: " + "; ".join(
                     f"{name} {level(ref[k].values(), s, d)}" for k, name, s, d in RECOVERY))
-                lines += ["", "| arm - " + ref_label + " | " + " | ".join(n for _, n, _, _ in RECOVERY)
-                          + " |", "|---" * (len(RECOVERY) + 1) + "|"]
+                table = []
                 for arm in [a for a in study.methods(study.traces[scenario]) if a != reference]:
                     cells = []
                     for k, _, s, d in RECOVERY:
@@ -97,14 +95,15 @@ def build(study, root, reference):
                         if pairing == "seeds":
                             a, b = seed_means(a), seed_means(b)
                         cells.append(cell(a, b, s, d))
-                    lines.append(f"| {label(arm)} | " + " | ".join(cells) + " |")
+                    table.append([label(arm)] + cells)
+                lines += [""] + markdown_table(
+                    ["arm - " + ref_label] + [n for _, n, _, _ in RECOVERY], table)
         lines += ["", f"## {scenario}: learner diagnostics (train.csv, last {int(TAIL_SHARE * 100)} % "
-                  "of updates, mean over seeds)", "",
-                  "| arm | " + " | ".join(n for _, n in DIAGNOSTICS) + " |",
-                  "|---" * (len(DIAGNOSTICS) + 1) + "|"]
-        for arm in [reference] + arms:
-            d = diagnostics(root, arm, scenario)
-            lines.append(f"| {label(arm)} | " + " | ".join(d[k] for k, _ in DIAGNOSTICS) + " |")
+                  "of updates, mean over seeds)", ""]
+        diag = {arm: diagnostics(root, arm, scenario) for arm in [reference] + arms}
+        lines += markdown_table(["arm"] + [n for _, n in DIAGNOSTICS],
+                                [[label(arm)] + [d[k] for k, _ in DIAGNOSTICS]
+                                 for arm, d in diag.items()])
         lines.append("")
     return lines
 

@@ -34,7 +34,8 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from tagtools.methods import METHOD_ORDER, label  # noqa: E402
+from tagtools.methods import METHOD_ORDER, SCENARIO_ORDER, label  # noqa: E402
+from tagtools.tables import markdown_table  # noqa: E402
 from tagtools.stats import interval_verdict, level, paired_difference, seed_means  # noqa: E402
 from tagtools.study import end_of_training, open_study, recovery, write_report  # noqa: E402
 
@@ -120,7 +121,7 @@ def jain_rows(study, scenario):
 
 def build_table(study):
     rows = []  # (claim, paper, ours, verdict)
-    scenarios = [s for s in ("urban", "suburban", "rural") if s in study.training or s in study.traces]
+    scenarios = [s for s in SCENARIO_ORDER if s in study.training or s in study.traces]
     for scenario in scenarios:
         rows += recovery_rows(study, scenario)
     for scenario in scenarios:
@@ -166,18 +167,19 @@ def variant_table(study):
     lines = []
     for variant, traces in sorted(study.variants.items()):
         for scenario in study.scenarios(traces):
-            lines += [f"### {scenario}, {variant}", "",
-                      "| method | restored share (%) | coverage [f, f+30) | Jain before | Jain after "
-                      "| after - before (over seeds) |", "|---|---|---|---|---|---|"]
+            lines += [f"### {scenario}, {variant}", ""]
+            table = []
             for method in study.methods(traces[scenario]):
                 share = recovery(traces, scenario, method, "share")
                 cov = recovery(traces, scenario, method, "coverage_after")
                 before = recovery(traces, scenario, method, "jain_before")
                 after = recovery(traces, scenario, method, "jain_after")
                 ms, hs, ns = one_sample(seed_means(recovery(traces, scenario, method, "jain_rise")))
-                lines.append(f"| {label(method)} | {level(share.values(), 100, 1)} | "
-                             f"{level(cov.values())} | {level(before.values())} | "
-                             f"{level(after.values())} | {interval(ms, hs, ns)} |")
+                table.append([label(method), level(share.values(), 100, 1), level(cov.values()),
+                              level(before.values()), level(after.values()), interval(ms, hs, ns)])
+            lines += markdown_table(["method", "restored share (%)", "coverage [f, f+30)",
+                                     "Jain before", "Jain after", "after - before (over seeds)"],
+                                    table)
             lines.append("")
     return lines
 
@@ -198,8 +200,7 @@ def main():
              f"Generated {now} by `deploy/study/claims.py {args.study}` from the study's CSVs"
              + (f" (plan `{args.plan_name}`)" if args.plan_name else "")
              + f": {episodes} training episodes per run, seeds {seeds}.", "",
-             "| claim | paper | this study | verdict |", "|---|---|---|---|"]
-    lines += [f"| {c} | {p_} | {o} | {v} |" for c, p_, o, v in rows]
+             ] + markdown_table(["claim", "paper", "this study", "verdict"], rows)
     lines += ["", "How to read it:", "", "```"]
     lines += ("Every comparison" + __doc__.split("Every comparison", 1)[1]).rstrip().splitlines()
     lines += ["```", ""]

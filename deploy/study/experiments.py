@@ -51,7 +51,7 @@ import yaml
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from tagtools import paths as tp  # noqa: E402
-from tagtools.methods import BASELINES, LEARNED, PHASES, SCENARIO_ORDER as SCENARIOS  # noqa: E402
+from tagtools.methods import BASELINES, LEARNED, MAPPO, PHASES, SCENARIO_ORDER as SCENARIOS  # noqa: E402
 from tagtools.runs import episodes_recorded, run_name  # noqa: E402
 
 ROOT = tp.ROOT
@@ -97,7 +97,7 @@ def load_plan(name_or_path):
             raise PlanError(f"{path}: arm '{name}' must be a mapping with keys {sorted(ARM_KEYS)}")
         if name in LEARNED + BASELINES or re.search(r"-s\d+$", name):
             raise PlanError(f"{path}: arm name '{name}' is taken by a method or ends like a seed")
-        if arm.get("method") not in ("tag-mappo", "mlp-mappo"):
+        if arm.get("method") not in MAPPO:
             raise PlanError(f"{path}: arm '{name}': method must be tag-mappo or mlp-mappo")
         arm.setdefault("ppo", [])
         if not isinstance(arm["ppo"], list) or not all(isinstance(x, str) and "=" in x
@@ -260,7 +260,7 @@ def resilience_runs(plan, root, paths, envsim, stage, phase, choice):
     for scenario in plan["scenarios"]:
         for name in res["methods"]:
             method = base_method(plan, name)
-            if choice == "stochastic" and method not in ("tag-mappo", "mlp-mappo"):
+            if choice == "stochastic" and method not in MAPPO:
                 continue
             for seed in plan["seeds"]:
                 folder = os.path.join(root, stage, run_name(name, scenario, seed))

@@ -26,7 +26,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from tagtools.methods import color, label  # noqa: E402
+from tagtools.methods import LEARNED, color, label  # noqa: E402
 from tagtools.runs import failure_slot  # noqa: E402
 from tagtools.stats import mean_and_ci, smooth  # noqa: E402
 from tagtools.study import open_study  # noqa: E402
@@ -112,7 +112,8 @@ def resilience_figure(study, scenario, out_dir):
 
 def resilience_map(study, scenario, out_dir):
     by_method = study.traces[scenario]
-    method = next((m for m in ("tag-mappo", "mlp-mappo", "qmix", "kmeans") if m in by_method), None)
+    # The map shows the first method present of the learned ones, else K-Means.
+    method = next((m for m in LEARNED + ("kmeans",) if m in by_method), None)
     if method is None:
         return None
     episode = by_method[method][0]

@@ -5,6 +5,7 @@ BASELINES = ("kmeans", "hover", "random")          # envsim run's built-in contr
 METHOD_ORDER = LEARNED + BASELINES
 SCENARIO_ORDER = ("urban", "suburban", "rural")
 PHASES = ("standard", "merging", "evacuation")
+MAPPO = ("tag-mappo", "mlp-mappo")                 # sample a softmax policy (stochastic variants)
 
 METHOD_LABEL = {"tag-mappo": "TAG-MAPPO", "mlp-mappo": "MLP-MAPPO", "qmix": "QMIX (masked)",
                 "kmeans": "K-Means", "hover": "Hover", "random": "Random"}

@@ -36,6 +36,39 @@ void LogCounters(int agent, const tag::actor::ActorCounters& c, double lease_ms)
                lease_ms);
 }
 
+// On this project's 2-vCPU VM the kernel left actors queued behind envsim
+// on one CPU for about 100 ms after every update (it shows no cache
+// topology; wake-ups seemed not to look for the idle CPU); spread by hand,
+// the round trip's p50 fell by about a sixth (docs/benchmarks.md).
+bool PinToCpu(int agent, int cpu) {
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  if (sched_getaffinity(0, sizeof(allowed), &allowed) != 0 || !CPU_ISSET(cpu, &allowed)) {
+    spdlog::error("actor {}: --cpu {} is not a CPU this process may run on", agent, cpu);
+    return false;
+  }
+  cpu_set_t one;
+  CPU_ZERO(&one);
+  CPU_SET(cpu, &one);
+  if (sched_setaffinity(0, sizeof(one), &one) != 0) {
+    spdlog::error("actor {}: cannot run on CPU {} only ({})", agent, cpu, std::strerror(errno));
+    return false;
+  }
+  return true;
+}
+
+// Where actors share cores with envsim (the local deployment), a woken actor
+// that preempts envsim delays the other agents' observations: with
+// SCHED_BATCH envsim writes all K first (the round trip's p50 fell by about
+// a fifth, docs/benchmarks.md).  Any user may choose SCHED_BATCH.
+void UseBatchScheduling(int agent) {
+  sched_param param{};
+  param.sched_priority = 0;
+  if (sched_setscheduler(0, SCHED_BATCH, &param) != 0)
+    spdlog::warn("actor {}: cannot use SCHED_BATCH ({}); runs with the normal policy", agent,
+                 std::strerror(errno));
+}
+
 // UAVs first..last (one, or --agents-range) on the one participant of this
 // process, each with its own node and liveliness-asserting writer, until
 // SIGINT/SIGTERM; then the counters in the log and in `summary_path`.
@@ -146,39 +179,9 @@ int main(int argc, char** argv) {
     }
     opt.agent = first;
   }
-  // Like the policy below, before any thread exists.  On this project's
-  // 2-vCPU VM the kernel left actors queued behind envsim on one CPU for
-  // about 100 ms after every update (it shows no cache topology; wake-ups
-  // seemed not to look for the idle CPU); spread by hand, the round trip's
-  // p50 fell by about a sixth (README, issue 4).
-  if (cpu >= 0) {
-    cpu_set_t allowed;
-    CPU_ZERO(&allowed);
-    if (sched_getaffinity(0, sizeof(allowed), &allowed) != 0 || !CPU_ISSET(cpu, &allowed)) {
-      spdlog::error("actor {}: --cpu {} is not a CPU this process may run on", opt.agent, cpu);
-      return EXIT_FAILURE;
-    }
-    cpu_set_t one;
-    CPU_ZERO(&one);
-    CPU_SET(cpu, &one);
-    if (sched_setaffinity(0, sizeof(one), &one) != 0) {
-      spdlog::error("actor {}: cannot run on CPU {} only ({})", opt.agent, cpu,
-                    std::strerror(errno));
-      return EXIT_FAILURE;
-    }
-  }
-  // Before any thread exists, so that every DDS thread inherits it.  Where
-  // actors share cores with envsim (the local deployment), a woken actor
-  // that preempts envsim delays the other agents' observations: with
-  // SCHED_BATCH envsim writes all K first (README, issue 4: the round trip's
-  // p50 fell by about a fifth).  Any user may choose SCHED_BATCH.
-  if (scheduling == "batch") {
-    sched_param param{};
-    param.sched_priority = 0;
-    if (sched_setscheduler(0, SCHED_BATCH, &param) != 0)
-      spdlog::warn("actor {}: cannot use SCHED_BATCH ({}); runs with the normal policy", opt.agent,
-                   std::strerror(errno));
-  }
+  // Both before any thread exists, so that every DDS thread inherits them.
+  if (cpu >= 0 && !PinToCpu(opt.agent, cpu)) return EXIT_FAILURE;
+  if (scheduling == "batch") UseBatchScheduling(opt.agent);
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launcher, tests)
   return Serve(opt, first, last, summary_path);
 }
