@@ -152,3 +152,9 @@ add_test(NAME library_layering
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/layering_test.py
           ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_runs/layering)
 set_tests_properties(library_layering PROPERTIES LABELS system TIMEOUT 120)
+
+# The study's statistics (IQM, probability of improvement, the stratified
+# bootstrap) and evaluation helpers against values worked by hand.
+add_test(NAME study_stats
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/study_stats_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(study_stats PROPERTIES LABELS system TIMEOUT 60)

@@ -50,13 +50,14 @@ import time
 import yaml
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from tagtools import evaluation, tuning  # noqa: E402
 from tagtools import paths as tp  # noqa: E402
 from tagtools.methods import BASELINES, LEARNED, MAPPO, PHASES, SCENARIO_ORDER as SCENARIOS  # noqa: E402
 from tagtools.runs import episodes_recorded, run_name  # noqa: E402
 
 ROOT = tp.ROOT
 PLAN_KEYS = {"name", "description", "methods", "scenarios", "seeds", "episodes", "envs",
-             "checkpoint_every", "set", "ppo", "qmix", "resilience", "arms"}
+             "checkpoint_every", "set", "ppo", "qmix", "resilience", "arms", "evaluation", "tune"}
 ARM_KEYS = {"method", "ppo", "description"}
 RESILIENCE_KEYS = {"methods", "runs", "slots", "fail_slot", "phase", "seed_offset", "user_slots",
                    "variants"}
@@ -148,14 +149,23 @@ def load_plan(name_or_path):
                             f"<phase>-stochastic with a phase among {list(PHASES)}")
     if len(set(res["variants"])) != len(res["variants"]):
         raise PlanError(f"{path}: resilience variants repeat")
+    if "evaluation" in plan or "tune" in plan:  # greedy evaluation apart from training
+        try:
+            plan["evaluation"] = evaluation.settings(plan.get("evaluation"))
+            if "tune" in plan:
+                plan["tune"] = tuning.tune_settings(plan["tune"], LEARNED)
+        except ValueError as e:
+            raise PlanError(f"{path}: {e}")
     return plan
 
 
 class Run:
     """One unit of work: a command that fills a run folder."""
 
-    def __init__(self, paths, stage, method, scenario, seed, folder, cmd, expected_rows, resumable):
+    def __init__(self, paths, stage, method, scenario, seed, folder, cmd, expected_rows, resumable,
+                 label=None):
         self.stage, self.method, self.scenario, self.seed = stage, method, scenario, seed
+        self.label = label  # an evaluation run's point, phase and failure
         self.folder, self.cmd, self.expected_rows = folder, cmd, expected_rows
         self.resumable = resumable
         self.settings = {"stage": stage, "method": method, "scenario": scenario, "seed": seed,
@@ -169,7 +179,8 @@ class Run:
 
     @property
     def name(self):
-        return f"{self.stage}/{run_name(self.method, self.scenario, self.seed)}"
+        name = f"{self.stage}/{run_name(self.method, self.scenario, self.seed)}"
+        return f"{name}/{self.label}" if self.label else name
 
     def rows_done(self):
         return episodes_recorded(self.folder)
@@ -238,6 +249,8 @@ def build_runs(plan, root, bin_dir, mode):
                 else:
                     cmd = [learn, "train", "--method", method, "--envs", str(plan["envs"]),
                            "--checkpoint-every", str(plan["checkpoint_every"]), "--quiet"] + common
+                    if "evaluation" in plan:
+                        cmd += ["--snapshots", str(plan["evaluation"]["snapshots"])]
                     opts = plan["qmix"] if method == "qmix" else ppo_settings(plan, name)
                     cmd += sum((["--qmix" if method == "qmix" else "--ppo", o] for o in opts), [])
                     resumable = True
@@ -248,6 +261,39 @@ def build_runs(plan, root, bin_dir, mode):
         phase, _, choice = variant.partition("-")
         stage = "resilience" if v_index == 0 else f"resilience-{variant}"
         runs += resilience_runs(plan, root, paths, envsim, stage, phase, choice)
+    if "evaluation" in plan:
+        runs += evaluation_runs(plan, root, paths, envsim)
+    return runs
+
+
+def evaluation_runs(plan, root, paths, envsim):
+    """Every method greedily on the evaluation seeds, per phase and failure,
+    at each evaluation point of its training (tagtools/evaluation.py)."""
+    ev = plan["evaluation"]
+    runs = []
+    for scenario in plan["scenarios"]:
+        for name in plan["methods"]:
+            method = base_method(plan, name)
+            for seed in plan["seeds"]:
+                base = os.path.join(root, "evaluation", run_name(name, scenario, seed))
+                sets = scenario_sets(plan, scenario)
+                if method in BASELINES:
+                    todo = evaluation.runs_of_one_policy(ev, envsim, sets, seed, method)
+                else:
+                    pts = evaluation.points(plan["episodes"], plan["envs"], ev["snapshots"])
+                    if ev["points"] == "final":
+                        pts = pts[-1:]
+                    todo = []
+                    for pt in pts:
+                        policy = os.path.join(root, "train", run_name(name, scenario, seed),
+                                              "policies", f"policy-{pt}.tagw")
+                        todo += evaluation.runs_of_one_policy(
+                            ev, envsim, sets, seed, method, policy, policy_arch(plan, name), pt)
+                for point, cmd in todo:
+                    cmd += ["--run-dir", os.path.join(base, point)]
+                    runs.append(Run(paths, "evaluation", name, scenario, seed,
+                                    os.path.join(base, point), cmd, ev["episodes"], False,
+                                    label=point))
     return runs
 
 
@@ -390,20 +436,41 @@ def post_process(root, plan, what):
         if plan["arms"]:  # an ablation plan: every arm against TAG-MAPPO, seed by seed
             code = subprocess.call([sys.executable, tp.ABLATIONS, root])
             ok &= code == 0
+    if what in ("claims", "all") and "evaluation" in plan:
+        code = subprocess.call([sys.executable, tp.EVALUATE, root])
+        ok &= code == 0
     return ok
+
+
+def cmd_tune(plan, root, bin_dir, jobs, trials):
+    """Runs (or resumes, or extends) each method's search of a tune plan, then
+    writes the trial table, the tuned settings and the figures into `root`."""
+    if "tune" not in plan:
+        print(f"experiments: error: plan '{plan['name']}' has no 'tune' section", file=sys.stderr)
+        return 2
+    tune = plan["tune"]
+    studies = {}
+    for method in tune["methods"]:
+        print(f"[tune] {method}: up to {trials or tune['trials']} trials, rungs "
+              f"{tuning.rungs(tune)} episodes, {jobs} at a time -> {root}/optuna.db", flush=True)
+        studies[method] = tuning.run_search(plan, root, bin_dir, method, trials or tune["trials"], jobs)
+    tuning.write_results(root, plan, studies)
+    return 0
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("command", choices=["run", "status", "figures", "claims"])
+    p.add_argument("command", choices=["run", "status", "figures", "claims", "tune"])
     p.add_argument("plan", help="a plan name in deploy/study/plans/ (quick, paper) or a YAML file")
     p.add_argument("--runs-root", default=os.path.join(ROOT, "runs"),
                    help="where <plan>/ goes (default: runs/)")
     p.add_argument("--mode", choices=["inprocess", "distributed"], default="inprocess")
     p.add_argument("--jobs", type=int, default=1, help="runs at a time (default 1)")
     p.add_argument("--bin-dir", default=tp.DEFAULT_BUILD)
-    p.add_argument("--stage", choices=["train", "resilience", "all"], default="all",
-                   help="run only this stage (default: both, then figures and claims)")
+    p.add_argument("--stage", choices=["train", "evaluation", "resilience", "all"], default="all",
+                   help="run only this stage (default: each, then figures and claims)")
+    p.add_argument("--trials", type=int,
+                   help="tune: finished trials a method should have (default: the plan's)")
     p.add_argument("--scenarios", help="comma-separated: only these of the plan's scenarios "
                    "(a long plan one part at a time; figures and claims cover what is complete)")
     args = p.parse_args()
@@ -415,6 +482,8 @@ def main():
         print(f"experiments: error: {e}", file=sys.stderr)
         return 2
     root = os.path.abspath(os.path.join(args.runs_root, plan["name"]))
+    if args.command == "tune":
+        return cmd_tune(plan, root, os.path.abspath(args.bin_dir), args.jobs, args.trials)
     runs = build_runs(plan, root, os.path.abspath(args.bin_dir), args.mode)
     if args.scenarios:
         wanted = args.scenarios.split(",")
@@ -445,16 +514,19 @@ def main():
     print(f"[experiments] plan '{plan['name']}': {n_train} training runs "
           f"({len(plan['methods'])} methods x {len(scenarios)} scenario(s) x "
           f"{len(plan['seeds'])} seeds, {plan['episodes']} episodes), "
-          f"{len(runs) - n_train} resilience runs, mode {args.mode}, {args.jobs} at a time -> {root}",
+          f"{sum(r.stage == 'evaluation' for r in runs)} evaluation runs, "
+          f"{sum(r.stage.startswith('resilience') for r in runs)} resilience runs, mode {args.mode}, "
+          f"{args.jobs} at a time -> {root}",
           flush=True)
     failed = 0
-    for stage in ("train", "resilience"):
-        if args.stage not in (stage, "all") or runner.stopping:
+    for stage in ("train", "evaluation", "resilience"):
+        stage_runs = [r for r in runs if r.stage.split("-")[0] == stage]
+        if args.stage not in (stage, "all") or runner.stopping or not stage_runs:
             continue
         print(f"[experiments] stage {stage}", flush=True)
-        failed += runner.run_stage([r for r in runs if (r.stage == "train") == (stage == "train")])
+        failed += runner.run_stage(stage_runs)
         if failed:
-            break  # resilience needs every trained policy
+            break  # evaluation and resilience need every trained policy
     if runner.stopping:
         return 130
     if failed:

@@ -24,6 +24,7 @@ RUN_LOCAL = os.path.join(DEPLOY, "run_local.py")
 PLOTS = os.path.join(DEPLOY, "study", "plots.py")
 CLAIMS = os.path.join(DEPLOY, "study", "claims.py")
 ABLATIONS = os.path.join(DEPLOY, "study", "ablations.py")
+EVALUATE = os.path.join(DEPLOY, "study", "evaluate.py")
 
 
 def binary(bin_dir, name):

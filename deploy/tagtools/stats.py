@@ -77,3 +77,51 @@ def level(values, scale=1.0, digits=3):
     """The mean of `values` x scale as text, 'n/a' for none."""
     v = np.array(list(values), dtype=float) * scale
     return f"{v.mean():.{digits}f}" if len(v) else "n/a"
+
+
+# Aggregates over runs and tasks as rliable defines them (Agarwal et al.,
+# "Deep RL at the Edge of the Statistical Precipice", 2021): a score matrix
+# is [runs, tasks]; intervals come from a stratified bootstrap (runs
+# resampled with replacement within each task).
+
+def iqm(scores):
+    """The interquartile mean: the mean of the middle 50 % of all scores."""
+    return float(stats.trim_mean(np.asarray(scores, dtype=float).ravel(), 0.25))
+
+
+def _resampled(matrix, rng):
+    """One stratified bootstrap sample of a [runs, tasks] matrix."""
+    runs, tasks = matrix.shape
+    idx = rng.integers(0, runs, size=(runs, tasks))
+    return matrix[idx, np.arange(tasks)[None, :]]
+
+
+def iqm_interval(matrix, reps=2000, seed=0):
+    """(IQM, low, high) of a [runs, tasks] score matrix, 95 % percentile
+    interval of the stratified bootstrap."""
+    m = np.asarray(matrix, dtype=float)
+    rng = np.random.default_rng(seed)
+    boot = [iqm(_resampled(m, rng)) for _ in range(reps)]
+    return iqm(m), float(np.percentile(boot, 2.5)), float(np.percentile(boot, 97.5))
+
+
+def probability_of_improvement(x, y):
+    """P(X > Y) of two [runs, tasks] matrices (runs may differ in number):
+    per task the probability that a run of X scores above a run of Y (ties
+    count a half; the Mann-Whitney U statistic over n m), averaged over tasks."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    per_task = []
+    for t in range(x.shape[1]):
+        a, b = x[:, t][:, None], y[:, t][None, :]
+        per_task.append(float(np.mean((a > b) + 0.5 * (a == b))))
+    return float(np.mean(per_task))
+
+
+def probability_of_improvement_interval(x, y, reps=2000, seed=0):
+    """(P(X > Y), low, high), 95 % percentile interval of the stratified
+    bootstrap of both matrices."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    rng = np.random.default_rng(seed)
+    boot = [probability_of_improvement(_resampled(x, rng), _resampled(y, rng)) for _ in range(reps)]
+    return (probability_of_improvement(x, y), float(np.percentile(boot, 2.5)),
+            float(np.percentile(boot, 97.5)))

@@ -80,6 +80,19 @@ std::vector<uint8_t> AfterFailureSlots(int T, int E, int K, const std::vector<ui
   return out;
 }
 
+std::vector<float> MonteCarloReturns(int T, int E, int K, const std::vector<float>& rewards,
+                                     double gamma) {
+  std::vector<float> out(static_cast<size_t>(T) * E * K);
+  for (int e = 0; e < E; ++e) {
+    double g = 0;
+    for (int t = T - 1; t >= 0; --t) {
+      g = rewards[static_cast<size_t>(t) * E + e] + gamma * g;
+      for (int k = 0; k < K; ++k) out[(static_cast<size_t>(t) * E + e) * K + k] = static_cast<float>(g);
+    }
+  }
+  return out;
+}
+
 void ShuffleNeighbourSlots(float* obs, int n, int obs_dim, std::mt19937_64& rng) {
   using A = PolicyArch;
   const int slots = (obs_dim - A::kNonNeighbourSize) / A::kNeighbourSize;
@@ -219,6 +232,9 @@ void MappoLearner::RecordDiagnostics(const Rollout& r, const std::vector<float>&
     hovers += r.actions[i] == kHoverAction;
   }
   st->explained_variance_after_failure = ExplainedVariance(values, ret, after_live);
+  const std::vector<float> mc = MonteCarloReturns(r.T, r.E, r.K, r.rewards, cfg_.gamma);
+  st->explained_variance_mc = ExplainedVariance(values, mc, live);
+  st->explained_variance_mc_after_failure = ExplainedVariance(values, mc, after_live);
   st->hover_share = static_cast<double>(hovers) / live.size();
 }
 

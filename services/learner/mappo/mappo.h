@@ -45,6 +45,11 @@ struct UpdateStats {
   // 1 - Var(return - V) / Var(return), V the critic's values before the update.
   double explained_variance = NAN;
   double explained_variance_after_failure = NAN;  // slots [f, f + 30) of a failure at f
+  // The same against the discounted Monte Carlo return of the team reward
+  // (sum over the rest of the episode, no bootstrap): unlike the GAE targets
+  // it holds nothing of V itself.
+  double explained_variance_mc = NAN;
+  double explained_variance_mc_after_failure = NAN;
   double attention_entropy = NAN;   // TA-GAT: mean -sum alpha log alpha
   double present_neighbours = NAN;  // TA-GAT: mean number of nodes attended (the GBS included)
   double hover_share = 0;           // share of the actions that are hover
@@ -54,6 +59,12 @@ struct UpdateStats {
 // constant y).
 double ExplainedVariance(const std::vector<float>& x, const std::vector<float>& y,
                          const std::vector<int64_t>& idx);
+
+// The discounted Monte Carlo return of each agent-slot of a rollout
+// [T * E * K]: G_t = r_t + gamma G_{t+1}, G_T = 0, of its environment's team
+// reward (rewards [T * E]).
+std::vector<float> MonteCarloReturns(int T, int E, int K, const std::vector<float>& rewards,
+                                     double gamma);
 
 // The slots [f, f + window) after a failure at f (an agent alive at f - 1 is
 // dead at f), per environment: a [T * E] mask.

@@ -97,6 +97,8 @@ StatusOr<TrainReport> QmixSession::Update(std::vector<envsim::EpisodeRow> rows,
                      << st.steps << ',' << m.learner->replay().episodes() << ','
                      << rep.env_steps_per_s << ',' << rep.wall_time_s << '\n'
                      << std::flush;
+  if (m.book.SnapshotDue())
+    if (Status s = m.book.WriteSnapshot(m.learner->ExportPolicy()); !s.ok()) return s;
   // A finished run is never resumed: its last checkpoint needs no replay.
   if (m.book.CheckpointDue())
     if (Status s = Save(/*with_replay=*/!m.book.Done()); !s.ok()) return s;

@@ -43,7 +43,11 @@ std::string PolicyFilePath(const std::string& run_dir) {
 }
 
 Status WritePolicyFile(const std::string& run_dir, const PolicyWeights& w) {
-  const std::string path = PolicyFilePath(run_dir), tmp = path + ".tmp";
+  return WritePolicyBlobFile(PolicyFilePath(run_dir), w);
+}
+
+Status WritePolicyBlobFile(const std::string& path, const PolicyWeights& w) {
+  const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     const std::string blob = EncodePolicyBlob(w);

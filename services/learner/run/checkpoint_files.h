@@ -26,6 +26,8 @@ void SetAsideCheckpoint(const std::filesystem::path& path);
 
 // Writes <run_dir>/policy.tagw atomically (temp file, then rename).
 Status WritePolicyFile(const std::string& run_dir, const PolicyWeights& w);
+// Writes a PolicyBlob file at `path` atomically.
+Status WritePolicyBlobFile(const std::string& path, const PolicyWeights& w);
 std::string PolicyFilePath(const std::string& run_dir);
 
 }  // namespace tag::learn

@@ -18,6 +18,7 @@ Status RunBook::Open(const SessionOptions& opt, const std::string& learner_yaml,
   seed_ = opt.seed;
   total_episodes_ = opt.episodes;
   checkpoint_every_ = opt.checkpoint_every;
+  snapshots_ = opt.snapshots;
   if (run_dir_.empty()) return Status::Error("a run folder is needed");
   // Resume from the newest readable checkpoint; an unreadable one (never
   // ours: checkpoints are renamed into place) is set aside, not deleted.
@@ -70,6 +71,7 @@ Status RunBook::RecordUpdate(std::vector<envsim::EpisodeRow>& rows, uint64_t beh
     rep->reward += row.reward / n;
     rep->coverage += row.coverage / n;
   }
+  episodes_before_update_ = episodes_done_;
   episodes_done_ += n;
   ++update_;
   rep->episodes_done = episodes_done_;
@@ -80,6 +82,26 @@ Status RunBook::RecordUpdate(std::vector<envsim::EpisodeRow>& rows, uint64_t beh
 
 bool RunBook::Done() const { return episodes_done_ >= total_episodes_; }
 bool RunBook::CheckpointDue() const { return Done() || update_ % checkpoint_every_ == 0; }
+
+bool RunBook::SnapshotDue() const {
+  if (snapshots_ <= 0) return false;
+  // Point j (1..snapshots) lies at episode ceil(j * total / snapshots); the
+  // update crossed one if it took episodes_done over it.
+  for (int j = 1; j <= snapshots_; ++j) {
+    const int64_t point = (j * total_episodes_ + snapshots_ - 1) / snapshots_;
+    if (episodes_before_update_ < point && episodes_done_ >= point) return true;
+  }
+  return false;
+}
+
+Status RunBook::WriteSnapshot(const PolicyWeights& policy) const {
+  const fs::path dir = fs::path(run_dir_) / "policies";
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) return Status::Error("cannot create '" + dir.string() + "': " + ec.message());
+  return WritePolicyBlobFile(
+      (dir / ("policy-" + std::to_string(episodes_done_) + ".tagw")).string(), policy);
+}
 
 Status RunBook::Checkpoint(
     const std::function<void(const std::string& path, const std::string& json)>& save,

@@ -50,6 +50,13 @@ class RunBook {
   // True when the update just recorded must be checkpointed (due, or done).
   bool CheckpointDue() const;
   bool Done() const;
+  // True when the update just recorded crossed one of the run's evaluation
+  // points (SessionOptions::snapshots of them, evenly spaced in episodes; the
+  // last is the end): its policy is then kept as
+  // policies/policy-<episodes_done>.tagw for greedy evaluation apart from
+  // training (deploy/study/experiments.py).
+  bool SnapshotDue() const;
+  Status WriteSnapshot(const PolicyWeights& policy) const;
 
   // Writes checkpoints/ckpt-<episodes>.pt with `save(path, json)`, keeps the
   // newest `keep`, and writes policy.tagw.
@@ -60,6 +67,8 @@ class RunBook {
   std::string method_, scenario_, run_dir_;
   uint64_t seed_ = 0;
   int64_t total_episodes_ = 0, checkpoint_every_ = 1;
+  int snapshots_ = 0;
+  int64_t episodes_before_update_ = 0;  // episodes_done_ before the update just recorded
   std::optional<envsim::RunFolder> folder_;
   std::ofstream train_csv_;
   int64_t episodes_done_ = 0, update_ = 0;

@@ -67,7 +67,8 @@ StatusOr<std::unique_ptr<TrainingSession>> TrainingSession::Open(const SessionOp
       opt, PpoConfigYaml(ppo), [&](const std::string& path) { return m.learner->Load(path, "trainer"); },
       "update,episodes_done,policy_version,policy_loss,value_loss,entropy,approx_kl,"
       "clip_fraction,entropy_coef,actor_lr,samples,late_samples,explained_variance,"
-      "explained_variance_after_failure,attention_entropy,present_neighbours,hover_share,"
+      "explained_variance_after_failure,explained_variance_mc,explained_variance_mc_after_failure,"
+      "attention_entropy,present_neighbours,hover_share,"
       "env_steps_per_s,wall_time_s");
   if (!st.ok()) return st;
   return s;
@@ -128,10 +129,14 @@ StatusOr<TrainReport> TrainingSession::Update(std::vector<envsim::EpisodeRow> ro
                      << st.actor_lr << ',' << st.samples << ',' << st.late_samples << ','
                      << opt_num(st.explained_variance) << ','
                      << opt_num(st.explained_variance_after_failure) << ','
+                     << opt_num(st.explained_variance_mc) << ','
+                     << opt_num(st.explained_variance_mc_after_failure) << ','
                      << opt_num(st.attention_entropy) << ',' << opt_num(st.present_neighbours)
                      << ',' << st.hover_share << ',' << rep.env_steps_per_s << ','
                      << rep.wall_time_s << '\n'
                      << std::flush;
+  if (m.book.SnapshotDue())
+    if (Status s = m.book.WriteSnapshot(m.learner->ExportPolicy()); !s.ok()) return s;
   if (m.book.CheckpointDue())
     if (Status s = Checkpoint(); !s.ok()) return s;
   return rep;

@@ -48,6 +48,9 @@ struct SessionOptions {
   uint64_t seed = 0;
   std::string run_dir;
   int checkpoint_every = 10;         // updates
+  // Evaluation points: the policy is kept as policies/policy-<episodes>.tagw
+  // each time training passes j / snapshots of its episodes (j = 1..snapshots).
+  int snapshots = 10;
   int num_envs = 8;                  // environments per iteration (all envsims)
   // Written as config.yaml by a fresh run, followed by the learner's own
   // resolved settings (the session adds them: only it knows them all).

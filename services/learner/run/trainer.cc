@@ -37,6 +37,7 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
   so.seed = opt.seed;
   so.run_dir = opt.run_dir;
   so.checkpoint_every = opt.checkpoint_every;
+  so.snapshots = opt.snapshots;
   so.num_envs = E;
   so.config_yaml = envsim::SimConfigToYaml(sim);
   so.config_yaml += "trainer:\n  method: " + opt.method + "\n  episodes: " +
@@ -55,6 +56,11 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
   int updates_this_run = 0;
   while (session.episodes_done() < opt.episodes) {
     if (opt.stop_after_updates >= 0 && updates_this_run >= opt.stop_after_updates) break;
+    if (opt.stop_at_episodes > 0 && session.episodes_done() >= opt.stop_at_episodes) {
+      if (updates_this_run > 0)
+        if (Status s = session.Checkpoint(); !s.ok()) return s;
+      break;
+    }
     const auto t0 = std::chrono::steady_clock::now();
     const int64_t first = session.episodes_done();
     const MobilityPhase phase = PhaseForEpisode(first, sim.phase);

@@ -31,7 +31,12 @@ struct TrainerOptions {
   uint64_t seed = 0;
   std::string run_dir;
   int checkpoint_every = 10;         // updates
+  int snapshots = 10;                // evaluation points (SessionOptions::snapshots)
   int stop_after_updates = -1;       // >= 0: stop early, as a killed run would (tests)
+  // > 0: stop once this many episodes are done, with a checkpoint, on the
+  // schedule of `episodes` (a rung of a tuning search; the same command with
+  // a later stop, or none, goes on exactly as an uninterrupted run).
+  int64_t stop_at_episodes = 0;
 };
 
 class Trainer {

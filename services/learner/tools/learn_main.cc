@@ -45,6 +45,16 @@ int main(int argc, char** argv) {
   tag::learn::AddTrainingFlags(train, &flags);
   int num_envs = 8;
   train->add_option("--envs", num_envs, "environments per update")->check(CLI::Range(1, 1024));
+  int64_t stop_at = 0;
+  train->add_option("--stop-at", stop_at,
+                    "stop with a checkpoint once this many episodes are done, on the schedule "
+                    "of --episodes (the same command with a later --stop-at goes on exactly)")
+      ->check(CLI::Range(int64_t{1}, int64_t{1000000000}));
+  int snapshots = 10;
+  train->add_option("--snapshots", snapshots,
+                    "keep the policy at this many evenly spaced points of the run as "
+                    "policies/policy-<episodes>.tagw (0: none)")
+      ->check(CLI::Range(0, 1000));
   bool quiet = false;
   train->add_flag("--quiet", quiet, "print only the final line");
   CLI11_PARSE(app, argc, argv);
@@ -57,6 +67,8 @@ int main(int argc, char** argv) {
   opt.num_envs = num_envs;
   opt.seed = flags.seed;
   opt.checkpoint_every = flags.checkpoint_every;
+  opt.snapshots = snapshots;
+  opt.stop_at_episodes = stop_at;
   opt.run_dir = !flags.run_dir.empty()
                     ? flags.run_dir
                     : (std::filesystem::path("runs") /

@@ -224,6 +224,16 @@ TEST(DiagnosticsTest, ExplainedVarianceAndTheSlotsAfterAFailure) {
   EXPECT_EQ(after, expected);
 }
 
+TEST(DiagnosticsTest, MonteCarloReturnsAreTheDiscountedTeamRewardsToTheEnd) {
+  // T = 3, E = 2, K = 2, gamma 0.5.  Env 0 rewards 1, 2, 3: G2 = 3,
+  // G1 = 2 + 1.5 = 3.5, G0 = 1 + 1.75 = 2.75; env 1 rewards 4, 0, 8:
+  // G2 = 8, G1 = 4, G0 = 6.  Every agent of a slot gets its env's return.
+  const std::vector<float> rewards = {1, 4, 2, 0, 3, 8};  // [t * E + e]
+  const std::vector<float> g = MonteCarloReturns(3, 2, 2, rewards, 0.5);
+  const std::vector<float> expected = {2.75f, 2.75f, 6, 6, 3.5f, 3.5f, 4, 4, 3, 3, 8, 8};
+  EXPECT_EQ(g, expected);
+}
+
 TEST(PpoSettingsTest, CriticAndTotalEpisodesAreNotSettings) {
   PpoConfig cfg;
   ConfigSchema s = PpoConfigSchema(cfg);

@@ -213,7 +213,8 @@ std::vector<std::string> MetricsRows(const fs::path& dir) {
   return rows;
 }
 
-void TrainTiny(const std::string& method, const fs::path& dir, int stop_after) {
+void TrainTiny(const std::string& method, const fs::path& dir, int stop_after,
+               int64_t stop_at_episodes = 0, int checkpoint_every = 1, int snapshots = 10) {
   envsim::SimConfig sim = *envsim::ScenarioPreset("urban");
   sim.episode.slots = 20;
   sim.failure.earliest_slot = 5;
@@ -224,8 +225,10 @@ void TrainTiny(const std::string& method, const fs::path& dir, int stop_after) {
   opt.num_envs = 2;
   opt.seed = 4;
   opt.run_dir = dir.string();
-  opt.checkpoint_every = 1;
+  opt.checkpoint_every = checkpoint_every;
   opt.stop_after_updates = stop_after;
+  opt.stop_at_episodes = stop_at_episodes;
+  opt.snapshots = snapshots;
   QmixConfig qmix;
   qmix.gradient_steps = 3;
   qmix.batch_size = 32;
@@ -263,6 +266,39 @@ TEST_P(ResumeTest, ResumedRunEqualsUninterruptedRun) {
   const std::string weights = slurp(base / "whole" / "policy.tagw");
   EXPECT_GT(weights.size(), 1000u);
   EXPECT_TRUE(weights == slurp(base / "cut" / "policy.tagw")) << "final weights differ";
+  fs::remove_all(base);
+}
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// A rung of a tuning search: stopped at 4 of 8 episodes (update 2, between
+// checkpoints: every 4 updates), then the same run continued, equals the run
+// in one go; and the evaluation points (4 of them: episodes 2, 4, 6, 8) are
+// kept as policies/policy-<episodes>.tagw, the last equal to policy.tagw.
+TEST_P(ResumeTest, ARunStoppedAtARungAndContinuedEqualsOneInOneGo) {
+  const fs::path base = fs::temp_directory_path() / ("tag_rung_" + std::to_string(::getpid()) +
+                                                     "_" + GetParam());
+  fs::remove_all(base);
+  TrainTiny(GetParam(), base / "whole", -1, 0, 4, 4);
+  TrainTiny(GetParam(), base / "rung", -1, 4, 4, 4);
+  EXPECT_EQ(MetricsRows(base / "rung").size(), 1u + 4u);
+  EXPECT_TRUE(fs::exists(base / "rung" / "checkpoints" / "ckpt-4.pt"));
+  EXPECT_FALSE(fs::exists(base / "rung" / "policies" / "policy-6.tagw"));
+  TrainTiny(GetParam(), base / "rung", -1, 0, 4, 4);  // goes on to the end
+  EXPECT_EQ(MetricsRows(base / "whole"), MetricsRows(base / "rung"));
+  for (int ep : {2, 4, 6, 8}) {
+    const std::string name = "policy-" + std::to_string(ep) + ".tagw";
+    const std::string w = Slurp(base / "whole" / "policies" / name);
+    EXPECT_GT(w.size(), 1000u) << name;
+    EXPECT_TRUE(w == Slurp(base / "rung" / "policies" / name)) << name << " differs";
+  }
+  EXPECT_TRUE(Slurp(base / "whole" / "policies" / "policy-8.tagw") ==
+              Slurp(base / "whole" / "policy.tagw"));
+  EXPECT_FALSE(Slurp(base / "whole" / "policies" / "policy-2.tagw") ==
+               Slurp(base / "whole" / "policy.tagw"));
   fs::remove_all(base);
 }
 

@@ -1,0 +1,159 @@
+#!/usr/bin/python3
+"""The greedy evaluations of a study, apart from training, read as one:
+
+    deploy/study/evaluate.py STUDY [--reference tag-mappo] [--metric reward]
+
+STUDY/evaluation/<run>/ep<N>-<phase>-<failure>/metrics.csv are the runs of
+deploy/study/experiments.py's evaluation stage (tagtools/evaluation.py: the
+protocol). It writes, into STUDY:
+  evaluation.csv.gz   every evaluation episode (method, scenario, seed,
+                      trained episodes, phase, failure, episode, the metrics):
+                      the compact data every figure and claim here derives from
+  marl_eval.json      the same in instadeepai/marl-eval's raw-data layout
+  evaluation.md       at the end of training, per task (scenario x phase x
+                      failure): each method's mean; the interquartile mean of
+                      the normalised score over tasks and seeds with its 95 %
+                      stratified-bootstrap interval; the probability that the
+                      reference improves on each other method; the paired
+                      difference reference - other per phase (over seeds) with
+                      its 95 % interval and verdict
+A task's score is normalised as (x - random) / (K-Means - random) with the
+task's mean of the random and K-Means controllers (1: as good as K-Means),
+when the study has both; otherwise the raw metric is aggregated.
+"""
+import argparse
+import csv
+import datetime
+import gzip
+import json
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from tagtools import evaluation  # noqa: E402
+from tagtools.methods import label, ordered  # noqa: E402
+from tagtools.stats import (interval_verdict, iqm_interval, paired_difference,  # noqa: E402
+                            probability_of_improvement_interval)
+from tagtools.study import write_report  # noqa: E402
+from tagtools.tables import markdown_table  # noqa: E402
+
+COLUMNS = ["method", "scenario", "seed", "trained", "phase", "failure", "episode"] + \
+    list(evaluation.METRICS)
+
+
+def plain(v):
+    """A number as people read it: integers bare, others to 6 significant digits."""
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def write_csv_gz(rows, path):
+    with gzip.open(path + ".tmp", "wt", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(COLUMNS)
+        for r in rows:
+            w.writerow([plain(r[c]) for c in COLUMNS])
+    os.replace(path + ".tmp", path)
+
+
+def score_matrices(final, methods, normalise):
+    """{method: [seeds, tasks] matrix} of the final scores (tasks in a fixed
+    order; a seed missing in a task is dropped from every task)."""
+    tasks = sorted({(s, p, f) for (_, s, p, f) in final})
+    out = {}
+    for m in methods:
+        per_task = [final.get((m, *t), {}) for t in tasks]
+        seeds = sorted(set.intersection(*(set(d) for d in per_task))) if per_task else []
+        mat = np.array([[d[s] for d in per_task] for s in seeds], dtype=float)
+        if normalise and len(mat):
+            lo = np.array([np.mean(list(final[("random", *t)].values())) for t in tasks])
+            hi = np.array([np.mean(list(final[("kmeans", *t)].values())) for t in tasks])
+            mat = (mat - lo) / np.where(hi - lo == 0, 1.0, hi - lo)
+        out[m] = mat
+    return tasks, out
+
+
+def report(rows, reference, metric, study):
+    final = evaluation.final_scores(rows, metric)
+    methods = ordered({k[0] for k in final})
+    tasks = sorted({(s, p, f) for (_, s, p, f) in final})
+    normalise = "random" in methods and "kmeans" in methods
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    lines = ["# Greedy evaluation apart from training", "",
+             f"Generated {now} by `deploy/study/evaluate.py {study}` from "
+             f"`evaluation.csv.gz` ({len(rows)} evaluation episodes). Metric: {metric}, the "
+             "mean over a seed's evaluation episodes at the end of training; greedy (MAPPO: "
+             "the argmax; QMIX: epsilon 0) on the evaluation seeds.", "",
+             "## Means per task", ""]
+    header = ["scenario", "phase", "failure"] + [label(m) for m in methods]
+    table = []
+    for t in tasks:
+        cells = []
+        for m in methods:
+            v = list(final.get((m, *t), {}).values())
+            cells.append(f"{np.mean(v):.4g} (n={len(v)})" if v else "n/a")
+        table.append(list(t) + cells)
+    lines += markdown_table(header, table)
+
+    _, mats = score_matrices(final, methods, normalise)
+    what = ("(x - random) / (K-Means - random) per task" if normalise else f"raw {metric}")
+    lines += ["", f"## Interquartile mean over {len(tasks)} tasks and the seeds, score {what}", ""]
+    lines += markdown_table(["method", "IQM", "95 % interval (stratified bootstrap)", "runs"],
+                            [[label(m), f"{iqm_interval(mats[m])[0]:.3f}",
+                              "[{1:.3f}, {2:.3f}]".format(*iqm_interval(mats[m])),
+                              mats[m].shape[0]] for m in methods if len(mats[m])])
+    if reference in mats and len(mats[reference]):
+        lines += ["", f"## Probability that {label(reference)} improves on each method", ""]
+        lines += markdown_table(
+            ["other", f"P({label(reference)} > other)", "95 % interval"],
+            [[label(m)] + (lambda p: [f"{p[0]:.2f}", f"[{p[1]:.2f}, {p[2]:.2f}]"])(
+                probability_of_improvement_interval(mats[reference], mats[m]))
+             for m in methods if m != reference and len(mats[m])])
+        lines += ["", f"## {label(reference)} - other per phase (paired over seeds; both "
+                  "failure settings averaged)", "",
+                  "Verdict: 'agrees' when the 95 % interval lies wholly above 0 (the reference "
+                  "ahead), '**disagrees**' when wholly below, otherwise 'inconclusive'.", ""]
+        phase_rows = []
+        for scenario in sorted({t[0] for t in tasks}):
+            for phase in [p for p in evaluation.PHASES if any(t[1] == p for t in tasks)]:
+                def by_seed(m):
+                    per = [final.get((m, scenario, phase, f), {}) for f in evaluation.DEFAULTS["failures"]]
+                    per = [d for d in per if d]
+                    seeds = set.intersection(*(set(d) for d in per)) if per else set()
+                    return {s: float(np.mean([d[s] for d in per])) for s in seeds}
+                ref = by_seed(reference)
+                for m in methods:
+                    if m == reference:
+                        continue
+                    mean, half, n = paired_difference(ref, by_seed(m))
+                    if n:
+                        phase_rows.append([scenario, phase, label(m),
+                                           f"{mean:+.4g} [{mean - half:+.4g}, {mean + half:+.4g}] (n={n})",
+                                           interval_verdict(mean, half, +1)])
+        lines += markdown_table(["scenario", "phase", "other", f"{label(reference)} - other",
+                                 "verdict"], phase_rows)
+    return lines
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("study")
+    p.add_argument("--reference", default="tag-mappo")
+    p.add_argument("--metric", default="reward", choices=evaluation.METRICS)
+    a = p.parse_args()
+    rows = evaluation.collect(a.study)
+    if not rows:
+        print(f"evaluate: error: '{a.study}' holds no evaluation/*/*/metrics.csv", file=sys.stderr)
+        return 2
+    write_csv_gz(rows, os.path.join(a.study, "evaluation.csv.gz"))
+    with open(os.path.join(a.study, "marl_eval.json"), "w") as f:
+        json.dump(evaluation.marl_eval_json(rows), f, separators=(",", ":"))
+    write_report(report(rows, a.reference, a.metric, a.study), os.path.join(a.study, "evaluation.md"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

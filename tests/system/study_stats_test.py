@@ -1,0 +1,82 @@
+#!/usr/bin/python3
+"""The study's statistics and evaluation helpers against values worked by hand.
+
+    study_stats_test.py SOURCE_DIR
+
+- iqm: the mean of the middle half (1..8 -> mean of 3, 4, 5, 6 = 4.5);
+- probability_of_improvement: X = {2, 3}, Y = {1, 3}: the pairs (2,1) 1,
+  (2,3) 0, (3,1) 1, (3,3) 1/2 give 2.5 / 4 = 0.625; averaged over tasks;
+- the stratified bootstrap resamples runs within each task (a task whose
+  runs are all equal keeps its value in every resample);
+- evaluation.points: a run of 5000 episodes at E = 8 keeps policies at the
+  first update past each tenth (504, 1000, 1504, ..., 5000), as RunBook does;
+- evaluation.settings refuses an unknown key or phase by name;
+- marl_eval_json: the layout environment -> task -> method -> run_<seed> ->
+  step_k {step_count, metric lists} with absolute_metrics the last step's.
+"""
+import os
+import sys
+import unittest
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.abspath(sys.argv[1]), "deploy"))
+from tagtools import evaluation  # noqa: E402
+from tagtools.stats import (_resampled, iqm, iqm_interval, probability_of_improvement)  # noqa: E402
+
+
+class StatsTest(unittest.TestCase):
+    def test_iqm_is_the_mean_of_the_middle_half(self):
+        self.assertAlmostEqual(iqm([8, 1, 7, 2, 6, 3, 5, 4]), 4.5)
+        self.assertAlmostEqual(iqm([[1, 2], [3, 100]]), 2.5)  # 1 and 100 trimmed
+
+    def test_probability_of_improvement_by_hand(self):
+        x, y = np.array([[2.0], [3.0]]), np.array([[1.0], [3.0]])
+        self.assertAlmostEqual(probability_of_improvement(x, y), 0.625)
+        self.assertAlmostEqual(probability_of_improvement(y, x), 0.375)
+        # Two tasks: 0.625 and 1 (X always ahead) -> 0.8125.
+        x2 = np.array([[2.0, 5.0], [3.0, 6.0]])
+        y2 = np.array([[1.0, 0.0], [3.0, 1.0]])
+        self.assertAlmostEqual(probability_of_improvement(x2, y2), 0.8125)
+
+    def test_the_bootstrap_resamples_within_each_task(self):
+        m = np.array([[1.0, 7.0], [2.0, 7.0], [3.0, 7.0]])
+        rng = np.random.default_rng(1)
+        for _ in range(20):
+            r = _resampled(m, rng)
+            self.assertTrue(np.all(r[:, 1] == 7.0))
+            self.assertTrue(set(r[:, 0]) <= {1.0, 2.0, 3.0})
+        value, lo, hi = iqm_interval(np.full((4, 3), 2.0), reps=50)
+        self.assertEqual((value, lo, hi), (2.0, 2.0, 2.0))
+
+
+class EvaluationTest(unittest.TestCase):
+    def test_points_follow_the_run_book(self):
+        self.assertEqual(evaluation.points(5000, 8, 10),
+                         [504, 1000, 1504, 2000, 2504, 3000, 3504, 4000, 4504, 5000])
+        self.assertEqual(evaluation.points(24, 8, 2), [16, 24])
+
+    def test_bad_settings_are_refused_by_name(self):
+        with self.assertRaisesRegex(ValueError, "unknown evaluation key.*'phasess'"):
+            evaluation.settings({"phasess": ["standard"]})
+        with self.assertRaisesRegex(ValueError, r"phases \['lunar'\]"):
+            evaluation.settings({"phases": ["lunar"]})
+
+    def test_marl_eval_layout(self):
+        rows = []
+        for trained in (8, 16):
+            for ep in (0, 1):
+                row = {"method": "tag-mappo", "scenario": "urban", "seed": 3, "trained": trained,
+                       "phase": "standard", "failure": "none", "episode": ep}
+                row.update({m: float(trained + ep) for m in evaluation.METRICS})
+                rows.append(row)
+        j = evaluation.marl_eval_json(rows)
+        run = j["tag-uav-network"]["urban-standard-failure_none"]["tag-mappo"]["run_3"]
+        self.assertEqual(run["step_0"]["step_count"], 8)
+        self.assertEqual(run["step_1"]["step_count"], 16)
+        self.assertEqual(run["step_0"]["coverage"], [8.0, 9.0])
+        self.assertEqual(run["absolute_metrics"]["reward"], [16.0, 17.0])
+
+
+if __name__ == "__main__":
+    unittest.main(argv=[sys.argv[0], "-v"])
