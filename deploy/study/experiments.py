@@ -57,7 +57,8 @@ from tagtools.runs import episodes_recorded, run_name  # noqa: E402
 
 ROOT = tp.ROOT
 PLAN_KEYS = {"name", "description", "methods", "scenarios", "seeds", "episodes", "envs",
-             "checkpoint_every", "set", "ppo", "qmix", "resilience", "arms", "evaluation", "tune"}
+             "checkpoint_every", "set", "ppo", "qmix", "resilience", "arms", "evaluation", "tune",
+             "method_ppo"}
 ARM_KEYS = {"method", "ppo", "description"}
 RESILIENCE_KEYS = {"methods", "runs", "slots", "fail_slot", "phase", "seed_offset", "user_slots",
                    "variants"}
@@ -90,6 +91,11 @@ def load_plan(name_or_path):
         plan.setdefault(key, [])
         if not isinstance(plan[key], list) or not all(isinstance(x, str) and "=" in x for x in plan[key]):
             raise PlanError(f"{path}: '{key}' must be a list of key=value strings")
+    method_ppo = plan.setdefault("method_ppo", {})
+    if not isinstance(method_ppo, dict) or set(method_ppo) - set(MAPPO) or not all(
+            isinstance(v, list) and all(isinstance(x, str) and "=" in x for x in v)
+            for v in method_ppo.values()):
+        raise PlanError(f"{path}: 'method_ppo' maps tag-mappo / mlp-mappo to lists of key=value strings")
     arms = plan.setdefault("arms", {})
     if not isinstance(arms, dict):
         raise PlanError(f"{path}: 'arms' must be a mapping of arm names")
@@ -207,8 +213,10 @@ def base_method(plan, name):
 
 
 def ppo_settings(plan, name):
-    """The plan's MAPPO settings, then the arm's own (later ones win)."""
-    return plan["ppo"] + (plan["arms"][name]["ppo"] if name in plan["arms"] else [])
+    """The plan's MAPPO settings, then its method's own (`method_ppo`, e.g.
+    each method's tuned settings), then the arm's (later ones win)."""
+    return (plan["ppo"] + plan["method_ppo"].get(base_method(plan, name), []) +
+            (plan["arms"][name]["ppo"] if name in plan["arms"] else []))
 
 
 def policy_arch(plan, name):

@@ -11,11 +11,11 @@ tag_cc_library(NAME learn
   HDRS nets/networks.h nets/flat_adam.h nets/checkpoint_archive.h nets/eigen_backprop.h
        mappo/gae.h mappo/mappo_config.h mappo/rollout.h mappo/mappo.h mappo/worker_lane.h
        qmix/qmix_config.h qmix/qmix.h qmix/qmix_session.h
-       run/checkpoint_files.h run/run_book.h run/session.h run/trainer.h
+       run/checkpoint_files.h run/run_book.h run/session.h run/trainer.h run/critic_test.h
   SRCS nets/networks.cc nets/flat_adam.cc nets/eigen_backprop.cc
        mappo/gae.cc mappo/mappo_config.cc mappo/rollout.cc mappo/mappo.cc
        qmix/qmix_config.cc qmix/qmix.cc qmix/qmix_session.cc
-       run/checkpoint_files.cc run/run_book.cc run/session.cc run/trainer.cc
+       run/checkpoint_files.cc run/run_book.cc run/session.cc run/trainer.cc run/critic_test.cc
   DEPS tag::common tag::policy tag::envsim_core Eigen3::Eigen ${CMAKE_DL_LIBS} ${TORCH_LIBRARIES})
 target_compile_options(tag_learn PUBLIC ${TORCH_CXX_FLAGS})
 

@@ -6,13 +6,13 @@
 # 480 episodes by a factor 3 (a third of the trials go on to 1440), scored by
 # the greedy evaluation reward averaged over the three phases, without and
 # with a failure, on evaluation seeds apart from training
-# (deploy/tagtools/tuning.py).  Tuning seed 101 is disjoint from the final
+# (deploy/tagtools/tuning.py).  Tuning seeds 101 and 102 are disjoint from the final
 # comparison's seeds (1-10).  Resumable: the search is runs/tune/optuna.db.
 name: tune
 description: equal-budget search for TAG-MAPPO, MLP-MAPPO and QMIX (urban, 1440 episodes a trial)
 methods: [tag-mappo, mlp-mappo, qmix]
 scenarios: [urban]
-seeds: [101]
+seeds: [101, 102]
 episodes: 1440
 envs: 8
 checkpoint_every: 10
@@ -21,11 +21,11 @@ set:
   - phase.evacuation_from_episode=950
 tune:
   scenario: urban
-  seeds: [101]
+  seeds: [101, 102]
   episodes: 1440
   min_episodes: 480
   reduction_factor: 3
-  trials: 12
+  trials: 16
   methods: [tag-mappo, mlp-mappo, qmix]
 evaluation:
   episodes: 2

@@ -162,6 +162,26 @@ std::vector<float> MappoLearner::Values(const Rollout& r) {
   return std::vector<float>(v.data_ptr<float>(), v.data_ptr<float>() + rows);
 }
 
+double MappoLearner::FitCriticStep(const Rollout& r, const std::vector<float>& returns,
+                                   const int64_t* rows, int len) {
+  const int n = (r.T + 1) * r.E * r.K;
+  std::vector<float> target(len);
+  for (int i = 0; i < len; ++i)
+    target[i] = cfg_.value_norm
+                    ? static_cast<float>((returns[rows[i]] - value_norm_.mean) / value_norm_.std())
+                    : returns[rows[i]];
+  const torch::Tensor idx =
+      torch::from_blob(const_cast<int64_t*>(rows), {len}, torch::kInt64).clone();
+  const torch::Tensor v = critic_->Forward(Inputs(r, 0, n).Index(idx), torch::Tensor());
+  const torch::Tensor loss =
+      ValueLoss(v, FromVector(target.data(), len, 1).squeeze(1), cfg_.huber_delta);
+  critic_opt_->ZeroGrad();
+  loss.backward();
+  critic_opt_->ClipGradNorm(cfg_.max_grad_norm);
+  critic_opt_->Step();
+  return loss.item<double>();
+}
+
 void MappoLearner::EigenMinibatch(const Rollout& r, const int64_t* rows, int len,
                                   const std::vector<float>& adv,
                                   const std::vector<float>& target) {

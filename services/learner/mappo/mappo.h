@@ -110,6 +110,14 @@ class MappoLearner {
   // Values (denormalised) of the T+1 critic rows of `r` [(T+1)*E*K].
   std::vector<float> Values(const Rollout& r);
 
+  // The offline critic test (run/critic_test.h): the critic alone fitted to
+  // given returns.  ObserveReturns feeds the value normaliser; FitCriticStep
+  // is one optimiser step on rows `rows` of `r` against `returns` (per
+  // agent-slot of `r`), the Huber loss of Update's critic; returns the loss.
+  void ObserveReturns(const std::vector<float>& returns) { value_norm_.Update(returns); }
+  double FitCriticStep(const Rollout& r, const std::vector<float>& returns, const int64_t* rows,
+                       int len);
+
   PolicyWeights ExportPolicy() const { return actor_->Export(policy_version_); }
   uint64_t policy_version() const { return policy_version_; }
   const PpoConfig& config() const { return cfg_; }

@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "services/envsim/run/run_record.h"
+#include "services/learner/run/critic_test.h"
 #include "services/learner/run/trainer.h"
 #include "services/learner/tools/training_flags.h"
 
@@ -35,6 +36,41 @@ int Fail(const std::string& message) {
   return tag::learn::kBadInputExit;
 }
 
+// tag_learn critic-test: the results as a table on stdout and a CSV.
+int RunCriticTestCommand(const tag::learn::CriticTestOptions& opt, const std::string& scenario,
+                         const std::string& config, std::vector<std::string> sets,
+                         const std::vector<std::string>& ppo_overrides, const std::string& out) {
+  sets.insert(sets.begin(), {"failure.mode=random", "failure.probability=1"});
+  tag::StatusOr<tag::envsim::SimConfig> sim = tag::envsim::LoadSimConfig(config, sets, scenario);
+  if (!sim.ok()) return Fail(sim.status().message());
+  tag::learn::PpoConfig ppo;
+  tag::ConfigSchema schema = tag::learn::PpoConfigSchema(ppo);
+  for (const std::string& o : ppo_overrides)
+    if (tag::Status s = schema.Override(o); !s.ok()) return Fail("--ppo: " + s.message());
+  tag::StatusOr<std::vector<tag::learn::CriticTestResult>> res =
+      tag::learn::RunCriticTest(*sim, opt, ppo);
+  if (!res.ok()) return Fail(res.status().message());
+  std::FILE* csv = out.empty() ? nullptr : std::fopen(out.c_str(), "w");
+  if (!out.empty() && !csv) return Fail("cannot write '" + out + "'");
+  if (csv)
+    std::fprintf(csv, "critic,critic_hidden,explained_variance,explained_variance_after_failure,"
+                      "final_train_loss,train_samples,test_samples,test_samples_after_failure\n");
+  std::printf("critic        EV (held out)  EV 30 slots after the failure  final loss  samples train/test/after\n");
+  for (const auto& r : *res) {
+    std::printf("%-12s  %13.4f  %30.4f  %10.4g  %lld/%lld/%lld\n", r.critic.c_str(),
+                r.explained_variance, r.explained_variance_after_failure, r.final_train_loss,
+                static_cast<long long>(r.train_samples), static_cast<long long>(r.test_samples),
+                static_cast<long long>(r.test_samples_after_failure));
+    if (csv)
+      std::fprintf(csv, "%s,%d,%.6g,%.6g,%.6g,%lld,%lld,%lld\n", r.critic.c_str(), r.critic_hidden,
+                   r.explained_variance, r.explained_variance_after_failure, r.final_train_loss,
+                   static_cast<long long>(r.train_samples), static_cast<long long>(r.test_samples),
+                   static_cast<long long>(r.test_samples_after_failure));
+  }
+  if (csv) std::fclose(csv);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -57,7 +93,33 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1000));
   bool quiet = false;
   train->add_flag("--quiet", quiet, "print only the final line");
+  auto* critic_test = app.add_subcommand(
+      "critic-test", "fit each critic to a frozen policy's episodes, score on held-out ones");
+  tag::learn::CriticTestOptions ct;
+  std::string ct_scenario, ct_config;
+  std::vector<std::string> ct_sets, ct_ppo;
+  std::string ct_out;
+  critic_test->add_option("--policy", ct.policy_file, "the frozen policy (a policy.tagw)")->required();
+  critic_test->add_option("--policy-arch", ct.policy_arch, "mlp or attention")
+      ->check(CLI::IsMember({"mlp", "attention"}));
+  critic_test->add_option("--scenario", ct_scenario, "urban, suburban or rural")
+      ->check(CLI::IsMember(tag::envsim::ScenarioNames()));
+  critic_test->add_option("--config", ct_config, "simulator YAML config");
+  critic_test->add_option("--set", ct_sets,
+                          "simulator override (after failure.mode=random, failure.probability=1: "
+                          "a failure in every episode)");
+  critic_test->add_option("--ppo", ct_ppo, "critic settings: critic_lr, critic_hidden, huber_delta...");
+  critic_test->add_option("--episodes", ct.episodes, "episodes collected")->check(CLI::Range(2, 1000000));
+  critic_test->add_option("--envs", ct.num_envs, "environments per iteration")->check(CLI::Range(1, 1024));
+  critic_test->add_option("--held-out", ct.held_out, "share of the iterations scored")
+      ->check(CLI::Range(0.01, 0.99));
+  critic_test->add_option("--steps", ct.steps, "optimiser steps per critic")->check(CLI::Range(1, 10000000));
+  critic_test->add_option("--minibatch", ct.minibatch, "samples per step")->check(CLI::Range(1, 1 << 20));
+  critic_test->add_option("--seed", ct.seed, "seed of the episodes, choices and fits");
+  critic_test->add_option("--critics", ct.critics, "tag, mlp, mlp-w<width> (repeatable)");
+  critic_test->add_option("--out", ct_out, "write the results here as CSV");
   CLI11_PARSE(app, argc, argv);
+  if (*critic_test) return RunCriticTestCommand(ct, ct_scenario, ct_config, ct_sets, ct_ppo, ct_out);
 
   tag::StatusOr<tag::learn::TrainingSettings> settings = tag::learn::ReadTrainingFlags(flags);
   if (!settings.ok()) return Fail(settings.status().message());

@@ -10,6 +10,7 @@
 #include "services/learner/mappo/gae.h"
 #include "services/learner/mappo/mappo.h"
 #include "services/learner/nets/networks.h"
+#include "services/learner/run/critic_test.h"
 #include "services/learner/run/trainer.h"
 
 namespace tag::learn {
@@ -300,6 +301,52 @@ TEST_P(ResumeTest, ARunStoppedAtARungAndContinuedEqualsOneInOneGo) {
   EXPECT_FALSE(Slurp(base / "whole" / "policies" / "policy-2.tagw") ==
                Slurp(base / "whole" / "policy.tagw"));
   fs::remove_all(base);
+}
+
+// The offline critic test on a tiny trained policy: every critic scores the
+// same held-out samples (a failure in every episode gives slots after it), a
+// critic fitted for 300 steps explains more of the return than one fitted for
+// 1 (the control that the fit does something), and a bad name is refused.
+TEST(CriticTest, FitsEveryCriticOnTheSameEpisodesAndScoresHeldOutOnes) {
+  const fs::path dir = fs::temp_directory_path() / ("tag_critic_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  TrainTiny("tag-mappo", dir, -1);
+  envsim::SimConfig sim = *envsim::ScenarioPreset("urban");
+  sim.episode.slots = 20;
+  sim.failure.mode = "random";
+  sim.failure.probability = 1;
+  sim.failure.earliest_slot = 5;
+  sim.failure.latest_slot = 10;
+  CriticTestOptions opt;
+  opt.policy_file = (dir / "policy.tagw").string();
+  opt.episodes = 16;
+  opt.num_envs = 4;
+  opt.held_out = 0.25;
+  opt.minibatch = 64;
+  opt.critics = {"tag", "mlp", "mlp-w8"};
+  opt.steps = 300;
+  StatusOr<std::vector<CriticTestResult>> fitted = RunCriticTest(sim, opt, PpoConfig{});
+  ASSERT_TRUE(fitted.ok()) << fitted.status().message();
+  ASSERT_EQ(fitted->size(), 3u);
+  // 16 episodes = 4 iterations: 3 fit, 1 held out; 20 slots x 4 envs x 4 UAVs,
+  // less the dead UAVs' slots.
+  for (const CriticTestResult& r : *fitted) {
+    EXPECT_EQ(r.test_samples, (*fitted)[0].test_samples) << r.critic;
+    EXPECT_EQ(r.train_samples, (*fitted)[0].train_samples) << r.critic;
+    EXPECT_LT(r.test_samples, 20 * 4 * 4);
+    EXPECT_GT(r.test_samples_after_failure, 0);
+  }
+  EXPECT_GT((*fitted)[0].train_samples, 2 * (*fitted)[0].test_samples);
+  EXPECT_EQ((*fitted)[2].critic_hidden, 8);
+  opt.critics = {"mlp"};
+  opt.steps = 1;
+  StatusOr<std::vector<CriticTestResult>> barely = RunCriticTest(sim, opt, PpoConfig{});
+  ASSERT_TRUE(barely.ok());
+  EXPECT_GT((*fitted)[1].explained_variance, (*barely)[0].explained_variance + 0.1);
+  opt.critics = {"cnn"};
+  EXPECT_EQ(RunCriticTest(sim, opt, PpoConfig{}).status().message(),
+            "critic 'cnn' is not tag, mlp or mlp-w<width 4..4096>");
+  fs::remove_all(dir);
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, ResumeTest, ::testing::Values("tag-mappo", "mlp-mappo", "qmix"),
