@@ -11,7 +11,8 @@ The protocol (a plan's `evaluation:` settings, these defaults):
                training seed of a plan (those are small)
   phases       standard, merging, evacuation
   failures     none: no failure; one: one random UAV fails at a random slot in
-               [50, 150] in every episode (failure.mode=random, probability 1)
+               the middle half of the episode ([50, 150] of 200 slots) in every
+               episode (failure.mode=random, probability 1)
   points       all (every evaluation point) or final (the end of training)
 Greedy means the most probable action for MAPPO and the argmax Q for QMIX
 (epsilon = 0), as an actor in evaluation acts.
@@ -24,11 +25,16 @@ from tagtools.runs import read_rows
 DEFAULTS = {"episodes": 4, "slots": 200, "seed_offset": 100000, "phases": list(PHASES),
             "failures": ["none", "one"], "points": "all", "snapshots": 10}
 KEYS = set(DEFAULTS)
-FAILURE_SETTINGS = {
-    "none": ["--set", "failure.mode=none"],
-    "one": ["--set", "failure.mode=random", "--set", "failure.probability=1",
-            "--set", "failure.earliest_slot=50", "--set", "failure.latest_slot=150"],
-}
+FAILURES = ("none", "one")
+
+
+def failure_settings(failure, slots):
+    """The simulator settings of a failure setting for episodes of `slots` slots."""
+    if failure == "none":
+        return ["--set", "failure.mode=none"]
+    return ["--set", "failure.mode=random", "--set", "failure.probability=1",
+            "--set", f"failure.earliest_slot={slots // 4}",
+            "--set", f"failure.latest_slot={3 * slots // 4}"]
 # The per-episode numbers an evaluation reports (metrics.csv columns).
 METRICS = ("reward", "coverage", "jain", "handoffs", "energy_efficiency_bps_per_w")
 
@@ -53,9 +59,9 @@ def settings(plan_value):
     bad = [p for p in ev["phases"] if p not in PHASES]
     if bad or not ev["phases"]:
         raise ValueError(f"evaluation phases {bad or '[]'} not among {list(PHASES)}")
-    bad = [f for f in ev["failures"] if f not in FAILURE_SETTINGS]
+    bad = [f for f in ev["failures"] if f not in FAILURES]
     if bad or not ev["failures"]:
-        raise ValueError(f"evaluation failures {bad or '[]'} not among {sorted(FAILURE_SETTINGS)}")
+        raise ValueError(f"evaluation failures {bad or '[]'} not among {list(FAILURES)}")
     if ev["points"] not in ("all", "final"):
         raise ValueError("evaluation points must be 'all' or 'final'")
     return ev
@@ -85,7 +91,8 @@ def runs_of_one_policy(ev, envsim, scenario_sets, seed, method, policy=None, pol
             name = f"ep{trained}-{phase}-{failure}"
             cmd = [envsim, "run", "--quiet", "--no-trace", "--episodes", str(ev["episodes"]),
                    "--seed", str(seed + ev["seed_offset"]), "--phase", phase,
-                   "--set", f"episode.slots={ev['slots']}"] + scenario_sets + FAILURE_SETTINGS[failure]
+                   "--set", f"episode.slots={ev['slots']}"] + scenario_sets + \
+                failure_settings(failure, ev["slots"])
             if policy:
                 cmd += ["--policy", policy, "--method", method]
                 if policy_arch != "mlp":

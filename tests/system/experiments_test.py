@@ -7,6 +7,8 @@ distributed mode), deploy/study/plots.py and deploy/study/claims.py.
 Every process this test starts it stops by its own PID.
 """
 import csv
+import gzip
+import json
 import os
 import shutil
 import signal
@@ -59,6 +61,40 @@ class RunnerTest(unittest.TestCase):
 
     def tearDown(self):
         shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def test_the_evaluation_stage_flies_every_point_phase_and_failure_greedily(self):
+        path = write_plan(self.tmp, ["tag-mappo", "qmix", "kmeans"])
+        with open(path, "a") as f:
+            f.write("evaluation: {episodes: 2, slots: 40, snapshots: 2}\n")
+        root = os.path.join(self.tmp, "runs")
+        res = run_runner(path, root)
+        self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+        study = os.path.join(root, "tiny")
+        # 16 episodes at E = 4, two points: policies at 8 and 16 episodes.
+        self.assertEqual(sorted(os.listdir(os.path.join(study, "train", "tag-mappo-urban-s1",
+                                                        "policies"))),
+                         ["policy-16.tagw", "policy-8.tagw"])
+        points = {"tag-mappo": ["ep16", "ep8"], "qmix": ["ep16", "ep8"], "kmeans": ["ep0"]}
+        for method, eps in points.items():
+            got = sorted(os.listdir(os.path.join(study, "evaluation", f"{method}-urban-s1")))
+            want = sorted(f"{e}-{p}-{f}" for e in eps for p in ("standard", "merging", "evacuation")
+                          for f in ("none", "one"))
+            self.assertEqual(got, want, method)
+        one = metrics_rows(os.path.join(study, "evaluation", "kmeans-urban-s1", "ep0-merging-one"))
+        none = metrics_rows(os.path.join(study, "evaluation", "kmeans-urban-s1", "ep0-merging-none"))
+        self.assertEqual([r["alive_uavs_end"] for r in one], ["3", "3"])
+        self.assertEqual([r["alive_uavs_end"] for r in none], ["4", "4"])
+        self.assertEqual({r["phase"] for r in one}, {"merging"})
+        with gzip.open(os.path.join(study, "evaluation.csv.gz"), "rt") as f:
+            rows = list(csv.DictReader(f))
+        self.assertEqual(len(rows), (2 + 2 + 1) * 3 * 2 * 2)  # points x phases x failures x episodes
+        with open(os.path.join(study, "marl_eval.json")) as f:
+            j = json.load(f)
+        run = j["tag-uav-network"]["urban-merging-failure_one"]["tag-mappo"]["run_1"]
+        self.assertEqual([run["step_0"]["step_count"], run["step_1"]["step_count"]], [8, 16])
+        self.assertEqual(len(run["absolute_metrics"]["coverage"]), 2)
+        self.assertIn("## Probability that TAG-MAPPO improves on each method",
+                      open(os.path.join(study, "evaluation.md")).read())
 
     def test_runs_skips_complete_runs_and_refuses_conflicting_settings(self):
         plan = write_plan(self.tmp, ["tag-mappo", "qmix", "kmeans"])
