@@ -450,18 +450,20 @@ def post_process(root, plan, what):
     return ok
 
 
-def cmd_tune(plan, root, bin_dir, jobs, trials):
+def cmd_tune(plan, root, bin_dir, trials):
     """Runs (or resumes, or extends) each method's search of a tune plan, then
-    writes the trial table, the tuned settings and the figures into `root`."""
+    writes the trial table, the tuned settings and the figures into `root`.
+    A trial trains its tuning seeds at once (one process each)."""
     if "tune" not in plan:
         print(f"experiments: error: plan '{plan['name']}' has no 'tune' section", file=sys.stderr)
         return 2
     tune = plan["tune"]
     studies = {}
     for method in tune["methods"]:
-        print(f"[tune] {method}: up to {trials or tune['trials']} trials, rungs "
-              f"{tuning.rungs(tune)} episodes, {jobs} at a time -> {root}/optuna.db", flush=True)
-        studies[method] = tuning.run_search(plan, root, bin_dir, method, trials or tune["trials"], jobs)
+        print(f"[tune] {method}: {trials or tune['trials']} trials, rungs "
+              f"{tuning.rungs(tune)} episodes, the {len(tune['seeds'])} tuning seeds of a trial "
+              f"at once -> {root}/optuna.db", flush=True)
+        studies[method] = tuning.run_search(plan, root, bin_dir, method, trials or tune["trials"])
     tuning.write_results(root, plan, studies)
     return 0
 
@@ -477,6 +479,8 @@ def main():
     p.add_argument("--bin-dir", default=tp.DEFAULT_BUILD)
     p.add_argument("--stage", choices=["train", "evaluation", "resilience", "all"], default="all",
                    help="run only this stage (default: each, then figures and claims)")
+    p.add_argument("--seeds", help="comma-separated: only these of the plan's seeds (a long plan "
+                   "in parts; figures and claims cover what is complete)")
     p.add_argument("--trials", type=int,
                    help="tune: finished trials a method should have (default: the plan's)")
     p.add_argument("--scenarios", help="comma-separated: only these of the plan's scenarios "
@@ -491,7 +495,7 @@ def main():
         return 2
     root = os.path.abspath(os.path.join(args.runs_root, plan["name"]))
     if args.command == "tune":
-        return cmd_tune(plan, root, os.path.abspath(args.bin_dir), args.jobs, args.trials)
+        return cmd_tune(plan, root, os.path.abspath(args.bin_dir), args.trials)
     runs = build_runs(plan, root, os.path.abspath(args.bin_dir), args.mode)
     if args.scenarios:
         wanted = args.scenarios.split(",")
@@ -501,6 +505,19 @@ def main():
                   file=sys.stderr)
             return 2
         runs = [r for r in runs if r.scenario in wanted]
+    if args.seeds:
+        try:
+            wanted_seeds = [int(s) for s in args.seeds.split(",")]
+        except ValueError:
+            print(f"experiments: error: --seeds '{args.seeds}' is not a comma-separated list of "
+                  "integers", file=sys.stderr)
+            return 2
+        bad = [s for s in wanted_seeds if s not in plan["seeds"]]
+        if bad:
+            print(f"experiments: error: --seeds {bad} are not in the plan's {plan['seeds']}",
+                  file=sys.stderr)
+            return 2
+        runs = [r for r in runs if r.seed in wanted_seeds]
     if args.command == "status":
         cmd_status(runs)
         return 0

@@ -97,7 +97,7 @@ class Trainer:
     def settings(self, trial):
         return qmix_space(trial) if self.method == "qmix" else mappo_space(trial)
 
-    def train(self, folder, seed, settings, stop_at, log):
+    def train_command(self, folder, seed, settings, stop_at):
         flag = "--qmix" if self.method == "qmix" else "--ppo"
         cmd = [os.path.join(self.bin_dir, "services", "learner", "tag_learn"), "train",
                "--method", self.method, "--scenario", self.tune["scenario"],
@@ -105,8 +105,22 @@ class Trainer:
                "--envs", str(self.plan["envs"]), "--seed", str(seed), "--run-dir", folder,
                "--snapshots", "0", "--quiet"]
         cmd += sum((["--set", s] for s in self.plan["set"]), [])
-        cmd += sum(([flag, s] for s in settings), [])
-        subprocess.run(cmd, check=True, stdout=log, stderr=subprocess.STDOUT)
+        return cmd + sum(([flag, s] for s in settings), [])
+
+    def train_all_seeds(self, trial_number, settings, stop_at, log):
+        """Trains the trial's run of every tuning seed up to `stop_at`, the
+        seeds at once (one process each: the search itself runs one trial at
+        a time, so its storage sees no concurrent trials)."""
+        procs = []
+        for seed in self.tune["seeds"]:
+            folder = self.folder(trial_number, seed)
+            os.makedirs(folder, exist_ok=True)
+            procs.append(subprocess.Popen(self.train_command(folder, seed, settings, stop_at),
+                                          stdout=log, stderr=subprocess.STDOUT))
+        codes = [p.wait() for p in procs]
+        for seed, code in zip(self.tune["seeds"], codes):
+            if code != 0:
+                raise subprocess.CalledProcessError(code, f"tag_learn train (seed {seed})")
 
     def evaluate(self, folder, seed, trained, log):
         """Mean greedy evaluation reward (and coverage) of the run's policy now."""
@@ -128,27 +142,26 @@ class Trainer:
         settings = self.settings(trial)
         trial.set_user_attr("settings", settings)
         value = None
+        log_path = os.path.join(self.root, "trials", self.method, f"trial{trial.number:03d}",
+                                "trial.log")
+        os.makedirs(os.path.dirname(log_path), exist_ok=True)
         for rung in rungs(self.tune):
-            scores, covs = [], []
-            for seed in self.tune["seeds"]:
-                folder = self.folder(trial.number, seed)
-                os.makedirs(folder, exist_ok=True)
-                with open(os.path.join(os.path.dirname(folder), "trial.log"), "a") as log:
-                    self.train(folder, seed, settings, rung, log)
-                    score, cov = self.evaluate(folder, seed, rung, log)
-                scores.append(score)
-                covs.append(cov)
-            value = sum(scores) / len(scores)
-            trial.set_user_attr(f"coverage_{rung}", sum(covs) / len(covs))
+            with open(log_path, "a") as log:
+                self.train_all_seeds(trial.number, settings, rung, log)
+                results = [self.evaluate(self.folder(trial.number, seed), seed, rung, log)
+                           for seed in self.tune["seeds"]]
+            value = sum(r[0] for r in results) / len(results)
+            trial.set_user_attr(f"coverage_{rung}", sum(r[1] for r in results) / len(results))
             trial.report(value, rung)
             if rung != self.tune["episodes"] and trial.should_prune():
                 raise optuna.TrialPruned()
         return value
 
 
-def run_search(plan, root, bin_dir, method, trials, jobs):
-    """Adds `trials` trials to the method's search (creating it the first
-    time), `jobs` at a time; returns the Optuna study."""
+def run_search(plan, root, bin_dir, method, trials):
+    """Runs the method's search (creating it the first time) until it holds
+    `trials` trials that completed or were pruned, one trial at a time (its
+    tuning seeds train at once); returns the Optuna study."""
     import optuna
     tune = plan["tune"]
     os.makedirs(root, exist_ok=True)
@@ -167,10 +180,16 @@ def run_search(plan, root, bin_dir, method, trials, jobs):
     # (its folder is redone by the next trial of that number... never reused).
     for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
         study._storage.set_trial_state_values(t._trial_id, optuna.trial.TrialState.FAIL)
-    remaining = trials - len([t for t in study.trials if t.state.is_finished()])
-    if remaining > 0:
-        study.optimize(Trainer(plan, root, bin_dir, method).objective, n_trials=remaining,
-                       n_jobs=jobs, catch=(subprocess.CalledProcessError,))
+    counted = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
+    objective = Trainer(plan, root, bin_dir, method).objective
+    # A failed trial (a crash, a kill) does not count against the budget; the
+    # next trial samples anew.  A search that only fails stops after as many
+    # failures as trials, naming them in the log.
+    failures = 0
+    while len(study.get_trials(deepcopy=False, states=counted)) < trials and failures < trials:
+        study.optimize(objective, n_trials=1, catch=(Exception,))
+        if study.trials[-1].state == optuna.trial.TrialState.FAIL:
+            failures += 1
     return study
 
 
