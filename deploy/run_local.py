@@ -23,9 +23,13 @@ envsim and the learner are left to the kernel). Logs go to
 <run-dir>/logs/<process>.log, and the learner's progress is printed live. On
 Ctrl-C or SIGTERM every started process gets SIGTERM (the learner writes a
 final checkpoint), then SIGKILL after a grace period; leftover shared-memory
-segments are removed with `fastdds shm clean`. --kill-actor makes envsim
-announce the slot, and this launcher then SIGKILLs that actor, a real node
-failure. --restart-after starts it again that many seconds later.
+segments are removed with `fastdds shm clean`. --kill-actor K:E:S makes the
+envsim whose iteration holds episode E announce slot S, and this launcher
+then SIGKILLs actor K, a real node failure; one actor serves all of an
+envsim's environments, so UAV K fails in every episode of that iteration.
+A kill of an episode or slot the run does not have is refused at start; one
+that did not happen by the end of the run is an error (exit status 1).
+--restart-after starts the actor again that many seconds later.
 
 --live [PORT] (default 8765) also starts the monitor (services/monitor): the
 live view on http://127.0.0.1:PORT/, a page of its own and the Foxglove
@@ -58,6 +62,11 @@ def main():
         code = 1
     finally:
         launcher.stop_all()
+    missed = launcher.faults_missed()
+    if missed and launcher.stop_signal is None:
+        print(f"[launcher] error: kill(s) asked for did not happen before the run ended: "
+              f"{', '.join(missed)}", flush=True)
+        code = code or 1
     print(f"[launcher] done ({'envsim' if args.policy else 'learner'} exit {code}, {launcher.kills} actor kill(s)); "
           f"run folder {launcher.run_dir}", flush=True)
     return code

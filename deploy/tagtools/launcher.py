@@ -36,7 +36,9 @@ def parse_args(argv=None, description=None):
     p.add_argument("--domain", type=int, help="DDS domain (default: derived from the PID)")
     p.add_argument("--profile", default=tp.QOS_LOCAL)
     p.add_argument("--bin-dir", default=tp.DEFAULT_BUILD)
-    p.add_argument("--kill-actor", action="append", default=[], metavar="K:EPISODE:SLOT")
+    p.add_argument("--kill-actor", action="append", default=[], metavar="K:EPISODE:SLOT",
+                   help="SIGKILL actor K at slot SLOT of the iteration that holds EPISODE (its "
+                        "UAV fails in all of that iteration's episodes)")
     p.add_argument("--restart-after", type=float, help="restart a killed actor after S seconds")
     p.add_argument("--set", action="append", default=[], help="simulator override key=value")
     p.add_argument("--ppo", action="append", default=[], help="MAPPO override key=value")
@@ -79,12 +81,20 @@ def parse_args(argv=None, description=None):
         p.error(f"--actors-per-process {a.actors_per_process}: between 1 and --agents {a.agents}")
     if a.allow_faults and a.live is None:
         p.error("--allow-faults is for --live")
+    if a.episodes < 1 or a.envs < 1 or a.envsims < 1:
+        p.error("--episodes, --envs and --envsims must be positive")
+    slots = next((int(s.split("=", 1)[1]) for s in reversed(a.set)
+                  if s.startswith("episode.slots=") and s.split("=", 1)[1].isdigit()), 200)
     for f in a.kill_actor:
         parts = f.split(":")
         if len(parts) != 3 or not all(x.isdigit() for x in parts) or int(parts[0]) >= a.agents:
             p.error(f"--kill-actor {f!r} is not K:EPISODE:SLOT with K < {a.agents}")
-    if a.episodes < 1 or a.envs < 1 or a.envsims < 1:
-        p.error("--episodes, --envs and --envsims must be positive")
+        if int(parts[1]) >= a.episodes:
+            p.error(f"--kill-actor {f!r}: episode {parts[1]} is not one of the run's "
+                    f"{a.episodes} episodes (0..{a.episodes - 1})")
+        if int(parts[2]) >= slots:
+            p.error(f"--kill-actor {f!r}: slot {parts[2]} is not one of an episode's {slots} "
+                    f"slots (0..{slots - 1})")
     if a.policy is not None:
         if not os.path.isfile(a.policy):
             p.error(f"--policy: no file {a.policy!r}")
@@ -130,6 +140,9 @@ class Launcher:
         self.stopping = False
         self.stop_signal = None  # set by the signal handler; the main loop stops everything
         self.kills = 0
+        # Scripted kills asked for (K:EPISODE:SLOT) and those envsim announced.
+        self.faults_asked = {tuple(int(x) for x in f.split(":")) for f in args.kill_actor}
+        self.faults_announced = set()
 
     def common(self):
         sim = []
@@ -199,7 +212,10 @@ class Launcher:
     def on_envsim_line(self, line):
         if not line.startswith("FAULT kill-actor"):
             return
-        k = int(line.split()[2])
+        words = line.split()  # FAULT kill-actor K episode E slot S
+        k = int(words[2])
+        if len(words) == 7:
+            self.faults_announced.add((k, int(words[4]), int(words[6])))
         if self.kill_actor(k, line.strip()) and self.a.restart_after is not None:
             def restart():
                 time.sleep(self.a.restart_after)
@@ -207,6 +223,10 @@ class Launcher:
                     print(f"[launcher] restarting actor {k}", flush=True)
                     self.start_actor(k)
             threading.Thread(target=restart, daemon=True).start()
+
+    def faults_missed(self):
+        """The scripted kills asked for that envsim never announced, as K:E:S."""
+        return sorted(":".join(map(str, f)) for f in self.faults_asked - self.faults_announced)
 
     def kill_actor(self, k, why):
         """SIGKILLs actor k if this launcher runs it; True if it did."""

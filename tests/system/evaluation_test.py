@@ -99,6 +99,32 @@ class EvaluationTest(unittest.TestCase):
         self.assertEqual([r["alive_uavs_end"] for r in rows(os.path.join(run, "metrics.csv"))],
                          ["4", "4", "3", "3"])
 
+    def test_a_kill_inside_an_iteration_lands_there_and_one_past_the_run_is_refused(self):
+        # Episode 3 is the second of the iteration holding episodes 2 and 3
+        # (E = 2): the kill lands at its slot 20, in both of its episodes.
+        run = os.path.join(self.tmp, "mid-iteration")
+        res = subprocess.run([sys.executable, LAUNCHER, "--bin-dir", BUILD, "--policy", self.policy,
+                              "--episodes", "4", "--envs", "2", "--seed", "5", "--run-dir", run,
+                              "--domain", str(os.getpid() % 150 + 60), "--set", "failure.mode=none",
+                              "--kill-actor", "1:3:20"] + SIM,
+                             capture_output=True, text=True, timeout=300)
+        self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+        self.assertIn("1 actor kill(s)", res.stdout)
+        self.assertEqual([r["alive_uavs_end"] for r in rows(os.path.join(run, "metrics.csv"))],
+                         ["4", "4", "3", "3"])
+        alive = {(int(r["episode"]), int(r["slot"])): r["uav1_alive"]
+                 for r in rows(os.path.join(run, "trace.csv"))}
+        self.assertEqual([alive[(3, 19)], alive[(3, 20)], alive[(2, 20)]], ["1", "0", "0"])
+        # Episode 9 of a 4-episode run: refused at start, nothing made.
+        refused = os.path.join(self.tmp, "refused")
+        bad = subprocess.run([sys.executable, LAUNCHER, "--bin-dir", BUILD, "--policy", self.policy,
+                              "--episodes", "4", "--run-dir", refused, "--kill-actor", "1:9:20"]
+                             + SIM, capture_output=True, text=True, timeout=60)
+        self.assertEqual(bad.returncode, 2)
+        self.assertIn("--kill-actor '1:9:20': episode 9 is not one of the run's 4 episodes (0..3)",
+                      bad.stderr)
+        self.assertFalse(os.path.exists(refused))
+
     def test_an_actor_refuses_a_corrupted_policy_file_by_name(self):
         bad = os.path.join(self.tmp, "bad.tagw")
         with open(self.policy, "rb") as f:

@@ -128,7 +128,10 @@ void EnvSimNode::ResetForIteration(const IterationRequest& req) {
 
 void EnvSimNode::InjectDueFaults(int64_t base_episode, int t) {
   for (const FaultSpec& f : opt_.faults) {
-    if (f.episode != base_episode || f.slot != t) continue;
+    // The iteration that holds the episode (one actor serves all of this
+    // envsim's environments: its death fails that UAV in every one of them).
+    if (f.episode < base_episode || f.episode >= base_episode + venv_->size() || f.slot != t)
+      continue;
     std::printf("FAULT kill-actor %d episode %lld slot %d\n", f.agent,
                 static_cast<long long>(f.episode), f.slot);
     std::fflush(stdout);

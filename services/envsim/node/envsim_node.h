@@ -40,12 +40,14 @@
 
 namespace tag::envsim {
 
-// Scripted fault injection: when env 0 of this envsim is at episode
-// `episode`, slot `slot`, print "FAULT kill-actor <agent>" on stdout (the
-// launcher, which owns the actor processes, then SIGKILLs that actor), and
-// hold the slot until that actor's liveliness is lost (at most
-// kFaultHoldS): the failure then lands on that very slot, however fast the
-// remaining slots would have run.
+// Scripted fault injection: when the iteration holding episode `episode`
+// (one of this envsim's environments runs it) is at slot `slot`, print
+// "FAULT kill-actor <agent> episode <E> slot <S>" on stdout (the launcher,
+// which owns the actor processes, then SIGKILLs that actor), and hold the
+// slot until that actor's liveliness is lost (at most kFaultHoldS): the
+// failure then lands on that very slot, however fast the remaining slots
+// would have run.  One actor serves all of an envsim's environments, so the
+// UAV fails in every episode of that iteration.
 inline constexpr double kFaultHoldS = 5.0;
 struct FaultSpec {
   int agent = 0;
