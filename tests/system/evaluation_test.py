@@ -15,6 +15,7 @@
 - An actor given a corrupted policy file exits 1, naming the file and why.
 """
 import csv
+import json
 import os
 import shutil
 import subprocess
@@ -115,6 +116,13 @@ class EvaluationTest(unittest.TestCase):
         alive = {(int(r["episode"]), int(r["slot"])): r["uav1_alive"]
                  for r in rows(os.path.join(run, "trace.csv"))}
         self.assertEqual([alive[(3, 19)], alive[(3, 20)], alive[(2, 20)]], ["1", "0", "0"])
+        # envsim's summary.json: 2 iterations of 40 slots, the one fault
+        # announced and seen as one lost liveliness, no action missed.
+        with open(os.path.join(run, "logs", "envsim0.summary.json")) as f:
+            summary = json.load(f)
+        self.assertEqual((summary["slots"], summary["faults_announced"],
+                          summary["liveliness_failures"], summary["missed_actions"]), (80, 1, 1, 0))
+        self.assertEqual(set(summary["drops"]), {"tag/v1/actor/action", "tag/v1/learner/control"})
         # Episode 9 of a 4-episode run: refused at start, nothing made.
         refused = os.path.join(self.tmp, "refused")
         bad = subprocess.run([sys.executable, LAUNCHER, "--bin-dir", BUILD, "--policy", self.policy,
