@@ -67,7 +67,7 @@ def main():
         print(f"[launcher] error: kill(s) asked for did not happen before the run ended: "
               f"{', '.join(missed)}", flush=True)
         code = code or 1
-    print(f"[launcher] done ({'envsim' if args.policy else 'learner'} exit {code}, {launcher.kills} actor kill(s)); "
+    print(f"[launcher] done ({'envsim' if args.policy else 'learner'} exit {code}, {launcher.kills} actor kill(s), {launcher.restart_count()} restart(s)); "
           f"run folder {launcher.run_dir}", flush=True)
     return code
 

@@ -158,3 +158,11 @@ set_tests_properties(library_layering PROPERTIES LABELS system TIMEOUT 120)
 add_test(NAME study_stats
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/study_stats_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(study_stats PROPERTIES LABELS system TIMEOUT 60)
+
+# The launcher's supervisor: a SIGKILLed learner or envsim is started again
+# and the run equals one without a death byte for byte; past its restart
+# budget a process ends the run with an error naming it.
+add_test(NAME launcher_supervisor
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/supervisor_test.py
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(launcher_supervisor PROPERTIES LABELS system TIMEOUT 300 RUN_SERIAL TRUE)

@@ -7,6 +7,7 @@ command; the fault soak (deploy/soak/fault_soak.py) drives it too.
 import argparse
 import datetime
 import glob
+import json
 import os
 import re
 import signal
@@ -74,6 +75,16 @@ def parse_args(argv=None, description=None):
                         "own, so killing a process fails exactly its UAVs); default 1")
     p.add_argument("--allow-faults", action="store_true",
                    help="with --live: the page may kill or restart actors")
+    p.add_argument("--no-supervise", dest="supervise", action="store_false",
+                   help="do not start again a process that died (by default any process that "
+                        "dies, but for an exit 0 or a kill this launcher made on purpose, is "
+                        "started again after a back-off, within --restart-budget)")
+    p.add_argument("--restart-budget", type=int, default=5, metavar="N",
+                   help="restarts a process may have before the run ends with an error "
+                        "naming it (default 5)")
+    p.add_argument("--restart-backoff", type=float, default=1.0, metavar="S",
+                   help="seconds before the first restart of a process, doubled for each "
+                        "next one, at most 10 (default 1)")
     a = p.parse_args(argv)
     if a.live is not None and not 0 <= a.live <= 65535:
         p.error(f"--live {a.live}: a TCP port is 0 to 65535")
@@ -81,6 +92,8 @@ def parse_args(argv=None, description=None):
         p.error(f"--actors-per-process {a.actors_per_process}: between 1 and --agents {a.agents}")
     if a.allow_faults and a.live is None:
         p.error("--allow-faults is for --live")
+    if a.restart_budget < 0 or a.restart_backoff < 0:
+        p.error("--restart-budget and --restart-backoff must not be negative")
     if a.episodes < 1 or a.envs < 1 or a.envsims < 1:
         p.error("--episodes, --envs and --envsims must be positive")
     slots = next((int(s.split("=", 1)[1]) for s in reversed(a.set)
@@ -143,6 +156,13 @@ class Launcher:
         # Scripted kills asked for (K:EPISODE:SLOT) and those envsim announced.
         self.faults_asked = {tuple(int(x) for x in f.split(":")) for f in args.kill_actor}
         self.faults_announced = set()
+        # The supervisor's state: processes this launcher killed on purpose
+        # (not restarted unless asked), restarts due, each restart's cause.
+        self.intended = set()
+        self.pending = set()
+        self.restarts = {}  # name -> [{"after_s", "cause"}]
+        self.gave_up = None  # (name, cause) of a process past its budget
+        self.t0 = time.time()
 
     def common(self):
         sim = []
@@ -160,6 +180,7 @@ class Launcher:
         if "--summary" not in cmd:
             cmd = cmd + ["--summary", self.summary_path(name)]
         self.cmds[name] = (cmd, on_line)
+        self.intended.discard(name)
         log = open(os.path.join(self.logs, f"{name}.log"), "a")
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 text=True, bufsize=1, start_new_session=True)
@@ -234,6 +255,7 @@ class Launcher:
             proc = self.procs.get(self.actor_name(k))
         if not proc or proc.poll() is not None:
             return False
+        self.intended.add(self.actor_name(k))  # a scripted failure: not restarted by the supervisor
         os.kill(proc.pid, signal.SIGKILL)  # a real node failure
         self.kills += 1
         print(f"[launcher] SIGKILL actor {k} (pid {proc.pid}): {why}", flush=True)
@@ -276,18 +298,73 @@ class Launcher:
             print(line.rstrip(), flush=True)
         self.on_envsim_line(line)
 
+    def restart_count(self):
+        return sum(len(v) for v in self.restarts.values())
+
+    def write_restarts(self):
+        """<run>/restarts.json: every restart the supervisor made, with its cause."""
+        path = os.path.join(self.run_dir, "restarts.json")
+        with open(path + ".tmp", "w") as f:
+            json.dump(self.restarts, f, indent=1)
+        os.replace(path + ".tmp", path)
+
+    def supervise(self, main):
+        """Starts again, after a back-off, any process that died: not by an
+        exit 0 (its work is done), not killed by this launcher on purpose, and
+        not the main process of an evaluation (a restart would redo its run
+        folder).  A process past its budget sets gave_up."""
+        with self.lock:
+            procs = dict(self.procs)
+        for name, p in procs.items():
+            code = p.poll()
+            if code is None or code == 0 or name in self.intended or name in self.pending:
+                continue
+            cause = f"signal {signal.Signals(-code).name}" if code < 0 else f"exit status {code}"
+            if self.a.policy and name == main:
+                self.gave_up = (name, cause)
+                return
+            done = len(self.restarts.get(name, []))
+            if done >= self.a.restart_budget:
+                self.gave_up = (name, cause)
+                return
+            self.restarts.setdefault(name, []).append(
+                {"after_s": round(time.time() - self.t0, 1), "cause": cause})
+            self.write_restarts()
+            delay = min(10.0, self.a.restart_backoff * 2 ** done)
+            print(f"[launcher] {name} died ({cause}); restart {done + 1} of "
+                  f"{self.a.restart_budget} in {delay:.1f} s", flush=True)
+            self.pending.add(name)
+
+            def again(n=name):
+                if not self.stopping and self.stop_signal is None:
+                    self.restart(n)
+                self.pending.discard(n)
+            threading.Timer(delay, again).start()
+
     def run(self):
         # The process whose end is the run's: the learner, or in evaluation envsim.
-        learner = self.start_all()
+        main = "envsim0" if self.a.policy else "learner"
+        self.start_all()
         # Poll rather than wait(): a signal handler must never have to wait on
         # a Popen that the interrupted main thread is waiting on (it holds its
         # lock: the launcher hung for good on Ctrl-C).
-        while learner.poll() is None and self.stop_signal is None:
+        while self.stop_signal is None:
+            code = self.procs[main].poll()
+            if code == 0 or (code is not None and not self.a.supervise):
+                break
+            if self.a.supervise:
+                self.supervise(main)
+                if self.gave_up:
+                    name, cause = self.gave_up
+                    print(f"[launcher] error: {name} died ({cause}) past its restart budget "
+                          f"({len(self.restarts.get(name, []))} restart(s) made); ending the run "
+                          f"(what it wrote is kept in {self.run_dir})", flush=True)
+                    return 1
             time.sleep(0.1)
         if self.stop_signal is not None:
             print(f"[launcher] signal {self.stop_signal}: stopping every process", flush=True)
             return 128 + self.stop_signal
-        code = learner.returncode
+        code = self.procs[main].returncode
         # The learner told the envsims to shut down; give them a moment.
         deadline = time.time() + 5
         for name, p in list(self.procs.items()):

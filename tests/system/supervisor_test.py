@@ -1,0 +1,119 @@
+#!/usr/bin/python3
+"""The launcher's supervisor: a process of the service that dies is started
+again and the run completes unattended, the same numbers as a run with no
+death; past its restart budget the run ends with an error naming it.
+
+    supervisor_test.py BUILD_DIR SOURCE_DIR
+
+- The learner SIGKILLed after its third update: the supervisor restarts it
+  (one line naming the cause), it resumes from its checkpoint (its
+  summary.json: resumed at episode 24, 48 done), restarts.json counts it,
+  and the finished synchronous run equals `tag_learn train` of the same
+  settings byte for byte (metrics.csv and train.csv but timings, policy.tagw).
+- The envsim SIGKILLed mid-run: the same, the envsim restarted.
+- With --restart-budget 0 a SIGKILLed envsim ends the run: exit status 1,
+  a line naming envsim0 and its signal, and the episodes written before the
+  kill are still in metrics.csv.
+The victims are found among the launcher's own children by their command
+line (the test's DDS domain) and killed by PID.
+"""
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+import shutil
+
+BUILD, SOURCE = (os.path.abspath(a) for a in sys.argv[1:3])
+sys.path.insert(0, os.path.join(SOURCE, "deploy"))
+from tagtools.launcher import domain_processes  # noqa: E402
+from tagtools.runs import episodes_recorded  # noqa: E402
+
+LAUNCHER = os.path.join(SOURCE, "deploy", "run_local.py")
+COMPARE = os.path.join(SOURCE, "deploy", "study", "compare_runs.py")
+SETTINGS = ["--episodes", "48", "--envs", "8", "--seed", "3", "--set", "episode.slots=40",
+            "--checkpoint-every", "1"]
+
+
+def cmdline(pid):
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as f:
+            return f.read().split(b"\0")
+    except OSError:
+        return []
+
+
+class SupervisorTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="tag_supervisor_")
+        cls.twin = os.path.join(cls.tmp, "twin")
+        subprocess.run([os.path.join(BUILD, "services", "learner", "tag_learn"), "train",
+                        "--run-dir", cls.twin, "--quiet"] + SETTINGS, check=True,
+                       capture_output=True)
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def run_and_kill(self, name, binary, *extra):
+        """Starts the launcher, SIGKILLs its `binary` process once 16
+        episodes are recorded, and returns (exit status, output, run folder)."""
+        run = os.path.join(self.tmp, name)
+        domain = os.getpid() % 150 + 60
+        launcher = subprocess.Popen([sys.executable, LAUNCHER, "--bin-dir", BUILD, "--run-dir", run,
+                                     "--domain", str(domain), "--restart-backoff", "0.5"]
+                                    + SETTINGS + list(extra),
+                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        try:
+            until = time.time() + 120
+            while episodes_recorded(run) < 16 and time.time() < until and launcher.poll() is None:
+                time.sleep(0.05)
+            self.assertGreaterEqual(episodes_recorded(run), 16, "the run never got going")
+            victims = [p for p in domain_processes(domain)
+                       if os.path.basename(cmdline(p)[0]) == binary.encode()]
+            self.assertEqual(len(victims), 1, victims)
+            os.kill(victims[0], signal.SIGKILL)
+            out, _ = launcher.communicate(timeout=240)
+        finally:
+            if launcher.poll() is None:
+                launcher.kill()
+                launcher.wait()
+        return launcher.returncode, out, run
+
+    def expect_the_twin(self, run):
+        res = subprocess.run([sys.executable, COMPARE, run, self.twin], capture_output=True,
+                             text=True)
+        self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+
+    def test_a_killed_learner_is_restarted_and_the_run_equals_one_without_a_death(self):
+        code, out, run = self.run_and_kill("learner-killed", "learner")
+        self.assertEqual(code, 0, out)
+        self.assertIn("[launcher] learner died (signal SIGKILL); restart 1 of 5 in 0.5 s", out)
+        self.assertIn("0 actor kill(s), 1 restart(s)", out)
+        with open(os.path.join(run, "restarts.json")) as f:
+            self.assertEqual([r["cause"] for r in json.load(f)["learner"]], ["signal SIGKILL"])
+        with open(os.path.join(run, "logs", "learner.summary.json")) as f:
+            summary = json.load(f)
+        self.assertEqual(summary["episodes_done"], 48)
+        self.assertGreaterEqual(summary["resumed_at_episode"], 16)  # not a restart from scratch
+        self.expect_the_twin(run)
+
+    def test_a_killed_envsim_is_restarted_and_the_run_equals_one_without_a_death(self):
+        code, out, run = self.run_and_kill("envsim-killed", "envsim_node")
+        self.assertEqual(code, 0, out)
+        self.assertIn("[launcher] envsim0 died (signal SIGKILL); restart 1 of 5", out)
+        self.expect_the_twin(run)
+
+    def test_past_its_budget_a_dying_process_ends_the_run_naming_it(self):
+        code, out, run = self.run_and_kill("no-budget", "envsim_node", "--restart-budget", "0")
+        self.assertEqual(code, 1, out)
+        self.assertIn("[launcher] error: envsim0 died (signal SIGKILL) past its restart budget", out)
+        self.assertGreaterEqual(episodes_recorded(run), 16)  # nothing written is lost
+
+
+if __name__ == "__main__":
+    unittest.main(argv=[sys.argv[0], "-v"])
