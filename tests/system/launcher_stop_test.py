@@ -10,6 +10,7 @@ and leave a newest checkpoint that the resumed learner loads ("resumed at
 episode N"), with every episode 0..N-1 in metrics.csv once.
 """
 import csv
+import json
 import os
 import shutil
 import signal
@@ -78,13 +79,20 @@ class LauncherStopTest(unittest.TestCase):
             self.fail(f"the launcher did not stop within 15 s of signal {sig}: {self.log()}")
         self.assertEqual(code, 128 + sig, self.log())
         self.assertEqual(domain_processes(self.domain), [], "processes left behind")
+        # Every child stopped on SIGTERM by itself: none had to be SIGKILLed
+        # after the grace period (the control: the stop itself was logged).
+        self.assertIn(f"[launcher] signal {sig}: stopping every process", self.log())
+        self.assertNotIn("ignored SIGTERM", self.log())
 
     def test_sigint_then_sigterm_stop_cleanly_and_the_run_resumes(self):
         self.stop_with(signal.SIGINT)
+        first = self.rows(os.path.join(self.run_dir, "metrics.csv"))
         self.stop_with(signal.SIGTERM)  # the same command resumed, then stopped again
-        with open(os.path.join(self.run_dir, "logs", "learner.log")) as f:
-            learner_log = f.read()
-        self.assertIn("resumed at episode", learner_log)
+        # It resumed, and from where the first stop's final checkpoint left it.
+        with open(os.path.join(self.run_dir, "logs", "learner.summary.json")) as f:
+            summary = json.load(f)
+        self.assertEqual(summary["resumed_at_episode"], first)
+        self.assertGreater(summary["episodes_done"], first)
         with open(os.path.join(self.run_dir, "metrics.csv")) as f:
             episodes = [int(r["episode"]) for r in csv.DictReader(f)]
         self.assertGreater(len(episodes), 0)
