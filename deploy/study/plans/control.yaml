@@ -1,0 +1,51 @@
+# The positive control of issue 22, a pilot at the tuning budget: can this
+# setup tell a deliberately weak critic (MLP-MAPPO with a critic 8 wide) from
+# the real ones at all?  Each MAPPO variant with the settings its own search
+# found (plan `tune`, docs/results/tune-2026-12-17/; the weak arm takes
+# MLP-MAPPO's), 1440 episodes on the paper's phases at the same shares, 5
+# seeds apart from the search's, greedy evaluation apart from training at
+# 10 points in every phase, without and with a failure.
+#   /usr/bin/python3 deploy/study/experiments.py run control --jobs 2
+name: control
+description: tuned TAG-MAPPO and MLP-MAPPO against a weak-critic control, 1440 episodes, 5 seeds
+methods: [tag-mappo, mlp-mappo, mlp-critic-w8, kmeans, hover, random]
+scenarios: [urban]
+seeds: [1, 2, 3, 4, 5]
+episodes: 1440
+envs: 8
+checkpoint_every: 10
+set:
+  - phase.merging_from_episode=461
+  - phase.evacuation_from_episode=950
+method_ppo:
+  tag-mappo:
+    - actor_lr=0.000680983
+    - critic_lr=0.000903398
+    - anneal_lr=true
+    - entropy_start=0.0335077
+    - entropy_end=0.00918792
+    - epochs=8
+    - minibatch=712
+    - gae_lambda=0.82372
+    - huber_delta=3.2617
+  mlp-mappo:
+    - actor_lr=0.000680983
+    - critic_lr=0.000903398
+    - anneal_lr=true
+    - entropy_start=0.0335077
+    - entropy_end=0.00918792
+    - epochs=8
+    - minibatch=712
+    - gae_lambda=0.82372
+    - huber_delta=3.2617
+arms:
+  mlp-critic-w8:
+    method: mlp-mappo
+    ppo: [critic_hidden=8]
+    description: the positive control, a critic 8 wide
+resilience:
+  methods: [tag-mappo, mlp-mappo, mlp-critic-w8, kmeans]
+  runs: 5
+evaluation:
+  episodes: 4
+  slots: 200
