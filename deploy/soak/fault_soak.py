@@ -20,7 +20,10 @@ the run finish and checks that:
   segments were in use during the run, and once the killed processes'
   segments are cleaned none of the run's is left (a segment some process
   still held would be).
-- the run never stalls: an episode finishes at least every --stall seconds.
+- the run never stalls: an episode finishes at least every --stall seconds;
+- every process of the end exited 0, and a learner killed during the soak
+  came back by resuming (its summary.json's resumed_at_episode > 0), not by
+  starting over.
 The default profile is the local deployment's (UDP on loopback): with
 shared memory, SIGKILLs can leave a port that no writer reaches again (seen
 in 2 of 8 soaks of 12 kills: three actors received nothing more, every slot
@@ -114,6 +117,21 @@ def main():
     shm_after_clean = run_local.shared_memory_files() - shm_before
 
     problems = []
+    # Every process's own exit status: the learner's end, envsim's shutdown,
+    # the actors' SIGTERM: all 0 (a crash on the way out is a problem too).
+    bad_exits = {name: p.returncode for name, p in launcher.procs.items() if p.returncode != 0}
+    if bad_exits:
+        problems.append(f"processes that did not exit 0: {bad_exits}")
+    # A learner killed during the soak must have come back by resuming, not
+    # by starting over (its last start's summary.json says where it began).
+    if kinds["learner"]:
+        try:
+            resumed = read_summary(launcher.summary_path("learner"))["resumed_at_episode"]
+        except (OSError, KeyError, ValueError):
+            resumed = None
+        if resumed is None or resumed <= 0:
+            problems.append(f"the learner was killed {kinds['learner']} time(s) but its last start "
+                            f"did not resume (resumed_at_episode {resumed})")
     if code != 0:
         problems.append(f"learner exit {code}")
     total = sum(kinds.values())
