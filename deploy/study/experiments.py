@@ -497,27 +497,23 @@ def main():
     if args.command == "tune":
         return cmd_tune(plan, root, os.path.abspath(args.bin_dir), args.trials)
     runs = build_runs(plan, root, os.path.abspath(args.bin_dir), args.mode)
-    if args.scenarios:
-        wanted = args.scenarios.split(",")
-        bad = [s for s in wanted if s not in plan["scenarios"]]
-        if bad:
-            print(f"experiments: error: --scenarios {bad} are not in the plan's {plan['scenarios']}",
-                  file=sys.stderr)
-            return 2
-        runs = [r for r in runs if r.scenario in wanted]
-    if args.seeds:
+    for flag, text, allowed, key, parse in (("--scenarios", args.scenarios, plan["scenarios"],
+                                             "scenario", str),
+                                            ("--seeds", args.seeds, plan["seeds"], "seed", int)):
+        if not text:
+            continue
         try:
-            wanted_seeds = [int(s) for s in args.seeds.split(",")]
+            wanted = [parse(s) for s in text.split(",")]
         except ValueError:
-            print(f"experiments: error: --seeds '{args.seeds}' is not a comma-separated list of "
-                  "integers", file=sys.stderr)
-            return 2
-        bad = [s for s in wanted_seeds if s not in plan["seeds"]]
-        if bad:
-            print(f"experiments: error: --seeds {bad} are not in the plan's {plan['seeds']}",
+            print(f"experiments: error: {flag} '{text}' is not a comma-separated list",
                   file=sys.stderr)
             return 2
-        runs = [r for r in runs if r.seed in wanted_seeds]
+        bad = [s for s in wanted if s not in allowed]
+        if bad:
+            print(f"experiments: error: {flag} {bad} are not in the plan's {allowed}",
+                  file=sys.stderr)
+            return 2
+        runs = [r for r in runs if getattr(r, key) in wanted]
     if args.command == "status":
         cmd_status(runs)
         return 0
