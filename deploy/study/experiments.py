@@ -505,7 +505,8 @@ def main():
         try:
             wanted = [parse(s) for s in text.split(",")]
         except ValueError:
-            print(f"experiments: error: {flag} '{text}' is not a comma-separated list",
+            print(f"experiments: error: {flag} '{text}' is not a comma-separated list of "
+                  f"{'integers' if parse is int else 'names'}",
                   file=sys.stderr)
             return 2
         bad = [s for s in wanted if s not in allowed]
