@@ -251,10 +251,24 @@ TEST_P(ResumeTest, ResumedRunEqualsUninterruptedRun) {
   TrainTiny(GetParam(), base / "whole", -1);
   TrainTiny(GetParam(), base / "cut", 2);  // stops after 2 of 4 updates
   EXPECT_EQ(MetricsRows(base / "cut").size(), 1u + 4u);
+  // The rows before the checkpoint, wall time included, as the first start wrote them.
+  auto whole_lines = [](const fs::path& p) {
+    std::ifstream in(p);
+    std::vector<std::string> lines;
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+    return lines;
+  };
+  const std::vector<std::string> before = whole_lines(base / "cut" / "metrics.csv");
   // A stale row past the checkpoint (as if killed after writing it) is dropped on resume.
   std::ofstream(base / "cut" / "metrics.csv", std::ios::app)
       << "4,tag-mappo,urban,standard,4,0,0,0,0,0,0,0,4,2,0,20,0,0\n";
   TrainTiny(GetParam(), base / "cut", -1);  // resumes
+  // It resumed from the checkpoint at episode 4: the rows before it are the
+  // first start's, byte for byte (a restart from scratch rewrites them with
+  // other wall times), and the run went on from there.
+  const std::vector<std::string> after = whole_lines(base / "cut" / "metrics.csv");
+  ASSERT_EQ(after.size(), 1u + 8u);
+  EXPECT_EQ(std::vector<std::string>(after.begin(), after.begin() + 5), before);
   const auto whole = MetricsRows(base / "whole");
   const auto cut = MetricsRows(base / "cut");
   ASSERT_EQ(whole.size(), 1u + 8u);
