@@ -20,7 +20,7 @@ Greedy means the most probable action for MAPPO and the argmax Q for QMIX
 import os
 
 from tagtools.methods import LEARNED, PHASES
-from tagtools.runs import read_rows
+from tagtools.runs import parse_run_name, read_rows
 
 DEFAULTS = {"episodes": 4, "slots": 200, "seed_offset": 100000, "phases": list(PHASES),
             "failures": ["none", "one"], "points": "all", "snapshots": 10}
@@ -113,7 +113,6 @@ def collect(study_root):
     """Every evaluation episode of a study: rows of dicts with method,
     scenario, seed, trained (episodes of training behind the policy; 0 for a
     built-in controller), phase, failure, episode and METRICS."""
-    from tagtools.runs import parse_run_name
     rows = []
     base = os.path.join(study_root, "evaluation")
     for run in sorted(os.listdir(base)) if os.path.isdir(base) else []:

@@ -26,11 +26,12 @@ import subprocess
 from tagtools import evaluation
 from tagtools.runs import read_rows, run_name
 
-SAMPLES_PER_UPDATE = 200 * 8 * 4  # T x E x K_U of the paper's urban setting (minibatch count -> size)
+SLOTS_X_UAVS = 200 * 4  # T x K_U of the paper's scenarios: agent-slots of one episode
 
 
-def mappo_space(trial):
-    """The MAPPO search space; returns --ppo key=value settings."""
+def mappo_space(trial, envs):
+    """The MAPPO search space for updates of `envs` episodes; returns --ppo
+    key=value settings (a number of minibatches becomes a minibatch size)."""
     minibatches = trial.suggest_int("minibatches", 1, 25)
     schedule = trial.suggest_categorical("entropy_schedule", ["constant", "annealed"])
     start = trial.suggest_float("entropy_start", 0.0, 0.1)
@@ -40,7 +41,7 @@ def mappo_space(trial):
             f"anneal_lr={'true' if trial.suggest_categorical('anneal_lr', [True, False]) else 'false'}",
             f"entropy_start={start:.6g}", f"entropy_end={end:.6g}",
             f"epochs={trial.suggest_int('epochs', 1, 15)}",
-            f"minibatch={math.ceil(SAMPLES_PER_UPDATE / minibatches)}",
+            f"minibatch={math.ceil(SLOTS_X_UAVS * envs / minibatches)}",
             f"gae_lambda={trial.suggest_float('gae_lambda', 0.8, 1.0):.6g}",
             f"huber_delta={trial.suggest_float('huber_delta', 0.5, 10.0, log=True):.6g}"]
 
@@ -95,7 +96,7 @@ class Trainer:
                             run_name(self.method, self.tune["scenario"], seed))
 
     def settings(self, trial):
-        return qmix_space(trial) if self.method == "qmix" else mappo_space(trial)
+        return qmix_space(trial) if self.method == "qmix" else mappo_space(trial, self.plan["envs"])
 
     def train_command(self, folder, seed, settings, stop_at):
         flag = "--qmix" if self.method == "qmix" else "--ppo"
