@@ -61,7 +61,7 @@ tag_cc_test(NAME dds_helpers_test LABELS integration
 # Real processes over real DDS (loopback / shared memory only).
 tag_cc_test(NAME distributed_test LABELS integration TIMEOUT 400 SERIAL
   SRCS integration/distributed_test.cc
-  DEPS tag::dds tag::policy tag::idl Threads::Threads)
+  DEPS tag::dds tag::policy tag::idl nlohmann_json::nlohmann_json Threads::Threads)
 add_executable(dds_probe integration/dds_probe.cc)
 target_link_libraries(dds_probe PRIVATE tag::dds tag::policy tag::idl CLI11::CLI11)
 add_dependencies(distributed_test learner_cli envsim_node_cli actor_cli dds_probe)

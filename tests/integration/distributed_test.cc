@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <nlohmann/json.hpp>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -525,6 +526,27 @@ TEST_F(DistributedTest, AsynchronousModeKeepsThePolicyLagBounded) {
   long left_out = 0;
   for (const auto& u : Csv(dir_ / "run" / "train.csv")) left_out += std::stol(u.at("late_samples"));
   EXPECT_EQ(left_out, stale * 8) << "the stale slots counted are the samples left out";
+}
+
+// The control of the test above: with no lag allowed (--max-policy-lag 0)
+// the slots acted while the learner was still updating (older weights) are
+// stale, so some are left out, exactly E x K = 8 samples each; a learner
+// that ignored the bound or the stale filter would leave none out.
+TEST_F(DistributedTest, AsynchronousModeWithNoLagAllowedLeavesTheOlderSlotsOut) {
+  const std::vector<std::string> sim = {"--set", "episode.slots=20", "--set", "failure.mode=none"};
+  const fs::path summary_path = dir_ / "learner.summary.json";
+  StartLearner(12, sim, {"--async", "--max-policy-lag", "0", "--summary", summary_path.string()});
+  StartEnvsim(sim, {"--action-timeout", "30"});
+  for (int k = 0; k < 4; ++k) StartActor(k);
+  ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
+  std::ifstream in(summary_path);
+  const nlohmann::json summary = nlohmann::json::parse(in);
+  const long stale = summary.at("stale_slots").get<long>();
+  std::printf("asynchronous run, no lag allowed: %ld stale slots of 120\n", stale);
+  EXPECT_GT(stale, 0) << "no slot was stale with no lag allowed";
+  long left_out = 0;
+  for (const auto& u : Csv(dir_ / "run" / "train.csv")) left_out += std::stol(u.at("late_samples"));
+  EXPECT_EQ(left_out, stale * 8);
 }
 
 // What a process said it dropped on `topic` when it stopped (the
