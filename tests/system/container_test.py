@@ -170,6 +170,19 @@ def check_run(compose):
         status, code = state(name)
         if code != 0:
             fail(f"{name} ended with exit code {code} when stopped")
+    # What is there before the cleanup removes it: exactly the compose file's
+    # containers, none still running, the network and the volume; so the
+    # check after the cleanup, that finds none of them, can see them.
+    there = sorted(leftovers())
+    want = sorted([f"{PREFIX}-{n}" for n in compose["services"]] +
+                  ["network " + NETWORK, "volume " + VOLUME])
+    if there != want:
+        fail(f"before the cleanup: {there}, expected {want}")
+    running = [n for n in compose["services"] if state(n)[0] == "running"]
+    if running:
+        fail(f"still running before the cleanup: {running}")
+    print(f"container_test: before the cleanup {len(there)} things of the run were there, "
+          "every container exited", flush=True)
 
 
 def leftovers():
