@@ -59,9 +59,10 @@ class SupervisorTest(unittest.TestCase):
     def tearDownClass(cls):
         shutil.rmtree(cls.tmp, ignore_errors=True)
 
-    def run_and_kill(self, name, binary, *extra):
-        """Starts the launcher, SIGKILLs its `binary` process once 16
-        episodes are recorded, and returns (exit status, output, run folder)."""
+    def run_and_kill(self, name, binary, *extra, envsim_id=None):
+        """Starts the launcher, SIGKILLs its `binary` process (with
+        `envsim_id`: the envsim of that --id) once 16 episodes are recorded,
+        and returns (exit status, output, run folder)."""
         run = os.path.join(self.tmp, name)
         domain = os.getpid() % 150 + 60
         launcher = subprocess.Popen([sys.executable, LAUNCHER, "--bin-dir", BUILD, "--run-dir", run,
@@ -75,13 +76,22 @@ class SupervisorTest(unittest.TestCase):
             self.assertGreaterEqual(episodes_recorded(run), 16, "the run never got going")
             victims = [p for p in domain_processes(domain)
                        if os.path.basename(cmdline(p)[0]) == binary.encode()]
+            if envsim_id is not None:
+                victims = [p for p in victims
+                           if cmdline(p)[cmdline(p).index(b"--id") + 1] == str(envsim_id).encode()]
             self.assertEqual(len(victims), 1, victims)
             os.kill(victims[0], signal.SIGKILL)
             out, _ = launcher.communicate(timeout=240)
         finally:
-            if launcher.poll() is None:
-                launcher.kill()
-                launcher.wait()
+            if launcher.poll() is None:  # a failed check: the launcher stops what it started
+                launcher.terminate()
+                try:
+                    launcher.wait(timeout=30)
+                except subprocess.TimeoutExpired:
+                    launcher.kill()
+                    launcher.wait()
+            for pid in domain_processes(domain):  # and what it could not, by PID
+                os.kill(pid, signal.SIGKILL)
         return launcher.returncode, out, run
 
     def expect_the_twin(self, run):
@@ -106,6 +116,17 @@ class SupervisorTest(unittest.TestCase):
         code, out, run = self.run_and_kill("envsim-killed", "envsim_node")
         self.assertEqual(code, 0, out)
         self.assertIn("[launcher] envsim0 died (signal SIGKILL); restart 1 of 5", out)
+        self.expect_the_twin(run)
+
+    def test_one_of_two_envsims_killed_loses_nothing_of_the_other(self):
+        # Two envsims of 4 environments each are the in-process run's 8, byte
+        # for byte; envsim 1 SIGKILLed mid-run is restarted, envsim 0's
+        # environments go on, and the run is still the in-process one.
+        code, out, run = self.run_and_kill("two-envsims", "envsim_node", "--envs", "4",
+                                           "--envsims", "2", envsim_id=1)
+        self.assertEqual(code, 0, out)
+        self.assertIn("[launcher] envsim1 died (signal SIGKILL); restart 1 of 5", out)
+        self.assertNotIn("envsim0 died", out)
         self.expect_the_twin(run)
 
     def test_past_its_budget_a_dying_process_ends_the_run_naming_it(self):
