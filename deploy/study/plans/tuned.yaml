@@ -8,6 +8,11 @@
 # setup to be able to tell critics apart at all.
 #   /usr/bin/python3 deploy/study/experiments.py run tuned --jobs 2 --scenarios urban --seeds 1,2,3,4,5
 # (a part at a time; each part's results go to docs/results/tuned-<date>/).
+# Cost measured on this project's 2-vCPU machines (2026-12-17, AVX2): a
+# tuned 5000-episode urban run takes 246 s (TAG-MAPPO) and 157 s (MLP-MAPPO)
+# two at a time; QMIX about 500 s; so a seed of the four learned entries is
+# about 9 minutes with --jobs 2, and 5 seeds of one scenario about 45 min
+# plus the evaluation stage.
 name: tuned
 description: tuned TAG-MAPPO, MLP-MAPPO and QMIX, a weak-critic control, K-Means, hover, random; 10 seeds
 methods: [tag-mappo, mlp-mappo, qmix, mlp-critic-w8, kmeans, hover, random]
