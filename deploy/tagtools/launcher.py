@@ -339,7 +339,9 @@ class Launcher:
                 if not self.stopping and self.stop_signal is None:
                     self.restart(n)
                 self.pending.discard(n)
-            threading.Timer(delay, again).start()
+            timer = threading.Timer(delay, again)
+            timer.daemon = True  # a run that ends meanwhile need not wait for it
+            timer.start()
 
     def run(self):
         # The process whose end is the run's: the learner, or in evaluation envsim.

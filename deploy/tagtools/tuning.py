@@ -178,9 +178,10 @@ def run_search(plan, root, bin_dir, method, trials):
     elif not study.trials:
         study.enqueue_trial(QMIX_ENQUEUED)
     # A trial cut off by a kill stays RUNNING in the database: mark it failed
-    # (its folder is redone by the next trial of that number... never reused).
+    # (it does not count against the budget; trial numbers are never reused,
+    # so the next trial trains in a folder of its own).
     for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
-        study._storage.set_trial_state_values(t._trial_id, optuna.trial.TrialState.FAIL)
+        study.tell(t.number, state=optuna.trial.TrialState.FAIL)
     counted = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
     objective = Trainer(plan, root, bin_dir, method).objective
     # A failed trial (a crash, a kill) does not count against the budget; the
