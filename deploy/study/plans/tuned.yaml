@@ -5,7 +5,9 @@
 # points in every phase without and with a failure, and a positive control:
 # MLP-MAPPO with a critic 8 wide (its other settings MLP-MAPPO's tuned ones),
 # a deliberately weaker critic that must come out measurably worse for this
-# setup to be able to tell critics apart at all.
+# setup to be able to tell critics apart at all; and (added after urban seeds
+# 1-5, where the 8-wide critic was not worse) a critic that never learns
+# (critic_lr = 0): how large must a critic's defect be to show in the policy?
 #   /usr/bin/python3 deploy/study/experiments.py run tuned --jobs 2 --scenarios urban --seeds 1,2,3,4,5
 # (a part at a time; each part's results go to docs/results/tuned-<date>/).
 # Cost measured on this project's 2-vCPU machines (2026-12-17, AVX2): a
@@ -15,7 +17,7 @@
 # plus the evaluation stage.
 name: tuned
 description: tuned TAG-MAPPO, MLP-MAPPO and QMIX, a weak-critic control, K-Means, hover, random; 10 seeds
-methods: [tag-mappo, mlp-mappo, qmix, mlp-critic-w8, kmeans, hover, random]
+methods: [tag-mappo, mlp-mappo, qmix, mlp-critic-w8, mlp-critic-frozen, kmeans, hover, random]
 scenarios: [urban, suburban, rural]
 seeds: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]
 episodes: 5000
@@ -56,6 +58,10 @@ arms:
     method: mlp-mappo
     ppo: [critic_hidden=8]
     description: the positive control, a critic 8 wide
+  mlp-critic-frozen:
+    method: mlp-mappo
+    ppo: [critic_lr=0]
+    description: the stronger control, a critic that never learns (its initial weights)
 resilience:
   methods: [tag-mappo, mlp-mappo, qmix, mlp-critic-w8, kmeans]
   runs: 5
