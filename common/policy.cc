@@ -297,3 +297,35 @@ int ActorPolicy::EpsilonGreedy(const float* obs, double epsilon, std::mt19937_64
 }
 
 }  // namespace tag
+
+namespace tag {
+
+StatusOr<PolicyWeights> DecodePolicyBlobAnyFleet(std::string_view bytes, const PolicyArch& expected) {
+  StatusOr<PolicyWeights> same = DecodePolicyBlob(bytes, expected);
+  if (same.ok() || bytes.size() < 24 || std::memcmp(bytes.data(), kMagic, 4) != 0) return same;
+  uint64_t fingerprint = 0;
+  std::memcpy(&fingerprint, bytes.data() + 16, 8);  // after magic, format, version
+  const int hidden = expected.dims[1];
+  for (int fleet = 1; fleet <= 1024; ++fleet) {
+    const int obs_dim = PolicyArch::kNonNeighbourSize + PolicyArch::kNeighbourSize * (fleet - 1);
+    for (const char* kind : {"mlp", "attention"}) {
+      StatusOr<PolicyArch> trained = PolicyArch::OfKind(kind, obs_dim, expected.num_actions(), hidden);
+      if (!trained.ok() || trained->Fingerprint() != fingerprint) continue;
+      if (trained->kind != expected.kind) return same;  // the other kind: DecodePolicyBlob says so
+      const int expected_fleet = expected.neighbour_slots() + 1;
+      if (trained->kind == PolicyArch::Kind::kMlp)
+        return Status::Error("policy blob: an mlp policy trained on a fleet of " + std::to_string(fleet) +
+                             " UAVs (" + trained->Name() + ") cannot fly a fleet of " +
+                             std::to_string(expected_fleet) +
+                             ": its first layer is as wide as its fleet's observation; only the "
+                             "attention actor flies another fleet size");
+      StatusOr<PolicyWeights> w = DecodePolicyBlob(bytes, *trained);
+      if (!w.ok()) return w;
+      w->arch = expected;  // the same layers, over this fleet's neighbour slots
+      return w;
+    }
+  }
+  return same;
+}
+
+}  // namespace tag

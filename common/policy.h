@@ -88,6 +88,15 @@ std::string EncodePolicyBlob(const PolicyWeights& w);
 // blob is the other kind's policy of the same sizes), or that holds NaN or Inf.
 StatusOr<PolicyWeights> DecodePolicyBlob(std::string_view bytes, const PolicyArch& expected);
 
+// Decodes a policy trained on a fleet of any size for `expected`'s fleet:
+// an attention policy's weights do not depend on the fleet size (one encoder
+// for every neighbour slot, attention pooling any number of them), so its
+// blob, which names the size it was trained at, flies any other size
+// (zero-shot); an mlp policy's first layer is as wide as its fleet's
+// observation, so at another size it is refused, saying so.  A blob of
+// `expected`'s own size decodes as with DecodePolicyBlob.
+StatusOr<PolicyWeights> DecodePolicyBlobAnyFleet(std::string_view bytes, const PolicyArch& expected);
+
 class ActorPolicy {
  public:
   ActorPolicy() = default;

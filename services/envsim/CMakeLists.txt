@@ -49,3 +49,7 @@ tag_cc_library(NAME envsim_node
   DEPS tag::envsim_core tag::rollout_codec tag::dds tag::wire_checks)
 tag_cc_binary(NAME envsim_node_cli OUTPUT_NAME envsim_node SRCS tools/envsim_node_main.cc
   DEPS tag::envsim_node CLI11::CLI11)
+
+# python/: tagenv, the simulator as a PettingZoo ParallelEnv and a batched
+# vector env (pybind11).
+add_subdirectory(python)

@@ -22,6 +22,64 @@ PolicyWeights RandomWeights(const PolicyArch& arch, uint64_t version) {
   return w;
 }
 
+PolicyWeights RandomLayers(const PolicyArch& arch) {
+  PolicyWeights w;
+  w.arch = arch;
+  std::srand(11);
+  for (auto [rows, cols] : arch.LayerShapes()) {
+    w.weight.push_back(Eigen::MatrixXf::Random(rows, cols));
+    w.bias.push_back(Eigen::VectorXf::Random(rows));
+  }
+  return w;
+}
+
+// An observation of a fleet of `fleet` with `present` neighbours (the spec's
+// layout: self 4, GBS 3, K_U - 1 slots of 7, user cues 12), features drawn.
+std::vector<float> Observation(int fleet, int present) {
+  std::vector<float> obs(19 + 7 * (fleet - 1), 0.0f);
+  std::srand(3);
+  for (int i = 0; i < 7; ++i) obs[i] = std::rand() / float(RAND_MAX) - 0.5f;
+  for (int s = 0; s < present; ++s) {
+    for (int i = 0; i < 6; ++i) obs[7 + 7 * s + i] = std::rand() / float(RAND_MAX) - 0.5f;
+    obs[7 + 7 * s + 6] = 1.0f;
+  }
+  for (int i = 0; i < 12; ++i) obs[obs.size() - 12 + i] = std::rand() / float(RAND_MAX);
+  return obs;
+}
+
+TEST(PolicyBlobTest, AnAttentionPolicyFliesAnotherFleetSize) {
+  const PolicyWeights trained = RandomLayers(PolicyArch::Attention(40, 11));  // K_U = 4
+  const std::string blob = EncodePolicyBlob(trained);
+  StatusOr<PolicyWeights> at8 = DecodePolicyBlobAnyFleet(blob, PolicyArch::Attention(68, 11));
+  ASSERT_TRUE(at8.ok()) << at8.status().message();
+  EXPECT_EQ(at8->arch, PolicyArch::Attention(68, 11));
+  EXPECT_FALSE(DecodePolicyBlob(blob, PolicyArch::Attention(68, 11)).ok());  // the strict decoder
+  // Absent slots take no part in the attention: 3 neighbours seen by a fleet
+  // of 8 (4 empty slots) give the fleet of 4's probabilities.
+  ActorPolicy p4(trained), p8(*at8);
+  std::vector<float> o4 = Observation(4, 3), o8(68, 0.0f);
+  std::copy(o4.begin(), o4.begin() + 28, o8.begin());     // self, GBS, 3 slots
+  std::copy(o4.end() - 12, o4.end(), o8.end() - 12);      // the user cues
+  std::vector<float> lp4(11), lp8(11);
+  p4.LogProbs(o4.data(), lp4.data());
+  p8.LogProbs(o8.data(), lp8.data());
+  for (int a = 0; a < 11; ++a) EXPECT_FLOAT_EQ(lp8[a], lp4[a]) << a;
+  // Its own size decodes as before.
+  EXPECT_TRUE(DecodePolicyBlobAnyFleet(blob, PolicyArch::Attention(40, 11)).ok());
+}
+
+TEST(PolicyBlobTest, AnMlpPolicyAtAnotherFleetSizeIsRefusedSaying) {
+  const std::string blob = EncodePolicyBlob(RandomWeights(PolicyArch::Mlp(40, 11), 1));
+  StatusOr<PolicyWeights> w = DecodePolicyBlobAnyFleet(blob, PolicyArch::Mlp(68, 11));
+  ASSERT_FALSE(w.ok());
+  EXPECT_EQ(w.status().message(),
+            "policy blob: an mlp policy trained on a fleet of 4 UAVs (mlp-tanh:40-64-64-11) cannot fly "
+            "a fleet of 8: its first layer is as wide as its fleet's observation; only the attention "
+            "actor flies another fleet size");
+  // An mlp blob where an attention policy is expected: refused.
+  EXPECT_FALSE(DecodePolicyBlobAnyFleet(blob, PolicyArch::Attention(68, 11)).ok());
+}
+
 TEST(PolicyBlobTest, RoundTripIsBitForBit) {
   const PolicyArch arch = PolicyArch::Mlp(40, 11);
   const PolicyWeights w = RandomWeights(arch, 42);

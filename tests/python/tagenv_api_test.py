@@ -1,0 +1,260 @@
+#!/usr/bin/python3
+"""tagenv's Python API against PettingZoo's documented Parallel API contract
+and the batched env's promises (services/envsim/python/tagenv/).
+
+    PYTHONPATH=build/python /usr/bin/python3 tests/python/tagenv_api_test.py
+"""
+import unittest
+
+import numpy as np
+
+import tagenv
+
+# A failure planned by hand: UAV 2 fails at slot 100, i.e. it serves slots
+# 0..99 and is gone as slot 100 begins (spec "Node failure"): the step that
+# simulates slot 99 (the 100th step) is the one that reports it terminated.
+SCHEDULED = {"failure.mode": "scheduled", "failure.uav": 2, "failure.slot": 100}
+
+
+def run_episode(env, seed, policy=None):
+    """Steps one episode with actions from `policy(env, obs)` (default: a
+    fixed cycle), checking the contract at every step; returns the trace."""
+    obs, infos = env.reset(seed=seed)
+    trace = []
+    step = 0
+    while env.agents:
+        live = list(env.agents)
+        actions = policy(env, obs) if policy else {a: (step + i) % 11 for i, a in enumerate(live)}
+        obs, rew, term, trunc, info = env.step(actions)
+        trace.append((live, obs, rew, term, trunc, info))
+        step += 1
+    return trace
+
+
+class ParallelContract(unittest.TestCase):
+    def setUp(self):
+        self.env = tagenv.parallel_env("urban", settings=SCHEDULED)
+
+    def test_possible_agents_and_spaces(self):
+        env = self.env
+        self.assertEqual(env.possible_agents, ["uav_0", "uav_1", "uav_2", "uav_3"])
+        for a in env.possible_agents:
+            self.assertIs(env.observation_space(a), env.observation_space(a))
+            self.assertIs(env.action_space(a), env.action_space(a))
+            self.assertEqual(env.observation_space(a).shape, (40,))  # spec: 19 + 7 (K_U - 1)
+            self.assertEqual(int(env.action_space(a).n), 11)
+        self.assertEqual(env.state_space.shape, (8 * 4 + 1 + 100,))
+        self.assertEqual(env.metadata["name"], "tagenv_parallel_v0")
+        self.assertEqual(env.max_num_agents, 4)
+        self.assertIs(env.unwrapped, env)
+
+    def test_every_dict_has_the_live_agents_and_the_dead_never_return(self):
+        trace = run_episode(self.env, seed=5)
+        self.assertEqual(len(trace), 200)  # T slots
+        gone = set()
+        for step, (live, obs, rew, term, trunc, info) in enumerate(trace):
+            for d in (obs, rew, term, trunc, info):
+                self.assertEqual(set(d), set(live), f"step {step}")
+            self.assertFalse(gone & set(live), f"a failed UAV came back at step {step}")
+            gone |= {a for a in live if term[a]}
+        self.assertEqual(gone, {"uav_2"})
+
+    def test_the_scheduled_failure_terminates_uav_2_in_the_100th_step(self):
+        trace = run_episode(self.env, seed=5)
+        terminated_at = [s for s, t in enumerate(trace) if t[3].get("uav_2")]
+        self.assertEqual(terminated_at, [99])  # the step that simulates slot 99
+        live, obs, *_ = trace[99]
+        self.assertTrue(np.all(obs["uav_2"] == 0))  # a failed UAV's observation is zeros
+        self.assertEqual(trace[100][0], ["uav_0", "uav_1", "uav_3"])
+        self.assertEqual(trace[99][5]["uav_0"]["alive_uavs"], 4)   # slot 99 served by 4
+        self.assertEqual(trace[100][5]["uav_0"]["alive_uavs"], 3)  # slot 100 by 3
+        last = trace[-1]
+        self.assertEqual(last[4], {"uav_0": True, "uav_1": True, "uav_3": True})
+        self.assertEqual(last[3], {"uav_0": False, "uav_1": False, "uav_3": False})
+
+    def test_spaces_contain_every_observation_and_state(self):
+        env = self.env
+        obs, _ = env.reset(seed=2)
+        rng = np.random.default_rng(0)
+        states = [env.state()]
+        while env.agents:
+            for a, o in obs.items():
+                self.assertTrue(env.observation_space(a).contains(o), f"{a}: {o}")
+            obs, *_ = env.step({a: int(rng.integers(11)) for a in env.agents})
+            states.append(env.state())
+        for s in states:
+            self.assertTrue(env.state_space.contains(s))
+
+    def test_reset_with_a_seed_twice_gives_the_same_episode(self):
+        a = run_episode(self.env, seed=11)
+        b = run_episode(tagenv.parallel_env("urban", settings=SCHEDULED), seed=11)
+        c = run_episode(self.env, seed=12)
+        for x, y in zip(a, b):
+            self.assertEqual(x[2], y[2])
+            for agent in x[1]:
+                np.testing.assert_array_equal(x[1][agent], y[1][agent])
+        self.assertNotEqual([t[2] for t in a], [t[2] for t in c])
+
+    def test_reset_without_a_seed_runs_the_next_episode_of_the_run(self):
+        env = self.env
+        env.reset(seed=4)
+        self.assertEqual(env.episode, 0)
+        obs1, info = env.reset()
+        self.assertEqual(env.episode, 1)
+        self.assertEqual(info["uav_0"]["episode"], 1)
+        other = tagenv.parallel_env("urban", settings=SCHEDULED)
+        other.reset(seed=4)
+        other.reset()
+        for a in obs1:
+            np.testing.assert_array_equal(obs1[a], other.core.observations()[int(a[4:])])
+
+    def test_an_action_for_a_failed_uav_is_a_clear_error(self):
+        env = self.env
+        env.reset(seed=1)
+        for _ in range(100):
+            env.step({a: 0 for a in env.agents})
+        self.assertNotIn("uav_2", env.agents)
+        with self.assertRaisesRegex(ValueError, "uav_2 has failed"):
+            env.step({a: 0 for a in ["uav_0", "uav_1", "uav_2", "uav_3"]})
+        env.step({a: 0 for a in env.agents})  # the live ones still act
+
+    def test_bad_actions_name_the_agent_and_the_value(self):
+        env = self.env
+        env.reset(seed=1)
+        good = {a: 0 for a in env.agents}
+        for value, pattern in [(11, "action 11 of uav_1 is not an action"),
+                               (-1, "action -1 of uav_1 is not an action"),
+                               (1.5, "action of uav_1 must be an integer.*1.5"),
+                               (True, "action of uav_1 must be an integer.*True"),
+                               ("3", "action of uav_1 must be an integer.*'3'")]:
+            with self.assertRaisesRegex(ValueError, pattern):
+                env.step({**good, "uav_1": value})
+        with self.assertRaisesRegex(ValueError, "no action for uav_3"):
+            env.step({a: 0 for a in ["uav_0", "uav_1", "uav_2"]})
+        with self.assertRaisesRegex(ValueError, "'uav_9' is not an agent"):
+            env.step({**good, "uav_9": 0})
+        self.assertEqual(env.core.slot, 0)  # nothing was stepped by a refused call
+        env.step({**good, "uav_1": np.int64(10)})
+        self.assertEqual(env.core.slot, 1)
+
+    def test_settings_and_files_as_the_cpp_commands_take_them(self):
+        with self.assertRaisesRegex(ValueError, "unknown config key 'bogus.key'"):
+            tagenv.parallel_env("urban", settings={"bogus.key": 1})
+        with self.assertRaisesRegex(ValueError, "uav.count"):
+            tagenv.parallel_env("urban", settings={"uav.count": 0})
+        with self.assertRaisesRegex(ValueError, "cannot read config file '/nonexistent.yaml'"):
+            tagenv.parallel_env("urban", config="/nonexistent.yaml")
+        with self.assertRaisesRegex(ValueError, "scenario"):
+            tagenv.parallel_env("lunar")
+        with self.assertRaisesRegex(ValueError, "failure.recover_after_slots: under PettingZoo's API"):
+            tagenv.parallel_env("urban", settings={"failure.recover_after_slots": 20})
+        with self.assertRaisesRegex(ValueError, r"failure.count \(5\) exceeds uav.count \(4\)"):
+            tagenv.parallel_env("urban", settings={"failure.count": 5})
+        env = tagenv.parallel_env("rural", settings={"uav.count": 6, "failure.mode": "none"})
+        self.assertEqual(len(env.possible_agents), 6)
+        self.assertEqual(env.observation_space("uav_5").shape, (19 + 7 * 5,))
+        self.assertEqual(env.config.scenario, "rural")
+
+    def test_the_last_step_reports_the_episode_metrics(self):
+        trace = run_episode(self.env, seed=3)
+        info = trace[-1][5]["uav_0"]
+        ep = info["episode_metrics"]
+        coverage = [t[5][t[0][0]]["coverage"] for t in trace]
+        self.assertEqual(ep["slots"], 200)
+        self.assertAlmostEqual(ep["coverage"], sum(coverage) / 200, places=12)
+        self.assertEqual(ep["handoffs"], sum(t[5][t[0][0]]["handoffs"] for t in trace))
+        self.assertEqual(ep["alive_uavs_end"], 3)
+        self.assertNotIn("episode_metrics", trace[-2][5]["uav_0"])
+
+    def test_step_after_the_end_is_a_clear_error(self):
+        run_episode(self.env, seed=3)
+        with self.assertRaisesRegex(ValueError, "call reset"):
+            self.env.step({})
+
+
+class VectorContract(unittest.TestCase):
+    def actions(self, step, n, k):
+        return (np.arange(n * k).reshape(n, k) + step) % 11
+
+    def run_vec(self, threads, n=5, steps=410, seed=9):
+        vec = tagenv.vector_env(n, "urban", settings=SCHEDULED, seed=seed, num_threads=threads)
+        obs, info = vec.reset()
+        out = [(obs, info["state"])]
+        rewards, finals = [], []
+        for s in range(steps):
+            obs, rew, term, trunc, info = vec.step(self.actions(s, n, 4))
+            out.append((obs, info["state"]))
+            rewards.append(rew)
+            if trunc.all():
+                finals.append((s, info["episode_metrics"], term, info["final_observation"]))
+        return out, np.array(rewards), finals, vec
+
+    def test_shapes(self):
+        out, rewards, finals, vec = self.run_vec(1, steps=3)
+        self.assertEqual(out[0][0].shape, (5, 4, 40))
+        self.assertEqual(out[0][0].dtype, np.float32)
+        self.assertEqual(out[0][1].shape, (5, 133))
+        self.assertEqual(rewards.shape, (3, 5))
+
+    def test_the_same_numbers_whatever_the_thread_count(self):
+        one = self.run_vec(1)
+        three = self.run_vec(3)
+        self.assertEqual(three[3].num_threads, 3)
+        np.testing.assert_array_equal(one[1], three[1])
+        for (o1, s1), (o3, s3) in zip(one[0], three[0]):
+            np.testing.assert_array_equal(o1, o3)
+            np.testing.assert_array_equal(s1, s3)
+
+    def test_same_step_reset_into_the_next_episodes(self):
+        out, rewards, finals, vec = self.run_vec(2)
+        self.assertEqual([f[0] for f in finals], [199, 399])  # steps that end a batch
+        self.assertEqual([r["episode"] for r in finals[0][1]], [0, 1, 2, 3, 4])
+        self.assertEqual([r["episode"] for r in finals[1][1]], [5, 6, 7, 8, 9])
+        # The failed UAV is reported terminated in the ended episodes.
+        np.testing.assert_array_equal(finals[0][2], np.tile([False, False, True, False], (5, 1)))
+        self.assertTrue(np.all(finals[0][3][:, 2] == 0))
+        self.assertTrue(np.all(np.any(out[200][0][:, 2] != 0, axis=1)))  # new episodes: UAV 2 back
+
+    def test_env_i_runs_the_parallel_envs_episode_i(self):
+        out, rewards, finals, vec = self.run_vec(2, n=3, steps=400)
+        penv = tagenv.parallel_env("urban", settings=SCHEDULED)
+        for episode in range(6):
+            batch, i = divmod(episode, 3)
+            obs, _ = penv.reset(seed=9) if episode == 0 else penv.reset()
+            for s in range(200):
+                step = batch * 200 + s
+                np.testing.assert_array_equal(
+                    np.stack([obs.get(f"uav_{k}", np.zeros(40, np.float32)) for k in range(4)]),
+                    out[step][0][i])  # after a batch's last step: the next batch's first
+                acts = self.actions(step, 3, 4)[i]
+                obs, rew, *_ = penv.step({a: int(acts[int(a[4:])]) for a in penv.agents})
+                self.assertEqual(rew["uav_0"], rewards[step][i], f"episode {episode} slot {s}")
+
+    def test_a_recovered_uav_shows_alive_again(self):
+        settings = dict(SCHEDULED, **{"failure.recover_after_slots": 30})
+        vec = tagenv.vector_env(2, "urban", settings=settings, seed=1)
+        vec.reset()
+        down = []
+        for s in range(200):
+            _, _, terminated, _, info = vec.step(np.zeros((2, 4), np.int64))
+            down.append(bool(terminated[0, 2]))
+        # Down for slots 100..129: reported by the steps 99..128.
+        self.assertEqual([s for s, d in enumerate(down) if d], list(range(99, 129)))
+
+    def test_bad_actions(self):
+        vec = tagenv.vector_env(2, "urban", seed=1)
+        vec.reset()
+        bad = np.zeros((2, 4), np.int64)
+        bad[1, 3] = 11
+        with self.assertRaisesRegex(ValueError, r"actions\[1, 3\] = 11 is not an action"):
+            vec.step(bad)
+        with self.assertRaisesRegex(ValueError, r"actions must be an \[2, 4\] integer array"):
+            vec.step(np.zeros((2, 3), np.int64))
+        with self.assertRaisesRegex(ValueError, "actions must be integers"):
+            vec.step(np.zeros((2, 4)))
+        obs, rew, *_ = vec.step(np.zeros((2, 4), np.int64))  # nothing was stepped before
+        self.assertEqual(vec._batch.slot, 1)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
