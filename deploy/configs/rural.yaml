@@ -84,6 +84,10 @@ failure:
   latest_slot: 150  # random: last slot a failure may happen
   uav: -1  # scheduled: UAV index 0.., -1 = random
   slot: 100  # scheduled: slot of the failure
+  count: 1  # UAVs that fail in an episode with failures
+  share: 0  # or this share of the fleet (rounded, at least 1); 0: use failure.count
+  staggered: false  # random: each failure at its own slot in the window (else all at one)
+  recover_after_slots: 0  # a failed UAV comes back this many slots later (0: never)
 phase:
   merging_from_episode: 1600  # first episode of the merging phase
   evacuation_from_episode: 3300  # first episode of the evacuation phase

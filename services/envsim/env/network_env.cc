@@ -1,5 +1,7 @@
 #include "services/envsim/env/network_env.h"
 
+#include <numeric>
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>
@@ -67,23 +69,51 @@ void UavNetworkEnv::Reset(uint64_t seed, MobilityPhase phase) {
   for (int m = 0; m < cfg_.users.count; ++m)
     gbs_shadow_gain_[m] = std::pow(10.0, -shadow(init_rng_) / 10.0);
 
+  failed_this_episode_.assign(spec_.num_agents, false);
+  grounded_.assign(spec_.num_agents, false);
+  GroundUnusedUavs(seed);
   PlanFailure();
   slot_ = 0;
   Associate(/*count_handoffs=*/false);
   ApplyDueFailure();
 }
 
+void UavNetworkEnv::GroundUnusedUavs(uint64_t seed) {
+  active_fleet_ = spec_.num_agents;
+  if (cfg_.uav.active_min <= 0 || cfg_.uav.active_min >= spec_.num_agents) return;
+  // Its own stream: the other draws are those of a fixed fleet.
+  Rng rng = MakeStream(seed, RandomStream::kFleet);
+  active_fleet_ = std::uniform_int_distribution<int>(cfg_.uav.active_min, spec_.num_agents)(rng);
+  std::vector<int> order(spec_.num_agents);
+  std::iota(order.begin(), order.end(), 0);
+  std::shuffle(order.begin(), order.end(), rng);
+  for (int i = active_fleet_; i < spec_.num_agents; ++i) {
+    UavState& u = uavs_[order[i]];
+    u.alive = false;
+    u.vel_mps.setZero();
+    failed_this_episode_[order[i]] = true;  // not a failure candidate either
+    grounded_[order[i]] = true;
+  }
+}
+
 void UavNetworkEnv::PlanFailure() {
-  fail_agent_ = -1;
-  fail_slot_ = -1;
+  failures_.clear();
   const FailureConfig& f = cfg_.failure;
+  const int count = FailureCount(f, active_fleet_);
+  // The draws for one failure are those of the first version (whether, then
+  // when), so its runs stay the same bit for bit.
   if (f.mode == "random") {
     std::bernoulli_distribution happens(f.probability);
     std::uniform_int_distribution<int> slot(f.earliest_slot, f.latest_slot);
-    if (happens(fail_rng_)) fail_slot_ = slot(fail_rng_);
+    if (!happens(fail_rng_)) return;
+    std::vector<int> slots(count, slot(fail_rng_));
+    if (f.staggered)
+      for (int i = 1; i < count; ++i) slots[i] = slot(fail_rng_);
+    std::sort(slots.begin(), slots.end());
+    for (int s : slots) failures_.push_back({s, -1, -1, false});
   } else if (f.mode == "scheduled") {
-    fail_slot_ = f.slot;
-    fail_agent_ = f.uav;  // -1: drawn among the alive at the failure slot
+    // -1: drawn among the alive at the failure slot
+    for (int i = 0; i < count; ++i) failures_.push_back({f.slot, f.uav, -1, false});
   }
 }
 
@@ -97,6 +127,12 @@ void UavNetworkEnv::FailUav(int agent) {
   UavState& u = uavs_[agent];
   u.alive = false;
   u.vel_mps.setZero();  // it ceases all locomotion where it is
+  failed_this_episode_[agent] = true;
+}
+
+void UavNetworkEnv::RecoverUav(int agent) {
+  assert(agent >= 0 && agent < spec_.num_agents);
+  if (!grounded_[agent]) uavs_[agent].alive = true;  // a UAV not flying this episode stays out
 }
 
 StepResult UavNetworkEnv::Step(const std::vector<int>& actions) {
@@ -120,18 +156,29 @@ StepResult UavNetworkEnv::Step(const std::vector<int>& actions) {
 
 void UavNetworkEnv::ApplyDueFailure() {
   // A failure due at slot t happens as slot t begins, so slot t's
-  // observations already show it and the failed UAV takes no action.
-  if (slot_ != fail_slot_ || IsDone()) return;
-  int agent = fail_agent_;
-  if (agent < 0 && AliveCount() > 0) {  // a random alive UAV
-    std::vector<int> alive;
-    for (int k = 0; k < spec_.num_agents; ++k)
-      if (uavs_[k].alive) alive.push_back(k);
-    std::uniform_int_distribution<size_t> pick(0, alive.size() - 1);
-    agent = alive[pick(fail_rng_)];
-    fail_agent_ = agent;
+  // observations already show it and the failed UAV takes no action; a UAV
+  // due back at slot t serves slot t.
+  if (IsDone()) return;
+  for (PlannedFailure& p : failures_) {
+    if (p.happened && p.recover_slot == slot_ && p.agent >= 0) RecoverUav(p.agent);
   }
-  if (agent >= 0) FailUav(agent);
+  for (PlannedFailure& p : failures_) {
+    if (p.happened || p.slot != slot_) continue;
+    p.happened = true;
+    int agent = p.agent;
+    if (agent < 0) {  // a random alive UAV that has not failed yet
+      std::vector<int> candidates;
+      for (int k = 0; k < spec_.num_agents; ++k)
+        if (uavs_[k].alive && !failed_this_episode_[k]) candidates.push_back(k);
+      if (candidates.empty()) continue;
+      std::uniform_int_distribution<size_t> pick(0, candidates.size() - 1);
+      agent = candidates[pick(fail_rng_)];
+      p.agent = agent;
+    }
+    FailUav(agent);
+    if (cfg_.failure.recover_after_slots > 0)
+      p.recover_slot = slot_ + cfg_.failure.recover_after_slots;
+  }
 }
 
 void UavNetworkEnv::Associate(bool count_handoffs) {

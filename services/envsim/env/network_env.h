@@ -90,9 +90,17 @@ class UavNetworkEnv {
   int slot() const { return slot_; }
 
   // Fails agent k (0-based) from now on: it stops serving, interfering and
-  // moving until the episode ends.  Used for liveliness loss; idempotent.
+  // moving until the episode ends (or the failure plan brings it back).
+  // Used for liveliness loss; idempotent.
   void FailUav(int agent);
+  // Brings a failed agent back from now on, where it stopped (as the failure
+  // plan's recover_after_slots does): a restarted actor in the service.  A
+  // UAV grounded for the episode (uav.active_min) stays grounded.
+  void RecoverUav(int agent);
   bool UavAlive(int agent) const { return uavs_[agent].alive; }
+  // The UAVs flying this episode (uav.active_min: a size drawn per episode;
+  // the others grounded from slot 0).
+  int active_fleet() const { return active_fleet_; }
   int AliveCount() const;
 
   // Local observation of agent k (obs_dim floats; all zeros if failed).
@@ -113,16 +121,26 @@ class UavNetworkEnv {
   const SlotDetail& detail() const { return detail_; }  // of the last slot (or Reset)
   const SlotMetrics& last_metrics() const { return last_metrics_; }
   const UavKinematics& kinematics() const { return kinematics_; }
-  // The failure planned for this episode: agent and slot, or -1 / -1.
-  int planned_failure_agent() const { return fail_agent_; }
-  int planned_failure_slot() const { return fail_slot_; }
+  // The failures planned for this episode, by slot: where `agent` is -1 it
+  // is drawn as the slot begins; `recover_slot` -1: it does not come back.
+  struct PlannedFailure {
+    int slot = -1;
+    int agent = -1;
+    int recover_slot = -1;
+    bool happened = false;
+  };
+  const std::vector<PlannedFailure>& failure_plan() const { return failures_; }
+  // The first planned failure's agent and slot, or -1 / -1.
+  int planned_failure_agent() const { return failures_.empty() ? -1 : failures_.front().agent; }
+  int planned_failure_slot() const { return failures_.empty() ? -1 : failures_.front().slot; }
 
  private:
   void Associate(bool count_handoffs);
   // The 10 x 10 grid of user counts / M over the area (GlobalStateLayout).
   void UserGrid(float* out) const;
+  void GroundUnusedUavs(uint64_t seed);  // uav.active_min
   void PlanFailure();
-  void ApplyDueFailure();
+  void ApplyDueFailure();  // and the recoveries due
 
   SimConfig cfg_;
   EnvSpec spec_;
@@ -134,7 +152,10 @@ class UavNetworkEnv {
 
   std::vector<UavState> uavs_;
   int slot_ = 0;
-  int fail_agent_ = -1, fail_slot_ = -1;
+  std::vector<PlannedFailure> failures_;
+  std::vector<bool> failed_this_episode_;  // a UAV fails at most once an episode
+  std::vector<bool> grounded_;             // not flying this episode (uav.active_min)
+  int active_fleet_ = 0;
   Eigen::ArrayXd gbs_shadow_gain_;
   // Per-slot work buffers, reused.
   NodePositions nodes_;

@@ -2,6 +2,9 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
+#include <cmath>
+
 namespace tag::envsim {
 
 StatusOr<SimConfig> ScenarioPreset(const std::string& scenario) {
@@ -42,6 +45,8 @@ ConfigSchema SimConfigSchema(SimConfig& c) {
   s.AddDouble("gbs.power_w", &c.gbs.power_w, 0, 1e5, "GBS constant power P_GBS");
 
   s.AddInt("uav.count", &c.uav.count, 1, 1024, "number of UAVs K_U");
+  s.AddInt("uav.active_min", &c.uav.active_min, 0, 1024,
+           "> 0: an episode flies a fleet of a size drawn in [active_min, count]; 0: all");
   s.AddDouble("uav.min_altitude_m", &c.uav.min_altitude_m, 1, 10000, "corridor floor H_min");
   s.AddDouble("uav.max_altitude_m", &c.uav.max_altitude_m, 1, 10000, "corridor ceiling H_max");
   s.AddDouble("uav.start_radius_m", &c.uav.start_radius_m, 0, 1e5,
@@ -137,12 +142,25 @@ ConfigSchema SimConfigSchema(SimConfig& c) {
            "random: last slot a failure may happen");
   s.AddInt("failure.uav", &c.failure.uav, -1, 1023, "scheduled: UAV index 0.., -1 = random");
   s.AddInt("failure.slot", &c.failure.slot, 0, 1000000, "scheduled: slot of the failure");
+  s.AddInt("failure.count", &c.failure.count, 1, 1024,
+           "UAVs that fail in an episode with failures");
+  s.AddDouble("failure.share", &c.failure.share, 0, 1,
+              "or this share of the fleet (rounded, at least 1); 0: use failure.count");
+  s.AddBool("failure.staggered", &c.failure.staggered,
+            "random: each failure at its own slot in the window (else all at one)");
+  s.AddInt("failure.recover_after_slots", &c.failure.recover_after_slots, 0, 1000000,
+           "a failed UAV comes back this many slots later (0: never)");
 
   s.AddInt("phase.merging_from_episode", &c.phase.merging_from_episode, 0, 100000000,
            "first episode of the merging phase");
   s.AddInt("phase.evacuation_from_episode", &c.phase.evacuation_from_episode, 0, 100000000,
            "first episode of the evacuation phase");
   return s;
+}
+
+int FailureCount(const FailureConfig& f, int num_uavs) {
+  if (f.share <= 0) return f.count;
+  return std::max(1, static_cast<int>(std::lround(f.share * num_uavs)));
 }
 
 Status ValidateSimConfig(const SimConfig& cfg) {
@@ -163,6 +181,18 @@ Status ValidateSimConfig(const SimConfig& cfg) {
     return err("failure.earliest_slot must not exceed failure.latest_slot");
   if (cfg.failure.uav >= cfg.uav.count)
     return err("failure.uav must be -1 or below uav.count");
+  if (cfg.uav.active_min > cfg.uav.count)
+    return err("uav.active_min (" + std::to_string(cfg.uav.active_min) + ") exceeds uav.count (" +
+               std::to_string(cfg.uav.count) + ")");
+  if (cfg.failure.share > 0 && cfg.failure.count != 1)
+    return err("give failure.count or failure.share, not both");
+  if (cfg.failure.count > cfg.uav.count)
+    return err("failure.count (" + std::to_string(cfg.failure.count) + ") exceeds uav.count (" +
+               std::to_string(cfg.uav.count) + ")");
+  if (cfg.failure.uav >= 0 && FailureCount(cfg.failure, cfg.uav.count) > 1)
+    return err("failure.uav names one UAV: with more than one failure they are drawn (failure.uav -1)");
+  if (cfg.failure.staggered && cfg.failure.mode != "random")
+    return err("failure.staggered needs failure.mode random (a window to draw the slots in)");
   if (cfg.phase.merging_from_episode > cfg.phase.evacuation_from_episode)
     return err("phase.merging_from_episode must not exceed phase.evacuation_from_episode");
   return Status::Ok();

@@ -47,6 +47,10 @@ struct UavConfig {
   double velocity_noise_std_mps = 0.5;
   double safety_distance_m = 10.0;   // d_safe
   double comm_range_m = 500.0;       // R_comm between UAVs
+  // > 0: each episode flies a fleet of a size drawn uniformly in
+  // [active_min, count] (training over varied fleet sizes); the other UAVs,
+  // drawn at random, stay grounded: down from slot 0, as failed ones.
+  int active_min = 0;
 };
 
 struct ActionConfig {
@@ -115,16 +119,31 @@ struct EpisodeConfig {
 };
 
 struct FailureConfig {
-  // none: no failure; random: with `probability` one random alive UAV fails at a
-  // slot uniform in [earliest_slot, latest_slot]; scheduled: UAV `uav` (-1: a
-  // random one) fails at `slot` (the resilience test: uav -1, slot 100).
+  // none: no failure; random: with `probability` an episode has failures, at
+  // a slot uniform in [earliest_slot, latest_slot] (`staggered`: each failure
+  // at a slot of its own, drawn in that window); scheduled: at `slot`, UAV
+  // `uav` (-1: drawn; the resilience test: uav -1, slot 100).  An episode
+  // with failures loses `count` UAVs, or the `share` of the fleet when share
+  // > 0 (rounded to the nearest, at least 1), each drawn among the alive
+  // that have not failed yet.  With `recover_after_slots` > 0 a failed UAV
+  // comes back that many slots later, where it stopped, at rest (a restarted
+  // actor process); a UAV fails at most once an episode.  README, "Model
+  // choices".
   std::string mode = "random";
   double probability = 0.5;
   int earliest_slot = 50;
   int latest_slot = 150;
   int uav = -1;
   int slot = 100;
+  int count = 1;
+  double share = 0.0;
+  bool staggered = false;
+  int recover_after_slots = 0;
 };
+
+// UAVs that fail in an episode with failures: `share` of the fleet when set, else `count`.
+// (`num_uavs`: the episode's flying fleet.)
+int FailureCount(const FailureConfig& f, int num_uavs);
 
 struct SimConfig {
   std::string scenario = "urban";

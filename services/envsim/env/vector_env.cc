@@ -26,6 +26,10 @@ void VectorEnv::FailUav(int agent) {
   for (auto& e : envs_) e.FailUav(agent);
 }
 
+void VectorEnv::RecoverUav(int agent) {
+  for (auto& e : envs_) e.RecoverUav(agent);
+}
+
 void VectorEnv::Observations(float* out) const {
   const int stride = spec().num_agents * spec().obs_dim;
   for (int i = 0; i < size(); ++i) envs_[i].Observations(out + i * stride);

@@ -33,6 +33,8 @@ class VectorEnv {
   bool IsDone() const { return envs_.front().IsDone(); }
   // Fails agent k in every environment (an actor process is gone).
   void FailUav(int agent);
+  // Brings agent k back in every environment (its actor was restarted).
+  void RecoverUav(int agent);
 
   void Observations(float* out) const;   // E * K_U * obs_dim
   void GlobalStates(float* out) const;   // E * state_dim

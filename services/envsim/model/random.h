@@ -57,7 +57,7 @@ class Mt19937_64 {
 
 using Rng = Mt19937_64;
 
-enum class RandomStream : uint32_t { kInit = 0, kUsers = 1, kUavNoise = 2, kFailures = 3 };
+enum class RandomStream : uint32_t { kInit = 0, kUsers = 1, kUavNoise = 2, kFailures = 3, kFleet = 4 };
 
 inline Rng MakeStream(uint64_t seed, RandomStream stream) {
   std::seed_seq seq{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),

@@ -234,7 +234,7 @@ StatusOr<PolicyWeights> ReadPolicyFile(const std::string& path, const EnvSpec& s
   std::ifstream in(path, std::ios::binary);
   if (!in) return Status::Error("cannot read policy file '" + path + "'");
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  StatusOr<PolicyWeights> w = DecodePolicyBlob(bytes, *arch);
+  StatusOr<PolicyWeights> w = DecodePolicyBlobAnyFleet(bytes, *arch);  // zero-shot at other sizes
   if (!w.ok()) return Status::Error("policy file '" + path + "': " + w.status().message());
   return w;
 }

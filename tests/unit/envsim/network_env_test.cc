@@ -2,9 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include "common/agent_interface.h"
 #include "services/envsim/env/vector_env.h"
+#include "services/envsim/model/random.h"
 
 namespace tag::envsim {
 namespace {
@@ -113,6 +116,225 @@ TEST(NetworkEnvTest, ScheduledFailureAtSlot100) {
   EXPECT_FALSE(env.UavAlive(2));
   env.Reset(1);  // a failure lasts until the episode ends
   EXPECT_TRUE(env.UavAlive(2));
+}
+
+// Several failures an episode (issue 23): counted by hand from the alive
+// flags over seeded episodes, against the rules of FailureConfig.
+struct FailureTally {
+  std::vector<int> fail_slots;    // per UAV: the slot it was first down, -1 never
+  std::vector<int> back_slots;    // per UAV: the slot it was up again, -1 never
+  std::vector<int> alive_by_slot;
+};
+
+FailureTally CountFailures(UavNetworkEnv& env, uint64_t seed) {
+  env.Reset(seed);
+  const int k_u = env.spec().num_agents;
+  FailureTally c{std::vector<int>(k_u, -1), std::vector<int>(k_u, -1), {}};
+  std::vector<int> hover(k_u, 0);
+  while (!env.IsDone()) {
+    const int slot = env.slot();  // the slot about to be simulated: who serves it
+    for (int k = 0; k < k_u; ++k) {
+      if (!env.UavAlive(k) && c.fail_slots[k] < 0) c.fail_slots[k] = slot;
+      if (env.UavAlive(k) && c.fail_slots[k] >= 0 && c.back_slots[k] < 0) c.back_slots[k] = slot;
+    }
+    c.alive_by_slot.push_back(env.Step(hover).metrics.alive_uavs);
+  }
+  return c;
+}
+
+TEST(NetworkEnvTest, TwoFailuresAtOneSlotInTheWindow) {
+  SimConfig cfg = *ScenarioPreset("urban");
+  cfg.failure.probability = 1.0;
+  cfg.failure.count = 2;
+  UavNetworkEnv env(cfg);
+  for (uint64_t seed = 1; seed <= 30; ++seed) {
+    const FailureTally c = CountFailures(env, seed);
+    std::vector<int> failed;
+    for (int k = 0; k < 4; ++k)
+      if (c.fail_slots[k] >= 0) failed.push_back(k);
+    ASSERT_EQ(failed.size(), 2u) << "seed " << seed;
+    const int slot = c.fail_slots[failed[0]];
+    EXPECT_EQ(c.fail_slots[failed[1]], slot) << "seed " << seed;  // not staggered: one slot
+    EXPECT_GE(slot, 50);
+    EXPECT_LE(slot, 150);
+    for (int t = 0; t < 200; ++t) EXPECT_EQ(c.alive_by_slot[t], t < slot ? 4 : 2) << "slot " << t;
+    EXPECT_EQ(c.back_slots, std::vector<int>(4, -1));  // no recovery asked
+  }
+}
+
+TEST(NetworkEnvTest, HalfOfSixteenStaggered) {
+  SimConfig cfg = *ScenarioPreset("urban");
+  cfg.uav.count = 16;
+  cfg.failure.probability = 1.0;
+  cfg.failure.share = 0.5;  // 8 of 16
+  cfg.failure.staggered = true;
+  ASSERT_EQ(FailureCount(cfg.failure, 16), 8);
+  UavNetworkEnv env(cfg);
+  int distinct_slot_sets = 0;
+  for (uint64_t seed = 1; seed <= 10; ++seed) {
+    const FailureTally c = CountFailures(env, seed);
+    std::vector<int> slots;
+    for (int s : c.fail_slots)
+      if (s >= 0) slots.push_back(s);
+    ASSERT_EQ(slots.size(), 8u) << "seed " << seed;
+    std::sort(slots.begin(), slots.end());
+    EXPECT_GE(slots.front(), 50);
+    EXPECT_LE(slots.back(), 150);
+    if (slots.front() != slots.back()) ++distinct_slot_sets;
+    // Alive = 16 minus the failures due by each slot.
+    for (int t = 0; t < 200; ++t) {
+      const int due = static_cast<int>(std::count_if(slots.begin(), slots.end(), [&](int s) { return s <= t; }));
+      EXPECT_EQ(c.alive_by_slot[t], 16 - due) << "seed " << seed << " slot " << t;
+    }
+  }
+  EXPECT_EQ(distinct_slot_sets, 10);  // staggered: never all at one slot (8 draws of 101)
+}
+
+// Urban, UAV 1 down from slot 50 and back at slot 80 (the failure plan).
+SimConfig UavOneDownFrom50To80() {
+  SimConfig cfg = *ScenarioPreset("urban");
+  cfg.failure.mode = "scheduled";
+  cfg.failure.uav = 1;
+  cfg.failure.slot = 50;
+  cfg.failure.recover_after_slots = 30;
+  return cfg;
+}
+
+TEST(NetworkEnvTest, AFailedUavComesBackWhereItStopped) {
+  UavNetworkEnv env(UavOneDownFrom50To80());
+  const FailureTally c = CountFailures(env, 3);
+  EXPECT_EQ(c.fail_slots, (std::vector<int>{-1, 50, -1, -1}));
+  EXPECT_EQ(c.back_slots, (std::vector<int>{-1, 80, -1, -1}));  // down for slots 50..79
+  for (int t = 0; t < 200; ++t) EXPECT_EQ(c.alive_by_slot[t], t >= 50 && t < 80 ? 3 : 4) << t;
+  // Where it stopped, at rest, and serving again.
+  env.Reset(3);
+  std::vector<int> east(4, 5);  // +x fast
+  Eigen::Vector3d stopped;
+  while (env.slot() < 80) {
+    env.Step(east);
+    if (env.slot() == 50) stopped = env.uavs()[1].pos_m;
+    if (env.slot() > 50 && env.slot() < 80) {
+      EXPECT_EQ(env.uavs()[1].pos_m, stopped);
+    }
+  }
+  EXPECT_TRUE(env.UavAlive(1));
+  EXPECT_EQ(env.uavs()[1].pos_m, stopped);
+  EXPECT_TRUE(env.uavs()[1].vel_mps.isZero());
+  std::vector<float> obs(env.spec().obs_dim);
+  env.Observation(1, obs.data());
+  EXPECT_NE(obs[ObservationLayout::kGbs], 0.0f);  // observed again
+}
+
+// The service's restarted actor: envsim fails the UAV as slot 50 begins
+// (FailUav after 50 steps) and brings it back as slot 80 begins
+// (RecoverUav after 80): the episode is the planned one's, every slot.
+TEST(NetworkEnvTest, ExternalFailAndRecoverEqualThePlannedOnes) {
+  const SimConfig planned_cfg = UavOneDownFrom50To80();
+  SimConfig external_cfg = planned_cfg;
+  external_cfg.failure.mode = "none";
+  UavNetworkEnv planned(planned_cfg), external(external_cfg);
+  planned.Reset(7);
+  external.Reset(7);
+  std::vector<int> actions = {5, 1, 3, 6};
+  std::vector<float> a(planned.spec().obs_dim * 4), b(a.size());
+  for (int t = 0; t < 200; ++t) {
+    if (t == 50) external.FailUav(1);
+    if (t == 80) external.RecoverUav(1);
+    planned.Observations(a.data());
+    external.Observations(b.data());
+    ASSERT_EQ(a, b) << "slot " << t;
+    ASSERT_EQ(planned.UavAlive(1), external.UavAlive(1)) << "slot " << t;
+    const StepResult p = planned.Step(actions), e = external.Step(actions);
+    ASSERT_EQ(p.metrics.reward, e.metrics.reward) << "slot " << t;
+    ASSERT_EQ(planned.uavs()[1].pos_m, external.uavs()[1].pos_m) << "slot " << t;
+    actions[t % 4] = (actions[t % 4] + 1) % 7;
+  }
+  EXPECT_TRUE(external.UavAlive(1));
+  // A UAV grounded for the episode (uav.active_min) is not brought back.
+  SimConfig varied = *ScenarioPreset("urban");
+  varied.uav.count = 8;
+  varied.uav.active_min = 4;
+  varied.failure.mode = "none";
+  UavNetworkEnv env(varied);
+  uint64_t seed = 1;
+  while (env.Reset(seed), env.active_fleet() == 8) ++seed;
+  int grounded = 0;
+  while (env.UavAlive(grounded)) ++grounded;
+  env.RecoverUav(grounded);
+  EXPECT_FALSE(env.UavAlive(grounded));
+  EXPECT_EQ(env.AliveCount(), env.active_fleet());
+}
+
+TEST(NetworkEnvTest, AUavFailsAtMostOnceAnEpisode) {
+  SimConfig cfg = *ScenarioPreset("urban");
+  cfg.failure.probability = 1.0;
+  cfg.failure.count = 2;
+  cfg.failure.staggered = true;
+  cfg.failure.recover_after_slots = 1;  // back at once: the second draw could pick it again
+  UavNetworkEnv env(cfg);
+  for (uint64_t seed = 1; seed <= 30; ++seed) {
+    const FailureTally c = CountFailures(env, seed);
+    EXPECT_EQ(std::count_if(c.fail_slots.begin(), c.fail_slots.end(), [](int s) { return s >= 0; }), 2)
+        << "seed " << seed;
+  }
+}
+
+TEST(NetworkEnvTest, VariedFleetSizesGroundTheRest) {
+  SimConfig cfg = *ScenarioPreset("urban");
+  cfg.uav.count = 8;
+  cfg.uav.active_min = 4;
+  cfg.failure.mode = "none";
+  UavNetworkEnv env(cfg);
+  std::vector<int> seen(9, 0);
+  for (uint64_t seed = 1; seed <= 40; ++seed) {
+    env.Reset(seed);
+    const int size = env.active_fleet();
+    ASSERT_GE(size, 4);
+    ASSERT_LE(size, 8);
+    ++seen[size];
+    std::vector<float> obs(env.spec().obs_dim);
+    for (int k = 0; k < 8; ++k) {
+      env.Observation(k, obs.data());
+      const bool zero = std::all_of(obs.begin(), obs.end(), [](float x) { return x == 0.0f; });
+      EXPECT_EQ(zero, !env.UavAlive(k)) << "seed " << seed << " uav " << k;  // grounded: all zeros
+    }
+    const FailureTally c = CountFailures(env, seed);
+    for (int alive : c.alive_by_slot) ASSERT_EQ(alive, size) << "seed " << seed;  // from slot 0 on
+  }
+  for (int size = 4; size <= 8; ++size) EXPECT_GT(seen[size], 0) << size;  // every size drawn
+  EXPECT_EQ(seen[0] + seen[1] + seen[2] + seen[3], 0);
+  // With a share of failures, the share is of the flying fleet: 0.5 of it.
+  cfg.failure.mode = "random";
+  cfg.failure.probability = 1.0;
+  cfg.failure.share = 0.5;
+  UavNetworkEnv failing(cfg);
+  for (uint64_t seed = 1; seed <= 10; ++seed) {
+    failing.Reset(seed);
+    const int size = failing.active_fleet();
+    const FailureTally c = CountFailures(failing, seed);
+    EXPECT_EQ(c.alive_by_slot.back(), size - std::max(1, static_cast<int>(std::lround(0.5 * size))))
+        << "seed " << seed;
+  }
+}
+
+TEST(NetworkEnvTest, OneFailureDrawsAsTheFirstVersionDid) {
+  // count = 1, not staggered: the plan is the first version's (whether,
+  // when, then who among the alive), so its runs are unchanged.
+  SimConfig cfg = *ScenarioPreset("urban");
+  cfg.failure.probability = 1.0;
+  UavNetworkEnv env(cfg);
+  env.Reset(5);
+  Rng rng = MakeStream(5, RandomStream::kFailures);
+  std::bernoulli_distribution happens(1.0);
+  std::uniform_int_distribution<int> slot(50, 150);
+  ASSERT_TRUE(happens(rng));
+  const int when = slot(rng);
+  std::uniform_int_distribution<size_t> pick(0, 3);
+  const int who = static_cast<int>(pick(rng));
+  const FailureTally c = CountFailures(env, 5);
+  std::vector<int> expected(4, -1);
+  expected[who] = when;
+  EXPECT_EQ(c.fail_slots, expected);
 }
 
 TEST(NetworkEnvTest, RandomFailuresFollowTheSpec) {

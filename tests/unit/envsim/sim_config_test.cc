@@ -51,6 +51,26 @@ TEST(SimConfigTest, ScenarioOverrideSelectsThePreset) {
   EXPECT_EQ(cfg->channel.los_a, 9.61);
 }
 
+TEST(SimConfigTest, FailureCountsAreChecked) {
+  auto error = [](std::vector<std::string> sets) {
+    StatusOr<SimConfig> c = LoadSimConfig("", sets, "urban");
+    return c.ok() ? std::string("ok") : c.status().message();
+  };
+  EXPECT_EQ(error({"failure.count=5"}), "config: failure.count (5) exceeds uav.count (4)");
+  EXPECT_EQ(error({"failure.count=4"}), "ok");
+  EXPECT_EQ(error({"uav.active_min=5"}), "config: uav.active_min (5) exceeds uav.count (4)");
+  EXPECT_EQ(error({"failure.count=2", "failure.share=0.5"}),
+            "config: give failure.count or failure.share, not both");
+  EXPECT_EQ(error({"failure.mode=scheduled", "failure.uav=1", "failure.count=2"}),
+            "config: failure.uav names one UAV: with more than one failure they are drawn (failure.uav -1)");
+  EXPECT_EQ(error({"failure.mode=scheduled", "failure.staggered=true"}),
+            "config: failure.staggered needs failure.mode random (a window to draw the slots in)");
+  EXPECT_EQ(FailureCount(FailureConfig{.share = 0.25}, 4), 1);
+  EXPECT_EQ(FailureCount(FailureConfig{.share = 0.25}, 8), 2);
+  EXPECT_EQ(FailureCount(FailureConfig{.share = 0.5}, 16), 8);
+  EXPECT_EQ(FailureCount(FailureConfig{.share = 0.1}, 4), 1);  // at least one
+}
+
 TEST(SimConfigTest, BadConfigsNameTheKey) {
   struct Bad {
     std::string yaml, key;
