@@ -3,7 +3,7 @@
 
     deploy/run_local.py [--method tag-mappo|mlp-mappo|qmix] [--scenario urban]
                         [--episodes 5000] [--envs 8] [--envsims 1] [--seed 0]
-                        [--run-dir runs/NAME] [--kill-actor K:EPISODE:SLOT]...
+                        [--run-dir runs/NAME] [--kill-actor K:EPISODE:SLOT[:BACK]]...
                         [--restart-after SECONDS] [--set key=value]... [--ppo key=value]...
                         [--qmix key=value]... [--profile XML] [--actor-scheduling batch|normal]
                         [--actor-cpus spread|none] [--round-trip-log]
@@ -27,9 +27,14 @@ segments are removed with `fastdds shm clean`. --kill-actor K:E:S makes the
 envsim whose iteration holds episode E announce slot S, and this launcher
 then SIGKILLs actor K, a real node failure; one actor serves all of an
 envsim's environments, so UAV K fails in every episode of that iteration.
+--kill-actor K:E:S:B also starts actor K again at slot B of that iteration
+(envsim announces it and waits for the new actor's answer), its UAV serving
+from slot B: failure.recover_after_slots = B - S by real process restart.
 A kill of an episode or slot the run does not have is refused at start; one
 that did not happen by the end of the run is an error (exit status 1).
 --restart-after starts the actor again that many seconds later.
+--standby-learner starts a second learner that takes over, from the newest
+checkpoint, when the first one's DDS liveliness is lost.
 
 --live [PORT] (default 8765) also starts the monitor (services/monitor): the
 live view on http://127.0.0.1:PORT/, a page of its own and the Foxglove
@@ -67,7 +72,8 @@ def main():
         print(f"[launcher] error: kill(s) asked for did not happen before the run ended: "
               f"{', '.join(missed)}", flush=True)
         code = code or 1
-    print(f"[launcher] done ({'envsim' if args.policy else 'learner'} exit {code}, {launcher.kills} actor kill(s), {launcher.restart_count()} restart(s)); "
+    print(f"[launcher] done ({'envsim' if args.policy else 'learner'} exit {code}, {launcher.kills} actor kill(s), {launcher.restart_count()} restart(s)"
+          f"{f', {launcher.takeovers} standby takeover(s)' if args.standby_learner else ''}); "
           f"run folder {launcher.run_dir}", flush=True)
     return code
 

@@ -1,6 +1,10 @@
 #include "common/dds/dds.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <iterator>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -14,6 +18,7 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <spdlog/spdlog.h>
 
 #include "envelopePubSubTypes.h"
@@ -37,6 +42,43 @@ namespace {
 
 uint64_t HandleId(const fdds::InstanceHandle_t& h) { return WriterId(h.value, sizeof(h.value)); }
 
+bool UsesSharedMemory(const fdds::DomainParticipantQos& q) {
+  for (const auto& t : q.transport().user_transports)
+    if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t))
+      return true;
+  return false;
+}
+
+// Participant ids a shared-memory participant may take: its ports are
+// 7410 + 250 domain + 2 id (+1), and deploy/qos/local_shm.xml's initial
+// peers cover this many ids.
+constexpr int kMaxParticipantIds = 120;
+
+std::string ClaimPath(int domain, int id) {
+  return "/dev/shm/tag-participant-d" + std::to_string(domain) + "-" + std::to_string(id);
+}
+
+// With shared memory a participant's ports are named after its id, and
+// Fast DDS gives a new process the lowest free id: the one a SIGKILLed
+// process left, whose port it had left wedged (Fast DDS 2.9; a restart
+// then received nothing either).  So each process claims an id no process
+// of this domain has used since the last cleanup (a file created
+// exclusively; a clean exit gives it back, a SIGKILL leaves it claimed)
+// whose port file is not there.  -1: none left.
+int ClaimFreshParticipantId(int domain) {
+  for (int id = 0; id < kMaxParticipantIds; ++id) {
+    const int port = 7410 + 250 * domain + 2 * id;
+    if (access(("/dev/shm/fastrtps_port" + std::to_string(port)).c_str(), F_OK) == 0) continue;
+    const int fd = open(ClaimPath(domain, id).c_str(), O_CREAT | O_EXCL | O_WRONLY, 0644);
+    if (fd < 0) continue;  // EEXIST: claimed (alive, or killed)
+    const std::string pid = std::to_string(getpid()) + "\n";
+    (void)!write(fd, pid.data(), pid.size());
+    close(fd);
+    return id;
+  }
+  return -1;
+}
+
 // Keys per topic (the agents of tag/v1/actor/action).  Fast DDS's default
 // is 10 instances per reader: with 16 UAVs the actions of the 6 agents whose
 // keys came last were rejected by envsim's reader, so every slot missed
@@ -57,7 +99,12 @@ void ApplyKind(Qos& q, QosKind kind, double lease_s) {
     q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
     q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
     q.history().depth = 1;
+  } else if (kind == QosKind::kLatest) {
+    q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+    q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    q.history().depth = 1;
   } else if (kind == QosKind::kLatched) {
+    q.ownership().kind = fdds::EXCLUSIVE_OWNERSHIP_QOS;
     q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
     q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
     q.history().depth = 1;
@@ -221,6 +268,7 @@ DdsContext::~DdsContext() {
     participant_->delete_contained_entities();
     fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
   }
+  if (claimed_id_ >= 0) unlink(ClaimPath(domain_, claimed_id_).c_str());  // its ports are sound
 }
 
 Status DdsContext::Init(int domain, const std::string& profile_file, const std::string& name,
@@ -237,6 +285,16 @@ Status DdsContext::Init(int domain, const std::string& profile_file, const std::
       ReturnCode_t::RETCODE_OK)
     return Status::Error("'" + profile_file + "' has no participant profile 'tag_participant'");
   qos.name(name);
+  if (UsesSharedMemory(qos) && qos.wire_protocol().participant_id < 0) {
+    claimed_id_ = ClaimFreshParticipantId(domain);
+    if (claimed_id_ < 0)
+      return Status::Error("no fresh DDS participant id left on domain " + std::to_string(domain) +
+                           " (" + std::to_string(kMaxParticipantIds) +
+                           " claimed since the last cleanup of /dev/shm/tag-participant-d" +
+                           std::to_string(domain) + "-*)");
+    domain_ = domain;
+    qos.wire_protocol().participant_id = claimed_id_;
+  }
   participant_ = factory->create_participant(domain, qos);
   if (!participant_) return Status::Error("cannot create a DDS participant on domain " +
                                           std::to_string(domain));
@@ -255,11 +313,13 @@ fdds::Topic* DdsContext::TopicFor(const std::string& name) {
   return t;
 }
 
-std::unique_ptr<EnvelopeWriter> DdsContext::Writer(const std::string& topic, QosKind kind) {
+std::unique_ptr<EnvelopeWriter> DdsContext::Writer(const std::string& topic, QosKind kind,
+                                                   uint32_t ownership_strength) {
   auto w = std::make_unique<EnvelopeWriter>();
   w->publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
   ApplyKind(q, kind, lease_s_);
+  q.ownership_strength().value = ownership_strength;
   if (kind == QosKind::kLiveStream) {
     // AUTOMATIC liveliness was only ever lost with the participant (its 1 s
     // lease), never at the 0.5 s writer lease; asserted by the actor itself,

@@ -49,10 +49,18 @@ namespace tag::dds {
 inline constexpr uint32_t kSchemaVersion = 1;
 
 enum class QosKind {
-  kStream,     // reliable, volatile, keep-all (obs, rollout)
-  kLatched,    // reliable, transient-local, keep-last-1 (policy, control)
+  kStream,     // reliable, volatile, keep-all (rollout)
+  kLatched,    // reliable, transient-local, keep-last-1, exclusive ownership (the
+               // learner's policy, control and progress): of several learners (a
+               // standby that took over, a stopped one continued) readers take the
+               // strongest live writer's samples of a key only
   kLiveStream, // kStream plus liveliness with the context's lease (actions): the writer
                // offers MANUAL_BY_TOPIC and its owner calls AssertLiveliness()
+  kLatest,     // reliable, volatile, keep-last-1 (obs): each sample supersedes the key's
+               // last, so a reader that stops acking (a killed process, until its
+               // participant's lease ends) never fills the writer's history and
+               // blocks its writes (seen: keep-all with 400 unacked samples per key
+               // refused the observation of a slot after an actor's replacement)
   kSnapshot,   // best effort, volatile, keep-last-1 (the live view): never blocks or
                // queues for a slow reader, a lost sample is simply superseded
 };
@@ -168,7 +176,10 @@ class DdsContext {
   // and creates a participant named `name` on `domain`.
   Status Init(int domain, const std::string& profile_file, const std::string& name,
               double liveliness_lease_s = 0.5);
-  std::unique_ptr<EnvelopeWriter> Writer(const std::string& topic, QosKind kind);
+  // `ownership_strength` ranks the writers of a kLatched key (DDS exclusive
+  // ownership): the strongest live one is heard.
+  std::unique_ptr<EnvelopeWriter> Writer(const std::string& topic, QosKind kind,
+                                         uint32_t ownership_strength = 0);
   // Samples are queued for Take, or, with a `handler`, handed to it on the
   // middleware's receive thread as they arrive: that saves a thread wake-up
   // and a context switch per sample, which dominate the actor's CPU on a
@@ -187,6 +198,9 @@ class DdsContext {
   std::map<std::string, TopicDrops> DropCounts() const;
   // Adds DropCounts to a summary's "drops" (every reader's topic, zeros too).
   void AddDropsTo(RunSummary* summary) const;
+  // The participant id claimed for a shared-memory profile (-1: none, Fast
+  // DDS chose; see Init).
+  int claimed_participant_id() const { return claimed_id_; }
 
  private:
   eprosima::fastdds::dds::Topic* TopicFor(const std::string& name);
@@ -194,6 +208,8 @@ class DdsContext {
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
   std::vector<std::pair<std::string, std::shared_ptr<const DropCounters>>> reader_drops_;
   double lease_s_ = 0.5;
+  int domain_ = 0;
+  int claimed_id_ = -1;  // shared memory: the participant id this process claimed
 };
 
 // Hash of a publication handle, the `writer` of Sample and LivelinessEvent.

@@ -12,7 +12,9 @@
      8 runs), and its SHM port, left by the dead process, is the likely
      cause.  Loopback UDP passed the same tests 10 times in 10 at the same
      speed (obs -> action round trip p50 1.2 ms either way).  local_shm.xml
-     keeps the SHM + loopback variant for runs without process kills. -->
+     keeps the SHM + loopback variant; since each process claims a fresh
+     participant id (common/dds/dds.cc) it survives the fault soaks too
+     (docs/operations.md), but UDP keeps the longer record. -->
 <dds>
   <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
     <transport_descriptors>

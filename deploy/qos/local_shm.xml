@@ -1,7 +1,9 @@
 <?xml version="1.0" encoding="UTF-8" ?>
-<!-- Variant of local.xml with the shared-memory transport first (see the
-     caveat there: a process started in place of a SIGKILLed one may miss
-     messages).  Every byte stays on this machine.
+<!-- Variant of local.xml with the shared-memory transport first.  A
+     process started in place of a SIGKILLed one used to take its
+     participant id and so its ports, which the kill could leave wedged;
+     each process now claims an id unused since the last cleanup
+     (common/dds/dds.cc).  Every byte stays on this machine.
      Shared memory, and UDPv4 only on the loopback interface (whitelist
      127.0.0.1: every UDP locator, multicast included, is bound to lo); the
      initial peers on localhost find participants even where lo has no
@@ -22,7 +24,10 @@
         <interfaceWhiteList>
           <address>127.0.0.1</address>
         </interfaceWhiteList>
-        <maxInitialPeersRange>32</maxInitialPeersRange>  <!-- participants per host -->
+        <!-- participants per host: each process claims a participant id not used
+             since the last cleanup (common/dds/dds.cc), so after restarts ids
+             go past the first few; 120 is Fast DDS's limit. -->
+        <maxInitialPeersRange>120</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
 

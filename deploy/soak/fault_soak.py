@@ -2,11 +2,23 @@
 """Fault-injection soak: the local deployment under repeated process deaths.
 
     deploy/soak/fault_soak.py [--kills 20] [--episodes 400] [--envs 4] [--seed 0]
-                         [--run-dir DIR] [--set key=value]...
+                         [--run-dir DIR] [--set key=value]... [--signals kill,term,stop]
+                         [--supervised]
 
-At random moments it sends SIGKILL or SIGTERM to a random process (an actor,
-the envsim or the learner), then restarts it. When the kills are done it lets
-the run finish and checks that:
+At random moments it sends SIGKILL or SIGTERM (or, with --signals ...,stop,
+SIGSTOP and SIGCONT 0.5-3 s later) to a random process (an actor, the envsim
+or the learner), then restarts it; with --supervised the launcher's
+supervisor restarts what died, and the soak only what SIGTERM stopped
+cleanly (exit 0 is "done" to the supervisor).  The long soak of
+docs/operations.md:
+
+    deploy/soak/fault_soak.py --kills 100 --episodes 3000 --envs 2 --set episode.slots=100 \
+        --signals kill,term,stop --supervised --seed 1 [--profile deploy/qos/local_shm.xml]
+
+For each kind of process and signal it reports the time to recover: from
+the signal to the first moment the run has recorded more episodes than it
+had then (p50 and max).  When the kills are done it lets the run finish and
+checks that:
 - the learner completed every episode;
 - metrics.csv numbers the episodes 0..N-1, each once, never going back;
 - no checkpoint was ever half-written (the learner sets an unreadable one
@@ -40,6 +52,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
@@ -65,10 +78,21 @@ def main():
                         "deploy/qos/local_shm.xml adds shared memory)")
     p.add_argument("--stall", type=float, default=60.0,
                    help="seconds without a finished episode that count as a stalled run")
+    p.add_argument("--signals", default="kill,term",
+                   help="comma-separated, of kill (SIGKILL), term (SIGTERM), stop (SIGSTOP, then "
+                        "SIGCONT 0.5-3 s later); default kill,term")
+    p.add_argument("--supervised", action="store_true",
+                   help="the launcher's supervisor restarts what died (its back-off and a budget "
+                        "of --kills restarts per process), not the soak")
     a = p.parse_args()
+    names = {"kill": signal.SIGKILL, "term": signal.SIGTERM, "stop": signal.SIGSTOP}
+    signals = [s.strip() for s in a.signals.split(",") if s.strip()]
+    if not signals or any(s not in names for s in signals):
+        p.error(f"--signals {a.signals!r}: a comma-separated list of kill, term, stop")
     argv = ["--episodes", str(a.episodes), "--envs", str(a.envs), "--seed", str(a.seed),
             "--checkpoint-every", "1", "--profile", a.profile, "--agents", str(a.agents),
-            "--set", f"uav.count={a.agents}"] + sum((["--set", s] for s in a.set), [])
+            "--set", f"uav.count={a.agents}"] + sum((["--set", s] for s in a.set), []) + (
+            ["--restart-budget", str(a.kills)] if a.supervised else [])
     if a.run_dir:
         if os.path.exists(os.path.join(a.run_dir, "metrics.csv")):
             sys.exit(f"fault_soak: {a.run_dir} already holds a run; give a new --run-dir")
@@ -86,29 +110,62 @@ def main():
     shm_in_use = 0
     t_end = time.time() + a.timeout
     forced = []
+    kills = []  # (kind, signal name, time, episodes recorded then)
+    learner_resumes_at = None
+    progress = []  # (time, episodes recorded), sampled every 0.1 s
+    stop_watch = threading.Event()
+
+    def watch():
+        while not stop_watch.is_set():
+            progress.append((time.time(), episodes_recorded(launcher.run_dir)))
+            if a.supervised:
+                launcher.supervise("learner")
+            stop_watch.wait(0.1)
+    watcher = threading.Thread(target=watch, daemon=True)
+    watcher.start()
     try:
         for i in range(a.kills):
             time.sleep(rng.uniform(a.min_gap, a.max_gap))
             shm_in_use = max(shm_in_use, len(run_local.shared_memory_files() - shm_before))
-            learner = launcher.procs["learner"]
-            if learner.poll() is not None:
+            if learner_done(launcher, a.supervised) is not None:
                 print(f"[soak] the run finished before kill {i + 1}", flush=True)
                 break
-            victim = rng.choice(["learner", "envsim0"] + [f"actor{k}" for k in range(a.agents)])
-            sig = rng.choice([signal.SIGKILL, signal.SIGTERM])
+            if launcher.gave_up:
+                raise RuntimeError(f"the supervisor gave up on {launcher.gave_up}")
+            # Only a running process (the supervisor may be between restarts).
+            running = [n for n in ["learner", "envsim0"] + [launcher.actor_name(k) for k in range(a.agents)]
+                       if launcher.procs[n].poll() is None and n not in launcher.pending]
+            victim = rng.choice(running)
+            sig = names[rng.choice(signals)]
             proc = launcher.procs[victim]
+            kills.append((victim.rstrip("0123456789"), signal.Signals(sig).name, time.time(),
+                          episodes_recorded(launcher.run_dir)))
             proc.send_signal(sig)
-            proc.wait(timeout=30)
             kinds[victim.rstrip("0123456789")] += 1
-            print(f"[soak] kill {i + 1}: {signal.Signals(sig).name} {victim} (pid {proc.pid}); "
-                  f"restarting", flush=True)
-            time.sleep(0.3)
-            launcher.restart(victim)
-        code = wait_for_learner(launcher, t_end, a.stall)
+            if sig == signal.SIGSTOP:
+                pause = rng.uniform(0.5, 3.0)
+                time.sleep(pause)
+                proc.send_signal(signal.SIGCONT)
+                print(f"[soak] kill {i + 1}: SIGSTOP {victim} (pid {proc.pid}), SIGCONT after "
+                      f"{pause:.1f} s", flush=True)
+                continue
+            proc.wait(timeout=30)
+            if victim == "learner":  # what its next start must resume from (-1: none yet)
+                learner_resumes_at = newest_checkpoint(launcher.run_dir)
+            by_soak = not a.supervised or proc.returncode == 0
+            print(f"[soak] kill {i + 1}: {signal.Signals(sig).name} {victim} (pid {proc.pid}, exit "
+                  f"{proc.returncode}); restarted by {'the soak' if by_soak else 'the supervisor'}",
+                  flush=True)
+            if by_soak:
+                time.sleep(0.3)
+                launcher.restart(victim)
+        code = wait_for_learner(launcher, t_end, a.stall, a.supervised)
     except Exception as e:  # a timeout or a wedged process: report and fail
         print(f"[soak] FAILED: {e!r}", flush=True)
         code = 1
     finally:
+        stop_watch.set()
+        watcher.join()
         forced = launcher.stop_processes()
     # Before any cleanup: what the processes left.
     domain_left = run_local.domain_processes(launcher.domain)
@@ -122,16 +179,18 @@ def main():
     bad_exits = {name: p.returncode for name, p in launcher.procs.items() if p.returncode != 0}
     if bad_exits:
         problems.append(f"processes that did not exit 0: {bad_exits}")
-    # A learner killed during the soak must have come back by resuming, not
-    # by starting over (its last start's summary.json says where it began).
-    if kinds["learner"]:
+    # A learner killed during the soak must have come back by resuming from
+    # the newest checkpoint its death left, not by starting over (its last
+    # start's summary.json says where it began; -1: a fresh start).
+    if learner_resumes_at is not None:
         try:
             resumed = read_summary(launcher.summary_path("learner"))["resumed_at_episode"]
         except (OSError, KeyError, ValueError):
             resumed = None
-        if resumed is None or resumed <= 0:
-            problems.append(f"the learner was killed {kinds['learner']} time(s) but its last start "
-                            f"did not resume (resumed_at_episode {resumed})")
+        if resumed != learner_resumes_at:
+            problems.append(f"the learner was killed {kinds['learner']} time(s); its last start "
+                            f"resumed at episode {resumed}, not at the newest checkpoint "
+                            f"({learner_resumes_at})")
     if code != 0:
         problems.append(f"learner exit {code}")
     total = sum(kinds.values())
@@ -161,6 +220,10 @@ def main():
     print(f"[soak] every checkpoint left loads: {', '.join(loaded)}; shared memory: up to "
           f"{shm_in_use} segment files in use, {shm_left_by_kills} left by killed processes, "
           f"{len(shm_after_clean)} after the cleanup", flush=True)
+    for line in recovery_table(kills, progress):
+        print(line, flush=True)
+    print(f"[soak] {launcher.restart_count()} restart(s) by "
+          f"the supervisor, {launcher.replacements} wedged actor(s) replaced", flush=True)
     print(f"[soak] {total} kills survived (actor {kinds['actor']}, envsim {kinds['envsim']}, "
           f"learner {kinds['learner']}); {len(rows)} episodes; "
           + ("OK" if not problems else "PROBLEMS: " + "; ".join(problems)), flush=True)
@@ -168,12 +231,50 @@ def main():
     return 1 if problems else 0
 
 
-def wait_for_learner(launcher, t_end, stall_s):
+def recovery_table(kills, progress):
+    """Per kind of process and signal: how many, and the seconds from the
+    signal to the first sample with more episodes recorded than then (p50,
+    max; "never" if the run did not get past that point)."""
+    times = {}
+    for kind, sig, t, done in kills:
+        after = next((pt - t for pt, n in progress if pt >= t and n > done), None)
+        times.setdefault((kind, sig), []).append(after)
+    lines = ["[soak] time to recover (signal -> more episodes recorded than then):"]
+    for (kind, sig), ts in sorted(times.items()):
+        ok = sorted(x for x in ts if x is not None)
+        never = len(ts) - len(ok)
+        p50 = f"{ok[len(ok) // 2]:.1f}" if ok else "-"
+        top = f"{ok[-1]:.1f}" if ok else "-"
+        lines.append(f"[soak]   {kind} {sig}: {len(ts)}, p50 {p50} s, max {top} s"
+                     + (f", {never} never" if never else ""))
+    return lines
+
+
+def newest_checkpoint(run_dir):
+    """The episodes of the newest checkpoint in the run folder, -1 if none."""
+    found = [int(m.group(1)) for m in (re.search(r"ckpt-(\d+)\.pt$", f) for f in
+             glob.glob(os.path.join(run_dir, "checkpoints", "ckpt-*.pt"))) if m]
+    return max(found, default=-1)
+
+
+def learner_done(launcher, supervised):
+    """The learner's exit code if the run is over, else None.  Supervised, a
+    learner that died is not over: the supervisor starts it again (unless it
+    gave up, which raises)."""
+    code = launcher.procs["learner"].poll()
+    if not supervised or code == 0:
+        return code
+    if launcher.gave_up:
+        raise RuntimeError(f"the supervisor gave up on {launcher.gave_up}")
+    return None
+
+
+def wait_for_learner(launcher, t_end, stall_s, supervised=False):
     """The learner's exit code once it finishes; raises if no episode was
     recorded for `stall_s` seconds or the soak's time is up."""
     last, last_change = episodes_recorded(launcher.run_dir), time.time()
     while True:
-        code = launcher.procs["learner"].poll()
+        code = learner_done(launcher, supervised)
         if code is not None:
             return code
         now = time.time()

@@ -22,6 +22,28 @@ from tagtools.runs import run_name
 ROOT = tp.ROOT
 
 
+def config_values(p, path, sets):
+    """The keys the launcher itself needs (uav.count, episode.slots) from the
+    --config file and then the --set overrides (the services check the rest)."""
+    values = {}
+    if path:
+        import yaml
+        try:
+            with open(path) as f:
+                doc = yaml.safe_load(f) or {}
+        except (OSError, yaml.YAMLError) as e:
+            p.error(f"--config {path!r}: {e}")
+        for section, key in (("uav", "count"), ("episode", "slots")):
+            v = (doc.get(section) or {}).get(key) if isinstance(doc, dict) else None
+            if v is not None:
+                values[f"{section}.{key}"] = v
+    for s in sets:
+        key, _, value = s.partition("=")
+        if key in ("uav.count", "episode.slots"):
+            values[key] = value
+    return values
+
+
 def parse_args(argv=None, description=None):
     """run_local.py's flags, checked; `argv` None: the command line."""
     p = argparse.ArgumentParser(description=description,
@@ -31,16 +53,27 @@ def parse_args(argv=None, description=None):
     p.add_argument("--episodes", type=int, default=5000)
     p.add_argument("--envs", type=int, default=8, help="environments per envsim")
     p.add_argument("--envsims", type=int, default=1)
-    p.add_argument("--agents", type=int, default=4, help="UAVs (must match uav.count)")
+    p.add_argument("--agents", type=int, help="UAVs (default: the configuration's uav.count, 4)")
+    p.add_argument("--config", help="simulator YAML config, as envsim's --config (e.g. "
+                                    "deploy/configs/fleets/k16.yaml)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--run-dir")
     p.add_argument("--domain", type=int, help="DDS domain (default: derived from the PID)")
     p.add_argument("--profile", default=tp.QOS_LOCAL)
     p.add_argument("--bin-dir", default=tp.DEFAULT_BUILD)
-    p.add_argument("--kill-actor", action="append", default=[], metavar="K:EPISODE:SLOT",
+    p.add_argument("--kill-actor", action="append", default=[], metavar="K:EPISODE:SLOT[:BACK]",
                    help="SIGKILL actor K at slot SLOT of the iteration that holds EPISODE (its "
-                        "UAV fails in all of that iteration's episodes)")
+                        "UAV fails in all of that iteration's episodes); with BACK, start it "
+                        "again at slot BACK of that iteration, its UAV serving from there (as "
+                        "failure.recover_after_slots = BACK - SLOT in-process)")
     p.add_argument("--restart-after", type=float, help="restart a killed actor after S seconds")
+    p.add_argument("--deaf-actor", action="append", default=[], metavar="K:N",
+                   help="fault injection: actor K receives nothing after N answers while its "
+                        "liveliness stays asserted (a wedged transport's symptom); envsim asks "
+                        "for its replacement after --wedged-after-slots slots")
+    p.add_argument("--wedged-after-slots", type=int, metavar="N",
+                   help="envsim asks for an actor's replacement after N slots in a row "
+                        "unanswered with its liveliness asserted (default 20; 0: never)")
     p.add_argument("--set", action="append", default=[], help="simulator override key=value")
     p.add_argument("--ppo", action="append", default=[], help="MAPPO override key=value")
     p.add_argument("--qmix", action="append", default=[], help="QMIX override key=value")
@@ -79,29 +112,50 @@ def parse_args(argv=None, description=None):
                    help="do not start again a process that died (by default any process that "
                         "dies, but for an exit 0 or a kill this launcher made on purpose, is "
                         "started again after a back-off, within --restart-budget)")
+    p.add_argument("--standby-learner", action="store_true",
+                   help="a second learner process follows the first and takes over when its "
+                        "DDS liveliness is lost (resuming from the newest checkpoint; DDS "
+                        "exclusive ownership keeps one learner heard); a new standby is "
+                        "started after each takeover, within --restart-budget")
     p.add_argument("--restart-budget", type=int, default=5, metavar="N",
                    help="restarts a process may have before the run ends with an error "
                         "naming it (default 5)")
     p.add_argument("--restart-backoff", type=float, default=1.0, metavar="S",
-                   help="seconds before the first restart of a process, doubled for each "
-                        "next one, at most 10 (default 1)")
+                   help="seconds before a restart of a process, doubled for each of its "
+                        "restarts in the last minute, at most 10 (default 1)")
     a = p.parse_args(argv)
+    configured = config_values(p, a.config, a.set)
+    if a.agents is None:
+        a.agents = int(configured.get("uav.count", 4))
+    elif "uav.count" in configured and int(configured["uav.count"]) != a.agents:
+        p.error(f"--agents {a.agents} but the configuration's uav.count is {configured['uav.count']}")
     if a.live is not None and not 0 <= a.live <= 65535:
         p.error(f"--live {a.live}: a TCP port is 0 to 65535")
     if not 1 <= a.actors_per_process <= a.agents:
         p.error(f"--actors-per-process {a.actors_per_process}: between 1 and --agents {a.agents}")
     if a.allow_faults and a.live is None:
         p.error("--allow-faults is for --live")
+    if a.standby_learner and a.policy:
+        p.error("--standby-learner is for training; --policy evaluates with no learner")
     if a.restart_budget < 0 or a.restart_backoff < 0:
         p.error("--restart-budget and --restart-backoff must not be negative")
     if a.episodes < 1 or a.envs < 1 or a.envsims < 1:
         p.error("--episodes, --envs and --envsims must be positive")
-    slots = next((int(s.split("=", 1)[1]) for s in reversed(a.set)
-                  if s.startswith("episode.slots=") and s.split("=", 1)[1].isdigit()), 200)
+    for f in a.deaf_actor:
+        parts = f.split(":")
+        if len(parts) != 2 or not all(x.isdigit() for x in parts) or int(parts[0]) >= a.agents:
+            p.error(f"--deaf-actor {f!r} is not K:N with K < {a.agents}")
+    if a.wedged_after_slots is not None and a.wedged_after_slots < 0:
+        p.error("--wedged-after-slots must not be negative")
+    slots = int(configured.get("episode.slots", 200)) if str(configured.get("episode.slots", 200)).isdigit() else 200
     for f in a.kill_actor:
         parts = f.split(":")
-        if len(parts) != 3 or not all(x.isdigit() for x in parts) or int(parts[0]) >= a.agents:
-            p.error(f"--kill-actor {f!r} is not K:EPISODE:SLOT with K < {a.agents}")
+        if len(parts) not in (3, 4) or not all(x.isdigit() for x in parts) or \
+                int(parts[0]) >= a.agents:
+            p.error(f"--kill-actor {f!r} is not K:EPISODE:SLOT[:BACK] with K < {a.agents}")
+        if len(parts) == 4 and not int(parts[2]) < int(parts[3]) < slots:
+            p.error(f"--kill-actor {f!r}: slot BACK {parts[3]} must follow slot {parts[2]} "
+                    f"within the episode's {slots} slots")
         if int(parts[1]) >= a.episodes:
             p.error(f"--kill-actor {f!r}: episode {parts[1]} is not one of the run's "
                     f"{a.episodes} episodes (0..{a.episodes - 1})")
@@ -147,6 +201,9 @@ class Launcher:
         self.logs = os.path.join(self.run_dir, "logs")
         os.makedirs(self.logs, exist_ok=True)
         self.domain = args.domain if args.domain is not None else os.getpid() % 200 + 10
+        # What an earlier run of this domain left (killed participants' ports
+        # and participant-id claims) goes first, while none of it runs.
+        clean_shared_memory(self.domain)
         self.procs = {}   # name -> Popen
         self.cmds = {}    # name -> (command, line handler): restart() starts it again
         self.lock = threading.Lock()
@@ -154,18 +211,31 @@ class Launcher:
         self.stop_signal = None  # set by the signal handler; the main loop stops everything
         self.kills = 0
         # Scripted kills asked for (K:EPISODE:SLOT) and those envsim announced.
-        self.faults_asked = {tuple(int(x) for x in f.split(":")) for f in args.kill_actor}
+        # A kill with a BACK slot is also a restart asked for, (K, E, BACK).
+        self.faults_asked = {tuple(int(x) for x in f.split(":")[:3]) for f in args.kill_actor}
+        self.restarts_asked = {(int(k), int(e), int(b)) for k, e, _, b in
+                               (f.split(":") for f in args.kill_actor if f.count(":") == 3)}
         self.faults_announced = set()
+        self.restarts_announced = set()
+        # Fault injection: UAV -> answers before its actor goes deaf (its first
+        # start only: the replacement hears again).
+        self.deaf = {int(k): int(n) for k, n in (f.split(":") for f in args.deaf_actor)}
+        self.replacements = 0  # actors replaced at envsim's "FAULT replace-actor"
         # The supervisor's state: processes this launcher killed on purpose
         # (not restarted unless asked), restarts due, each restart's cause.
         self.intended = set()
         self.pending = set()
         self.restarts = {}  # name -> [{"after_s", "cause"}]
         self.gave_up = None  # (name, cause) of a process past its budget
+        # Every learner start gets a higher DDS ownership strength: a learner
+        # stopped and continued after another took over is not heard again.
+        self.learner_strength = 0
+        self.learner_died_at = None  # when the active learner was seen dead (standby mode)
+        self.takeovers = 0
         self.t0 = time.time()
 
     def common(self):
-        sim = []
+        sim = ["--config", os.path.abspath(self.a.config)] if self.a.config else []
         for s in self.a.set:
             sim += ["--set", s]
         return ["--domain", str(self.domain), "--profile", self.a.profile], sim
@@ -198,8 +268,61 @@ class Launcher:
         return proc
 
     def restart(self, name):
+        if name in ("learner", "learner-standby"):  # a new ownership strength
+            return self.start_learner(standby=name == "learner-standby")
         cmd, on_line = self.cmds[name]
         return self.start(name, cmd, on_line)
+
+    def start_learner(self, standby=False):
+        """The learner (name `learner`) or its standby (`learner-standby`)."""
+        a = self.a
+        dds, sim = self.common()
+        ppo = sum((["--ppo", s] for s in a.ppo), []) + sum((["--qmix", s] for s in a.qmix), [])
+        self.learner_strength += 1
+        name = "learner-standby" if standby else "learner"
+        if not standby:
+            self.learner_died_at = None  # a new learner: its death waits for the standby anew
+        # A standby's summary is its own (a takeover, then the next standby's
+        # leaving, would write one file twice).
+        summary = self.summary_path(f"{name}-{self.learner_strength}" if standby else name)
+        return self.start(name, [tp.binary(a.bin_dir, "learner"), "--summary", summary,
+                                 "--method", a.method,
+                                 "--episodes", str(a.episodes), "--seed", str(a.seed),
+                                 "--run-dir", self.run_dir, "--envsims", str(a.envsims),
+                                 "--envs", str(a.envs), "--checkpoint-every",
+                                 str(a.checkpoint_every), "--max-policy-lag", str(a.max_policy_lag),
+                                 "--ownership-strength", str(self.learner_strength)]
+                          + (["--async"] if a.async_mode else [])
+                          + (["--standby"] if standby else [])
+                          + ["--scenario", a.scenario] + sim + ppo + dds,
+                          self.on_standby_line if standby else self.on_learner_line)
+
+    def on_standby_line(self, line):
+        self.on_learner_line(line)
+        if "learner: standby took over" not in line or self.stopping:
+            return
+        # The standby is the learner now; the one it replaced is ended if it
+        # is still there (stopped), and a new standby follows.
+        with self.lock:
+            old = self.procs.get("learner")
+            self.procs["learner"] = self.procs.pop("learner-standby")
+        if old is not None and old.poll() is None:
+            old.kill()
+            old.wait()
+            cause = "stopped (liveliness lost), SIGKILLed"
+        else:
+            code = old.returncode if old is not None else 0
+            cause = f"signal {signal.Signals(-code).name}" if code < 0 else f"exit status {code}"
+        self.takeovers += 1
+        self.learner_died_at = None  # the standby is the learner now
+        self.restarts.setdefault("learner", []).append(
+            {"after_s": round(time.time() - self.t0, 1), "cause": f"{cause}; the standby took over"})
+        self.write_restarts()
+        print(f"[launcher] the standby learner took over ({cause})", flush=True)
+        if len(self.restarts["learner"]) <= self.a.restart_budget:
+            self.start_learner(standby=True)
+        else:
+            print("[launcher] no new standby: the learner's restart budget is spent", flush=True)
 
     def actor_name(self, k):
         """The process serving UAV k: actor<k>, or actors<a>-<b> with
@@ -226,11 +349,54 @@ class Launcher:
         arch = self.a.policy_arch or next(
             (s.split("=", 1)[1] for s in reversed(self.a.ppo) if s.startswith("actor=")), "mlp")
         weights = ["--policy", self.a.policy] if self.a.policy else []
+        if k in self.deaf:
+            weights += ["--deaf-after", str(self.deaf.pop(k))]
         self.start(self.actor_name(k), [b] + who + ["--agents", str(self.a.agents),
                                  "--seed", str(self.a.seed), "--policy-arch", arch] + weights + [
                                  "--scheduling", self.a.actor_scheduling] + pin + dds)
 
+    def replace_actor(self, k, why):
+        """envsim found actor k wedged (answers nothing, liveliness asserted):
+        a new process, a new participant and ports.  Counted as a restart of
+        that process, within its budget."""
+        name = self.actor_name(k)
+        with self.lock:
+            proc = self.procs.get(name)
+        done = len(self.restarts.get(name, []))
+        if done >= self.a.restart_budget:
+            self.gave_up = (name, f"wedged ({why}) past its restart budget")
+            return
+        self.restarts.setdefault(name, []).append(
+            {"after_s": round(time.time() - self.t0, 1), "cause": f"wedged transport: {why}"})
+        self.write_restarts()
+        if proc and proc.poll() is None:
+            self.intended.add(name)
+            os.kill(proc.pid, signal.SIGKILL)
+            proc.wait()
+        self.replacements += 1
+        print(f"[launcher] replacing {name} (pid {proc.pid if proc else '-'}): {why}", flush=True)
+        self.start_actor(k)
+
     def on_envsim_line(self, line):
+        if line.startswith("FAULT replace-actor"):
+            words = line.split(maxsplit=5)  # FAULT replace-actor K slot T (why)
+            if not self.stopping:
+                self.replace_actor(int(words[2]), words[5].strip("()\n"))
+            return
+        if line.startswith("FAULT restart-missed"):
+            words = line.split()  # FAULT restart-missed K episode E slot B
+            self.restarts_announced.discard((int(words[2]), int(words[4]), int(words[6])))
+            return
+        if line.startswith("FAULT restart-actor"):
+            words = line.split()  # FAULT restart-actor K episode E slot B
+            k = int(words[2])
+            self.restarts_announced.add((k, int(words[4]), int(words[6])))
+            with self.lock:
+                proc = self.procs.get(self.actor_name(k))
+            if not self.stopping and (proc is None or proc.poll() is not None):
+                print(f"[launcher] restarting actor {k}: {line.strip()}", flush=True)
+                self.start_actor(k)
+            return
         if not line.startswith("FAULT kill-actor"):
             return
         words = line.split()  # FAULT kill-actor K episode E slot S
@@ -246,8 +412,12 @@ class Launcher:
             threading.Thread(target=restart, daemon=True).start()
 
     def faults_missed(self):
-        """The scripted kills asked for that envsim never announced, as K:E:S."""
-        return sorted(":".join(map(str, f)) for f in self.faults_asked - self.faults_announced)
+        """The scripted kills (K:E:S) and restarts (K:E:BACK, "restart") asked
+        for that envsim never announced (a restart whose actor did not answer
+        in time is not served: envsim's "FAULT restart-missed")."""
+        return sorted([":".join(map(str, f)) for f in self.faults_asked - self.faults_announced] +
+                      ["restart " + ":".join(map(str, f))
+                       for f in self.restarts_asked - self.restarts_announced])
 
     def kill_actor(self, k, why):
         """SIGKILLs actor k if this launcher runs it; True if it did."""
@@ -319,6 +489,12 @@ class Launcher:
             code = p.poll()
             if code is None or code == 0 or name in self.intended or name in self.pending:
                 continue
+            if name == "learner" and self.standby_alive():
+                # The standby takes over within about its lease; if it has
+                # not after 15 s, the learner is restarted as without one.
+                self.learner_died_at = self.learner_died_at or time.time()
+                if time.time() - self.learner_died_at < 15:
+                    continue
             cause = f"signal {signal.Signals(-code).name}" if code < 0 else f"exit status {code}"
             if self.a.policy and name == main:
                 self.gave_up = (name, cause)
@@ -330,7 +506,11 @@ class Launcher:
             self.restarts.setdefault(name, []).append(
                 {"after_s": round(time.time() - self.t0, 1), "cause": cause})
             self.write_restarts()
-            delay = min(10.0, self.a.restart_backoff * 2 ** done)
+            # The back-off doubles with each restart of the last minute (a
+            # process that stayed up that long starts again at the base).
+            now_s = time.time() - self.t0
+            recent = sum(1 for r in self.restarts[name][:-1] if now_s - r["after_s"] < 60)
+            delay = min(10.0, self.a.restart_backoff * 2 ** recent)
             print(f"[launcher] {name} died ({cause}); restart {done + 1} of "
                   f"{self.a.restart_budget} in {delay:.1f} s", flush=True)
             self.pending.add(name)
@@ -343,6 +523,11 @@ class Launcher:
             timer.daemon = True  # a run that ends meanwhile need not wait for it
             timer.start()
 
+    def standby_alive(self):
+        with self.lock:
+            p = self.procs.get("learner-standby")
+        return p is not None and p.poll() is None
+
     def run(self):
         # The process whose end is the run's: the learner, or in evaluation envsim.
         main = "envsim0" if self.a.policy else "learner"
@@ -351,17 +536,22 @@ class Launcher:
         # a Popen that the interrupted main thread is waiting on (it holds its
         # lock: the launcher hung for good on Ctrl-C).
         while self.stop_signal is None:
-            code = self.procs[main].poll()
+            with self.lock:
+                code = self.procs[main].poll()
+            if code is not None and code != 0 and main == "learner" and self.standby_alive() \
+                    and not self.a.supervise:
+                time.sleep(0.1)  # the standby takes over
+                continue
             if code == 0 or (code is not None and not self.a.supervise):
                 break
             if self.a.supervise:
                 self.supervise(main)
-                if self.gave_up:
-                    name, cause = self.gave_up
-                    print(f"[launcher] error: {name} died ({cause}) past its restart budget "
-                          f"({len(self.restarts.get(name, []))} restart(s) made); ending the run "
-                          f"(what it wrote is kept in {self.run_dir})", flush=True)
-                    return 1
+            if self.gave_up:  # the supervisor's, or a wedged actor's replacements
+                name, cause = self.gave_up
+                print(f"[launcher] error: {name} died ({cause}) past its restart budget "
+                      f"({len(self.restarts.get(name, []))} restart(s) made); ending the run "
+                      f"(what it wrote is kept in {self.run_dir})", flush=True)
+                return 1
             time.sleep(0.1)
         if self.stop_signal is not None:
             print(f"[launcher] signal {self.stop_signal}: stopping every process", flush=True)
@@ -374,23 +564,26 @@ class Launcher:
                 p.wait(timeout=max(0.1, deadline - time.time())) if p.poll() is None else None
         return code
 
+    def envsim_flags(self):
+        """Flags of every envsim, in training and in evaluation."""
+        flags = []
+        if self.a.action_timeout is not None:
+            flags += ["--action-timeout", str(self.a.action_timeout)]
+        if self.a.wedged_after_slots is not None:
+            flags += ["--wedged-after-slots", str(self.a.wedged_after_slots)]
+        return flags
+
     def start_all(self):
         a = self.a
         dds, sim = self.common()
         scenario = ["--scenario", a.scenario]
-        ppo = []
-        for s in a.ppo:
-            ppo += ["--ppo", s]
-        for s in a.qmix:
-            ppo += ["--qmix", s]
-        bl = tp.binary(a.bin_dir, "learner")
         be = tp.binary(a.bin_dir, "envsim_node")
         if a.policy:
             print(f"[launcher] evaluating {a.policy} ({a.method}) on {a.scenario}: {a.episodes} "
                   f"episodes, {'sampled' if a.sample else 'greedy'}, {a.phase} phase, 1 envsim x "
                   f"{a.envs} envs, {a.agents} actors, no learner, DDS domain {self.domain} -> "
                   f"{self.run_dir}", flush=True)
-            extra = sum((["--fault", f] for f in a.kill_actor), [])
+            extra = sum((["--fault", f] for f in a.kill_actor), []) + self.envsim_flags()
             envsim = self.start("envsim0", [be, "--id", "0", "--envs", str(a.envs), "--seed",
                                             str(a.seed), "--evaluate", str(a.episodes),
                                             "--run-dir", self.run_dir, "--method", a.method,
@@ -403,19 +596,13 @@ class Launcher:
         print(f"[launcher] {a.method} on {a.scenario}: {a.episodes} episodes, {a.envsims} envsim(s) "
               f"x {a.envs} envs, {a.agents} actors, DDS domain {self.domain} -> {self.run_dir}",
               flush=True)
-        learner = self.start("learner", [bl, "--method", a.method, "--episodes", str(a.episodes),
-                                         "--seed", str(a.seed), "--run-dir", self.run_dir,
-                                         "--envsims", str(a.envsims), "--envs", str(a.envs),
-                                         "--checkpoint-every", str(a.checkpoint_every),
-                                         "--max-policy-lag", str(a.max_policy_lag)]
-                             + (["--async"] if a.async_mode else [])
-                             + scenario + sim + ppo + dds, self.on_learner_line)
+        learner = self.start_learner()
+        if a.standby_learner:
+            self.start_learner(standby=True)
         for i in range(a.envsims):
-            extra = []
+            extra = self.envsim_flags()
             for f in a.kill_actor:
                 extra += ["--fault", f]
-            if a.action_timeout is not None:
-                extra += ["--action-timeout", str(a.action_timeout)]
             if a.round_trip_log:
                 extra += ["--round-trip-log",
                            os.path.join(self.logs, f"envsim{i}_round_trip_us.txt")]
@@ -442,7 +629,18 @@ class Launcher:
         forced = []
         with self.lock:
             procs = dict(self.procs)
-        # The learner first (it checkpoints), then everyone else.
+        # A standby first and alone (it would take over from a learner that
+        # stops), then the learner (it checkpoints), then everyone else.
+        standby = procs.pop("learner-standby", None)
+        if standby is not None and standby.poll() is None:
+            standby.send_signal(signal.SIGTERM)
+            try:
+                standby.wait(timeout=grace)
+            except subprocess.TimeoutExpired:
+                print("[launcher] learner-standby ignored SIGTERM: SIGKILL", flush=True)
+                forced.append("learner-standby")
+                standby.kill()
+                standby.wait()
         order = sorted(procs.items(), key=lambda kv: kv[0] != "learner")
         for _, p in order:
             if p.poll() is None:
@@ -460,8 +658,10 @@ class Launcher:
 
 
 def shared_memory_files():
-    """Fast DDS's shared-memory segments, ports and their locks here."""
-    return set(glob.glob("/dev/shm/fastrtps_*") + glob.glob("/dev/shm/sem.fastrtps_*"))
+    """Fast DDS's shared-memory segments, ports and their locks here, and the
+    participant ids our processes claimed (common/dds/dds.cc)."""
+    return set(glob.glob("/dev/shm/fastrtps_*") + glob.glob("/dev/shm/sem.fastrtps_*")
+               + glob.glob("/dev/shm/tag-participant-d*"))
 
 
 def clean_shared_memory(domain=None):
@@ -477,7 +677,8 @@ def clean_shared_memory(domain=None):
     first = 7400 + 250 * domain
     for path in shared_memory_files():
         m = re.search(r"fastrtps_port(\d+)", path)
-        if m and first <= int(m.group(1)) < first + 250:
+        if (m and first <= int(m.group(1)) < first + 250) or \
+                re.fullmatch(rf"/dev/shm/tag-participant-d{domain}-\d+", path):
             try:
                 os.remove(path)
             except FileNotFoundError:

@@ -162,6 +162,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, CPU_SETSIZE - 1));
   std::string summary_path;
   app.add_option("--summary", summary_path, "write the run's counters here as JSON at exit");
+  app.add_option("--deaf-after", opt.deaf_after_answers,
+                 "fault injection: after N answers receive nothing more, liveliness still "
+                 "asserted (a wedged transport's symptom)")
+      ->check(CLI::Range(int64_t{0}, int64_t{1} << 40));
   CLI11_PARSE(app, argc, argv);
   int first = opt.agent, last = opt.agent;
   if (!*one && !*many) {

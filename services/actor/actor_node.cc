@@ -100,7 +100,10 @@ void ActorNode::HandlePolicy(dds::EnvelopeReader& reader, const dds::Sample& s) 
                  p.version(), w.status().message(), running);
     return;
   }
-  if (!policy_.empty() && w->version <= running) {
+  // A new learner start (resumed, or a standby that took over) may publish
+  // an older version than this actor runs: its weights are the run's now.
+  const bool new_learner = p.learner_instance() != 0 && p.learner_instance() != learner_instance_;
+  if (!policy_.empty() && w->version <= running && !new_learner) {
     if (w->version < running) {
       ++counters_.policies_refused;
       spdlog::warn("actor {}: refused policy version {}: older than version {} it runs",
@@ -108,6 +111,10 @@ void ActorNode::HandlePolicy(dds::EnvelopeReader& reader, const dds::Sample& s) 
     }
     return;
   }
+  if (new_learner && !policy_.empty() && w->version < running)
+    spdlog::info("actor {}: a new learner start: version {} replaces version {}", opt_.agent,
+                 w->version, running);
+  if (p.learner_instance() != 0) learner_instance_ = p.learner_instance();
   policy_ = ActorPolicy(std::move(*w));
   // QMIX weights come with an exploration epsilon; NaN or out of [0, 1]: none.
   const double eps = p.exploration_epsilon();
@@ -117,7 +124,7 @@ void ActorNode::HandlePolicy(dds::EnvelopeReader& reader, const dds::Sample& s) 
                epsilon_ > 0 ? fmt::format(" (epsilon-greedy, epsilon {:.3f})", epsilon_) : "");
   // Observations held back for these weights are answerable now.
   for (auto it = pending_.begin(); it != pending_.end();) {
-    if (policy_.version() >= it->second.min_policy_version()) {
+    if (Answerable(it->second)) {
       Answer(it->second, Clock::now());
       it = pending_.erase(it);
     } else {
@@ -126,7 +133,15 @@ void ActorNode::HandlePolicy(dds::EnvelopeReader& reader, const dds::Sample& s) 
   }
 }
 
+bool ActorNode::Answerable(const msg::Observations& o) const {
+  return !policy_.empty() && policy_.version() >= o.min_policy_version() &&
+         (o.learner_instance() == 0 || o.learner_instance() == learner_instance_);
+}
+
 void ActorNode::HandleObservation(dds::EnvelopeReader& reader, const dds::Sample& s) {
+  if (opt_.deaf_after_answers >= 0 &&
+      counters_.answered >= static_cast<uint64_t>(opt_.deaf_after_answers))
+    return;  // injected: as if the port no longer delivered
   msg::Observations o;
   if (!reader.Decode(s, &o)) return;
   // This agent's own topic: any other key or agent is a bad message.
@@ -135,7 +150,7 @@ void ActorNode::HandleObservation(dds::EnvelopeReader& reader, const dds::Sample
     reader.DropBadContent(ok.message());
     return;
   }
-  if (policy_.empty() || policy_.version() < o.min_policy_version()) {
+  if (!Answerable(o)) {
     pending_[o.envsim_id()] = std::move(o);  // answered once the weights arrive
     return;
   }

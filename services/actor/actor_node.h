@@ -44,6 +44,10 @@ struct ActorOptions {
   uint64_t seed = 0;
   std::string policy_arch = "mlp";  // the weights it accepts: mlp or attention
   std::string policy_file;          // weights to run from the start (a PolicyBlob file)
+  // Fault injection (tests): after this many answers, receive nothing more
+  // while liveliness stays asserted: the symptom of a wedged transport.
+  // -1: never.
+  int64_t deaf_after_answers = -1;
 };
 
 struct ActorCounters {
@@ -71,12 +75,16 @@ class ActorNode {
   // Both run on DDS receive threads, under mu_.
   void HandlePolicy(dds::EnvelopeReader& reader, const dds::Sample& s);
   void HandleObservation(dds::EnvelopeReader& reader, const dds::Sample& s);
+  // Whether the weights it runs may answer `o` (its minimum version and
+  // learner start); else `o` waits for newer weights.
+  bool Answerable(const msg::Observations& o) const;
   void Answer(const msg::Observations& obs, std::chrono::steady_clock::time_point received);
 
   ActorOptions opt_;
   PolicyArch arch_;
   mutable std::mutex mu_;  // the readers' handlers may run on different threads
   ActorPolicy policy_;
+  uint64_t learner_instance_ = 0;  // Policy.learner_instance of the weights it runs
   double epsilon_ = 0.0;  // > 0: QMIX weights, acted epsilon-greedy
   std::vector<float> log_probs_;
   // Per envsim: the newest observation waiting for newer weights.

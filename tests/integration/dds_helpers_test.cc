@@ -6,7 +6,9 @@
 
 #include <atomic>
 #include <chrono>
+#include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -96,6 +98,43 @@ TEST_F(DdsHelpersTest, TakeAtLeastReturnsAllQueuedOnceEnoughArrived) {
   ASSERT_EQ(batch.size(), 1u);
   EXPECT_EQ(batch[0].payload, "late");
   EXPECT_TRUE(r->TakeAtLeast(1, std::chrono::milliseconds(50)).empty());
+}
+
+TEST_F(DdsHelpersTest, LatchedTopicsHearTheStrongestLiveWriterOfAKeyOnly) {
+  // Two learners' writers (two participants) on one key: while the
+  // stronger lives, the weaker's samples are not delivered; once it is
+  // gone, the weaker's next sample is (the same reader, the positive
+  // control).  A standby learner that took over, or one stopped and
+  // continued, relies on it.
+  const int domain = static_cast<int>(getpid() % 200) + 20;
+  auto weak_ctx = std::make_unique<DdsContext>();
+  auto strong_ctx = std::make_unique<DdsContext>();
+  ASSERT_TRUE(weak_ctx->Init(domain, kProfile, "tag-test-weak").ok());
+  ASSERT_TRUE(strong_ctx->Init(domain, kProfile, "tag-test-strong").ok());
+  auto weak = weak_ctx->Writer(Topic("owned"), QosKind::kLatched, 1);
+  auto strong = strong_ctx->Writer(Topic("owned"), QosKind::kLatched, 2);
+  auto r = dds_.Reader(Topic("owned"), QosKind::kLatched);
+  ASSERT_TRUE(weak && strong && r);
+  WaitMatched(*weak, *r);
+  WaitMatched(*strong, *r);
+  ASSERT_TRUE(strong->WriteRaw(0, kSchemaVersion, "strong 1"));
+  std::optional<Sample> s = r->Take(std::chrono::seconds(10));
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->payload, "strong 1");
+  ASSERT_TRUE(weak->WriteRaw(0, kSchemaVersion, "weak 1"));
+  ASSERT_TRUE(weak->WriteRaw(0, kSchemaVersion, "weak 2"));
+  EXPECT_FALSE(r->Take(std::chrono::milliseconds(500))) << "the weaker writer was heard";
+  strong.reset();
+  strong_ctx.reset();  // the stronger learner leaves
+  const auto until = Clock::now() + std::chrono::seconds(10);
+  while (r->Matched() > 1 && Clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_EQ(r->Matched(), 1);
+  ASSERT_TRUE(weak->WriteRaw(0, kSchemaVersion, "weak 3"));
+  s = r->Take(std::chrono::seconds(10));
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->payload, "weak 3");
+  EXPECT_FALSE(r->Take(std::chrono::milliseconds(200)));
 }
 
 }  // namespace

@@ -19,6 +19,7 @@ line (the test's DDS domain) and killed by PID.
 """
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -59,10 +60,12 @@ class SupervisorTest(unittest.TestCase):
     def tearDownClass(cls):
         shutil.rmtree(cls.tmp, ignore_errors=True)
 
-    def run_and_kill(self, name, binary, *extra, envsim_id=None):
+    def run_and_kill(self, name, binary, *extra, envsim_id=None, after_episodes=16,
+                     on_kill=None):
         """Starts the launcher, SIGKILLs its `binary` process (with
-        `envsim_id`: the envsim of that --id) once 16 episodes are recorded,
-        and returns (exit status, output, run folder)."""
+        `envsim_id`: the envsim of that --id; never a standby learner) once
+        `after_episodes` episodes are recorded, calls on_kill(run folder)
+        right after the kill, and returns (exit status, output, run folder)."""
         run = os.path.join(self.tmp, name)
         domain = os.getpid() % 150 + 60
         launcher = subprocess.Popen([sys.executable, LAUNCHER, "--bin-dir", BUILD, "--run-dir", run,
@@ -71,16 +74,20 @@ class SupervisorTest(unittest.TestCase):
                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         try:
             until = time.time() + 120
-            while episodes_recorded(run) < 16 and time.time() < until and launcher.poll() is None:
+            while episodes_recorded(run) < after_episodes and time.time() < until and \
+                    launcher.poll() is None:
                 time.sleep(0.05)
-            self.assertGreaterEqual(episodes_recorded(run), 16, "the run never got going")
+            self.assertGreaterEqual(episodes_recorded(run), after_episodes, "the run never got going")
             victims = [p for p in domain_processes(domain)
-                       if os.path.basename(cmdline(p)[0]) == binary.encode()]
+                       if os.path.basename(cmdline(p)[0]) == binary.encode()
+                       and b"--standby" not in cmdline(p)]
             if envsim_id is not None:
                 victims = [p for p in victims
                            if cmdline(p)[cmdline(p).index(b"--id") + 1] == str(envsim_id).encode()]
             self.assertEqual(len(victims), 1, victims)
             os.kill(victims[0], signal.SIGKILL)
+            if on_kill:
+                on_kill(run)
             out, _ = launcher.communicate(timeout=240)
         finally:
             if launcher.poll() is None:  # a failed check: the launcher stops what it started
@@ -110,6 +117,46 @@ class SupervisorTest(unittest.TestCase):
             summary = json.load(f)
         self.assertEqual(summary["episodes_done"], 48)
         self.assertGreaterEqual(summary["resumed_at_episode"], 16)  # not a restart from scratch
+        self.expect_the_twin(run)
+
+    def test_a_killed_learner_is_taken_over_by_the_standby_and_the_run_equals_one_without_a_death(self):
+        # Checkpoints every 3 updates (24 episodes), the kill after update 4:
+        # the standby resumes at the checkpoint of update 3 while the actors
+        # run version 4 or 5 - they must take its older weights (a new
+        # learner instance), or the run is not the uninterrupted one.
+        seen = {}
+
+        def on_kill(run):
+            t_kill = time.time()
+            ckpts = [int(m.group(1)) for m in (re.fullmatch(r"ckpt-(\d+)\.pt", c) for c in
+                     os.listdir(os.path.join(run, "checkpoints"))) if m]  # nothing writes them now
+            seen["newest"] = max(ckpts, default=-1)
+            log = os.path.join(run, "logs", "learner-standby.log")
+            until = t_kill + 60
+            while time.time() < until:
+                with open(log) as f:
+                    if "standby took over" in f.read():
+                        break
+                time.sleep(0.02)
+            seen["takeover_s"] = time.time() - t_kill
+
+        code, out, run = self.run_and_kill("standby", "learner", "--standby-learner",
+                                           "--checkpoint-every", "3", after_episodes=32,
+                                           on_kill=on_kill)
+        self.assertEqual(code, 0, out)
+        self.assertIn("[launcher] the standby learner took over (signal SIGKILL)", out)
+        self.assertNotIn("[launcher] learner died", out)  # not restarted: taken over
+        self.assertIn("0 actor kill(s), 1 restart(s), 1 standby takeover(s)", out)
+        with open(os.path.join(run, "restarts.json")) as f:
+            self.assertEqual([r["cause"] for r in json.load(f)["learner"]],
+                             ["signal SIGKILL; the standby took over"])
+        with open(os.path.join(run, "logs", "learner-standby-2.summary.json")) as f:
+            summary = json.load(f)  # the standby started second, strength 2
+        self.assertEqual(summary["took_over"], True)
+        self.assertEqual(summary["episodes_done"], 48)
+        self.assertEqual(seen["newest"], 24)  # the kill came after update 4, before update 6
+        self.assertEqual(summary["resumed_at_episode"], seen["newest"])
+        print(f"kill -> the standby's first weights: {seen['takeover_s']:.2f} s")
         self.expect_the_twin(run)
 
     def test_a_killed_envsim_is_restarted_and_the_run_equals_one_without_a_death(self):

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <sstream>
 #include <thread>
@@ -28,7 +29,16 @@ StatusOr<FaultSpec> ParseFaultSpec(const std::string& text) {
   std::istringstream in(text);
   if (!(in >> f.agent >> c1 >> f.episode >> c2 >> f.slot) || c1 != ':' || c2 != ':' ||
       f.agent < 0 || f.episode < 0 || f.slot < 0)
-    return Status::Error("fault '" + text + "' is not agent:episode:slot (non-negative)");
+    return Status::Error("fault '" + text +
+                         "' is not agent:episode:slot[:back_slot] (non-negative)");
+  char c3 = 0;
+  if (in >> c3) {
+    if (c3 != ':' || !(in >> f.back_slot) || f.back_slot <= f.slot)
+      return Status::Error("fault '" + text + "': its back slot must follow its slot " +
+                           std::to_string(f.slot));
+  }
+  if (std::string rest; in >> rest)
+    return Status::Error("fault '" + text + "' is not agent:episode:slot[:back_slot]");
   return f;
 }
 
@@ -36,18 +46,23 @@ Status EnvSimNode::Configure(const EnvSimOptions& opt) {
   opt_ = opt;
   if (Status s = ValidateSimConfig(opt.sim); !s.ok()) return s;
   if (opt.num_envs < 1) return Status::Error("num_envs must be at least 1");
-  for (const FaultSpec& f : opt.faults)
+  for (const FaultSpec& f : opt.faults) {
     if (f.agent >= opt.sim.uav.count)
       return Status::Error("fault names agent " + std::to_string(f.agent) + " of " +
                            std::to_string(opt.sim.uav.count));
+    if (f.slot >= opt.sim.episode.slots || f.back_slot >= opt.sim.episode.slots)
+      return Status::Error("fault names a slot past the episode's " +
+                           std::to_string(opt.sim.episode.slots));
+  }
   venv_ = std::make_unique<VectorEnv>(opt.sim, opt.num_envs, opt.seed);
   present_.assign(opt.sim.uav.count, true);
+  unanswered_slots_.assign(opt.sim.uav.count, 0);
   Status s = dds_.Init(opt.domain, opt.profile_file, "tag-envsim-" + std::to_string(opt.envsim_id),
                        opt.liveliness_lease_s);
   if (!s.ok()) return s;
   obs_writers_.clear();
   for (int k = 0; k < opt.sim.uav.count; ++k) {
-    obs_writers_.push_back(dds_.Writer(topics::ObservationTopic(k), dds::QosKind::kStream));
+    obs_writers_.push_back(dds_.Writer(topics::ObservationTopic(k), dds::QosKind::kLatest));
     if (!obs_writers_.back()) return Status::Error("cannot create the observation writer of agent " +
                                                    std::to_string(k));
   }
@@ -86,19 +101,26 @@ void EnvSimNode::DrainLiveliness(StepRecord* rec) {
   }
 }
 
+bool EnvSimNode::DecodeActions(const dds::Sample& sample, msg::Actions* a) {
+  if (!action_reader_->Decode(sample, a)) return false;
+  if (Status ok = wire::CheckActions(*a, sample.key, venv_->size(), venv_->spec().num_agents,
+                                     kNumActions);
+      !ok.ok()) {
+    ++counters_.bad_actions;
+    action_reader_->DropBadContent(ok.message());
+    return false;
+  }
+  writer_agent_[sample.writer] = static_cast<int>(a->agent());
+  return true;
+}
+
 int EnvSimNode::AcceptActions(const dds::Sample& sample, uint64_t iteration, int t,
                               uint64_t min_version, const std::vector<bool>& waiting,
                               StepRecord* rec, uint64_t* policy_version) {
   const int E = venv_->size(), K = venv_->spec().num_agents;
   msg::Actions a;
-  if (!action_reader_->Decode(sample, &a)) return -1;
-  if (Status ok = wire::CheckActions(a, sample.key, E, K, kNumActions); !ok.ok()) {
-    ++counters_.bad_actions;
-    action_reader_->DropBadContent(ok.message());
-    return -1;
-  }
+  if (!DecodeActions(sample, &a)) return -1;
   const int k = static_cast<int>(a.agent());
-  writer_agent_[sample.writer] = k;
   if (!present_[k]) {
     present_[k] = true;  // a restarted actor: it serves from the next episode
     spdlog::info("envsim {}: actor {} is back; its UAV serves from the next episode",
@@ -127,11 +149,13 @@ void EnvSimNode::ResetForIteration(const IterationRequest& req) {
 }
 
 void EnvSimNode::InjectDueFaults(int64_t base_episode, int t) {
+  // The iteration that holds the episode (one actor serves all of this
+  // envsim's environments: its death fails that UAV in every one of them).
+  const auto holds = [&](const FaultSpec& f) {
+    return f.episode >= base_episode && f.episode < base_episode + venv_->size();
+  };
   for (const FaultSpec& f : opt_.faults) {
-    // The iteration that holds the episode (one actor serves all of this
-    // envsim's environments: its death fails that UAV in every one of them).
-    if (f.episode < base_episode || f.episode >= base_episode + venv_->size() || f.slot != t)
-      continue;
+    if (!holds(f) || f.slot != t) continue;
     std::printf("FAULT kill-actor %d episode %lld slot %d\n", f.agent,
                 static_cast<long long>(f.episode), f.slot);
     std::fflush(stdout);
@@ -145,6 +169,101 @@ void EnvSimNode::InjectDueFaults(int64_t base_episode, int t) {
     if (present_[f.agent])
       spdlog::warn("envsim {}: actor {} still alive {:.0f} s after its announced fault; going on",
                    opt_.envsim_id, f.agent, kFaultHoldS);
+  }
+  for (const FaultSpec& f : opt_.faults) {
+    if (!holds(f) || f.back_slot != t) continue;
+    std::printf("FAULT restart-actor %d episode %lld slot %d\n", f.agent,
+                static_cast<long long>(f.episode), f.back_slot);
+    std::fflush(stdout);
+    ++counters_.restarts_announced;
+    if (!present_[f.agent]) AwaitNewActor(f.agent, t, {}, kRestartHoldS);
+    if (!present_[f.agent]) {
+      // The launcher counts this as a fault asked for that did not happen.
+      std::printf("FAULT restart-missed %d episode %lld slot %d\n", f.agent,
+                  static_cast<long long>(f.episode), f.back_slot);
+      std::fflush(stdout);
+      spdlog::warn("envsim {}: actor {} not back {:.0f} s after its announced restart; its UAV "
+                   "stays down",
+                   opt_.envsim_id, f.agent, kRestartHoldS);
+      continue;
+    }
+    venv_->RecoverUav(f.agent);  // in every environment: it serves this slot
+    ++counters_.restarts_served;
+    spdlog::info("envsim {}: actor {} is back; UAV {} serves again from slot {}",
+                 opt_.envsim_id, f.agent, f.agent, t);
+  }
+}
+
+void EnvSimNode::WriteObservations(int k, const msg::Observations& obs) {
+  if (!obs_writers_[k]->Write(k, obs)) ++counters_.unsent_observations;
+}
+
+bool EnvSimNode::AwaitNewActor(int k, int t, const std::vector<uint64_t>& old_writers,
+                               double hold_s) {
+  // The new actor is known by its answer to the probe (an observation of its
+  // UAV, dead in every environment), asked again every 50 ms.  Of an
+  // iteration no run has: a late answer to it must never pass for the slot's
+  // (seen: the hover of a probe's answer taken for slot B's action).
+  msg::Observations probe;
+  probe.set_envsim_id(opt_.envsim_id);
+  probe.set_iteration(UINT64_MAX);
+  probe.set_slot(t);
+  probe.set_agent(k);
+  probe.set_num_envs(venv_->size());
+  probe.set_obs_dim(venv_->spec().obs_dim);
+  probe.mutable_obs()->Resize(venv_->size() * venv_->spec().obs_dim, 0.0f);
+  for (int e = 0; e < venv_->size(); ++e) probe.add_alive(false);
+  const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                        std::chrono::duration<double>(hold_s));
+  while (!stop_ && Clock::now() < until) {
+    WriteObservations(k, probe);
+    for (const dds::Sample& s : action_reader_->TakeAtLeast(1, std::chrono::milliseconds(50))) {
+      msg::Actions a;
+      if (!DecodeActions(s, &a)) continue;
+      ++counters_.stale_actions;  // an answer, but to no slot being played
+      if (a.agent() == static_cast<uint32_t>(k) &&
+          std::find(old_writers.begin(), old_writers.end(), s.writer) == old_writers.end()) {
+        present_[k] = true;
+        unanswered_slots_[k] = 0;
+        return true;
+      }
+    }
+    DrainLiveliness(nullptr);
+  }
+  return false;
+}
+
+void EnvSimNode::ReplaceWedgedActors(int t) {
+  if (opt_.wedged_after_slots <= 0) return;
+  for (int k = 0; k < venv_->spec().num_agents; ++k) {
+    if (!present_[k] || unanswered_slots_[k] < opt_.wedged_after_slots) continue;
+    // Its writers are forgotten first: their liveliness lost when the
+    // launcher kills the process is a replacement, not the UAV's failure.
+    std::vector<uint64_t> old_writers;
+    for (auto it = writer_agent_.begin(); it != writer_agent_.end();) {
+      if (it->second == k) {
+        old_writers.push_back(it->first);
+        it = writer_agent_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    std::printf("FAULT replace-actor %d slot %d (%d slots unanswered, liveliness asserted)\n", k,
+                t, unanswered_slots_[k]);
+    std::fflush(stdout);
+    ++counters_.wedged_actors;
+    spdlog::error("envsim {}: actor {} answered none of {} slots while its liveliness was "
+                  "asserted (a wedged transport?): asking for its replacement",
+                  opt_.envsim_id, k, unanswered_slots_[k]);
+    unanswered_slots_[k] = 0;  // asked again only after as many more slots in vain
+    if (AwaitNewActor(k, t, old_writers, kRestartHoldS)) {
+      ++counters_.wedged_healed;
+      spdlog::info("envsim {}: actor {} replaced; it answers again from slot {}", opt_.envsim_id,
+                   k, t);
+    } else {
+      spdlog::warn("envsim {}: no new actor {} answered within {:.0f} s", opt_.envsim_id, k,
+                   kRestartHoldS);
+    }
   }
 }
 
@@ -166,6 +285,7 @@ int EnvSimNode::PublishObservations(const IterationRequest& req, int t, const St
     obs_msg.set_min_policy_version(req.min_policy_version);
     obs_msg.set_greedy(req.greedy);
     obs_msg.set_first_episode(req.base_episode);
+    obs_msg.set_learner_instance(req.learner_instance);
     for (int e = 0; e < E; ++e) {
       const size_t i = static_cast<size_t>(e) * K + k;
       obs_msg.mutable_obs()->Add(&rec.obs[i * obs_dim], &rec.obs[i * obs_dim] + obs_dim);
@@ -176,10 +296,10 @@ int EnvSimNode::PublishObservations(const IterationRequest& req, int t, const St
       // An absent agent is probed every slot (all environments dead): a
       // restarted actor answers, is recognised by its writer, and its UAV
       // serves from the next episode.
-      if (!present_[k]) obs_writers_[k]->Write(k, obs_msg);
+      if (!present_[k]) WriteObservations(k, obs_msg);
       continue;
     }
-    obs_writers_[k]->Write(k, obs_msg);
+    WriteObservations(k, obs_msg);
     x->waiting[k] = true;
     ++outstanding;
   }
@@ -203,7 +323,7 @@ uint64_t EnvSimNode::CollectActions(const IterationRequest& req, int t, int outs
       // a trace; asking again is harmless (an actor's answer to a slot is
       // the same every time, and a duplicate is counted stale).
       for (int k = 0; k < K; ++k)
-        if (x->waiting[k]) obs_writers_[k]->Write(k, x->sent[k]);
+        if (x->waiting[k]) WriteObservations(k, x->sent[k]);
       ++counters_.resent_observations;
       next_resend = now + kResendInterval;
     }
@@ -225,6 +345,7 @@ uint64_t EnvSimNode::CollectActions(const IterationRequest& req, int t, int outs
       RecordRoundTrip(k, version, std::chrono::duration<double, std::micro>(
                                       sample.received - published).count());
       oldest_version = std::min(oldest_version, version);
+      unanswered_slots_[k] = 0;
       x->waiting[k] = false;
       --outstanding;
     }
@@ -254,6 +375,7 @@ int EnvSimNode::HoverLateAgents(const IterationRequest& req, int t,
     // alive in the record: GAE's return chain and the critic's view of
     // the fleet must not see a failure that did not happen.
     ++counters_.missed_actions;
+    ++unanswered_slots_[k];
     ++late;
     ++health_[k].missed_slots;
     if (t == 0 || counters_.missed_actions % 100 == 1)
@@ -312,6 +434,7 @@ StatusOr<EnvSimNode::IterationResult> EnvSimNode::RunIteration(const IterationRe
   for (int t = 0; t < T; ++t) {
     if (stop_) return result;
     InjectDueFaults(req.base_episode, t);
+    ReplaceWedgedActors(t);
     DrainLiveliness(nullptr);
     CaptureState(*venv_, rec);
     const auto published = Clock::now();

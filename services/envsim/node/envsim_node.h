@@ -47,14 +47,21 @@ namespace tag::envsim {
 // slot until that actor's liveliness is lost (at most kFaultHoldS): the
 // failure then lands on that very slot, however fast the remaining slots
 // would have run.  One actor serves all of an envsim's environments, so the
-// UAV fails in every episode of that iteration.
+// UAV fails in every episode of that iteration.  With `back_slot` (> slot)
+// the UAV comes back at that slot of the same iteration, as the simulator's
+// failure.recover_after_slots brings it back in-process: envsim prints
+// "FAULT restart-actor <agent> episode <E> slot <B>" (the launcher starts
+// the actor again), holds slot B until the new actor answers (at most
+// kRestartHoldS), and the UAV then serves slot B, where it stopped.
 inline constexpr double kFaultHoldS = 5.0;
+inline constexpr double kRestartHoldS = 30.0;  // a process start and DDS discovery
 struct FaultSpec {
   int agent = 0;
   int64_t episode = 0;
   int slot = 0;
+  int back_slot = -1;  // -1: it does not come back in that iteration
 };
-// Parses "agent:episode:slot".
+// Parses "agent:episode:slot" or "agent:episode:slot:back_slot".
 StatusOr<FaultSpec> ParseFaultSpec(const std::string& text);
 
 struct EvaluationOptions {
@@ -76,13 +83,26 @@ struct EnvSimOptions {
   double action_timeout_s = 0.25;      // a slot's deadline for the actions
   double first_slot_timeout_s = 30.0;  // slot 0: actors may still be loading weights
   std::vector<FaultSpec> faults;
+  // An actor whose liveliness is still asserted but that has answered none
+  // of this many slots in a row is taken for a wedged transport (Fast DDS
+  // 2.9's shared-memory ports after a SIGKILL: its reader receives nothing
+  // more).  envsim prints "FAULT replace-actor <agent> slot <t> ..."; the
+  // launcher replaces that process (a new participant, new ports) and envsim
+  // holds the slot until the new actor answers; the UAV keeps flying.
+  // 0: never.
+  int wedged_after_slots = 20;
   EvaluationOptions evaluate;
 };
 
 struct EnvSimCounters {
   uint64_t slots = 0, missed_actions = 0, stale_actions = 0, bad_actions = 0;
   uint64_t liveliness_failures = 0, resent_observations = 0;
+  uint64_t unsent_observations = 0;  // writes DDS refused (a full history: a reader not acking)
   uint64_t faults_announced = 0;  // "FAULT kill-actor" lines printed (scripted faults)
+  uint64_t restarts_announced = 0;  // "FAULT restart-actor" lines printed
+  uint64_t restarts_served = 0;     // of those, the UAVs that came back (their actor answered)
+  uint64_t wedged_actors = 0;       // "FAULT replace-actor" lines printed
+  uint64_t wedged_healed = 0;       // of those, replaced by an actor that answered
   std::vector<double> round_trip_us;  // obs published -> every action in, per complete slot
   // The q-quantile (0..1) of round_trip_us, 0 if empty.
   double RoundTripQuantileUs(double q) const;
@@ -131,6 +151,15 @@ class EnvSimNode {
   // Announces each scripted fault due at this slot and holds the slot until
   // the actor's liveliness is lost (at most kFaultHoldS).
   void InjectDueFaults(int64_t base_episode, int t);
+  // Asks for every actor that is wedged (see wedged_after_slots) to be
+  // replaced and holds slot t until the new one answers.
+  void ReplaceWedgedActors(int t);
+  // Probes agent k every 50 ms until an actor answers from a writer not in
+  // `old_writers` (at most `hold_s`); true if one did (it is then present).
+  // Writes agent k's observations; a refused write is counted, not fatal
+  // (the slot's resend or deadline handles it).
+  void WriteObservations(int k, const msg::Observations& obs);
+  bool AwaitNewActor(int k, int t, const std::vector<uint64_t>& old_writers, double hold_s);
   // Returns how many agents' answers are awaited.
   int PublishObservations(const IterationRequest& req, int t, const StepRecord& rec,
                           SlotExchange* x);
@@ -148,6 +177,9 @@ class EnvSimNode {
                          uint64_t policy_version, bool final, msg::RolloutStep* out);
   Status Evaluate();
   void DrainLiveliness(StepRecord* rec);
+  // Decodes and checks one actions sample (a malformed one is counted bad and
+  // dropped) and maps its writer to its agent; false if it is not valid.
+  bool DecodeActions(const dds::Sample& sample, msg::Actions* a);
   // Checks one actions sample against slot t: a valid answer that this slot
   // still waits for fills `rec` and returns its agent (and policy version);
   // a malformed one is counted bad, another slot's or agent's stale: -1.
@@ -166,6 +198,7 @@ class EnvSimNode {
   std::vector<int> actions_;              // a slot's actions, reused
   std::vector<StepResult> results_;
   std::vector<bool> present_;             // agent has a live actor
+  std::vector<int> unanswered_slots_;     // per agent: slots in a row it was awaited in vain
   std::atomic<bool> stop_{false};
   EnvSimCounters counters_;
   // The live view (tag/v1/env/monitor): envsim 0's environment 0, at most

@@ -28,12 +28,17 @@ int main(int argc, char** argv) {
   // 0: every live actor misses every slot after the first (tests the late path).
   app.add_option("--action-timeout", opt.action_timeout_s, "per-slot action deadline (s)")
       ->check(CLI::Range(0.0, 600.0));
+  app.add_option("--wedged-after-slots", opt.wedged_after_slots,
+                 "ask for an actor's replacement after this many slots in a row unanswered "
+                 "with its liveliness asserted (a wedged transport; 0: never)")
+      ->check(CLI::Range(0, 1000000));
   std::string summary_path;
   app.add_option("--summary", summary_path, "write the run's counters here as JSON at exit");
   std::string round_trip_log;
   app.add_option("--round-trip-log", round_trip_log,
                  "at exit, write every complete slot's obs->action round trip (us), one a line");
-  app.add_option("--fault", faults, "print FAULT kill-actor at agent:episode:slot (repeatable)");
+  app.add_option("--fault", faults, "print FAULT kill-actor at agent:episode:slot, and with :back_slot FAULT "
+                 "restart-actor there, the UAV serving again from that slot (repeatable)");
   auto* evaluate = app.add_option("--evaluate", opt.evaluate.episodes,
                                   "run this many episodes without a learner, recorded in --run-dir")
                        ->check(CLI::Range(int64_t{1}, int64_t{1000000000}));
@@ -90,7 +95,12 @@ int main(int argc, char** argv) {
   summary["bad_actions"] = c.bad_actions;
   summary["liveliness_failures"] = c.liveliness_failures;  // actor deaths seen
   summary["resent_observation_rounds"] = c.resent_observations;
+  summary["unsent_observations"] = c.unsent_observations;
   summary["faults_announced"] = c.faults_announced;
+  summary["restarts_announced"] = c.restarts_announced;
+  summary["restarts_served"] = c.restarts_served;
+  summary["wedged_actors"] = c.wedged_actors;
+  summary["wedged_healed"] = c.wedged_healed;
   summary["round_trip_us"] = {{"count", c.round_trip_us.size()},
                               {"p50", c.RoundTripQuantileUs(0.5)},
                               {"p99", c.RoundTripQuantileUs(0.99)}};

@@ -24,19 +24,30 @@ Status LearnerNode::Configure(const LearnerOptions& opt) {
   if (Status s = envsim::ValidateSimConfig(opt.sim); !s.ok()) return s;
   spec_ = envsim::UavNetworkEnv(opt.sim).spec();
   opt_.session.num_envs = opt.num_envsims * opt.envs_per_envsim;
+  Status d = dds_.Init(opt.domain, opt.profile_file,
+                       opt.standby ? "tag-learner-standby" : "tag-learner");
+  if (!d.ok()) return d;
+  instance_ = std::random_device{}() * 4294967296ULL + std::random_device{}() + 1;
+  if (opt.standby) {
+    standby_control_reader_ = dds_.Reader(topics::kControl, dds::QosKind::kLatched);
+    if (!standby_control_reader_) return Status::Error("cannot create the standby's DDS reader");
+    return Status::Ok();
+  }
+  return Activate();
+}
+
+Status LearnerNode::Activate() {
   StatusOr<std::unique_ptr<LearnerSession>> s =
-      OpenSession(opt_.session, spec_, opt.ppo, opt.qmix);
+      OpenSession(opt_.session, spec_, opt_.ppo, opt_.qmix);
   if (!s.ok()) return s.status();
   session_ = std::move(*s);
-  Status d = dds_.Init(opt.domain, opt.profile_file, "tag-learner");
-  if (!d.ok()) return d;
-  policy_writer_ = dds_.Writer(topics::kPolicy, dds::QosKind::kLatched);
-  control_writer_ = dds_.Writer(topics::kControl, dds::QosKind::kLatched);
-  progress_writer_ = dds_.Writer(topics::kProgress, dds::QosKind::kLatched);
+  const uint32_t strength = opt_.ownership_strength;
+  policy_writer_ = dds_.Writer(topics::kPolicy, dds::QosKind::kLatched, strength);
+  control_writer_ = dds_.Writer(topics::kControl, dds::QosKind::kLatched, strength);
+  progress_writer_ = dds_.Writer(topics::kProgress, dds::QosKind::kLatched, strength);
   rollout_reader_ = dds_.Reader(topics::kRollout, dds::QosKind::kStream);
   if (!policy_writer_ || !control_writer_ || !progress_writer_ || !rollout_reader_)
     return Status::Error("cannot create the learner's DDS readers and writers");
-  instance_ = std::random_device{}() * 4294967296ULL + std::random_device{}() + 1;
   if (session_->resumed()) {
     resumed_at_episode_ = session_->episodes_done();
     spdlog::info("learner: resumed at episode {} (policy version {})",
@@ -45,6 +56,37 @@ Status LearnerNode::Configure(const LearnerOptions& opt) {
   return Status::Ok();
 }
 
+Status LearnerNode::WaitAsStandby(bool* took_over) {
+  *took_over = false;
+  if (!opt_.standby) return Status::Error("not a standby learner");
+  bool seen_active = false;
+  while (!stop_) {
+    // The active learner's commands come first: a SHUTDOWN (the run done)
+    // is read before its writer's unmatching when it leaves.
+    while (auto sample = standby_control_reader_->Take(std::chrono::milliseconds(50))) {
+      msg::Control c;
+      if (!standby_control_reader_->Decode(*sample, &c)) continue;
+      if (c.command() == msg::Control::SHUTDOWN) {
+        spdlog::info("learner: standby: the run is finished; leaving");
+        return Status::Ok();
+      }
+    }
+    const int active = standby_control_reader_->Matched();
+    if (active > 0 && !seen_active) spdlog::info("learner: standby: following the active learner");
+    seen_active |= active > 0;
+    if (!seen_active || active > 0) continue;
+    const auto lost = Clock::now();
+    spdlog::warn("learner: standby: the active learner is gone (its liveliness lost); taking over");
+    standby_control_reader_.reset();
+    if (Status s = Activate(); !s.ok()) return s;
+    spdlog::info("learner: standby took over in {:.3f} s: episode {}, policy version {}",
+                 std::chrono::duration<double>(Clock::now() - lost).count(),
+                 session_->episodes_done(), session_->policy_version());
+    *took_over = true;
+    return Status::Ok();
+  }
+  return Status::Ok();
+}
 int64_t LearnerNode::episodes_done() const { return session_ ? session_->episodes_done() : 0; }
 
 
@@ -54,6 +96,7 @@ void LearnerNode::PublishPolicy() {
   p.set_version(w.version);
   p.set_blob(EncodePolicyBlob(w));
   p.set_exploration_epsilon(session_->exploration_epsilon());
+  p.set_learner_instance(instance_);
   policy_writer_->Write(0, p);
 }
 
@@ -109,9 +152,21 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
     std::vector<std::vector<envsim::EpisodeRow>> rows(N);
     int finals = 0;
     uint64_t oldest_version = version;  // async: the oldest weights that acted
-    auto last_step = Clock::now();
+    auto last_step = Clock::now(), last_sent = Clock::now();
+    bool any_step = false;
     while (finals < N && !stop_) {
       auto s = rollout_reader_->Take(std::chrono::milliseconds(100));
+      if (!s && !any_step && Clock::now() - last_sent > kResendAfter) {
+        // Nothing of this iteration yet: the weights and the command again.
+        // A restarted learner's first ones may have been dropped by the
+        // readers while the dead learner, not yet unmatched, still owned
+        // the topics (exclusive ownership, equal strength); the readers
+        // take a repeat once (same version, same iteration).
+        PublishPolicy();
+        send_iteration(iteration, session_->episodes_done());
+        last_sent = Clock::now();
+        ++resent_commands_;
+      }
       if (!s) {
         if (Clock::now() - last_step > std::chrono::duration<double>(opt_.iteration_timeout_s))
           return Status::Error("no rollout step for " +
@@ -156,6 +211,7 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
       }
       envsim::FillStep(step, &rec);
       last_step = Clock::now();
+      any_step = true;
       if (!final) oldest_version = std::min<uint64_t>(oldest_version, step.policy_version());
       if (opt_.async && !final &&
           step.policy_version() + static_cast<uint64_t>(opt_.max_policy_lag) < version) {

@@ -13,6 +13,7 @@
 #define SERVICES_LEARNER_NODE_LEARNER_NODE_H_
 
 #include <atomic>
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <string>
@@ -40,6 +41,14 @@ struct LearnerOptions {
   // learning (counted).  Synchronous (default): exactly on-policy.
   bool async = false;
   int max_policy_lag = 2;
+  // Exclusive ownership of the learner's topics: of two live learners the
+  // readers hear the stronger (a launcher gives each start a higher one).
+  uint32_t ownership_strength = 1;
+  // A standby learner: it opens nothing of the run and writes nothing until
+  // the learner it backs up is gone (its control writer unmatched: its
+  // participant's lease ran out), then resumes from the newest checkpoint
+  // of the run folder and carries on (WaitAsStandby).
+  bool standby = false;
 };
 
 class LearnerNode {
@@ -48,17 +57,27 @@ class LearnerNode {
   // Trains until the episodes are done (then tells envsims to shut down) or
   // Stop() (then writes a final checkpoint).
   Status Run(const std::function<void(const TrainReport&)>& on_update);
+  // Standby only: waits until the active learner is gone, then takes over
+  // (*took_over true, the session open, ready to Run) - or until the run
+  // finished (its SHUTDOWN seen) or Stop() (*took_over false).
+  Status WaitAsStandby(bool* took_over);
   void Stop() { stop_ = true; }
   uint64_t dropped_steps() const { return dropped_steps_; }
   std::vector<std::string> DropReport() const { return dds_.DropReport(); }
   void AddDropsTo(RunSummary* summary) const { dds_.AddDropsTo(summary); }
   uint64_t stale_slots() const { return stale_slots_; }
+  // Times the weights and the iteration's command went out again (nothing
+  // of the iteration came for kResendAfter).
+  uint64_t resent_commands() const { return resent_commands_; }
   // Where this start began: the episode of the checkpoint it resumed from
   // (-1: a fresh run), and the episodes done now.
   int64_t resumed_at_episode() const { return resumed_at_episode_; }
   int64_t episodes_done() const;
 
  private:
+  // Opens the session (resuming from the run folder's newest checkpoint)
+  // and creates the writers: at start, or at a standby's takeover.
+  Status Activate();
   void PublishPolicy();
   void PublishProgress(const TrainReport& rep);  // for the monitor (tag/v1/learner/progress)
 
@@ -68,8 +87,10 @@ class LearnerNode {
   dds::DdsContext dds_;
   std::unique_ptr<dds::EnvelopeWriter> policy_writer_, control_writer_, progress_writer_;
   std::unique_ptr<dds::EnvelopeReader> rollout_reader_;
+  std::unique_ptr<dds::EnvelopeReader> standby_control_reader_;  // the active learner's commands
   std::atomic<bool> stop_{false};
-  uint64_t dropped_steps_ = 0, stale_slots_ = 0;
+  uint64_t dropped_steps_ = 0, stale_slots_ = 0, resent_commands_ = 0;
+  static constexpr std::chrono::seconds kResendAfter{1};
   uint64_t instance_ = 0;  // random per start (Control.learner_instance)
   int64_t resumed_at_episode_ = -1;
 };

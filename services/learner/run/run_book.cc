@@ -1,5 +1,7 @@
 #include "services/learner/run/run_book.h"
 
+#include <fstream>
+
 #include <nlohmann/json.hpp>
 
 #include "services/learner/run/checkpoint_files.h"
@@ -8,6 +10,43 @@
 namespace tag::learn {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// Rewrites train.csv (atomically) with its header and the rows of updates
+// 1..last; the first column is the update.
+Status KeepUpdatesUpTo(const fs::path& train, int64_t last) {
+  std::ifstream in(train);
+  if (!in) return Status::Error("cannot read '" + train.string() + "'");
+  const fs::path tmp = train.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    std::string line;
+    bool first = true;
+    while (std::getline(in, line)) {
+      if (first) {
+        out << line << "\n";  // the header
+        first = false;
+        continue;
+      }
+      const size_t comma = line.find(',');
+      int64_t update = 0;
+      try {
+        update = std::stoll(line.substr(0, comma));
+      } catch (const std::exception&) {
+        continue;  // a torn last line
+      }
+      if (update <= last) out << line << "\n";
+    }
+    if (!out) return Status::Error("cannot write '" + tmp.string() + "'");
+  }
+  std::error_code ec;
+  fs::rename(tmp, train, ec);
+  if (ec) return Status::Error("cannot replace '" + train.string() + "': " + ec.message());
+  return Status::Ok();
+}
+
+}  // namespace
 
 Status RunBook::Open(const SessionOptions& opt, const std::string& learner_yaml,
                      const std::function<std::string(const std::string& path)>& load,
@@ -44,6 +83,12 @@ Status RunBook::Open(const SessionOptions& opt, const std::string& learner_yaml,
       return st;
   }
   const fs::path train = fs::path(run_dir_) / "train.csv";
+  // A learner killed after writing an update's row but before its
+  // checkpoint redoes that update: keep only the rows the checkpoint holds
+  // (update <= its count), as metrics.csv keeps its episodes.
+  if (resumed_ && fs::exists(train)) {
+    if (Status st = KeepUpdatesUpTo(train, update_); !st.ok()) return st;
+  }
   const bool header = !resumed_ || !fs::exists(train);
   train_csv_.open(train, resumed_ ? std::ios::app : std::ios::trunc);
   if (!train_csv_) return Status::Error("cannot write '" + train.string() + "'");

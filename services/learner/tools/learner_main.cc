@@ -44,6 +44,13 @@ int main(int argc, char** argv) {
   app.add_option("--max-policy-lag", opt.max_policy_lag, "async: oldest usable weights (versions)")
       ->check(CLI::Range(0, 1000));
   app.add_option("--profile", opt.profile_file, "Fast DDS XML profiles")->required();
+  app.add_flag("--standby", opt.standby,
+               "a standby learner: writes nothing until the active learner's DDS liveliness "
+               "is lost, then resumes from the run folder's newest checkpoint and carries on");
+  app.add_option("--ownership-strength", opt.ownership_strength,
+                 "DDS ownership strength of this learner's writers: of two live learners the "
+                 "stronger is heard (the launcher gives each start a higher one)")
+      ->check(CLI::Range(1, 1000000));
   std::string summary_path;
   app.add_option("--summary", summary_path, "write the run's counters here as JSON at exit");
   CLI11_PARSE(app, argc, argv);
@@ -66,6 +73,21 @@ int main(int argc, char** argv) {
     return EXIT_FAILURE;
   }
   tag::StopOnSignals(&node);
+  bool active = !opt.standby;
+  if (opt.standby) {
+    if (tag::Status w = node.WaitAsStandby(&active); !w.ok()) {
+      spdlog::error("learner: {}", w.message());
+      return EXIT_FAILURE;
+    }
+    if (!active) {
+      tag::RunSummary summary("learner");
+      summary["standby"] = true;
+      summary["took_over"] = false;
+      if (tag::Status w = summary.Write(summary_path); !w.ok())
+        spdlog::error("learner: {}", w.message());
+      return EXIT_SUCCESS;  // the run finished (or a stop) without needing it
+    }
+  }
   const bool qmix = flags.method == "qmix";
   int64_t updates = 0;
   tag::Status s = node.Run([&](const tag::learn::TrainReport& r) {
@@ -75,12 +97,15 @@ int main(int argc, char** argv) {
   for (const std::string& line : node.DropReport()) spdlog::info("learner: {}", line);
   tag::RunSummary summary("learner");
   summary["method"] = flags.method;
+  summary["standby"] = opt.standby;
+  summary["took_over"] = opt.standby;  // a standby that got here took over
   summary["episodes_asked"] = flags.episodes;
   summary["episodes_done"] = node.episodes_done();
   summary["resumed_at_episode"] = node.resumed_at_episode();  // -1: a fresh start
   summary["updates_this_start"] = updates;
   summary["dropped_rollout_steps"] = node.dropped_steps();
   summary["stale_slots"] = node.stale_slots();
+  summary["resent_commands"] = node.resent_commands();
   summary["error"] = s.ok() ? "" : s.message();
   node.AddDropsTo(&summary);
   if (tag::Status w = summary.Write(summary_path); !w.ok()) spdlog::error("learner: {}", w.message());

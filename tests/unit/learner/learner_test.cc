@@ -262,6 +262,9 @@ TEST_P(ResumeTest, ResumedRunEqualsUninterruptedRun) {
   // A stale row past the checkpoint (as if killed after writing it) is dropped on resume.
   std::ofstream(base / "cut" / "metrics.csv", std::ios::app)
       << "4,tag-mappo,urban,standard,4,0,0,0,0,0,0,0,4,2,0,20,0,0\n";
+  // And train.csv's row of an update the checkpoint does not hold (killed
+  // between writing it and the checkpoint): dropped too, not kept twice.
+  std::ofstream(base / "cut" / "train.csv", std::ios::app) << "3,6,3,stale\n";
   TrainTiny(GetParam(), base / "cut", -1);  // resumes
   // It resumed from the checkpoint at episode 4: the rows before it are the
   // first start's, byte for byte (a restart from scratch rewrites them with
@@ -273,6 +276,10 @@ TEST_P(ResumeTest, ResumedRunEqualsUninterruptedRun) {
   const auto cut = MetricsRows(base / "cut");
   ASSERT_EQ(whole.size(), 1u + 8u);
   EXPECT_EQ(whole, cut);
+  std::vector<std::string> updates;
+  for (const std::string& l : whole_lines(base / "cut" / "train.csv"))
+    updates.push_back(l.substr(0, l.find(',')));
+  EXPECT_EQ(updates, (std::vector<std::string>{"update", "1", "2", "3", "4"}));
   // The weights too: the optimiser's state and the random streams were restored.
   auto slurp = [](const fs::path& p) {
     std::ifstream in(p, std::ios::binary);

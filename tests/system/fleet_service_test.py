@@ -1,0 +1,125 @@
+#!/usr/bin/python3
+"""The service at K_U = 16 with several failures by real process death
+(issue 23): a quarter of the fleet fails, staggered, in an in-process
+`envsim run --policy`; the same policy flown over DDS (envsim and 16 actor
+processes, deploy/run_local.py --policy --config deploy/configs/fleets/k16.yaml)
+with those actors SIGKILLed at those slots gives the same metrics.csv and
+trace.csv, every UAV down exactly where the in-process one is.  Then with
+failure.recover_after_slots = 6: the killed actors started again by the
+launcher at the slot envsim announces give the in-process run with recovery.
+
+    fleet_service_test.py BUILD_DIR SOURCE_DIR
+"""
+import csv
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+build, source = sys.argv[1], sys.argv[2]
+fleet = os.path.join(source, "deploy", "configs", "fleets", "k16.yaml")
+slots = ["--set", "episode.slots=40"]
+plan = ["--set", "failure.probability=1", "--set", "failure.share=0.25", "--set", "failure.staggered=true",
+        "--set", "failure.earliest_slot=10", "--set", "failure.latest_slot=30"]
+work = tempfile.mkdtemp(prefix="fleet-service-")
+TIMINGS = {"wall_time_s", "policy_version"}
+
+
+def rows(path):
+    with open(path, newline="") as f:
+        return [{k: v for k, v in r.items() if k not in TIMINGS} for r in csv.DictReader(f)]
+
+
+try:
+    policy_dir = os.path.join(work, "train")
+    subprocess.run([os.path.join(build, "services", "learner", "tag_learn"), "train", "--config", fleet,
+                    "--episodes", "4", "--envs", "2", "--set", "failure.mode=none", "--run-dir", policy_dir,
+                    "--quiet"] + slots, check=True, stdout=subprocess.DEVNULL)
+    policy = os.path.join(policy_dir, "policy.tagw")
+
+
+    def in_process(name, extra):
+        """The episode in-process, and each UAV's first slot down and back."""
+        local = os.path.join(work, name)
+        subprocess.run([os.path.join(build, "services", "envsim", "envsim"), "run", "--policy", policy,
+                        "--method", "tag-mappo", "--config", fleet, "--episodes", "1", "--seed", "5",
+                        "--phase", "standard", "--run-dir", local, "--quiet"] + slots + plan + extra,
+                       check=True, stdout=subprocess.DEVNULL)
+        trace = rows(os.path.join(local, "trace.csv"))
+        down, back = {}, {}
+        for r in trace:
+            for k in range(16):
+                if r[f"uav{k}_alive"] == "0" and k not in down:
+                    down[k] = int(r["slot"])
+                if r[f"uav{k}_alive"] == "1" and k in down and k not in back:
+                    back[k] = int(r["slot"])
+        return local, trace, down, back
+
+
+    def serve(name, kills):
+        service = os.path.join(work, name)
+        res = subprocess.run([sys.executable, os.path.join(source, "deploy", "run_local.py"), "--bin-dir", build,
+                              "--policy", policy, "--config", fleet, "--episodes", "1", "--envs", "1",
+                              "--seed", "5", "--run-dir", service, "--domain", str(os.getpid() % 150 + 60),
+                              "--set", "failure.mode=none"] + slots + kills,
+                             capture_output=True, text=True, timeout=300)
+        assert res.returncode == 0, res.stdout + res.stderr
+        return service, res.stdout
+
+
+    def same(local, trace, service):
+        served = rows(os.path.join(service, "trace.csv"))
+        assert len(served) == 40 and len(trace) == 40
+        bad = [i for i, (a, b) in enumerate(zip(trace, served)) if a != b]
+        assert not bad, f"trace rows differ from slot {bad[0]}: {trace[bad[0]]} != {served[bad[0]]}"
+        assert rows(os.path.join(local, "metrics.csv")) == rows(os.path.join(service, "metrics.csv"))
+        return served
+
+
+    local, trace, down, back = in_process("local", [])
+    print("in-process failures (UAV: first slot down):", down)
+    assert len(down) == 4, f"a quarter of 16 is 4 failures, got {down}"
+    assert all(10 <= s <= 30 for s in down.values()), down
+    assert not back, back
+    service, out = serve("service", sum((["--kill-actor", f"{k}:0:{s}"] for k, s in sorted(down.items())), []))
+    assert "4 actor kill(s)" in out, out
+    served = same(local, trace, service)
+    assert [r["alive_uavs"] for r in served][-1] == "12"
+    print("the service with 4 actors SIGKILLed equals the in-process run: metrics.csv and 40 trace rows")
+
+    # Brought back 6 slots later: in-process by failure.recover_after_slots,
+    # over DDS by the launcher starting each killed actor again at its slot.
+    local, trace, down, back = in_process("local-back", ["--set", "failure.recover_after_slots=6"])
+    print("in-process with recovery (UAV: down, back):", {k: (down[k], back.get(k)) for k in down})
+    assert len(down) == 4 and back == {k: s + 6 for k, s in down.items()}, (down, back)
+    kills = sum((["--kill-actor", f"{k}:0:{s}:{s + 6}"] for k, s in sorted(down.items())), [])
+    service, out = serve("service-back", kills)
+    assert "4 actor kill(s)" in out and out.count("[launcher] restarting actor") == 4, out
+    served = same(local, trace, service)
+    assert [r["alive_uavs"] for r in served][-1] == "16"
+    with open(os.path.join(service, "logs", "envsim0.summary.json")) as f:
+        summary = json.load(f)
+    assert summary["restarts_announced"] == 4 and summary["restarts_served"] == 4, summary
+    print("killed and started again at their slots, 4 actors give the in-process run with recovery: "
+          "metrics.csv and 40 trace rows, 16 alive at the end")
+
+    # A back slot that does not follow the kill's: refused at start, by name.
+    bad = subprocess.run([sys.executable, os.path.join(source, "deploy", "run_local.py"), "--bin-dir", build,
+                          "--config", fleet, "--episodes", "1", "--kill-actor", "3:0:20:12"] + slots,
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "slot BACK 12 must follow slot 20" in bad.stderr, bad.stderr
+    bad = subprocess.run([os.path.join(build, "services", "envsim", "envsim_node"), "--config", fleet,
+                          "--profile", os.path.join(source, "deploy", "qos", "local.xml"), "--fault", "3:0:20:12"],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode != 0 and "its back slot must follow its slot 20" in bad.stdout + bad.stderr, \
+        bad.stdout + bad.stderr
+    print("a back slot before its kill refused by the launcher and by envsim_node, by name")
+    # --agents must agree with the configuration (its default comes from it).
+    bad = subprocess.run([sys.executable, os.path.join(source, "deploy", "run_local.py"), "--config", fleet,
+                          "--agents", "4", "--episodes", "1"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "--agents 4 but the configuration's uav.count is 16" in bad.stderr, bad.stderr
+    print("--agents 4 with a 16-UAV configuration refused by name")
+finally:
+    shutil.rmtree(work, ignore_errors=True)
