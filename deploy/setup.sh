@@ -20,7 +20,7 @@ BUILD_PACKAGES=(
   libprotobuf-dev protobuf-compiler
   libtorch-dev libopenblas0-pthread
   libgtest-dev libgmock-dev libbenchmark-dev libboost-dev
-  python3 python3-numpy python3-scipy python3-matplotlib python3-yaml python3-optuna python3-sklearn
+  python3 python3-dev pybind11-dev python3-numpy python3-scipy python3-matplotlib python3-yaml python3-optuna python3-sklearn
 )
 # ... what only the tests add: fuzzers (clang), namespaces, DDS Security
 # certificates, the live view's client and browser, containers (podman with
@@ -28,7 +28,7 @@ BUILD_PACKAGES=(
 TEST_PACKAGES=(
   clang libclang-rt-14-dev
   iproute2 procps openssl
-  python3-websockets chromium chromium-driver python3-selenium
+  python3-torch python3-websockets chromium chromium-driver python3-selenium
   podman runc debootstrap
 )
 # ... and what the services need at run time, without compilers (the

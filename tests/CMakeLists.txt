@@ -39,7 +39,7 @@ add_dependencies(envsim_cli_test envsim)
 
 tag_cc_benchmark(NAME envsim_benchmark
   SRCS benchmark/envsim_benchmark.cc
-  DEPS tag::envsim_core)
+  DEPS tag::envsim_core tag::batched_env)
 
 tag_cc_benchmark(NAME policy_benchmark
   SRCS benchmark/policy_benchmark.cc
@@ -56,6 +56,10 @@ tag_cc_benchmark(NAME learner_benchmark
 
 tag_cc_test(NAME dds_helpers_test LABELS integration
   SRCS integration/dds_helpers_test.cc
+  DEPS tag::dds)
+
+tag_cc_test(NAME dds_participant_id_test LABELS integration TIMEOUT 60
+  SRCS integration/dds_participant_id_test.cc
   DEPS tag::dds)
 
 # Real processes over real DDS (loopback / shared memory only).
@@ -116,6 +120,13 @@ add_test(NAME fault_injection_soak
   COMMAND bash -c "rm -rf '${TAG_SOAK_DIR}' && /usr/bin/python3 '${PROJECT_SOURCE_DIR}/deploy/soak/fault_soak.py' --kills 12 --episodes 600 --envs 2 --set episode.slots=100 --min-gap 0.5 --max-gap 1.5 --seed 3 --run-dir '${TAG_SOAK_DIR}'")
 set_tests_properties(fault_injection_soak PROPERTIES LABELS integration TIMEOUT 600 RUN_SERIAL TRUE)
 
+# The same with the launcher's supervisor doing the restarts, and SIGSTOP /
+# SIGCONT among the signals (the long soak of docs/operations.md, short).
+set(TAG_SUPERVISED_SOAK_DIR ${PROJECT_BINARY_DIR}/test_runs/soak_supervised)
+add_test(NAME fault_soak_supervised
+  COMMAND bash -c "rm -rf '${TAG_SUPERVISED_SOAK_DIR}' && /usr/bin/python3 '${PROJECT_SOURCE_DIR}/deploy/soak/fault_soak.py' --kills 8 --episodes 300 --envs 2 --set episode.slots=100 --min-gap 0.5 --max-gap 1.5 --seed 2 --signals kill,term,stop --supervised --run-dir '${TAG_SUPERVISED_SOAK_DIR}'")
+set_tests_properties(fault_soak_supervised PROPERTIES LABELS integration TIMEOUT 600 RUN_SERIAL TRUE)
+
 # libFuzzer targets for every decoder (policy blob, snapshot, config, wire),
 # 20 s each; longer: tests/fuzz/run_fuzz.sh build . 600
 add_test(NAME fuzz_decoders
@@ -145,6 +156,41 @@ add_test(NAME evaluation_over_dds
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(evaluation_over_dds PROPERTIES LABELS system TIMEOUT 300 RUN_SERIAL TRUE)
 
+# tagenv (services/envsim/python): PettingZoo's Parallel API contract and
+# the batched env's promises; and the numbers of `envsim run` for the same
+# seed and actions (hover, random, K-Means, a trained policy).
+add_test(NAME tagenv_api
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/tagenv_api_test.py)
+set_tests_properties(tagenv_api PROPERTIES LABELS unit TIMEOUT 300
+  ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python)
+add_test(NAME tagenv_matches_envsim
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/tagenv_parity_test.py
+          $<TARGET_FILE:envsim> $<TARGET_FILE:learn_cli>)
+set_tests_properties(tagenv_matches_envsim PROPERTIES LABELS integration TIMEOUT 300
+  ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python)
+
+# Fleets of 8 and 16 (deploy/configs/fleets) with a quarter of the fleet
+# failing every episode: every method trains and runs, the hand count holds.
+add_test(NAME fleets_with_several_failures
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/fleets_test.py
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(fleets_with_several_failures PROPERTIES LABELS system TIMEOUT 300)
+
+# The service at K_U = 16: 4 actor processes SIGKILLed at the slots of an
+# in-process run's staggered failures give that run's numbers exactly.
+add_test(NAME fleet_service_several_kills
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/fleet_service_test.py
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(fleet_service_several_kills PROPERTIES LABELS system TIMEOUT 300 RUN_SERIAL TRUE)
+
+# A wedged transport heals: an actor that receives nothing while its
+# liveliness is asserted (--deaf-actor) is replaced at envsim's request and
+# its UAV never fails; with detection off (the control) it misses every slot.
+add_test(NAME wedged_actor_replaced
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/wedged_actor_test.py
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(wedged_actor_replaced PROPERTIES LABELS system TIMEOUT 300 RUN_SERIAL TRUE)
+
 # The layering rule on the build's own target graph (cmake --graphviz of a
 # fresh configuration): the pure libraries reach no DDS and no LibTorch, the
 # actor no LibTorch and no simulator; the nodes reaching DDS is its control.
@@ -166,3 +212,12 @@ add_test(NAME launcher_supervisor
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/supervisor_test.py
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(launcher_supervisor PROPERTIES LABELS system TIMEOUT 300 RUN_SERIAL TRUE)
+
+# The example a researcher copies (services/envsim/python/examples) runs:
+# two updates of its PyTorch MAPPO on the batched env, a line each.
+add_test(NAME tagenv_example
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/services/envsim/python/examples/train_mappo.py
+          --episodes 16 --envs 8 --seed 1)
+set_tests_properties(tagenv_example PROPERTIES LABELS integration TIMEOUT 300
+  ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python
+  PASS_REGULAR_EXPRESSION "episodes 0-7: coverage [0-9.]+, entropy[^\n]*\nepisodes 8-15: coverage")

@@ -2,6 +2,7 @@
 """The greedy evaluations of a study, apart from training, read as one:
 
     deploy/study/evaluate.py STUDY [--reference tag-mappo] [--metric reward]
+    (the reward's report is STUDY/evaluation.md, another metric's evaluation-METRIC.md)
 
 STUDY/evaluation/<run>/ep<N>-<phase>-<failure>/metrics.csv are the runs of
 deploy/study/experiments.py's evaluation stage (tagtools/evaluation.py: the
@@ -59,19 +60,28 @@ def write_csv_gz(rows, path):
     os.replace(path + ".tmp", path)
 
 
-def score_matrices(final, methods, normalise):
+# Metrics where less is better: their scores and verdicts are turned round.
+LOWER_IS_BETTER = {"handoffs"}
+
+
+def score_matrices(final, methods, metric):
     """{method: [seeds, tasks] matrix} of the final scores (tasks in a fixed
-    order; a seed missing in a task is dropped from every task)."""
+    order; a seed missing in a task is dropped from every task), min-max
+    normalised per task over every method's seeds, as marl-eval does: 0 the
+    worst run of the task, 1 the best, turned round where less is better. (The
+    first version scaled random to 0 and K-Means to 1; where K-Means is no
+    better than random, as in urban merging's coverage, that flips the sign.)"""
     tasks = sorted({(s, p, f) for (_, s, p, f) in final})
+    lo = np.array([min(v for m in methods for v in final.get((m, *t), {}).values()) for t in tasks])
+    hi = np.array([max(v for m in methods for v in final.get((m, *t), {}).values()) for t in tasks])
+    span = np.where(hi - lo == 0, 1.0, hi - lo)
     out = {}
     for m in methods:
         per_task = [final.get((m, *t), {}) for t in tasks]
         seeds = sorted(set.intersection(*(set(d) for d in per_task))) if per_task else []
         mat = np.array([[d[s] for d in per_task] for s in seeds], dtype=float)
-        if normalise and len(mat):
-            lo = np.array([np.mean(list(final[("random", *t)].values())) for t in tasks])
-            hi = np.array([np.mean(list(final[("kmeans", *t)].values())) for t in tasks])
-            mat = (mat - lo) / np.where(hi - lo == 0, 1.0, hi - lo)
+        if len(mat):
+            mat = (hi - mat) / span if metric in LOWER_IS_BETTER else (mat - lo) / span
         out[m] = mat
     return tasks, out
 
@@ -80,7 +90,6 @@ def report(rows, reference, metric, study):
     final = evaluation.final_scores(rows, metric)
     methods = ordered({k[0] for k in final})
     tasks = sorted({(s, p, f) for (_, s, p, f) in final})
-    normalise = "random" in methods and "kmeans" in methods
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     lines = ["# Greedy evaluation apart from training", "",
              f"Generated {now} by `deploy/study/evaluate.py {study}` from "
@@ -98,9 +107,10 @@ def report(rows, reference, metric, study):
         table.append(list(t) + cells)
     lines += markdown_table(header, table)
 
-    _, mats = score_matrices(final, methods, normalise)
-    what = ("(x - random) / (K-Means - random) per task" if normalise else f"raw {metric}")
-    lines += ["", f"## Interquartile mean over {len(tasks)} tasks and the seeds, score {what}", ""]
+    _, mats = score_matrices(final, methods, metric)
+    what = ("min-max normalised per task over every method's runs (1: the best run, 0: the worst"
+            + ("; fewer handoffs score higher" if metric in LOWER_IS_BETTER else "") + ")")
+    lines += ["", f"## Interquartile mean over {len(tasks)} tasks and the seeds, {metric} {what}", ""]
     lines += markdown_table(["method", "IQM", "95 % interval (stratified bootstrap)", "runs"],
                             [[label(m), f"{iqm_interval(mats[m])[0]:.3f}",
                               "[{1:.3f}, {2:.3f}]".format(*iqm_interval(mats[m])),
@@ -112,10 +122,12 @@ def report(rows, reference, metric, study):
             [[label(m)] + (lambda p: [f"{p[0]:.2f}", f"[{p[1]:.2f}, {p[2]:.2f}]"])(
                 probability_of_improvement_interval(mats[reference], mats[m]))
              for m in methods if m != reference and len(mats[m])])
+        better = -1 if metric in LOWER_IS_BETTER else +1
         lines += ["", f"## {label(reference)} - other per phase (paired over seeds; both "
                   "failure settings averaged)", "",
-                  "Verdict: 'agrees' when the 95 % interval lies wholly above 0 (the reference "
-                  "ahead), '**disagrees**' when wholly below, otherwise 'inconclusive'.", ""]
+                  "Verdict: 'agrees' when the 95 % interval lies wholly on the reference's "
+                  f"better side of 0 ({'below: fewer' if better < 0 else 'above: more'} {metric}), "
+                  "'**disagrees**' when wholly on the other, otherwise 'inconclusive'.", ""]
         phase_rows = []
         for scenario in sorted({t[0] for t in tasks}):
             for phase in [p for p in evaluation.PHASES if any(t[1] == p for t in tasks)]:
@@ -132,7 +144,7 @@ def report(rows, reference, metric, study):
                     if n:
                         phase_rows.append([scenario, phase, label(m),
                                            f"{mean:+.4g} [{mean - half:+.4g}, {mean + half:+.4g}] (n={n})",
-                                           interval_verdict(mean, half, +1)])
+                                           interval_verdict(mean, half, better)])
         lines += markdown_table(["scenario", "phase", "other", f"{label(reference)} - other",
                                  "verdict"], phase_rows)
     return lines
@@ -151,7 +163,9 @@ def main():
     write_csv_gz(rows, os.path.join(a.study, "evaluation.csv.gz"))
     with open(os.path.join(a.study, "marl_eval.json"), "w") as f:
         json.dump(evaluation.marl_eval_json(rows), f, separators=(",", ":"))
-    write_report(report(rows, a.reference, a.metric, a.study), os.path.join(a.study, "evaluation.md"))
+    # The reward's report is evaluation.md; another metric's evaluation-<metric>.md beside it.
+    name = "evaluation.md" if a.metric == "reward" else f"evaluation-{a.metric}.md"
+    write_report(report(rows, a.reference, a.metric, a.study), os.path.join(a.study, name))
     return 0
 
 

@@ -58,7 +58,7 @@ from tagtools.runs import episodes_recorded, run_name  # noqa: E402
 ROOT = tp.ROOT
 PLAN_KEYS = {"name", "description", "methods", "scenarios", "seeds", "episodes", "envs",
              "checkpoint_every", "set", "ppo", "qmix", "resilience", "arms", "evaluation", "tune",
-             "method_ppo"}
+             "method_ppo", "config"}
 ARM_KEYS = {"method", "ppo", "description"}
 RESILIENCE_KEYS = {"methods", "runs", "slots", "fail_slot", "phase", "seed_offset", "user_slots",
                    "variants"}
@@ -118,6 +118,10 @@ def load_plan(name_or_path):
         bad = [v for v in vals if v not in allowed]
         if bad:
             raise PlanError(f"{path}: {key} {bad} not among {list(allowed)}")
+    if "config" in plan:  # a simulator YAML for every run, relative to the repository
+        if not isinstance(plan["config"], str) or not os.path.isfile(os.path.join(ROOT, plan["config"])):
+            raise PlanError(f"{path}: 'config' {plan['config']!r} is not a file of the repository "
+                            "(e.g. deploy/configs/fleets/k8.yaml)")
     seeds = plan.get("seeds")
     if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) and s >= 0 for s in seeds):
         raise PlanError(f"{path}: 'seeds' must be a non-empty list of non-negative integers")
@@ -226,7 +230,8 @@ def policy_arch(plan, name):
 
 
 def scenario_sets(plan, scenario):
-    return ["--scenario", scenario] + sum((["--set", s] for s in plan["set"]), [])
+    config = ["--config", os.path.join(ROOT, plan["config"])] if "config" in plan else []
+    return ["--scenario", scenario] + config + sum((["--set", s] for s in plan["set"]), [])
 
 
 def build_runs(plan, root, bin_dir, mode):
@@ -324,6 +329,9 @@ def resilience_runs(plan, root, paths, envsim, stage, phase, choice):
                 cmd += ["--set", f"episode.slots={res['slots']}", "--set", "failure.mode=scheduled",
                         "--set", "failure.uav=-1", "--set", f"failure.slot={res['fail_slot']}",
                         "--user-slots", ",".join(str(s) for s in res["user_slots"])]
+                if "failure.staggered=true" in plan["set"]:
+                    # the plan's failures (failure.share, failure.count) all at fail_slot
+                    cmd += ["--set", "failure.staggered=false"]
                 if method in LEARNED:
                     policy = os.path.join(root, "train", run_name(name, scenario, seed), "policy.tagw")
                     cmd += ["--policy", policy, "--method", method]
@@ -535,7 +543,7 @@ def main():
     scenarios = sorted({r.scenario for r in runs})
     print(f"[experiments] plan '{plan['name']}': {n_train} training runs "
           f"({len(plan['methods'])} methods x {len(scenarios)} scenario(s) x "
-          f"{len(plan['seeds'])} seeds, {plan['episodes']} episodes), "
+          f"{len({r.seed for r in runs if r.stage == 'train'})} seeds, {plan['episodes']} episodes), "
           f"{sum(r.stage == 'evaluation' for r in runs)} evaluation runs, "
           f"{sum(r.stage.startswith('resilience') for r in runs)} resilience runs, mode {args.mode}, "
           f"{args.jobs} at a time -> {root}",

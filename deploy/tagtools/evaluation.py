@@ -30,8 +30,8 @@ FAILURES = ("none", "one")
 
 def failure_settings(failure, slots):
     """The simulator settings of a failure setting for episodes of `slots` slots."""
-    if failure == "none":
-        return ["--set", "failure.mode=none"]
+    if failure == "none":  # a plan's staggered failures need a window: none here
+        return ["--set", "failure.mode=none", "--set", "failure.staggered=false"]
     return ["--set", "failure.mode=random", "--set", "failure.probability=1",
             "--set", f"failure.earliest_slot={slots // 4}",
             "--set", f"failure.latest_slot={3 * slots // 4}"]
@@ -89,10 +89,11 @@ def runs_of_one_policy(ev, envsim, scenario_sets, seed, method, policy=None, pol
     for phase in ev["phases"]:
         for failure in ev["failures"]:
             name = f"ep{trained}-{phase}-{failure}"
+            # The evaluation's episode length after the plan's settings: a
+            # plan's own episode.slots must not cut its evaluation episodes.
             cmd = [envsim, "run", "--quiet", "--no-trace", "--episodes", str(ev["episodes"]),
-                   "--seed", str(seed + ev["seed_offset"]), "--phase", phase,
-                   "--set", f"episode.slots={ev['slots']}"] + scenario_sets + \
-                failure_settings(failure, ev["slots"])
+                   "--seed", str(seed + ev["seed_offset"]), "--phase", phase] + scenario_sets + \
+                ["--set", f"episode.slots={ev['slots']}"] + failure_settings(failure, ev["slots"])
             if policy:
                 cmd += ["--policy", policy, "--method", method]
                 if policy_arch != "mlp":

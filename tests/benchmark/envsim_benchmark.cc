@@ -1,11 +1,14 @@
 // Simulator throughput.  Run: build/tests/envsim_benchmark
 //   BM_Step/4/140        one slot at the paper's size (K_U = 4, M = 140)
 //   BM_StepScale/K/M     the scale sweep: K_U in {4, 16, 64}, M in {140, 1000, 10000}
-//   BM_VectorStep/E      a batch of E environments (time is per environment-slot)
+//   BM_VectorStep/E      a batch of E environments (time is per environment-slot;
+//                        E = 8: the yardstick of tagenv's batched env, deploy/bench/bench_tagenv.py)
+//   BM_BatchedStep/8     tagenv's BatchedEnv in C++ (VectorStep + states, metrics, resets)
 //   BM_Evaluate/4/140    channel + association + metrics only (no mobility, no obs)
 #include <benchmark/benchmark.h>
 
 #include "services/envsim/env/vector_env.h"
+#include "services/envsim/python/batched_env.h"
 
 namespace tag::envsim {
 namespace {
@@ -77,7 +80,27 @@ void BM_VectorStep(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * e);  // environment-slots
 }
-BENCHMARK(BM_VectorStep)->Arg(1)->Arg(16)->Arg(64);
+BENCHMARK(BM_VectorStep)->Arg(1)->Arg(8)->Arg(16)->Arg(64);
+
+// tagenv's batch without Python: VectorStep's work plus global states,
+// per-env metrics and a reset every T slots (the paper's 200).
+void BM_BatchedStep(benchmark::State& state) {
+  const int e = state.range(0);
+  SimConfig cfg = Sized(4, 140);
+  cfg.episode.slots = 200;
+  BatchedEnv batch(cfg, e, 1, 1, std::nullopt);
+  std::vector<int32_t> actions(e * 4);
+  std::string error;
+  int t = 0;
+  for (auto _ : state) {
+    for (size_t i = 0; i < actions.size(); ++i) actions[i] = (t + int(i)) % kNumActions;
+    benchmark::DoNotOptimize(batch.Step(actions.data(), &error));
+    benchmark::ClobberMemory();
+    ++t;
+  }
+  state.SetItemsProcessed(state.iterations() * e);  // environment-slots
+}
+BENCHMARK(BM_BatchedStep)->Arg(8);
 
 void BM_Evaluate(benchmark::State& state) {
   const SimConfig cfg = Sized(state.range(0), state.range(1));

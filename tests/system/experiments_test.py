@@ -254,11 +254,50 @@ class RunnerTest(unittest.TestCase):
             # QMIX's actors act epsilon-greedy on the Q-network; MAPPO's sample.
             self.assertEqual("epsilon-greedy" in actor, method == "qmix", actor)
 
+    def test_a_plan_config_reaches_every_run(self):
+        path = os.path.join(self.tmp, "fleet.yaml")
+        with open(path, "w") as f:
+            f.write("name: fleet\nmethods: [kmeans]\nscenarios: [rural]\nseeds: [1]\nepisodes: 2\n"
+                    "config: deploy/configs/fleets/k8.yaml\nset: [episode.slots=20]\n"
+                    "resilience: {methods: [], runs: 1}\n")
+        res = run_runner(path, os.path.join(self.tmp, "runs"))
+        self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+        run = os.path.join(self.tmp, "runs", "fleet", "train", "kmeans-rural-s1")
+        with open(os.path.join(run, "config.yaml")) as f:
+            config = f.read()
+        self.assertIn("count: 8  #", config)        # the fleet's size
+        self.assertIn("size_m: 1342  #", config)
+        self.assertIn("scenario: rural", config)   # over the plan's scenario
+        self.assertEqual(len(metrics_rows(run)), 2)
+
+    def test_a_plan_with_staggered_failures_is_evaluated_with_none_and_with_its_failures(self):
+        # The evaluation without a failure overrides the plan's staggered
+        # schedule (it once kept failure.staggered with failure.mode none,
+        # which envsim refuses: half the evaluation runs of `beyond` failed),
+        # and its episode length is its own.
+        path = os.path.join(self.tmp, "staggered.yaml")
+        with open(path, "w") as f:
+            f.write("name: staggered\nmethods: [kmeans]\nscenarios: [urban]\nseeds: [1]\n"
+                    "episodes: 2\nconfig: deploy/configs/fleets/k8.yaml\n"
+                    "set: [episode.slots=20, failure.share=0.25, failure.staggered=true]\n"
+                    "resilience: {methods: [], runs: 1}\n"
+                    "evaluation: {episodes: 1, slots: 40, phases: [standard], failures: [none, one]}\n")
+        res = run_runner(path, os.path.join(self.tmp, "runs"))
+        self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+        ev = os.path.join(self.tmp, "runs", "staggered", "evaluation", "kmeans-urban-s1")
+        rows = {f: metrics_rows(os.path.join(ev, f"ep0-standard-{f}")) for f in ("none", "one")}
+        # The evaluation's 40 slots, not the plan's 20 (which once won and cut
+        # the second failure, drawn in [10, 30], out of the episode).
+        self.assertEqual([r["slots"] for r in rows["none"] + rows["one"]], ["40", "40"])
+        alive = {f: [r["alive_uavs_end"] for r in rows[f]] for f in rows}
+        self.assertEqual(alive, {"none": ["8"], "one": ["6"]})  # 25 % of 8 fail, in the window
+
     def test_bad_plans_get_clear_errors(self):
         cases = {"methods: [tag-mappo, dqn]": "dqn",
                  "episodes: -3": "episodes",
                  "colour: red": "unknown key",
                  "resilience: {fail_slot: 500}": "fail_slot",
+                 "config: deploy/configs/nowhere.yaml": "'config' 'deploy/configs/nowhere.yaml' is not a file",
                  "[1, 2": "not valid YAML"}
         base = "name: bad\nmethods: [kmeans]\nscenarios: [urban]\nseeds: [1]\nepisodes: 4\n"
         for text, expect in cases.items():

@@ -32,11 +32,14 @@ RULES = {
     "tag_learn": DDS,
     "tag_training_flags": DDS,
     "tag_monitor_core": DDS + TORCH,
+    # the Python module: the simulator and the Eigen policy, nothing else
+    "tag_batched_env": DDS + TORCH + PROTOBUF,
+    "tagenv_core": DDS + TORCH + PROTOBUF,
     # an actor runs the Eigen policy: no LibTorch, and none of the simulator
     "tag_actor": TORCH + [r"^tag_envsim_core$"],
 }
 REQUIRED = {"tag_envsim_node": DDS[0], "tag_learner_node": DDS[0], "tag_actor": DDS[0],
-            "tag_learn": TORCH[0]}
+            "tag_learn": TORCH[0], "tagenv_core": r"^tag_envsim_core$"}
 
 
 def graph(source, work):

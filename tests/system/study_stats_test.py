@@ -11,6 +11,9 @@
 - evaluation.points: a run of 5000 episodes at E = 8 keeps policies at the
   first update past each tenth (504, 1000, 1504, ..., 5000), as RunBook does;
 - evaluation.settings refuses an unknown key or phase by name;
+- evaluate.score_matrices: min-max per task over every method's runs
+  (task A runs 0, 5, 10 -> 0, 0.5, 1), turned round for handoffs (fewer is
+  better: 10 -> 0), and never sign-flipped where K-Means is below random;
 - marl_eval_json: the layout environment -> task -> method -> run_<seed> ->
   step_k {step_count, metric lists} with absolute_metrics the last step's.
 """
@@ -21,6 +24,8 @@ import unittest
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.abspath(sys.argv[1]), "deploy"))
+sys.path.insert(0, os.path.join(os.path.abspath(sys.argv[1]), "deploy", "study"))
+import evaluate  # noqa: E402
 from tagtools import evaluation  # noqa: E402
 from tagtools.stats import (_resampled, iqm, iqm_interval, probability_of_improvement)  # noqa: E402
 
@@ -48,6 +53,29 @@ class StatsTest(unittest.TestCase):
             self.assertTrue(set(r[:, 0]) <= {1.0, 2.0, 3.0})
         value, lo, hi = iqm_interval(np.full((4, 3), 2.0), reps=50)
         self.assertEqual((value, lo, hi), (2.0, 2.0, 2.0))
+
+
+class ScoreTest(unittest.TestCase):
+    # final[(method, scenario, phase, failure)] = {seed: score}
+    FINAL = {("kmeans", "urban", "merging", "none"): {1: 0.0},
+             ("random", "urban", "merging", "none"): {1: 5.0},
+             ("tag-mappo", "urban", "merging", "none"): {1: 10.0},
+             ("kmeans", "urban", "standard", "none"): {1: 4.0},
+             ("random", "urban", "standard", "none"): {1: 2.0},
+             ("tag-mappo", "urban", "standard", "none"): {1: 3.0}}
+    METHODS = ["tag-mappo", "kmeans", "random"]
+
+    def test_min_max_per_task(self):
+        tasks, mats = evaluate.score_matrices(self.FINAL, self.METHODS, "coverage")
+        self.assertEqual(tasks, [("urban", "merging", "none"), ("urban", "standard", "none")])
+        np.testing.assert_allclose(mats["tag-mappo"], [[1.0, 0.5]])
+        np.testing.assert_allclose(mats["kmeans"], [[0.0, 1.0]])   # below random in merging: 0, not > 1
+        np.testing.assert_allclose(mats["random"], [[0.5, 0.0]])
+
+    def test_fewer_handoffs_score_higher(self):
+        _, mats = evaluate.score_matrices(self.FINAL, self.METHODS, "handoffs")
+        np.testing.assert_allclose(mats["tag-mappo"], [[0.0, 0.5]])
+        np.testing.assert_allclose(mats["kmeans"], [[1.0, 0.0]])
 
 
 class EvaluationTest(unittest.TestCase):
