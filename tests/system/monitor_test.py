@@ -5,8 +5,9 @@ docs/spec.md) on python3-websockets.
 
     monitor_test.py BUILD_DIR SOURCE_DIR
 
-deploy/run_local.py --live 0 trains 48 episodes (4 environments, 100 slots,
-no random failure) and SIGKILLs actor 2 at episode 8, slot 60. A client:
+deploy/run_local.py --live 0 trains 192 episodes (4 environments, 100 slots,
+no random failure; the checks of the bad clients need the run alive for a
+few seconds, and 48 episodes once ended within them on CI's machine) and SIGKILLs actor 2 at episode 8, slot 60. A client:
 - is answered with the subprotocol foxglove.websocket.v1, then serverInfo,
   then advertise of exactly /fleet, /users, /metrics, /health, /learner (JSON,
   with a JSON Schema each);
@@ -16,7 +17,7 @@ no random failure) and SIGKILLs actor 2 at episode 8, slot 60. A client:
   each served by one node (the nodes' counts add up to 140 and match the
   users' own serving nodes); UAV 2 is alive in every frame before the kill
   and failed in every frame after it, and actor 2's health says not present;
-- sees the learner's progress reach 48 of 48 episodes.
+- sees the learner's progress reach 192 of 192 episodes.
 Bad clients are closed, and only they: malformed JSON and a binary message
 (status, then close code 1008), an oversized message (1009); an unsubscribed
 client gets nothing while a subscribed one gets frames in the same window.
@@ -44,6 +45,7 @@ LAUNCHER = os.path.join(SOURCE, "deploy", "run_local.py")
 SUB = "foxglove.websocket.v1"
 TOPICS = ["/fleet", "/users", "/metrics", "/health", "/learner"]
 KILL_EPISODE, KILL_SLOT = 8, 60
+EPISODES = 192
 
 
 def frame(data):
@@ -76,7 +78,7 @@ async def closed_after(ws, send, timeout=10):
 class MonitorTest(unittest.TestCase):
     def test_protocol_fleet_failure_and_bad_clients(self):
         run_dir = os.path.join(os.environ.get("TMPDIR", "/tmp"), f"tag_monitor_{os.getpid()}")
-        run = LiveRun(LAUNCHER, BUILD, run_dir, 48, "--checkpoint-every", "100",
+        run = LiveRun(LAUNCHER, BUILD, run_dir, EPISODES, "--checkpoint-every", "100",
                       "--kill-actor", f"2:{KILL_EPISODE}:{KILL_SLOT}")
         try:
             self.assertTrue(run.ready.wait(120) and run.url, "".join(run.lines))
@@ -188,10 +190,10 @@ class MonitorTest(unittest.TestCase):
     def check_fleet(self, got):
         fleet, users, health = got["/fleet"], got["/users"], got["/health"]
         # The monitor forwards each episode's last slot whatever its rate:
-        # env 0 of every iteration after the kill (bases 12, 16, ..., 44;
-        # 48 episodes of 4 environments, 100 slots) is here at slot 99.
+        # env 0 of every iteration after the kill (bases 12, 16, ..., EPISODES - 4;
+        # EPISODES episodes of 4 environments, 100 slots) is here at slot 99.
         last = {f["episode"] for f in fleet if f["slot"] == 99}
-        self.assertEqual(set(range(12, 48, 4)) - last, set())
+        self.assertEqual(set(range(12, EPISODES, 4)) - last, set())
         users_at = {(u["episode"], u["slot"]): u for u in users}
         after_kill = lambda f: (f["episode"], f["slot"]) >= (KILL_EPISODE, KILL_SLOT)
         n_before = n_after = 0
@@ -225,8 +227,8 @@ class MonitorTest(unittest.TestCase):
         self.assertTrue(all(h["actors"][0]["present"] for h in late))
         progress = got["/learner"]
         self.assertTrue(progress)
-        self.assertEqual(progress[-1]["episodes_total"], 48)
-        self.assertEqual(progress[-1]["episodes_done"], 48)
+        self.assertEqual(progress[-1]["episodes_total"], EPISODES)
+        self.assertEqual(progress[-1]["episodes_done"], EPISODES)
         self.assertEqual(progress[-1]["method"], "tag-mappo")
 
 
