@@ -1,6 +1,7 @@
 #include "services/learner/run/critic_test.h"
 
 #include <algorithm>
+#include <limits>
 #include <random>
 
 #include "common/action_choice.h"
@@ -93,6 +94,55 @@ std::vector<int64_t> Acted(const Rollout& r) {
   return live;
 }
 
+// Explained variance of the critic on iterations [from, to): overall and
+// over the 30 slots after a failure, with the sample counts.
+struct Score {
+  double ev = 0, ev_after_failure = 0;
+  int64_t samples = 0, samples_after_failure = 0;
+};
+
+Score ScoreCritic(MappoLearner& learner, const std::vector<Rollout>& rollouts,
+                  const std::vector<std::vector<float>>& returns,
+                  const std::vector<std::vector<int64_t>>& live, int from, int to) {
+  std::vector<float> values_all, returns_all;
+  std::vector<int64_t> idx_all, idx_after;
+  for (int it = from; it < to; ++it) {
+    const Rollout& r = rollouts[it];
+    const std::vector<float> v = learner.Values(r);
+    const std::vector<uint8_t> after = AfterFailureSlots(r.T, r.E, r.K, r.alive, 30);
+    for (int64_t i : live[it]) {
+      const int64_t j = static_cast<int64_t>(values_all.size());
+      values_all.push_back(v[i]);
+      returns_all.push_back(returns[it][i]);
+      idx_all.push_back(j);
+      if (after[i / r.K]) idx_after.push_back(j);
+    }
+  }
+  Score s;
+  s.ev = ExplainedVariance(values_all, returns_all, idx_all);
+  s.ev_after_failure = ExplainedVariance(values_all, returns_all, idx_after);
+  s.samples = static_cast<int64_t>(idx_all.size());
+  s.samples_after_failure = static_cast<int64_t>(idx_after.size());
+  return s;
+}
+
+// The critic's parameters and buffers, copied (the best check's, restored
+// for the test).
+std::vector<torch::Tensor> CopyCritic(CriticImpl& critic) {
+  torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> copy;
+  for (const torch::Tensor& p : critic.parameters()) copy.push_back(p.detach().clone());
+  for (const torch::Tensor& b : critic.buffers()) copy.push_back(b.detach().clone());
+  return copy;
+}
+
+void RestoreCritic(CriticImpl& critic, const std::vector<torch::Tensor>& copy) {
+  torch::NoGradGuard no_grad;
+  size_t i = 0;
+  for (torch::Tensor& p : critic.parameters()) p.copy_(copy[i++]);
+  for (torch::Tensor& b : critic.buffers()) b.copy_(copy[i++]);
+}
+
 }  // namespace
 
 StatusOr<std::vector<CriticTestResult>> RunCriticTest(const envsim::SimConfig& sim,
@@ -102,6 +152,10 @@ StatusOr<std::vector<CriticTestResult>> RunCriticTest(const envsim::SimConfig& s
     return Status::Error("critic test: needs at least two iterations of episodes");
   if (!(opt.held_out > 0 && opt.held_out < 1))
     return Status::Error("critic test: held_out must lie in (0, 1)");
+  if (!(opt.validation >= 0 && opt.validation < 1))
+    return Status::Error("critic test: validation must lie in [0, 1)");
+  if (opt.validation > 0 && (opt.check_every < 1 || opt.patience < 1))
+    return Status::Error("critic test: check_every and patience must be at least 1");
   std::vector<CriticKind> kinds;
   for (const std::string& c : opt.critics) {
     StatusOr<CriticKind> k = ParseCritic(c, ppo.critic_hidden);
@@ -113,7 +167,11 @@ StatusOr<std::vector<CriticTestResult>> RunCriticTest(const envsim::SimConfig& s
   const int iterations = static_cast<int>(data.by_critic[0].size());
   const int n_test = std::max(1, static_cast<int>(iterations * opt.held_out + 0.5));
   const int n_train = iterations - n_test;
-  if (n_train < 1) return Status::Error("critic test: no iteration left for fitting");
+  const int n_val = opt.validation > 0
+                        ? std::max(1, static_cast<int>(n_train * opt.validation + 0.5))
+                        : 0;
+  const int n_fit = n_train - n_val;  // iterations [0, n_fit) fit, [n_fit, n_train) validate
+  if (n_fit < 1) return Status::Error("critic test: no iteration left for fitting");
 
   std::vector<CriticTestResult> out;
   for (size_t c = 0; c < kinds.size(); ++c) {
@@ -137,47 +195,55 @@ StatusOr<std::vector<CriticTestResult>> RunCriticTest(const envsim::SimConfig& s
       const Rollout& r = rollouts[it];
       returns.push_back(MonteCarloReturns(r.T, r.E, r.K, r.rewards, cfg.gamma));
       live.push_back(Acted(r));
-      if (it < n_train) {
+      if (it < n_fit) {
         for (int64_t i : live.back()) train_returns.push_back(returns.back()[i]);
         res.train_samples += static_cast<int64_t>(live.back().size());
+      } else if (it < n_train) {
+        res.validation_samples += static_cast<int64_t>(live.back().size());
       }
     }
     learner.ObserveReturns(train_returns);
     std::mt19937_64 rng(opt.seed * 7919 + c);
     std::vector<int64_t> batch(opt.minibatch);
-    double tail_loss = 0;
-    int tail = 0;
+    std::vector<double> losses;  // every step's, for the loss up to the tested critic
+    double best_validation = -std::numeric_limits<double>::infinity();
+    std::vector<torch::Tensor> best;
+    int checks_without_better = 0;
     for (int step = 0; step < opt.steps; ++step) {
-      const int it = std::uniform_int_distribution<int>(0, n_train - 1)(rng);
+      const int it = std::uniform_int_distribution<int>(0, n_fit - 1)(rng);
       const std::vector<int64_t>& rows = live[it];
       std::uniform_int_distribution<size_t> pick(0, rows.size() - 1);
       for (int64_t& b : batch) b = rows[pick(rng)];
-      const double loss = learner.FitCriticStep(rollouts[it], returns[it], batch.data(),
-                                                static_cast<int>(batch.size()));
-      if (step >= opt.steps - 100) {
-        tail_loss += loss;
-        ++tail;
+      losses.push_back(learner.FitCriticStep(rollouts[it], returns[it], batch.data(),
+                                             static_cast<int>(batch.size())));
+      res.steps_run = step + 1;
+      if (n_val == 0 || (res.steps_run % opt.check_every != 0 && res.steps_run != opt.steps))
+        continue;
+      const double v = ScoreCritic(learner, rollouts, returns, live, n_fit, n_train).ev;
+      if (v > best_validation) {
+        best_validation = v;
+        best = CopyCritic(*learner.critic());
+        res.steps = res.steps_run;
+        checks_without_better = 0;
+      } else if (++checks_without_better >= opt.patience) {
+        break;
       }
     }
-    res.final_train_loss = tail ? tail_loss / tail : 0;
-    std::vector<float> values_all, returns_all;
-    std::vector<int64_t> idx_all, idx_after;
-    for (int it = n_train; it < iterations; ++it) {
-      const Rollout& r = rollouts[it];
-      const std::vector<float> v = learner.Values(r);
-      const std::vector<uint8_t> after = AfterFailureSlots(r.T, r.E, r.K, r.alive, 30);
-      for (int64_t i : live[it]) {
-        const int64_t j = static_cast<int64_t>(values_all.size());
-        values_all.push_back(v[i]);
-        returns_all.push_back(returns[it][i]);
-        idx_all.push_back(j);
-        if (after[i / r.K]) idx_after.push_back(j);
-      }
+    if (n_val > 0 && best.empty())  // no check scored a number: the validation share holds no sample
+      return Status::Error("critic test: the validation iterations hold no sample to score");
+    if (n_val > 0) {
+      RestoreCritic(*learner.critic(), best);
+      res.validation_explained_variance = best_validation;
+    } else {
+      res.steps = res.steps_run;
     }
-    res.explained_variance = ExplainedVariance(values_all, returns_all, idx_all);
-    res.explained_variance_after_failure = ExplainedVariance(values_all, returns_all, idx_after);
-    res.test_samples = static_cast<int64_t>(idx_all.size());
-    res.test_samples_after_failure = static_cast<int64_t>(idx_after.size());
+    const int tail = std::min(100, res.steps);
+    for (int i = res.steps - tail; i < res.steps; ++i) res.final_train_loss += losses[i] / tail;
+    const Score test = ScoreCritic(learner, rollouts, returns, live, n_train, iterations);
+    res.explained_variance = test.ev;
+    res.explained_variance_after_failure = test.ev_after_failure;
+    res.test_samples = test.samples;
+    res.test_samples_after_failure = test.samples_after_failure;
     out.push_back(res);
   }
   return out;

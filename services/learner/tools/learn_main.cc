@@ -54,17 +54,24 @@ int RunCriticTestCommand(const tag::learn::CriticTestOptions& opt, const std::st
   if (!out.empty() && !csv) return Fail("cannot write '" + out + "'");
   if (csv)
     std::fprintf(csv, "critic,critic_hidden,explained_variance,explained_variance_after_failure,"
-                      "final_train_loss,train_samples,test_samples,test_samples_after_failure\n");
-  std::printf("critic        EV (held out)  EV 30 slots after the failure  final loss  samples train/test/after\n");
+                      "final_train_loss,steps,steps_run,validation_explained_variance,"
+                      "train_samples,validation_samples,test_samples,test_samples_after_failure\n");
+  std::printf("critic        EV (held out)  EV 30 slots after the failure  final loss  steps (run)"
+              "  EV validation  samples train/validation/test/after\n");
   for (const auto& r : *res) {
-    std::printf("%-12s  %13.4f  %30.4f  %10.4g  %lld/%lld/%lld\n", r.critic.c_str(),
-                r.explained_variance, r.explained_variance_after_failure, r.final_train_loss,
-                static_cast<long long>(r.train_samples), static_cast<long long>(r.test_samples),
+    std::printf("%-12s  %13.4f  %30.4f  %10.4g  %5d (%d)  %13.4f  %lld/%lld/%lld/%lld\n",
+                r.critic.c_str(), r.explained_variance, r.explained_variance_after_failure,
+                r.final_train_loss, r.steps, r.steps_run, r.validation_explained_variance,
+                static_cast<long long>(r.train_samples), static_cast<long long>(r.validation_samples),
+                static_cast<long long>(r.test_samples),
                 static_cast<long long>(r.test_samples_after_failure));
     if (csv)
-      std::fprintf(csv, "%s,%d,%.6g,%.6g,%.6g,%lld,%lld,%lld\n", r.critic.c_str(), r.critic_hidden,
-                   r.explained_variance, r.explained_variance_after_failure, r.final_train_loss,
-                   static_cast<long long>(r.train_samples), static_cast<long long>(r.test_samples),
+      std::fprintf(csv, "%s,%d,%.6g,%.6g,%.6g,%d,%d,%.6g,%lld,%lld,%lld,%lld\n", r.critic.c_str(),
+                   r.critic_hidden, r.explained_variance, r.explained_variance_after_failure,
+                   r.final_train_loss, r.steps, r.steps_run, r.validation_explained_variance,
+                   static_cast<long long>(r.train_samples),
+                   static_cast<long long>(r.validation_samples),
+                   static_cast<long long>(r.test_samples),
                    static_cast<long long>(r.test_samples_after_failure));
   }
   if (csv) std::fclose(csv);
@@ -113,7 +120,15 @@ int main(int argc, char** argv) {
   critic_test->add_option("--envs", ct.num_envs, "environments per iteration")->check(CLI::Range(1, 1024));
   critic_test->add_option("--held-out", ct.held_out, "share of the iterations scored")
       ->check(CLI::Range(0.01, 0.99));
-  critic_test->add_option("--steps", ct.steps, "optimiser steps per critic")->check(CLI::Range(1, 10000000));
+  critic_test->add_option("--steps", ct.steps, "optimiser steps per critic, at most")
+      ->check(CLI::Range(1, 10000000));
+  critic_test->add_option("--validation", ct.validation,
+                          "share of the fitting iterations scored for early stopping (0: fit --steps)")
+      ->check(CLI::Range(0.0, 0.99));
+  critic_test->add_option("--check-every", ct.check_every, "steps between validation scores")
+      ->check(CLI::Range(1, 10000000));
+  critic_test->add_option("--patience", ct.patience, "checks without a better score before stopping")
+      ->check(CLI::Range(1, 1000000));
   critic_test->add_option("--minibatch", ct.minibatch, "samples per step")->check(CLI::Range(1, 1 << 20));
   critic_test->add_option("--seed", ct.seed, "seed of the episodes, choices and fits");
   critic_test->add_option("--critics", ct.critics, "tag, mlp, mlp-w<width> (repeatable)");

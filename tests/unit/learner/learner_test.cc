@@ -346,6 +346,7 @@ TEST(CriticTest, FitsEveryCriticOnTheSameEpisodesAndScoresHeldOutOnes) {
   opt.minibatch = 64;
   opt.critics = {"tag", "mlp", "mlp-w8"};
   opt.steps = 300;
+  opt.validation = 0;  // exactly 300 steps on all 3 fitting iterations
   StatusOr<std::vector<CriticTestResult>> fitted = RunCriticTest(sim, opt, PpoConfig{});
   ASSERT_TRUE(fitted.ok()) << fitted.status().message();
   ASSERT_EQ(fitted->size(), 3u);
@@ -367,6 +368,54 @@ TEST(CriticTest, FitsEveryCriticOnTheSameEpisodesAndScoresHeldOutOnes) {
   opt.critics = {"cnn"};
   EXPECT_EQ(RunCriticTest(sim, opt, PpoConfig{}).status().message(),
             "critic 'cnn' is not tag, mlp or mlp-w<width 4..4096>");
+  fs::remove_all(dir);
+}
+
+// Early stopping: the fit stops `patience` checks after the best validation
+// score, and the critic tested is the best check's: a second fit that simply
+// ends at that step (the same batches, drawn before any check) scores the
+// same held-out explained variance, to the last bit.
+TEST(CriticTest, EarlyStoppingTestsTheCriticOfTheBestCheck) {
+  const fs::path dir = fs::temp_directory_path() / ("tag_critic_stop_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  TrainTiny("tag-mappo", dir, -1);
+  envsim::SimConfig sim = *envsim::ScenarioPreset("urban");
+  sim.episode.slots = 20;
+  sim.failure.mode = "random";
+  sim.failure.probability = 1;
+  sim.failure.earliest_slot = 5;
+  sim.failure.latest_slot = 10;
+  CriticTestOptions opt;
+  opt.policy_file = (dir / "policy.tagw").string();
+  opt.episodes = 24;  // 6 iterations: 3 fit, 1 validates, 2 held out
+  opt.num_envs = 4;
+  opt.held_out = 0.25;
+  opt.validation = 0.25;
+  opt.minibatch = 64;
+  opt.critics = {"mlp"};
+  opt.steps = 3000;
+  opt.check_every = 20;
+  opt.patience = 3;
+  StatusOr<std::vector<CriticTestResult>> stopped = RunCriticTest(sim, opt, PpoConfig{});
+  ASSERT_TRUE(stopped.ok()) << stopped.status().message();
+  const CriticTestResult& s = (*stopped)[0];
+  ASSERT_LT(s.steps_run, opt.steps) << "three fitting iterations are overfitted long before 3000 steps";
+  EXPECT_EQ(s.steps % opt.check_every, 0);
+  EXPECT_EQ(s.steps_run, s.steps + opt.patience * opt.check_every);
+  EXPECT_GT(s.validation_samples, 0);
+  EXPECT_GT(s.train_samples, 2 * s.validation_samples);
+  opt.steps = s.steps;
+  opt.patience = 1000000;
+  StatusOr<std::vector<CriticTestResult>> ended = RunCriticTest(sim, opt, PpoConfig{});
+  ASSERT_TRUE(ended.ok());
+  EXPECT_EQ((*ended)[0].steps_run, s.steps);
+  EXPECT_EQ((*ended)[0].explained_variance, s.explained_variance);
+  EXPECT_EQ((*ended)[0].final_train_loss, s.final_train_loss);
+  EXPECT_EQ((*ended)[0].validation_explained_variance, s.validation_explained_variance);
+  opt.validation = 0.5;
+  opt.patience = 0;
+  EXPECT_EQ(RunCriticTest(sim, opt, PpoConfig{}).status().message(),
+            "critic test: check_every and patience must be at least 1");
   fs::remove_all(dir);
 }
 
