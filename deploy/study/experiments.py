@@ -458,20 +458,45 @@ def post_process(root, plan, what):
     return ok
 
 
-def cmd_tune(plan, root, bin_dir, trials):
+def cmd_tune(plan, root, bin_dir, trials, methods=None, probes=None):
     """Runs (or resumes, or extends) each method's search of a tune plan, then
     writes the trial table, the tuned settings and the figures into `root`.
-    A trial trains its tuning seeds at once (one process each)."""
-    if "tune" not in plan:
-        print(f"experiments: error: plan '{plan['name']}' has no 'tune' section", file=sys.stderr)
+    A trial trains its tuning seeds at once (one process each).  `methods`
+    (comma-separated) extends only these of the plan's methods (the table
+    still covers all of them); `probes` (KEY=VALUE) enqueues each extended
+    method's best trial with that parameter changed."""
+    def error(text):
+        print(f"experiments: error: {text}", file=sys.stderr)
         return 2
+    if "tune" not in plan:
+        return error(f"plan '{plan['name']}' has no 'tune' section")
     tune = plan["tune"]
+    extend = tune["methods"]
+    if methods:
+        extend = [m.strip() for m in methods.split(",") if m.strip()]
+        bad = [m for m in extend if m not in tune["methods"]]
+        if bad or not extend:
+            return error(f"--methods {bad or methods!r}: the plan tunes {tune['methods']}")
+    try:
+        parsed = tuning.parse_probes(probes)
+    except ValueError as e:
+        return error(str(e))
+    if parsed and "qmix" in extend:
+        return error("--probe names MAPPO parameters: give --methods without qmix")
     studies = {}
     for method in tune["methods"]:
-        print(f"[tune] {method}: {trials or tune['trials']} trials, rungs "
-              f"{tuning.rungs(tune)} episodes, the {len(tune['seeds'])} tuning seeds of a trial "
-              f"at once -> {root}/optuna.db", flush=True)
-        studies[method] = tuning.run_search(plan, root, bin_dir, method, trials or tune["trials"])
+        wanted = trials or tune["trials"]
+        if method not in extend:
+            wanted = 0  # only read: its finished trials stay as they are
+        else:
+            print(f"[tune] {method}: {wanted} trials, rungs "
+                  f"{tuning.rungs(tune)} episodes, the {len(tune['seeds'])} tuning seeds of a trial "
+                  f"at once -> {root}/optuna.db", flush=True)
+        try:
+            studies[method] = tuning.run_search(plan, root, bin_dir, method, wanted,
+                                                parsed if method in extend else ())
+        except ValueError as e:
+            return error(str(e))
     tuning.write_results(root, plan, studies)
     return 0
 
@@ -491,6 +516,10 @@ def main():
                    "in parts; figures and claims cover what is complete)")
     p.add_argument("--trials", type=int,
                    help="tune: finished trials a method should have (default: the plan's)")
+    p.add_argument("--methods", help="tune: comma-separated, extend only these of the plan's methods")
+    p.add_argument("--probe", action="append",
+                   help="tune: KEY=VALUE, enqueue each extended method's best trial with this "
+                        "parameter changed (repeatable; e.g. gae_lambda=0.6 past a range's edge)")
     p.add_argument("--scenarios", help="comma-separated: only these of the plan's scenarios "
                    "(a long plan one part at a time; figures and claims cover what is complete)")
     args = p.parse_args()
@@ -503,7 +532,8 @@ def main():
         return 2
     root = os.path.abspath(os.path.join(args.runs_root, plan["name"]))
     if args.command == "tune":
-        return cmd_tune(plan, root, os.path.abspath(args.bin_dir), args.trials)
+        return cmd_tune(plan, root, os.path.abspath(args.bin_dir), args.trials, args.methods,
+                        args.probe)
     runs = build_runs(plan, root, os.path.abspath(args.bin_dir), args.mode)
     for flag, text, allowed, key, parse in (("--scenarios", args.scenarios, plan["scenarios"],
                                              "scenario", str),

@@ -29,6 +29,12 @@ from tagtools.runs import read_rows, run_name
 SLOTS_X_UAVS = 200 * 4  # T x K_U of the paper's scenarios: agent-slots of one episode
 
 
+# GAE lambda's range: [0.8, 1] in the first search (2026-12-17), whose best
+# (0.82) lay at its lower edge; widened to [0.5, 1] for the trials after it
+# (Optuna takes a parameter's range per trial, so one study holds both).
+GAE_LAMBDA_RANGE = (0.5, 1.0)
+
+
 def mappo_space(trial, envs):
     """The MAPPO search space for updates of `envs` episodes; returns --ppo
     key=value settings (a number of minibatches becomes a minibatch size)."""
@@ -42,7 +48,7 @@ def mappo_space(trial, envs):
             f"entropy_start={start:.6g}", f"entropy_end={end:.6g}",
             f"epochs={trial.suggest_int('epochs', 1, 15)}",
             f"minibatch={math.ceil(SLOTS_X_UAVS * envs / minibatches)}",
-            f"gae_lambda={trial.suggest_float('gae_lambda', 0.8, 1.0):.6g}",
+            f"gae_lambda={trial.suggest_float('gae_lambda', *GAE_LAMBDA_RANGE):.6g}",
             f"huber_delta={trial.suggest_float('huber_delta', 0.5, 10.0, log=True):.6g}"]
 
 
@@ -159,10 +165,45 @@ class Trainer:
         return value
 
 
-def run_search(plan, root, bin_dir, method, trials):
+def parse_probes(probes):
+    """--probe KEY=VALUE strings as (key, number) pairs; raises ValueError
+    naming a malformed one."""
+    out = []
+    for p in probes or []:
+        key, eq, value = p.partition("=")
+        try:
+            if not eq or not key:
+                raise ValueError
+            out.append((key, float(value)))
+        except ValueError:
+            raise ValueError(f"--probe '{p}' is not KEY=NUMBER (a parameter of the search, "
+                             "e.g. gae_lambda=0.6)") from None
+    return out
+
+
+def enqueue_probes(study, probes):
+    """Enqueues the study's best completed trial again with each probe's
+    parameter changed (KEY, value): a look along one parameter from the best
+    point, e.g. past the edge of the range the best was found at.  Once each
+    (a resumed command does not enqueue them again); raises ValueError when
+    the study has no completed trial or the key is not one of its parameters."""
+    import optuna
+    done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    if not done:
+        raise ValueError(f"{study.study_name}: no completed trial to probe from")
+    best = max(done, key=lambda t: t.value)
+    for key, value in probes:
+        if key not in best.params:
+            raise ValueError(f"{study.study_name}: --probe key '{key}' is not a parameter of "
+                             f"its best trial ({', '.join(sorted(best.params))})")
+        study.enqueue_trial(dict(best.params, **{key: value}), skip_if_exists=True)
+
+
+def run_search(plan, root, bin_dir, method, trials, probes=()):
     """Runs the method's search (creating it the first time) until it holds
     `trials` trials that completed or were pruned, one trial at a time (its
-    tuning seeds train at once); returns the Optuna study."""
+    tuning seeds train at once); `probes` (key, value) are enqueued first
+    (enqueue_probes).  Returns the Optuna study."""
     import optuna
     tune = plan["tune"]
     os.makedirs(root, exist_ok=True)
@@ -182,6 +223,8 @@ def run_search(plan, root, bin_dir, method, trials):
     # so the next trial trains in a folder of its own).
     for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
         study.tell(t.number, state=optuna.trial.TrialState.FAIL)
+    if probes:
+        enqueue_probes(study, probes)
     counted = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
     objective = Trainer(plan, root, bin_dir, method).objective
     # A failed trial (a crash, a kill) does not count against the budget; the

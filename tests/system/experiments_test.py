@@ -292,6 +292,50 @@ class RunnerTest(unittest.TestCase):
         alive = {f: [r["alive_uavs_end"] for r in rows[f]] for f in rows}
         self.assertEqual(alive, {"none": ["8"], "one": ["6"]})  # 25 % of 8 fail, in the window
 
+    def test_a_search_is_extended_along_one_parameter_from_its_best_trial(self):
+        path = write_plan(self.tmp, ["tag-mappo"])
+        with open(path, "a") as f:
+            f.write("evaluation: {episodes: 1, slots: 40}\n"
+                    "tune: {seeds: [101], episodes: 16, min_episodes: 8, reduction_factor: 2, "
+                    "trials: 2, methods: [tag-mappo]}\n")
+        root = os.path.join(self.tmp, "runs")
+
+        def tune(*extra):
+            return subprocess.run([PY, RUNNER, "tune", path, "--runs-root", root, "--bin-dir", BUILD,
+                                   *extra], capture_output=True, text=True, timeout=600)
+        res = tune()
+        self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+        import optuna  # Debian's python3-optuna, as the runner's
+        storage = f"sqlite:///{os.path.join(root, 'tiny', 'optuna.db')}"
+
+        def trials():
+            return optuna.load_study(study_name="tag-mappo", storage=storage).trials
+        first = trials()
+        self.assertEqual(len(first), 2)  # Table II and quick, enqueued
+        done = [t for t in first if t.state == optuna.trial.TrialState.COMPLETE]
+        best = max(done, key=lambda t: t.value)
+        res = tune("--trials", "3", "--methods", "tag-mappo", "--probe", "gae_lambda=0.6")
+        self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+        now = trials()
+        self.assertEqual(len(now), 3)
+        self.assertEqual(now[2].params, dict(best.params, gae_lambda=0.6))
+        self.assertIn("gae_lambda=0.6", now[2].user_attrs["settings"])
+        self.assertEqual(sorted(now[2].intermediate_values)[0], 8)  # it trained to the first rung
+        with open(os.path.join(root, "tiny", "trials.csv")) as f:
+            self.assertEqual(len(list(csv.DictReader(f))), 3)
+        # Again: the probe is not enqueued twice and nothing more is run.
+        res = tune("--trials", "3", "--methods", "tag-mappo", "--probe", "gae_lambda=0.6")
+        self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+        self.assertEqual(len(trials()), 3)
+        for extra, expect in ((["--probe", "lambda"], "--probe 'lambda' is not KEY=NUMBER"),
+                              (["--trials", "4", "--probe", "nope=1"],
+                               "--probe key 'nope' is not a parameter of its best trial"),
+                              (["--methods", "qmix"], "--methods ['qmix']: the plan tunes ['tag-mappo']")):
+            res = tune(*extra)
+            self.assertEqual(res.returncode, 2, extra)
+            self.assertIn(expect, res.stderr, extra)
+        self.assertEqual(len(trials()), 3)  # the refused commands added nothing
+
     def test_bad_plans_get_clear_errors(self):
         cases = {"methods: [tag-mappo, dqn]": "dqn",
                  "episodes: -3": "episodes",
