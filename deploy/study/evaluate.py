@@ -17,10 +17,12 @@ protocol). It writes, into STUDY:
                       stratified-bootstrap interval; the probability that the
                       reference improves on each other method; the paired
                       difference reference - other per phase (over seeds) with
-                      its 95 % interval and verdict
-A task's score is normalised as (x - random) / (K-Means - random) with the
-task's mean of the random and K-Means controllers (1: as good as K-Means),
-when the study has both; otherwise the raw metric is aggregated.
+                      its 95 % interval and verdict; then the same for each
+                      fleet the final policies were flown at zero-shot
+                      (scenario <scenario>@<fleet>), the methods that cannot
+                      fly it marked
+A task's score is min-max normalised over every method's runs of the task
+(score_matrices).
 """
 import argparse
 import csv
@@ -34,7 +36,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from tagtools import evaluation  # noqa: E402
-from tagtools.methods import label, ordered  # noqa: E402
+from tagtools.methods import BASELINES, label, ordered  # noqa: E402
 from tagtools.stats import (interval_verdict, iqm_interval, paired_difference,  # noqa: E402
                             probability_of_improvement_interval)
 from tagtools.study import write_report  # noqa: E402
@@ -87,43 +89,70 @@ def score_matrices(final, methods, metric):
 
 
 def report(rows, reference, metric, study):
-    final = evaluation.final_scores(rows, metric)
-    methods = ordered({k[0] for k in final})
-    tasks = sorted({(s, p, f) for (_, s, p, f) in final})
+    """The report: the training fleet's tasks, then each zero-shot fleet's
+    (scenario <scenario>@<fleet>) on its own, where the methods of the
+    training fleet that cannot fly it are marked."""
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     lines = ["# Greedy evaluation apart from training", "",
              f"Generated {now} by `deploy/study/evaluate.py {study}` from "
              f"`evaluation.csv.gz` ({len(rows)} evaluation episodes). Metric: {metric}, the "
              "mean over a seed's evaluation episodes at the end of training; greedy (MAPPO: "
-             "the argmax; QMIX: epsilon 0) on the evaluation seeds.", "",
-             "## Means per task", ""]
-    header = ["scenario", "phase", "failure"] + [label(m) for m in methods]
+             "the argmax; QMIX: epsilon 0) on the evaluation seeds."]
+    fleet_of = lambda r: evaluation.split_fleet(r["scenario"])[1]  # noqa: E731
+    home = [r for r in rows if fleet_of(r) is None]
+    lines += task_report(home, reference, metric, "##")
+    trained = ordered({r["method"] for r in home})
+    for fleet in sorted({fleet_of(r) for r in rows} - {None}):
+        lines += ["", f"## The final policies at the fleet `{fleet}`", "",
+                  f"Flown without further training at the plan's evaluation fleet `{fleet}` "
+                  "(zero-shot where its size lies outside the sizes trained on); a method that "
+                  f"cannot fly this fleet's size is marked \"{evaluation.CANNOT_FLY}\"."]
+        at = [r for r in rows if fleet_of(r) == fleet]
+        ref = reference
+        if ref not in {r["method"] for r in at}:  # e.g. TAG-MAPPO's MLP actor: another reference
+            ref = next((m for m in ordered({r["method"] for r in at}) if m not in BASELINES), ref)
+            lines += ["", f"{label(reference)} cannot fly this fleet: the reference here is "
+                      f"{label(ref)}."]
+        lines += task_report(at, ref, metric, "###", expected=trained)
+    return lines
+
+
+def task_report(rows, reference, metric, heading, expected=()):
+    """Means per task, IQM, probability of improvement and the paired
+    differences per phase of `rows`; methods of `expected` absent from them
+    are marked as unable to fly these tasks."""
+    final = evaluation.final_scores(rows, metric)
+    methods = ordered({k[0] for k in final})
+    absent = [m for m in expected if m not in methods]
+    tasks = sorted({(s, p, f) for (_, s, p, f) in final})
+    lines = ["", f"{heading} Means per task", ""]
+    header = ["scenario", "phase", "failure"] + [label(m) for m in methods + absent]
     table = []
     for t in tasks:
         cells = []
         for m in methods:
             v = list(final.get((m, *t), {}).values())
             cells.append(f"{np.mean(v):.4g} (n={len(v)})" if v else "n/a")
-        table.append(list(t) + cells)
+        table.append(list(t) + cells + [evaluation.CANNOT_FLY] * len(absent))
     lines += markdown_table(header, table)
 
     _, mats = score_matrices(final, methods, metric)
     what = ("min-max normalised per task over every method's runs (1: the best run, 0: the worst"
             + ("; fewer handoffs score higher" if metric in LOWER_IS_BETTER else "") + ")")
-    lines += ["", f"## Interquartile mean over {len(tasks)} tasks and the seeds, {metric} {what}", ""]
+    lines += ["", f"{heading} Interquartile mean over {len(tasks)} tasks and the seeds, {metric} {what}", ""]
     lines += markdown_table(["method", "IQM", "95 % interval (stratified bootstrap)", "runs"],
                             [[label(m), f"{iqm_interval(mats[m])[0]:.3f}",
                               "[{1:.3f}, {2:.3f}]".format(*iqm_interval(mats[m])),
                               mats[m].shape[0]] for m in methods if len(mats[m])])
     if reference in mats and len(mats[reference]):
-        lines += ["", f"## Probability that {label(reference)} improves on each method", ""]
+        lines += ["", f"{heading} Probability that {label(reference)} improves on each method", ""]
         lines += markdown_table(
             ["other", f"P({label(reference)} > other)", "95 % interval"],
             [[label(m)] + (lambda p: [f"{p[0]:.2f}", f"[{p[1]:.2f}, {p[2]:.2f}]"])(
                 probability_of_improvement_interval(mats[reference], mats[m]))
              for m in methods if m != reference and len(mats[m])])
         better = -1 if metric in LOWER_IS_BETTER else +1
-        lines += ["", f"## {label(reference)} - other per phase (paired over seeds; both "
+        lines += ["", f"{heading} {label(reference)} - other per phase (paired over seeds; both "
                   "failure settings averaged)", "",
                   "Verdict: 'agrees' when the 95 % interval lies wholly on the reference's "
                   f"better side of 0 ({'below: fewer' if better < 0 else 'above: more'} {metric}), "

@@ -162,6 +162,10 @@ def load_plan(name_or_path):
     if "evaluation" in plan or "tune" in plan:  # greedy evaluation apart from training
         try:
             plan["evaluation"] = evaluation.settings(plan.get("evaluation"))
+            for fleet, config in plan["evaluation"]["fleets"].items():
+                if not os.path.isfile(os.path.join(ROOT, config)):
+                    raise ValueError(f"evaluation fleet '{fleet}': {config!r} is not a file of the "
+                                     "repository (e.g. deploy/configs/fleets/k12.yaml)")
             if "tune" in plan:
                 plan["tune"] = tuning.tune_settings(plan["tune"], LEARNED)
         except ValueError as e:
@@ -307,6 +311,56 @@ def evaluation_runs(plan, root, paths, envsim):
                     runs.append(Run(paths, "evaluation", name, scenario, seed,
                                     os.path.join(base, point), cmd, ev["episodes"], False,
                                     label=point))
+    return runs + zero_shot_runs(plan, root, paths, envsim)
+
+
+def fleet_size(config, sets):
+    """uav.count of a simulator YAML of the repository (None: the scenarios'
+    4) after `sets` (KEY=VALUE; the last uav.count= wins)."""
+    count = 4
+    if config:
+        with open(os.path.join(ROOT, config)) as f:
+            count = ((yaml.safe_load(f) or {}).get("uav") or {}).get("count", count)
+    for s in sets:
+        if s.startswith("uav.count="):
+            count = int(s.split("=", 1)[1])
+    return count
+
+
+def zero_shot_runs(plan, root, paths, envsim):
+    """The final policies (and the built-in controllers) at each of the
+    evaluation's other fleets, in place of the plan's config: what can fly
+    that fleet (evaluation.flies_fleet); the rest is marked in the tables,
+    not run."""
+    ev = plan["evaluation"]
+    runs = []
+    final = evaluation.points(plan["episodes"], plan["envs"], ev["snapshots"])[-1]
+    trained_uavs = fleet_size(plan.get("config"), plan["set"])
+    for fleet, config in ev["fleets"].items():
+        fleet_uavs = fleet_size(config, plan["set"])
+        for scenario in plan["scenarios"]:
+            sets = ["--scenario", scenario, "--config", os.path.join(ROOT, config)] + \
+                sum((["--set", s] for s in plan["set"]), [])
+            at = scenario + evaluation.FLEET_MARK + fleet
+            for name in plan["methods"]:
+                method = base_method(plan, name)
+                if not evaluation.flies_fleet(method, policy_arch(plan, name), trained_uavs,
+                                              fleet_uavs):
+                    continue
+                for seed in plan["seeds"]:
+                    base = os.path.join(root, "evaluation", run_name(name, at, seed))
+                    if method in BASELINES:
+                        todo = evaluation.runs_of_one_policy(ev, envsim, sets, seed, method)
+                    else:
+                        policy = os.path.join(root, "train", run_name(name, scenario, seed),
+                                              "policies", f"policy-{final}.tagw")
+                        todo = evaluation.runs_of_one_policy(ev, envsim, sets, seed, method, policy,
+                                                             policy_arch(plan, name), final)
+                    for point, cmd in todo:
+                        cmd += ["--run-dir", os.path.join(base, point)]
+                        runs.append(Run(paths, "evaluation", name, scenario, seed,
+                                        os.path.join(base, point), cmd, ev["episodes"], False,
+                                        label=f"{point}{evaluation.FLEET_MARK}{fleet}"))
     return runs
 
 

@@ -14,16 +14,45 @@ The protocol (a plan's `evaluation:` settings, these defaults):
                the middle half of the episode ([50, 150] of 200 slots) in every
                episode (failure.mode=random, probability 1)
   points       all (every evaluation point) or final (the end of training)
+  fleets       {} or {name: config}: the final policies flown zero-shot at
+               other fleets as well (a simulator YAML of the repository, e.g.
+               deploy/configs/fleets/k12.yaml, in place of the plan's
+               config), as the scenario <scenario>@<name>; only what can fly
+               another fleet size: the built-in controllers and MAPPO with
+               the attention actor at any size, the others at the training
+               fleet's uav.count only (an MLP actor's and QMIX's weights are
+               sized for the training fleet: marked so in the tables)
 Greedy means the most probable action for MAPPO and the argmax Q for QMIX
 (epsilon = 0), as an actor in evaluation acts.
 """
 import os
 
-from tagtools.methods import LEARNED, PHASES
+import re
+
+from tagtools.methods import BASELINES, LEARNED, MAPPO, PHASES
 from tagtools.runs import parse_run_name, read_rows
 
 DEFAULTS = {"episodes": 4, "slots": 200, "seed_offset": 100000, "phases": list(PHASES),
-            "failures": ["none", "one"], "points": "all", "snapshots": 10}
+            "failures": ["none", "one"], "points": "all", "snapshots": 10, "fleets": {}}
+FLEET_MARK = "@"  # <scenario>@<fleet>: a scenario flown at another fleet (zero-shot)
+CANNOT_FLY = "cannot fly (weights sized for the training fleet)"
+
+
+def flies_fleet(method, arch, trained_uavs, fleet_uavs):
+    """Whether a method's policy trained on a fleet of `trained_uavs` UAVs
+    (uav.count) flies one of `fleet_uavs`: the built-in controllers and MAPPO
+    with the attention actor fly any size (one encoder for every neighbour,
+    attention pooling any number of them); an MLP actor's first layer and
+    QMIX's networks are as wide as the training fleet's observation, so they
+    fly only a fleet of the same uav.count."""
+    return (method in BASELINES or (method in MAPPO and arch == "attention")
+            or trained_uavs == fleet_uavs)
+
+
+def split_fleet(scenario):
+    """(scenario, fleet or None) of a scenario label <scenario>[@<fleet>]."""
+    base, mark, fleet = scenario.partition(FLEET_MARK)
+    return base, (fleet if mark else None)
 KEYS = set(DEFAULTS)
 FAILURES = ("none", "one")
 
@@ -64,6 +93,11 @@ def settings(plan_value):
         raise ValueError(f"evaluation failures {bad or '[]'} not among {list(FAILURES)}")
     if ev["points"] not in ("all", "final"):
         raise ValueError("evaluation points must be 'all' or 'final'")
+    if not isinstance(ev["fleets"], dict) or not all(
+            isinstance(k, str) and re.fullmatch(r"[a-z0-9_]+", k) and isinstance(v, str)
+            for k, v in ev["fleets"].items()):
+        raise ValueError("evaluation fleets must map names of lower-case letters, digits and _ "
+                         "to simulator YAML files, e.g. {k12: deploy/configs/fleets/k12.yaml}")
     return ev
 
 

@@ -292,6 +292,55 @@ class RunnerTest(unittest.TestCase):
         alive = {f: [r["alive_uavs_end"] for r in rows[f]] for f in rows}
         self.assertEqual(alive, {"none": ["8"], "one": ["6"]})  # 25 % of 8 fail, in the window
 
+    def test_final_policies_fly_another_fleet_zero_shot_where_they_can(self):
+        path = write_plan(self.tmp, ["tag-mappo", "tag-att", "kmeans"])
+        with open(path, "a") as f:
+            f.write("arms: {tag-att: {method: tag-mappo, ppo: [actor=attention]}}\n"
+                    "evaluation: {episodes: 1, slots: 40, snapshots: 1, phases: [standard], "
+                    "failures: [none], fleets: {k8: deploy/configs/fleets/k8.yaml, "
+                    "k4: deploy/configs/fleets/k4.yaml}}\n")
+        root = os.path.join(self.tmp, "runs")
+        res = run_runner(path, root)
+        self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+        ev = os.path.join(root, "tiny", "evaluation")
+        self.assertEqual(sorted(os.listdir(ev)),
+                         ["kmeans-urban-s1", "kmeans-urban@k4-s1", "kmeans-urban@k8-s1",
+                          "tag-att-urban-s1", "tag-att-urban@k4-s1", "tag-att-urban@k8-s1",
+                          "tag-mappo-urban-s1", "tag-mappo-urban@k4-s1"])  # an MLP actor: 4 only
+        for run, point, uavs in (("tag-att-urban@k8-s1", "ep16-standard-none", "8"),
+                                 ("kmeans-urban@k8-s1", "ep0-standard-none", "8"),
+                                 ("tag-mappo-urban@k4-s1", "ep16-standard-none", "4")):
+            rows = metrics_rows(os.path.join(ev, run, point))
+            self.assertEqual(len(rows), 1)
+            self.assertEqual(rows[0]["alive_uavs_end"], uavs)  # the fleet's size, no failure
+        # The paper's fleet written out is the scenario's own: the same episode.
+        untimed = lambda rows: [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]  # noqa: E731
+        self.assertEqual(
+            untimed(metrics_rows(os.path.join(ev, "tag-mappo-urban@k4-s1", "ep16-standard-none"))),
+            untimed(metrics_rows(os.path.join(ev, "tag-mappo-urban-s1", "ep16-standard-none"))))
+        with open(os.path.join(root, "tiny", "evaluation.md")) as f:
+            md = f.read()
+        zero = md.split("## The final policies at the fleet `k8`", 1)
+        self.assertEqual(len(zero), 2, md)
+        self.assertIn("TAG-MAPPO cannot fly this fleet: the reference here is tag-att.", zero[1])
+        table = [l for l in zero[1].splitlines() if l.startswith("| urban@k8 | standard | none |")]
+        self.assertEqual(len(table), 1, zero[1])
+        self.assertTrue(table[0].endswith("| cannot fly (weights sized for the training fleet) |"),
+                        table[0])
+        self.assertNotIn("urban@k8", zero[0])  # the training fleet's tables hold only its own tasks
+        self.assertIn("| urban@k4 | standard | none |", zero[0])  # k4 comes first
+        for fleets, expect in (("{k8: deploy/configs/fleets/k9.yaml}",
+                                "evaluation fleet 'k8': 'deploy/configs/fleets/k9.yaml' is not a file"),
+                               ("{K-8: deploy/configs/fleets/k8.yaml}",
+                                "evaluation fleets must map names of lower-case letters")):
+            bad = os.path.join(self.tmp, "bad.yaml")
+            with open(bad, "w") as f:
+                f.write(TINY.format(methods="kmeans", episodes=4, envs=4) +
+                        f"evaluation: {{fleets: {fleets}}}\n")
+            res = run_runner(bad, os.path.join(self.tmp, "bad-runs"))
+            self.assertEqual(res.returncode, 2, fleets)
+            self.assertIn(expect, res.stderr, fleets)
+
     def test_a_search_is_extended_along_one_parameter_from_its_best_trial(self):
         path = write_plan(self.tmp, ["tag-mappo"])
         with open(path, "a") as f:

@@ -52,14 +52,6 @@ qmix:
   - target_tau=0.01
   - replay_episodes=64
   - gradient_steps=100
-qmix:
-  - lr=0.0005
-  - epsilon_start=1
-  - epsilon_end=0.05
-  - epsilon_anneal_share=0.4
-  - target_tau=0.01
-  - replay_episodes=64
-  - gradient_steps=100
 arms:
   tag-mappo-attention:
     method: tag-mappo
