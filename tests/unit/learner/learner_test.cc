@@ -324,12 +324,9 @@ TEST_P(ResumeTest, ARunStoppedAtARungAndContinuedEqualsOneInOneGo) {
   fs::remove_all(base);
 }
 
-// The offline critic test on a tiny trained policy: every critic scores the
-// same held-out samples (a failure in every episode gives slots after it), a
-// critic fitted for 300 steps explains more of the return than one fitted for
-// 1 (the control that the fit does something), and a bad name is refused.
-TEST(CriticTest, FitsEveryCriticOnTheSameEpisodesAndScoresHeldOutOnes) {
-  const fs::path dir = fs::temp_directory_path() / ("tag_critic_test_" + std::to_string(::getpid()));
+// The critic tests' setting: a tiny policy trained into `dir`, and 20-slot
+// urban episodes with a failure in every one, in slots 5..10.
+envsim::SimConfig CriticTestSetting(const fs::path& dir) {
   fs::remove_all(dir);
   TrainTiny("tag-mappo", dir, -1);
   envsim::SimConfig sim = *envsim::ScenarioPreset("urban");
@@ -338,6 +335,16 @@ TEST(CriticTest, FitsEveryCriticOnTheSameEpisodesAndScoresHeldOutOnes) {
   sim.failure.probability = 1;
   sim.failure.earliest_slot = 5;
   sim.failure.latest_slot = 10;
+  return sim;
+}
+
+// The offline critic test on a tiny trained policy: every critic scores the
+// same held-out samples (a failure in every episode gives slots after it), a
+// critic fitted for 300 steps explains more of the return than one fitted for
+// 1 (the control that the fit does something), and a bad name is refused.
+TEST(CriticTest, FitsEveryCriticOnTheSameEpisodesAndScoresHeldOutOnes) {
+  const fs::path dir = fs::temp_directory_path() / ("tag_critic_test_" + std::to_string(::getpid()));
+  const envsim::SimConfig sim = CriticTestSetting(dir);
   CriticTestOptions opt;
   opt.policy_file = (dir / "policy.tagw").string();
   opt.episodes = 16;
@@ -377,14 +384,7 @@ TEST(CriticTest, FitsEveryCriticOnTheSameEpisodesAndScoresHeldOutOnes) {
 // same held-out explained variance, to the last bit.
 TEST(CriticTest, EarlyStoppingTestsTheCriticOfTheBestCheck) {
   const fs::path dir = fs::temp_directory_path() / ("tag_critic_stop_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  TrainTiny("tag-mappo", dir, -1);
-  envsim::SimConfig sim = *envsim::ScenarioPreset("urban");
-  sim.episode.slots = 20;
-  sim.failure.mode = "random";
-  sim.failure.probability = 1;
-  sim.failure.earliest_slot = 5;
-  sim.failure.latest_slot = 10;
+  const envsim::SimConfig sim = CriticTestSetting(dir);
   CriticTestOptions opt;
   opt.policy_file = (dir / "policy.tagw").string();
   opt.episodes = 24;  // 6 iterations: 3 fit, 1 validates, 2 held out
