@@ -341,6 +341,17 @@ class RunnerTest(unittest.TestCase):
             self.assertEqual(res.returncode, 2, fleets)
             self.assertIn(expect, res.stderr, fleets)
 
+    def test_a_fleet_size_is_read_from_its_config_and_the_plan_settings(self):
+        import importlib.util
+        spec = importlib.util.spec_from_file_location("experiments", RUNNER)
+        runner = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(runner)
+        self.assertEqual(runner.fleet_size(None, []), 4)  # the scenarios' own
+        self.assertEqual(runner.fleet_size("deploy/configs/fleets/k12.yaml", []), 12)
+        self.assertEqual(runner.fleet_size("deploy/configs/fleets/k4-8.yaml", []), 8)  # uav.count
+        self.assertEqual(runner.fleet_size("deploy/configs/fleets/k8.yaml",
+                                           ["uav.count=5", "failure.share=0.25", "uav.count=6"]), 6)
+
     def test_a_search_is_extended_along_one_parameter_from_its_best_trial(self):
         path = write_plan(self.tmp, ["tag-mappo"])
         with open(path, "a") as f:
