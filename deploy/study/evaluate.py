@@ -30,6 +30,7 @@ import datetime
 import gzip
 import json
 import os
+import re
 import sys
 
 import numpy as np
@@ -102,7 +103,8 @@ def report(rows, reference, metric, study):
     home = [r for r in rows if fleet_of(r) is None]
     lines += task_report(home, reference, metric, "##")
     trained = ordered({r["method"] for r in home})
-    for fleet in sorted({fleet_of(r) for r in rows} - {None}):
+    natural = lambda f: [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", f)]  # noqa: E731
+    for fleet in sorted({fleet_of(r) for r in rows} - {None}, key=natural):  # k4, k8, k12
         lines += ["", f"## The final policies at the fleet `{fleet}`", "",
                   f"Flown without further training at the plan's evaluation fleet `{fleet}` "
                   "(zero-shot where its size lies outside the sizes trained on); a method that "
