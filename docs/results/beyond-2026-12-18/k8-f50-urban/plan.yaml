@@ -96,4 +96,5 @@ evaluation:
   - one
   points: all
   snapshots: 10
+  fleets: {}
 ppo: []
