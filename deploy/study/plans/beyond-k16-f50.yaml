@@ -8,7 +8,12 @@
 # failures (the "one" setting here is an episode with this plan's failures).
 #   /usr/bin/python3 deploy/study/experiments.py run beyond-k16-f50 --jobs 2 --scenarios urban
 # Not yet run: its cost per run grows with (K_U + 1) M links a slot (8092 here
-# against 700 at K_U = 4) and with K_U agents in the update.
+# against 700 at K_U = 4) and with K_U agents in the update. Measured on
+# 2026-12-18 (beyond-k16-f25, urban, seed 1, AMD EPYC AVX-512, two at a time,
+# niced beside a container build, stopped after 13 min): TAG-MAPPO 1368
+# episodes (2000 in about 19 min), the attention actor 424 (about 61 min).
+# A seed of the eight entries is then about 70 min with --jobs 2: run the
+# part a seed or two at a time (--seeds 1,2), each within a session.
 name: beyond-k16-f50
 description: K_U = 16, 50 % failures staggered; TAG-MAPPO (MLP and attention actors, and TA-GAT over in-range neighbours), MLP-MAPPO, QMIX, K-Means, hover
 methods: [tag-mappo, tag-mappo-attention, tag-mappo-in-range, mlp-mappo, qmix, kmeans, hover, random]
