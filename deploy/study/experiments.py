@@ -287,31 +287,42 @@ def evaluation_runs(plan, root, paths, envsim):
     """Every method greedily on the evaluation seeds, per phase and failure,
     at each evaluation point of its training (tagtools/evaluation.py)."""
     ev = plan["evaluation"]
+    pts = evaluation.points(plan["episodes"], plan["envs"], ev["snapshots"])
+    if ev["points"] == "final":
+        pts = pts[-1:]
     runs = []
     for scenario in plan["scenarios"]:
         for name in plan["methods"]:
-            method = base_method(plan, name)
             for seed in plan["seeds"]:
-                base = os.path.join(root, "evaluation", run_name(name, scenario, seed))
-                sets = scenario_sets(plan, scenario)
-                if method in BASELINES:
-                    todo = evaluation.runs_of_one_policy(ev, envsim, sets, seed, method)
-                else:
-                    pts = evaluation.points(plan["episodes"], plan["envs"], ev["snapshots"])
-                    if ev["points"] == "final":
-                        pts = pts[-1:]
-                    todo = []
-                    for pt in pts:
-                        policy = os.path.join(root, "train", run_name(name, scenario, seed),
-                                              "policies", f"policy-{pt}.tagw")
-                        todo += evaluation.runs_of_one_policy(
-                            ev, envsim, sets, seed, method, policy, policy_arch(plan, name), pt)
-                for point, cmd in todo:
-                    cmd += ["--run-dir", os.path.join(base, point)]
-                    runs.append(Run(paths, "evaluation", name, scenario, seed,
-                                    os.path.join(base, point), cmd, ev["episodes"], False,
-                                    label=point))
+                runs += policy_evaluation_runs(plan, root, paths, envsim, name, scenario, seed,
+                                               scenario_sets(plan, scenario), pts)
     return runs + zero_shot_runs(plan, root, paths, envsim)
+
+
+def policy_evaluation_runs(plan, root, paths, envsim, name, scenario, seed, sets, pts, fleet=None):
+    """The evaluation runs of one entry's training run (its policies at the
+    points `pts`; a built-in controller once) under the simulator settings
+    `sets`; with `fleet`, in the folder and label of that evaluation fleet."""
+    ev = plan["evaluation"]
+    method = base_method(plan, name)
+    at = scenario + evaluation.FLEET_MARK + fleet if fleet else scenario
+    suffix = evaluation.FLEET_MARK + fleet if fleet else ""
+    base = os.path.join(root, "evaluation", run_name(name, at, seed))
+    if method in BASELINES:
+        todo = evaluation.runs_of_one_policy(ev, envsim, sets, seed, method)
+    else:
+        todo = []
+        for pt in pts:
+            policy = os.path.join(root, "train", run_name(name, scenario, seed), "policies",
+                                  f"policy-{pt}.tagw")
+            todo += evaluation.runs_of_one_policy(ev, envsim, sets, seed, method, policy,
+                                                  policy_arch(plan, name), pt)
+    runs = []
+    for point, cmd in todo:
+        cmd += ["--run-dir", os.path.join(base, point)]
+        runs.append(Run(paths, "evaluation", name, scenario, seed, os.path.join(base, point), cmd,
+                        ev["episodes"], False, label=point + suffix))
+    return runs
 
 
 def fleet_size(config, sets):
@@ -334,33 +345,20 @@ def zero_shot_runs(plan, root, paths, envsim):
     not run."""
     ev = plan["evaluation"]
     runs = []
-    final = evaluation.points(plan["episodes"], plan["envs"], ev["snapshots"])[-1]
+    final = evaluation.points(plan["episodes"], plan["envs"], ev["snapshots"])[-1:]
     trained_uavs = fleet_size(plan.get("config"), plan["set"])
     for fleet, config in ev["fleets"].items():
         fleet_uavs = fleet_size(config, plan["set"])
         for scenario in plan["scenarios"]:
             sets = ["--scenario", scenario, "--config", os.path.join(ROOT, config)] + \
                 sum((["--set", s] for s in plan["set"]), [])
-            at = scenario + evaluation.FLEET_MARK + fleet
             for name in plan["methods"]:
-                method = base_method(plan, name)
-                if not evaluation.flies_fleet(method, policy_arch(plan, name), trained_uavs,
-                                              fleet_uavs):
+                if not evaluation.flies_fleet(base_method(plan, name), policy_arch(plan, name),
+                                              trained_uavs, fleet_uavs):
                     continue
                 for seed in plan["seeds"]:
-                    base = os.path.join(root, "evaluation", run_name(name, at, seed))
-                    if method in BASELINES:
-                        todo = evaluation.runs_of_one_policy(ev, envsim, sets, seed, method)
-                    else:
-                        policy = os.path.join(root, "train", run_name(name, scenario, seed),
-                                              "policies", f"policy-{final}.tagw")
-                        todo = evaluation.runs_of_one_policy(ev, envsim, sets, seed, method, policy,
-                                                             policy_arch(plan, name), final)
-                    for point, cmd in todo:
-                        cmd += ["--run-dir", os.path.join(base, point)]
-                        runs.append(Run(paths, "evaluation", name, scenario, seed,
-                                        os.path.join(base, point), cmd, ev["episodes"], False,
-                                        label=f"{point}{evaluation.FLEET_MARK}{fleet}"))
+                    runs += policy_evaluation_runs(plan, root, paths, envsim, name, scenario, seed,
+                                                   sets, final, fleet)
     return runs
 
 
@@ -541,7 +539,7 @@ def cmd_tune(plan, root, bin_dir, trials, methods=None, probes=None):
     for method in tune["methods"]:
         wanted = trials or tune["trials"]
         if method not in extend:
-            wanted = 0  # only read: its finished trials stay as they are
+            wanted = 0  # no new trial: its finished ones are only read for the tables
         else:
             print(f"[tune] {method}: {wanted} trials, rungs "
                   f"{tuning.rungs(tune)} episodes, the {len(tune['seeds'])} tuning seeds of a trial "

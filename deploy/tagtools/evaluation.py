@@ -26,7 +26,6 @@ Greedy means the most probable action for MAPPO and the argmax Q for QMIX
 (epsilon = 0), as an actor in evaluation acts.
 """
 import os
-
 import re
 
 from tagtools.methods import BASELINES, LEARNED, MAPPO, PHASES
@@ -36,6 +35,8 @@ DEFAULTS = {"episodes": 4, "slots": 200, "seed_offset": 100000, "phases": list(P
             "failures": ["none", "one"], "points": "all", "snapshots": 10, "fleets": {}}
 FLEET_MARK = "@"  # <scenario>@<fleet>: a scenario flown at another fleet (zero-shot)
 CANNOT_FLY = "cannot fly (weights sized for the training fleet)"
+KEYS = set(DEFAULTS)
+FAILURES = ("none", "one")
 
 
 def flies_fleet(method, arch, trained_uavs, fleet_uavs):
@@ -53,8 +54,6 @@ def split_fleet(scenario):
     """(scenario, fleet or None) of a scenario label <scenario>[@<fleet>]."""
     base, mark, fleet = scenario.partition(FLEET_MARK)
     return base, (fleet if mark else None)
-KEYS = set(DEFAULTS)
-FAILURES = ("none", "one")
 
 
 def failure_settings(failure, slots):
