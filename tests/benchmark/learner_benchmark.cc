@@ -6,6 +6,7 @@
 //                          minibatch 256), engine 2 eigen on two threads (the default),
 //                          1 eigen on one, 0 libtorch;
 //                          items_per_second = episodes per second
+//   BM_PpoUpdateAttention/E/critic/width/engine  the same with the attention actor
 //   BM_QmixTrain/B         one QMIX gradient step at batch B (sample from a full replay,
 //                          double-Q target, mixer, backward, Adam, Polyak targets)
 #include <benchmark/benchmark.h>
@@ -78,11 +79,12 @@ void BM_MlpCriticStep(benchmark::State& s) { CriticStep(s, "mlp"); }
 BENCHMARK(BM_TagCriticStep)->Args({256, 64})->Args({256, 32})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MlpCriticStep)->Args({256, 0})->Unit(benchmark::kMicrosecond);
 
-void BM_PpoUpdate(benchmark::State& state) {
+void PpoUpdate(benchmark::State& state, const std::string& actor) {
   UseOneThread();
   const int e = state.range(0);
   const std::string kind = state.range(1) ? "tag" : "mlp";
   PpoConfig cfg;
+  cfg.actor = actor;
   cfg.critic = kind;
   cfg.critic_hidden = state.range(2);
   cfg.engine = state.range(3) ? "eigen" : "libtorch";
@@ -113,8 +115,14 @@ void BM_PpoUpdate(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(learner.Update(r, 0.0));
   state.SetItemsProcessed(state.iterations() * e);  // items/s = episodes updated per second
 }
+void BM_PpoUpdate(benchmark::State& state) { PpoUpdate(state, "mlp"); }
+void BM_PpoUpdateAttention(benchmark::State& state) { PpoUpdate(state, "attention"); }
 // Args: E, critic (1 tag, 0 mlp), critic_hidden, engine (2 eigen on two threads,
 // 1 eigen, 0 libtorch).
+BENCHMARK(BM_PpoUpdateAttention)
+    ->Args({8, 1, 64, 1})
+    ->Args({8, 1, 64, 0})
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PpoUpdate)
     ->Args({8, 1, 64, 2})
     ->Args({8, 1, 64, 1})

@@ -307,9 +307,16 @@ MinibatchStats MappoLearner::EigenStep(const UpdateBatch& batch, const int64_t* 
   CriticLossStats critic_stats;
   const auto actor_pass = [&] {
     actor_opt_->ZeroGrad();
-    actor_stats = MlpActorPpoBackward(actor_->DenseLayers(), mb_obs_.data(), len,
-                                      mb_actions_.data(), mb_old_lp_.data(), mb_adv_.data(),
-                                      cfg_.clip, batch.entropy_coef, &actor_ws_);
+    const PolicyArch& arch = actor_->arch();
+    actor_stats =
+        arch.kind == PolicyArch::Kind::kAttention
+            ? AttentionActorPpoBackward(actor_->DenseLayers(), arch.neighbour_slots(),
+                                        mb_obs_.data(), len, mb_actions_.data(),
+                                        mb_old_lp_.data(), mb_adv_.data(), cfg_.clip,
+                                        batch.entropy_coef, &actor_ws_)
+            : MlpActorPpoBackward(actor_->DenseLayers(), mb_obs_.data(), len, mb_actions_.data(),
+                                  mb_old_lp_.data(), mb_adv_.data(), cfg_.clip,
+                                  batch.entropy_coef, &actor_ws_);
     actor_opt_->ClipGradNorm(cfg_.max_grad_norm);
     actor_opt_->Step();
   };
@@ -420,9 +427,9 @@ UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
   NormaliseAdvantagesAndTargets(live, ret, &adv, &target);
   ApplySchedules(progress, &st);
 
-  // The engine: the hand-written one for the MLP actor (eigen), else LibTorch
-  // autograd (nets/eigen_backprop.h; both give the same gradients).
-  const bool eigen = cfg_.engine == "eigen" && cfg_.actor == "mlp";
+  // The engine: the hand-written passes (eigen) or LibTorch autograd
+  // (nets/eigen_backprop.h; both give the same gradients).
+  const bool eigen = cfg_.engine == "eigen";
   const auto step = eigen ? &MappoLearner::EigenStep : &MappoLearner::TorchStep;
   UpdateBatch batch{r, adv, target, st.entropy_coef, nullptr};
   TorchBatch torch_batch;

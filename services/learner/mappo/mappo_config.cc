@@ -30,7 +30,7 @@ ConfigSchema PpoConfigSchema(PpoConfig& c) {
   s.AddInt("actor_hidden", &c.actor_hidden, 4, 4096, "actor hidden width");
   s.AddInt("critic_hidden", &c.critic_hidden, 4, 4096, "critic hidden width (both critics)");
   s.AddEnum("engine", &c.engine, {"eigen", "libtorch"},
-            "eigen: hand-written forward/backward of the MLP actor and the critics (same "
+            "eigen: hand-written forward/backward of both actors and both critics (same "
             "maths, other float order); libtorch: autograd");
   s.AddInt("update_threads", &c.update_threads, 1, 2,
            "eigen engine: threads of the update (2: actor and critic at once; same results)");

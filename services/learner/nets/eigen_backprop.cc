@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/policy.h"
+
 namespace tag::learn {
 
 namespace {
@@ -142,13 +144,13 @@ void MlpBackward(const std::vector<DenseParams>& layers, const float* x, int row
 
 bool BackpropUsesBlas() { return FindSgemm() != nullptr; }
 
-ActorLossStats MlpActorPpoBackward(const std::vector<DenseParams>& layers, const float* obs,
-                                   int rows, const int64_t* actions, const float* old_log_probs,
-                                   const float* advantages, double clip, double entropy_coef,
-                                   BackpropWorkspace* ws) {
-  const float* z = MlpForward(layers, obs, rows, Activation::kTanh, ws);
-  const int A = layers.back().out;
-  float* dz = Grow(ws->a, static_cast<size_t>(rows) * A);
+namespace {
+
+// The PPO-clip loss with its entropy bonus on logits z [rows x A]; writes
+// dloss/dz to dz.
+ActorLossStats PpoLossGradient(const float* z, int rows, int A, const int64_t* actions,
+                               const float* old_log_probs, const float* advantages, double clip,
+                               double entropy_coef, float* dz, BackpropWorkspace* ws) {
   float* lp = Grow(ws->b, A);
   ActorLossStats st;
   const float inv_rows = 1.0f / static_cast<float>(rows);
@@ -189,7 +191,172 @@ ActorLossStats MlpActorPpoBackward(const std::vector<DenseParams>& layers, const
   st.entropy /= rows;
   st.approx_kl /= rows;
   st.clip_fraction /= rows;
+  return st;
+}
+
+void TanhBackward(const float* y, float* dx, size_t n) {
+  for (size_t i = 0; i < n; ++i) dx[i] *= 1.0f - y[i] * y[i];
+}
+
+}  // namespace
+
+ActorLossStats MlpActorPpoBackward(const std::vector<DenseParams>& layers, const float* obs,
+                                   int rows, const int64_t* actions, const float* old_log_probs,
+                                   const float* advantages, double clip, double entropy_coef,
+                                   BackpropWorkspace* ws) {
+  const float* z = MlpForward(layers, obs, rows, Activation::kTanh, ws);
+  const int A = layers.back().out;
+  float* dz = Grow(ws->a, static_cast<size_t>(rows) * A);
+  const ActorLossStats st = PpoLossGradient(z, rows, A, actions, old_log_probs, advantages, clip,
+                                            entropy_coef, dz, ws);
   MlpBackward(layers, obs, rows, dz, Activation::kTanh, ws);
+  return st;
+}
+
+ActorLossStats AttentionActorPpoBackward(const std::vector<DenseParams>& layers, int slots,
+                                         const float* obs, int rows, const int64_t* actions,
+                                         const float* old_log_probs, const float* advantages,
+                                         double clip, double entropy_coef, BackpropWorkspace* ws) {
+  // Layout of an observation row (common/policy.h PolicyArch): the ego part
+  // is its first kNeighbourOffset values and everything after the slots.
+  constexpr int kOffset = PolicyArch::kNeighbourOffset, kSlotSize = PolicyArch::kNeighbourSize,
+                kFeatures = PolicyArch::kNeighbourFeatures;
+  const DenseParams &ego_enc = layers[0], &neigh_enc = layers[1], &w_q = layers[2],
+                    &w_k = layers[3], &w_v = layers[4], &head = layers[5], &out = layers[6];
+  const int B = rows, S = slots, H = ego_enc.out, d = w_q.out, A = out.out;
+  const int ego_in = ego_enc.in, od = ego_in + kSlotSize * S, after = kOffset + kSlotSize * S;
+  const size_t BS = static_cast<size_t>(B) * S, BH = static_cast<size_t>(B) * H;
+  const float scale = 1.0f / std::sqrt(static_cast<float>(d));
+  float* ego = Grow(ws->ego, static_cast<size_t>(B) * ego_in);
+  float* nb = Grow(ws->nb, BS * kFeatures);
+  float* present = Grow(ws->present, BS);
+  for (int b = 0; b < B; ++b) {
+    const float* o = obs + static_cast<size_t>(b) * od;
+    float* e = ego + static_cast<size_t>(b) * ego_in;
+    std::copy_n(o, kOffset, e);
+    std::copy(o + after, o + od, e + kOffset);
+    for (int s = 0; s < S; ++s) {
+      const float* slot = o + kOffset + kSlotSize * s;
+      std::copy_n(slot, kFeatures, nb + (static_cast<size_t>(b) * S + s) * kFeatures);
+      present[static_cast<size_t>(b) * S + s] = slot[kFeatures] > 0.5f ? 1.0f : 0.0f;
+    }
+  }
+  // Forward.  As in the TA-GAT critic, q . k_j = (W_k^T q) . h_j + q . b_k
+  // and the constant q . b_k of a row cancels in the softmax; and
+  // sum_j alpha_j (W_v h_j + b_v) = W_v hbar + b_v sum_j alpha_j, where the
+  // alphas sum to 1, or to 0 in a row with no neighbour present.
+  float* h_e = Grow(ws->h_k, BH);
+  DenseForward(ego_enc, ego, B, h_e);
+  Tanh(h_e, BH);
+  float* h_j = Grow(ws->h_j, BS * H);
+  DenseForward(neigh_enc, nb, static_cast<int>(BS), h_j);
+  Tanh(h_j, BS * H);
+  float* q = Grow(ws->q, static_cast<size_t>(B) * d);
+  DenseForward(w_q, h_e, B, q);
+  float* u = Grow(ws->u, BH);
+  Gemm(false, false, B, H, d, q, w_k.weight, 0.0f, u);
+  float* alpha = Grow(ws->alpha, BS);  // the softmax, before the mask's product
+  float* alpha_sum = Grow(ws->alpha_sum, B);
+  float* hbar = Grow(ws->hbar, BH);
+  for (int b = 0; b < B; ++b) {
+    float* e = alpha + static_cast<size_t>(b) * S;
+    const float* pr = present + static_cast<size_t>(b) * S;
+    const ConstMapMat Hj(h_j + static_cast<size_t>(b) * S * H, S, H);
+    VecMap(e, S).noalias() = Hj * ConstVecMap(u + static_cast<size_t>(b) * H, H);
+    float m = -INFINITY;
+    for (int s = 0; s < S; ++s) {
+      e[s] = pr[s] <= 0.5f ? -1e9f : e[s] * scale;
+      m = std::max(m, e[s]);
+    }
+    float sum = 0;
+    for (int s = 0; s < S; ++s) sum += (e[s] = std::exp(e[s] - m));
+    float pooled = 0;
+    for (int s = 0; s < S; ++s) pooled += (e[s] /= sum) * pr[s];
+    alpha_sum[b] = pooled;
+    // hbar = sum_s p_s present_s h_j_s.
+    VecMap hb(hbar + static_cast<size_t>(b) * H, H);
+    hb.setZero();
+    for (int s = 0; s < S; ++s)
+      if (pr[s] > 0.5f) hb.noalias() += e[s] * Hj.row(s).transpose();
+  }
+  float* fused = Grow(ws->fused, static_cast<size_t>(B) * 2 * H);
+  float* c = Grow(ws->cbar, BH);
+  Gemm(false, true, B, H, H, hbar, w_v.weight, 0.0f, c);
+  for (int b = 0; b < B; ++b) {
+    float* f = fused + static_cast<size_t>(b) * 2 * H;
+    std::copy_n(h_e + static_cast<size_t>(b) * H, H, f);
+    for (int i = 0; i < H; ++i)
+      f[H + i] = c[static_cast<size_t>(b) * H + i] + (w_v.bias ? w_v.bias[i] * alpha_sum[b] : 0.0f);
+  }
+  float* z = Grow(ws->z, BH);
+  DenseForward(head, fused, B, z);
+  Tanh(z, BH);
+  float* logits = Grow(ws->logits, static_cast<size_t>(B) * A);
+  DenseForward(out, z, B, logits);
+
+  // Backward, in reverse.
+  float* dlogits = Grow(ws->a, static_cast<size_t>(B) * A);
+  const ActorLossStats st = PpoLossGradient(logits, B, A, actions, old_log_probs, advantages,
+                                            clip, entropy_coef, dlogits, ws);
+  float* dz = Grow(ws->dz, BH);
+  DenseBackward(out, z, dlogits, B, dz);
+  TanhBackward(z, dz, BH);
+  float* dfused = Grow(ws->dfused, static_cast<size_t>(B) * 2 * H);
+  DenseBackward(head, fused, dz, B, dfused);
+  float* dh_e = Grow(ws->dh_k, BH);
+  float* dc = Grow(ws->dc, BH);
+  for (int b = 0; b < B; ++b) {
+    const float* f = dfused + static_cast<size_t>(b) * 2 * H;
+    std::copy_n(f, H, dh_e + static_cast<size_t>(b) * H);
+    std::copy_n(f + H, H, dc + static_cast<size_t>(b) * H);
+  }
+  // c = W_v hbar + b_v alpha_sum.
+  Gemm(true, false, H, H, B, dc, hbar, 1.0f, w_v.weight_grad);
+  if (w_v.bias_grad)
+    for (int b = 0; b < B; ++b)
+      for (int i = 0; i < H; ++i) w_v.bias_grad[i] += dc[static_cast<size_t>(b) * H + i] * alpha_sum[b];
+  float* dhbar = Grow(ws->dhbar, BH);
+  Gemm(false, false, B, H, H, dc, w_v.weight, 0.0f, dhbar);
+  // dalpha_s = dhbar . h_j_s + dc . b_v; through the mask's product to the
+  // softmax (dp_s = present_s dalpha_s), its backward, then 1 / sqrt(d).  The
+  // term dc . b_v, the same for every present slot, cancels in the softmax's
+  // backward (the present slots' p_s sum to 1), so it is left out.
+  float* de = Grow(ws->de, BS);
+  float* du = Grow(ws->du, BH);
+  float* dh_j = Grow(ws->dh_j, BS * H);
+  for (int b = 0; b < B; ++b) {
+    const float* pr = present + static_cast<size_t>(b) * S;
+    const float* p = alpha + static_cast<size_t>(b) * S;
+    const ConstMapMat Hj(h_j + static_cast<size_t>(b) * S * H, S, H);
+    const ConstVecMap dhbar_b(dhbar + static_cast<size_t>(b) * H, H);
+    VecMap de_b(de + static_cast<size_t>(b) * S, S);
+    de_b.noalias() = Hj * dhbar_b;
+    float weighted = 0;  // sum_s p_s dp_s
+    for (int s = 0; s < S; ++s) {
+      de_b[s] *= pr[s];
+      weighted += p[s] * de_b[s];
+    }
+    MapMat dHj(dh_j + static_cast<size_t>(b) * S * H, S, H);
+    for (int s = 0; s < S; ++s) {
+      // A masked score was filled: no gradient flows to it.
+      de_b[s] = pr[s] <= 0.5f ? 0.0f : p[s] * (de_b[s] - weighted) * scale;
+      // hbar's term (alpha_s = p_s present_s) and the score's (de_s u).
+      dHj.row(s) = (p[s] * pr[s]) * dhbar_b.transpose() +
+                   de_b[s] * ConstVecMap(u + static_cast<size_t>(b) * H, H).transpose();
+    }
+    VecMap(du + static_cast<size_t>(b) * H, H).noalias() = Hj.transpose() * de_b;
+  }
+  // u = q W_k: dW_k += q^T du, dq = du W_k^T; then q = W_q h_e + b_q.
+  Gemm(true, false, d, H, B, q, du, 1.0f, w_k.weight_grad);
+  float* dq = Grow(ws->dq, static_cast<size_t>(B) * d);
+  Gemm(false, true, B, d, H, du, w_k.weight, 0.0f, dq);
+  float* tmp = Grow(ws->dhbar, BH);  // dhbar is no longer needed
+  DenseBackward(w_q, h_e, dq, B, tmp);
+  for (size_t i = 0; i < BH; ++i) dh_e[i] += tmp[i];
+  TanhBackward(h_e, dh_e, BH);
+  TanhBackward(h_j, dh_j, BS * H);
+  DenseBackward(ego_enc, ego, dh_e, B, nullptr);
+  DenseBackward(neigh_enc, nb, dh_j, static_cast<int>(BS), nullptr);
   return st;
 }
 

@@ -1,6 +1,6 @@
-// Hand-written forward and backward passes of the default networks' losses -
-// the MLP actor's PPO-clip loss with its entropy bonus, and the Huber value
-// loss of the TA-GAT and MLP critics - on plain float buffers.
+// Hand-written forward and backward passes of the networks' losses - the MLP
+// and attention actors' PPO-clip loss with its entropy bonus, and the Huber
+// value loss of the TA-GAT and MLP critics - on plain float buffers.
 //
 // Why: at these sizes (a minibatch of 256, layers of 64) LibTorch spent most
 // of an update dispatching about a hundred small ops per minibatch and
@@ -37,6 +37,8 @@ struct BackpropWorkspace {
   // TA-GAT: forward values and their gradients.
   std::vector<float> h_k, h_j, q, u, alpha, hbar, cbar, self, fused, g, value;
   std::vector<float> dvalue, dg, dfused, dself, dc, dhbar, dh_k, dh_j, de, du, dq;
+  // The attention actor's inputs split from the observation, and its extras.
+  std::vector<float> ego, nb, present, alpha_sum, z, logits, dz;
 };
 
 struct ActorLossStats {
@@ -50,6 +52,15 @@ ActorLossStats MlpActorPpoBackward(const std::vector<DenseParams>& layers, const
                                    int rows, const int64_t* actions, const float* old_log_probs,
                                    const float* advantages, double clip, double entropy_coef,
                                    BackpropWorkspace* ws);
+
+// The attention actor (common/policy.h, networks.h ActorNetImpl) with
+// `slots` neighbour slots in its observation; `layers` in blob order: ego
+// encoder, neighbour encoder, W_q, W_k, W_v, head, output.  The same loss.
+// W_k's bias gets no gradient: the softmax cancels it (autograd's is rounding).
+ActorLossStats AttentionActorPpoBackward(const std::vector<DenseParams>& layers, int slots,
+                                         const float* obs, int rows, const int64_t* actions,
+                                         const float* old_log_probs, const float* advantages,
+                                         double clip, double entropy_coef, BackpropWorkspace* ws);
 
 struct TagCriticParams {
   DenseParams ego_enc, neigh_enc, w_q, w_k, w_v, w_self, head1, head2;

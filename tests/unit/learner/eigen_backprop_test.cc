@@ -94,6 +94,75 @@ TEST(EigenBackpropTest, MlpActorPpoLossMatchesAutograd) {
   EXPECT_NEAR(st.clip_fraction, outside, 1e-9);
 }
 
+// The attention actor: 5 neighbour slots (obs_dim 19 + 7 x 5), one row with
+// no neighbour present (it pools nothing), one with all present.  W_k's bias
+// is the one parameter without a gradient (the softmax cancels it): autograd's
+// is rounding, the hand-written one exactly 0.
+TEST(EigenBackpropTest, AttentionActorPpoLossMatchesAutograd) {
+  torch::manual_seed(9);
+  const int B = 31, A = 11, S = 5, od = PolicyArch::kNonNeighbourSize + PolicyArch::kNeighbourSize * S;
+  StatusOr<PolicyArch> arch = PolicyArch::OfKind("attention", od, A, 64);
+  ASSERT_TRUE(arch.ok());
+  ASSERT_EQ(arch->neighbour_slots(), S);
+  ActorNet actor(*arch);
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& p : actor->parameters()) p.normal_(0, 0.3);
+  }
+  torch::Tensor obs = Random({B, od});
+  {  // the present flags: 0 or 1, row 2 none, row 3 all
+    const torch::Tensor flags = (torch::rand({B, S}) > 0.4).to(torch::kFloat32);
+    flags[2].zero_();
+    flags[3].fill_(1.0f);
+    for (int s = 0; s < S; ++s)
+      obs.select(1, PolicyArch::kNeighbourOffset + PolicyArch::kNeighbourSize * s +
+                        PolicyArch::kNeighbourFeatures)
+          .copy_(flags.select(1, s));
+  }
+  obs = obs.contiguous();
+  const torch::Tensor actions = torch::randint(0, A, {B}, torch::kInt64);
+  const torch::Tensor adv = Random({B}).contiguous();
+  const double clip = 0.2, entropy_coef = 0.05;
+  torch::Tensor lp_now;
+  {
+    torch::NoGradGuard no_grad;
+    lp_now = actor->LogProbs(obs).gather(1, actions.unsqueeze(1)).squeeze(1);
+  }
+  const torch::Tensor old_lp = (lp_now + (torch::rand({B}) - 0.5)).contiguous();
+  const double outside =
+      ((torch::exp(lp_now - old_lp) - 1).abs() > clip).to(torch::kFloat64).mean().item<double>();
+  ASSERT_GT(outside, 0.2);
+  ASSERT_LT(outside, 0.8);
+
+  ZeroGrads(*actor);
+  const torch::Tensor lp_all = actor->LogProbs(obs);
+  const torch::Tensor new_lp = lp_all.gather(1, actions.unsqueeze(1)).squeeze(1);
+  const torch::Tensor policy_loss = PpoClipLoss(new_lp, old_lp, adv, clip);
+  const torch::Tensor entropy = -(torch::exp(lp_all) * lp_all).sum(-1).mean();
+  (policy_loss - entropy_coef * entropy).backward();
+  std::vector<torch::Tensor> want = Grads(*actor);
+
+  ZeroGrads(*actor);
+  BackpropWorkspace ws;
+  const ActorLossStats st = AttentionActorPpoBackward(
+      actor->DenseLayers(), S, obs.data_ptr<float>(), B, actions.data_ptr<int64_t>(),
+      old_lp.data_ptr<float>(), adv.data_ptr<float>(), clip, entropy_coef, &ws);
+  std::vector<torch::Tensor> got = Grads(*actor);
+  std::vector<std::string> names = Names(*actor);
+  const size_t key_bias = 7;  // fc3.bias, after the weights and biases of fc0..fc2 and fc3.weight
+  ASSERT_EQ(names[key_bias], "fc3.bias");
+  EXPECT_EQ(got[key_bias].abs().max().item<double>(), 0.0);
+  EXPECT_LT(want[key_bias].abs().max().item<double>(),
+            1e-5 * want[key_bias - 1].abs().max().item<double>());
+  for (auto* v : {&want, &got}) v->erase(v->begin() + key_bias);
+  names.erase(names.begin() + key_bias);
+  ExpectSameGrads(want, got, names);
+  EXPECT_NEAR(st.policy_loss, policy_loss.item<double>(), 1e-5);
+  EXPECT_NEAR(st.entropy, entropy.item<double>(), 1e-5);
+  EXPECT_NEAR(st.approx_kl, (old_lp - new_lp).mean().item<double>(), 1e-5);
+  EXPECT_NEAR(st.clip_fraction, outside, 1e-9);
+}
+
 void CheckTagCritic(bool ego_skip) {
   torch::manual_seed(ego_skip ? 11 : 12);
   const int B = 29, S = 4, ego_dim = 23, nd = 11;
@@ -200,11 +269,13 @@ std::vector<torch::Tensor> Params(MappoLearner& m) {
 // passes share nothing, so one thread and two give the same weights, bit for
 // bit, after several updates.
 TEST(EigenBackpropTest, TwoUpdateThreadsGiveTheSameWeightsAsOne) {
-  for (const std::string critic : {"tag", "mlp"}) {
+  for (const auto& [critic, actor] : std::vector<std::pair<std::string, std::string>>{
+           {"tag", "mlp"}, {"mlp", "mlp"}, {"tag", "attention"}}) {
     std::vector<std::vector<torch::Tensor>> after;
     for (int threads : {1, 2}) {
       PpoConfig cfg;
       cfg.critic = critic;
+      cfg.actor = actor;
       cfg.epochs = 3;
       cfg.minibatch = 64;
       cfg.update_threads = threads;
@@ -214,7 +285,30 @@ TEST(EigenBackpropTest, TwoUpdateThreadsGiveTheSameWeightsAsOne) {
     }
     ASSERT_EQ(after[0].size(), after[1].size());
     for (size_t i = 0; i < after[0].size(); ++i)
-      EXPECT_TRUE(torch::equal(after[0][i], after[1][i])) << critic << " parameter " << i;
+      EXPECT_TRUE(torch::equal(after[0][i], after[1][i]))
+          << critic << " critic, " << actor << " actor, parameter " << i;
+  }
+}
+
+// The eigen engine trains the attention actor too: there W_k's bias gets no
+// gradient (the softmax cancels it), so it stays as initialised; under
+// LibTorch autograd its rounding-level gradient, scaled up by Adam, moves it
+// (the control that shows the check can see a move).
+TEST(EigenBackpropTest, TheEigenEngineTrainsTheAttentionActor) {
+  for (const std::string engine : {"eigen", "libtorch"}) {
+    PpoConfig cfg;
+    cfg.actor = "attention";
+    cfg.engine = engine;
+    cfg.epochs = 2;
+    cfg.minibatch = 64;
+    MappoLearner m(cfg, 40, 11, 57, 4, 11, 77, 5);
+    const std::vector<torch::Tensor> before = Params(m);
+    m.Update(RandomRollout("tag", 20, 2, 4, 10), 0.0);
+    const std::vector<torch::Tensor> after = Params(m);
+    const size_t w_k_bias = 7;  // fc0..fc2's weights and biases, then fc3.weight
+    ASSERT_EQ(after[w_k_bias].sizes(), before[w_k_bias].sizes());
+    EXPECT_EQ(torch::equal(after[w_k_bias], before[w_k_bias]), engine == "eigen") << engine;
+    EXPECT_FALSE(torch::equal(after[w_k_bias - 1], before[w_k_bias - 1])) << engine << ": W_k";
   }
 }
 
