@@ -17,7 +17,7 @@ tag_cc_library(NAME envsim_core
   HDRS env/sim_config.h env/network_env.h env/vector_env.h env/step_record.h env/snapshot.h
        run/controllers.h run/run_record.h run/baseline_runner.h
        model/channel_model.h model/channel_kernel.h model/propulsion_model.h model/slot_evaluator.h
-       model/user_mobility.h model/uav_kinematics.h model/random.h
+       model/user_mobility.h model/uav_kinematics.h model/random.h model/vector_clones.h
   SRCS env/sim_config.cc env/network_env.cc env/vector_env.cc env/step_record.cc env/snapshot.cc
        run/controllers.cc run/run_record.cc run/baseline_runner.cc
        model/channel_model.cc model/channel_kernel.cc model/propulsion_model.cc model/slot_evaluator.cc
@@ -32,6 +32,12 @@ tag_cc_binary(NAME envsim SRCS tools/envsim_main.cc DEPS tag::envsim_core CLI11:
 # eight doubles a call, 25 % off a slot on a Zen 5 (README, Benchmarks).
 set_source_files_properties(model/channel_kernel.cc PROPERTIES
   COMPILE_OPTIONS "-O3;-ffast-math;-fopenmp-simd;-mprefer-vector-width=512")
+# OFF: no AVX-512 clone, so an AVX-512 CPU runs the AVX2 path (to measure it).
+option(TAG_AVX512_CLONES "Build the simulator's AVX-512 clones (model/vector_clones.h)" ON)
+if(NOT TAG_AVX512_CLONES)
+  set_property(SOURCE model/channel_kernel.cc model/random.cc APPEND PROPERTY
+    COMPILE_DEFINITIONS TAG_NO_AVX512_CLONES)
+endif()
 # The random engine's loops are integer only: vectorised, the same words.
 set_source_files_properties(model/random.cc PROPERTIES
   COMPILE_OPTIONS "-O3;-mprefer-vector-width=512")

@@ -3,6 +3,8 @@
 
 #include <cmath>
 
+#include "services/envsim/model/vector_clones.h"
+
 namespace tag::envsim::kernel {
 
 namespace {
@@ -10,7 +12,7 @@ constexpr double kRadToDeg = 57.295779513082320876798154814105;  // 180 / pi
 constexpr double kLn10Over10 = 0.23025850929940456840179914546844;  // ln(10) / 10
 }  // namespace
 
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+TAG_VECTOR_CLONES
 void GbsReceivedPowerMw(const GbsLink& g, const double* ux, const double* uy,
                         const double* shadow_gain, int m_count, double* out) {
   // P_rx = P_tx + G - PL(d0) - 10 kappa log10(d / d0) - chi, in linear form.
@@ -22,7 +24,7 @@ void GbsReceivedPowerMw(const GbsLink& g, const double* ux, const double* uy,
   }
 }
 
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+TAG_VECTOR_CLONES
 void UavReceivedPowerMw(const UavLink& u, const double* ux, const double* uy, int m_count,
                         double* out) {
   // P_rx = P_tx + G(phi) - [P_LoS eta_LoS + (1 - P_LoS) eta_NLoS] - FSPL(d),
@@ -41,7 +43,7 @@ void UavReceivedPowerMw(const UavLink& u, const double* ux, const double* uy, in
   }
 }
 
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+TAG_VECTOR_CLONES
 void AssociateMaxRssi(const double* rx, int m_count, int k_count, const unsigned char* active,
                       double noise_mw, int* serving, double* sinr, double* scratch) {
   double* best_mw = scratch;
@@ -72,7 +74,7 @@ void AssociateMaxRssi(const double* rx, int m_count, int k_count, const unsigned
   for (int m = 0; m < m_count; ++m) sinr[m] = best_mw[m] / (noise_mw + interference_mw[m]);
 }
 
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+TAG_VECTOR_CLONES
 void ShannonRates(const double* sinr, const int* serving, const int* load, double bandwidth_hz,
                   int m_count, double* rate) {
 #pragma omp simd
@@ -80,7 +82,7 @@ void ShannonRates(const double* sinr, const int* serving, const int* load, doubl
     rate[m] = bandwidth_hz / load[serving[m]] * std::log2(1.0 + sinr[m]);
 }
 
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+TAG_VECTOR_CLONES
 void BoxMuller(const uint64_t* bits, int n, double* out) {
   constexpr double kTwoPi = 6.283185307179586476925286766559;
   constexpr double k2Pow53 = 1.0 / 9007199254740992.0;  // 2^-53

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "services/envsim/model/channel_kernel.h"
+#include "services/envsim/model/vector_clones.h"
 
 namespace tag::envsim {
 
@@ -19,7 +20,7 @@ inline uint64_t Twist(uint64_t high_of, uint64_t low_of, uint64_t mid) {
 
 // The two loops live in free functions: clang refuses to clone a member
 // function that the header's inline operator() has already used.
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+TAG_VECTOR_CLONES
 void RegenerateState(uint64_t* x) {
   // libstdc++'s _M_gen_rand, in the same three parts; each loop's lanes are
   // independent (word k reads k + 1 before it is written, and k + 156 or
@@ -30,7 +31,7 @@ void RegenerateState(uint64_t* x) {
   x[n - 1] = Twist(x[n - 1], x[0], x[kShift - 1]);
 }
 
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+TAG_VECTOR_CLONES
 void TemperWords(const uint64_t* from, int n, uint64_t* out) {
   for (int i = 0; i < n; ++i) out[i] = Mt19937_64::Temper(from[i]);
 }
