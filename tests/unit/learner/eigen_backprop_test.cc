@@ -48,6 +48,48 @@ std::vector<std::string> Names(torch::nn::Module& m) {
   return n;
 }
 
+// Autograd's PPO pass on `actor`, with old log-probs off by up to +-0.5 from
+// the actor's own (ratios inside and outside the clip range): the gradients
+// and statistics the hand-written passes must give, and the old log-probs.
+struct AutogradPpo {
+  torch::Tensor old_lp;
+  std::vector<torch::Tensor> grads;
+  double policy_loss = 0, entropy = 0, approx_kl = 0, outside_clip = 0;
+};
+AutogradPpo AutogradPpoPass(ActorNet& actor, const torch::Tensor& obs, const torch::Tensor& actions,
+                            const torch::Tensor& adv, double clip, double entropy_coef) {
+  AutogradPpo r;
+  torch::Tensor lp_now;
+  {
+    torch::NoGradGuard no_grad;
+    lp_now = actor->LogProbs(obs).gather(1, actions.unsqueeze(1)).squeeze(1);
+  }
+  r.old_lp = (lp_now + (torch::rand({obs.size(0)}) - 0.5)).contiguous();
+  r.outside_clip =
+      ((torch::exp(lp_now - r.old_lp) - 1).abs() > clip).to(torch::kFloat64).mean().item<double>();
+  EXPECT_GT(r.outside_clip, 0.2);  // both sides of the clip are tested
+  EXPECT_LT(r.outside_clip, 0.8);
+  ZeroGrads(*actor);
+  const torch::Tensor lp_all = actor->LogProbs(obs);
+  const torch::Tensor new_lp = lp_all.gather(1, actions.unsqueeze(1)).squeeze(1);
+  const torch::Tensor policy_loss = PpoClipLoss(new_lp, r.old_lp, adv, clip);
+  const torch::Tensor entropy = -(torch::exp(lp_all) * lp_all).sum(-1).mean();
+  (policy_loss - entropy_coef * entropy).backward();
+  r.grads = Grads(*actor);
+  r.policy_loss = policy_loss.item<double>();
+  r.entropy = entropy.item<double>();
+  r.approx_kl = (r.old_lp - new_lp).mean().item<double>();
+  ZeroGrads(*actor);
+  return r;
+}
+
+void ExpectSameStats(const AutogradPpo& want, const ActorLossStats& got) {
+  EXPECT_NEAR(got.policy_loss, want.policy_loss, 1e-5);
+  EXPECT_NEAR(got.entropy, want.entropy, 1e-5);
+  EXPECT_NEAR(got.approx_kl, want.approx_kl, 1e-5);
+  EXPECT_NEAR(got.clip_fraction, want.outside_clip, 1e-9);
+}
+
 TEST(EigenBackpropTest, MlpActorPpoLossMatchesAutograd) {
   torch::manual_seed(7);
   const int B = 37, A = 11;
@@ -60,38 +102,16 @@ TEST(EigenBackpropTest, MlpActorPpoLossMatchesAutograd) {
   }
   const torch::Tensor obs = Random({B, 40});
   const torch::Tensor actions = torch::randint(0, A, {B}, torch::kInt64);
-  const torch::Tensor adv = Random({B});
+  const torch::Tensor adv = Random({B}).contiguous();
   const double clip = 0.2, entropy_coef = 0.05;
-  torch::Tensor lp_now;
-  {
-    torch::NoGradGuard no_grad;
-    lp_now = actor->LogProbs(obs).gather(1, actions.unsqueeze(1)).squeeze(1);
-  }
-  // Old log-probs off by up to +-0.5: ratios inside and outside [0.8, 1.2].
-  const torch::Tensor old_lp = (lp_now + (torch::rand({B}) - 0.5)).contiguous();
-  const double outside =
-      ((torch::exp(lp_now - old_lp) - 1).abs() > clip).to(torch::kFloat64).mean().item<double>();
-  ASSERT_GT(outside, 0.2);
-  ASSERT_LT(outside, 0.8);
+  const AutogradPpo want = AutogradPpoPass(actor, obs, actions, adv, clip, entropy_coef);
 
-  ZeroGrads(*actor);
-  const torch::Tensor lp_all = actor->LogProbs(obs);
-  const torch::Tensor new_lp = lp_all.gather(1, actions.unsqueeze(1)).squeeze(1);
-  const torch::Tensor policy_loss = PpoClipLoss(new_lp, old_lp, adv, clip);
-  const torch::Tensor entropy = -(torch::exp(lp_all) * lp_all).sum(-1).mean();
-  (policy_loss - entropy_coef * entropy).backward();
-  const std::vector<torch::Tensor> want = Grads(*actor);
-
-  ZeroGrads(*actor);
   BackpropWorkspace ws;
   const ActorLossStats st = MlpActorPpoBackward(
       actor->DenseLayers(), obs.contiguous().data_ptr<float>(), B, actions.data_ptr<int64_t>(),
-      old_lp.data_ptr<float>(), adv.contiguous().data_ptr<float>(), clip, entropy_coef, &ws);
-  ExpectSameGrads(want, Grads(*actor), Names(*actor));
-  EXPECT_NEAR(st.policy_loss, policy_loss.item<double>(), 1e-5);
-  EXPECT_NEAR(st.entropy, entropy.item<double>(), 1e-5);
-  EXPECT_NEAR(st.approx_kl, (old_lp - new_lp).mean().item<double>(), 1e-5);
-  EXPECT_NEAR(st.clip_fraction, outside, 1e-9);
+      want.old_lp.data_ptr<float>(), adv.data_ptr<float>(), clip, entropy_coef, &ws);
+  ExpectSameGrads(want.grads, Grads(*actor), Names(*actor));
+  ExpectSameStats(want, st);
 }
 
 // The attention actor: 5 neighbour slots (obs_dim 19 + 7 x 5), one row with
@@ -123,30 +143,13 @@ TEST(EigenBackpropTest, AttentionActorPpoLossMatchesAutograd) {
   const torch::Tensor actions = torch::randint(0, A, {B}, torch::kInt64);
   const torch::Tensor adv = Random({B}).contiguous();
   const double clip = 0.2, entropy_coef = 0.05;
-  torch::Tensor lp_now;
-  {
-    torch::NoGradGuard no_grad;
-    lp_now = actor->LogProbs(obs).gather(1, actions.unsqueeze(1)).squeeze(1);
-  }
-  const torch::Tensor old_lp = (lp_now + (torch::rand({B}) - 0.5)).contiguous();
-  const double outside =
-      ((torch::exp(lp_now - old_lp) - 1).abs() > clip).to(torch::kFloat64).mean().item<double>();
-  ASSERT_GT(outside, 0.2);
-  ASSERT_LT(outside, 0.8);
+  const AutogradPpo autograd = AutogradPpoPass(actor, obs, actions, adv, clip, entropy_coef);
 
-  ZeroGrads(*actor);
-  const torch::Tensor lp_all = actor->LogProbs(obs);
-  const torch::Tensor new_lp = lp_all.gather(1, actions.unsqueeze(1)).squeeze(1);
-  const torch::Tensor policy_loss = PpoClipLoss(new_lp, old_lp, adv, clip);
-  const torch::Tensor entropy = -(torch::exp(lp_all) * lp_all).sum(-1).mean();
-  (policy_loss - entropy_coef * entropy).backward();
-  std::vector<torch::Tensor> want = Grads(*actor);
-
-  ZeroGrads(*actor);
   BackpropWorkspace ws;
   const ActorLossStats st = AttentionActorPpoBackward(
       actor->DenseLayers(), S, obs.data_ptr<float>(), B, actions.data_ptr<int64_t>(),
-      old_lp.data_ptr<float>(), adv.data_ptr<float>(), clip, entropy_coef, &ws);
+      autograd.old_lp.data_ptr<float>(), adv.data_ptr<float>(), clip, entropy_coef, &ws);
+  std::vector<torch::Tensor> want = autograd.grads;
   std::vector<torch::Tensor> got = Grads(*actor);
   std::vector<std::string> names = Names(*actor);
   const size_t key_bias = 7;  // fc3.bias, after the weights and biases of fc0..fc2 and fc3.weight
@@ -157,10 +160,7 @@ TEST(EigenBackpropTest, AttentionActorPpoLossMatchesAutograd) {
   for (auto* v : {&want, &got}) v->erase(v->begin() + key_bias);
   names.erase(names.begin() + key_bias);
   ExpectSameGrads(want, got, names);
-  EXPECT_NEAR(st.policy_loss, policy_loss.item<double>(), 1e-5);
-  EXPECT_NEAR(st.entropy, entropy.item<double>(), 1e-5);
-  EXPECT_NEAR(st.approx_kl, (old_lp - new_lp).mean().item<double>(), 1e-5);
-  EXPECT_NEAR(st.clip_fraction, outside, 1e-9);
+  ExpectSameStats(autograd, st);
 }
 
 void CheckTagCritic(bool ego_skip) {
