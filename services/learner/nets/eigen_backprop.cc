@@ -81,6 +81,11 @@ void Tanh(float* x, size_t n) {
   a = a.tanh();
 }
 
+// dx *= dtanh/dx, from tanh's output y.
+void TanhBackward(const float* y, float* dx, size_t n) {
+  for (size_t i = 0; i < n; ++i) dx[i] *= 1.0f - y[i] * y[i];
+}
+
 void Relu(float* x, size_t n) {
   for (size_t i = 0; i < n; ++i) x[i] = x[i] > 0.0f ? x[i] : 0.0f;
 }
@@ -132,10 +137,8 @@ void MlpBackward(const std::vector<DenseParams>& layers, const float* x, int row
     DenseBackward(layers[l], in, dy, rows, dx);
     if (l == 0) break;
     const float* y = ws->acts[l].data();  // the activation's output of layer l - 1
-    if (act == Activation::kTanh)
-      for (size_t i = 0; i < n; ++i) dx[i] *= 1.0f - y[i] * y[i];
-    else
-      ReluBackward(y, dx, n);
+    if (act == Activation::kTanh) TanhBackward(y, dx, n);
+    else ReluBackward(y, dx, n);
     dy = dx;
   }
 }
@@ -192,10 +195,6 @@ ActorLossStats PpoLossGradient(const float* z, int rows, int A, const int64_t* a
   st.approx_kl /= rows;
   st.clip_fraction /= rows;
   return st;
-}
-
-void TanhBackward(const float* y, float* dx, size_t n) {
-  for (size_t i = 0; i < n; ++i) dx[i] *= 1.0f - y[i] * y[i];
 }
 
 }  // namespace
