@@ -201,6 +201,13 @@ set_tests_properties(library_layering PROPERTIES LABELS system TIMEOUT 120)
 
 # The study's statistics (IQM, probability of improvement, the stratified
 # bootstrap) and evaluation helpers against values worked by hand.
+# Every committed study plan loads, builds its runs, and its config and
+# `set` overrides are taken by the simulator for each of its scenarios.
+add_test(NAME study_plans
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/plans_test.py
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(study_plans PROPERTIES LABELS system TIMEOUT 120)
+
 add_test(NAME study_stats
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/study_stats_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(study_stats PROPERTIES LABELS system TIMEOUT 60)

@@ -1,0 +1,73 @@
+#!/usr/bin/python3
+"""Every committed study plan (deploy/study/plans/*.yaml) is one the tools
+accept: it loads, its runs can be built, and for each of its scenarios the
+simulator takes its config and every `set` override (envsim config resolves
+them, and the resolved YAML holds each value).  A plan with a mistyped key
+then fails here, not an hour into a study.
+
+    plans_test.py BUILD_DIR SOURCE_DIR
+"""
+import glob
+import os
+import subprocess
+import sys
+import tempfile
+
+import yaml
+
+BUILD, SOURCE = sys.argv[1], sys.argv[2]
+sys.path.insert(0, os.path.join(SOURCE, "deploy", "study"))
+sys.path.insert(0, os.path.join(SOURCE, "deploy"))
+import experiments  # noqa: E402
+
+failures = []
+
+
+def check(cond, what):
+    print(("ok   " if cond else "FAIL ") + what)
+    if not cond:
+        failures.append(what)
+
+
+def lookup(tree, dotted):
+    for part in dotted.split("."):
+        if not isinstance(tree, dict) or part not in tree:
+            return None
+        tree = tree[part]
+    return tree
+
+
+envsim = os.path.join(BUILD, "services", "envsim", "envsim")
+plans = sorted(glob.glob(os.path.join(SOURCE, "deploy", "study", "plans", "*.yaml")))
+check(len(plans) >= 10, f"{len(plans)} plans found")
+with tempfile.TemporaryDirectory() as root:
+    for path in plans:
+        name = os.path.basename(path)
+        try:
+            plan = experiments.load_plan(path)
+            runs = experiments.build_runs(plan, os.path.join(root, plan["name"]), BUILD, "inprocess")
+        except experiments.PlanError as e:
+            check(False, f"{name}: {e}")
+            continue
+        check(len(runs) > 0, f"{name}: loads, {len(runs)} runs")
+        config = plan.get("config")
+        for scenario in plan["scenarios"]:
+            cmd = [envsim, "config", "--scenario", scenario]
+            if config:
+                cmd += ["--config", os.path.join(SOURCE, config)]
+            for s in plan["set"]:
+                cmd += ["--set", s]
+            out = subprocess.run(cmd, capture_output=True, text=True)
+            check(out.returncode == 0,
+                  f"{name}, {scenario}: envsim takes its config and sets {out.stderr.strip()}")
+            if out.returncode:
+                continue
+            resolved = yaml.safe_load(out.stdout)
+            for s in plan["set"]:
+                key, value = s.split("=", 1)
+                got = lookup(resolved, key)
+                check(got is not None and str(got).lower() == str(yaml.safe_load(value)).lower(),
+                      f"{name}, {scenario}: {key} resolves to {value} (got {got})")
+
+print(f"{len(failures)} failure(s)")
+sys.exit(1 if failures else 0)
