@@ -52,6 +52,7 @@ import yaml
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from tagtools import evaluation, tuning  # noqa: E402
 from tagtools import paths as tp  # noqa: E402
+from tagtools.fleets import fleet_size  # noqa: E402
 from tagtools.methods import BASELINES, LEARNED, MAPPO, PHASES, SCENARIO_ORDER as SCENARIOS  # noqa: E402
 from tagtools.runs import episodes_recorded, run_name  # noqa: E402
 
@@ -323,19 +324,6 @@ def policy_evaluation_runs(plan, root, paths, envsim, name, scenario, seed, sets
         runs.append(Run(paths, "evaluation", name, scenario, seed, os.path.join(base, point), cmd,
                         ev["episodes"], False, label=point + suffix))
     return runs
-
-
-def fleet_size(config, sets):
-    """uav.count of a simulator YAML of the repository (None: the scenarios'
-    4) after `sets` (KEY=VALUE; the last uav.count= wins)."""
-    count = 4
-    if config:
-        with open(os.path.join(ROOT, config)) as f:
-            count = ((yaml.safe_load(f) or {}).get("uav") or {}).get("count", count)
-    for s in sets:
-        if s.startswith("uav.count="):
-            count = int(s.split("=", 1)[1])
-    return count
 
 
 def zero_shot_runs(plan, root, paths, envsim):

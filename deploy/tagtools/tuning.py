@@ -24,9 +24,11 @@ import os
 import subprocess
 
 from tagtools import evaluation
+from tagtools.fleets import fleet_size
+from tagtools.paths import ROOT
 from tagtools.runs import read_rows, run_name
 
-SLOTS_X_UAVS = 200 * 4  # T x K_U of the paper's scenarios: agent-slots of one episode
+EPISODE_SLOTS = 200  # T of the paper's scenarios
 
 
 # GAE lambda's range: [0.8, 1] in the first search (2026-12-17), whose best
@@ -35,9 +37,10 @@ SLOTS_X_UAVS = 200 * 4  # T x K_U of the paper's scenarios: agent-slots of one e
 GAE_LAMBDA_RANGE = (0.5, 1.0)
 
 
-def mappo_space(trial, envs):
-    """The MAPPO search space for updates of `envs` episodes; returns --ppo
-    key=value settings (a number of minibatches becomes a minibatch size)."""
+def mappo_space(trial, envs, uavs=4):
+    """The MAPPO search space for updates of `envs` episodes of `uavs` agents;
+    returns --ppo key=value settings (a number of minibatches becomes a
+    minibatch size: T x uavs x envs agent-slots an update, split in that many)."""
     minibatches = trial.suggest_int("minibatches", 1, 25)
     schedule = trial.suggest_categorical("entropy_schedule", ["constant", "annealed"])
     start = trial.suggest_float("entropy_start", 0.0, 0.1)
@@ -47,7 +50,7 @@ def mappo_space(trial, envs):
             f"anneal_lr={'true' if trial.suggest_categorical('anneal_lr', [True, False]) else 'false'}",
             f"entropy_start={start:.6g}", f"entropy_end={end:.6g}",
             f"epochs={trial.suggest_int('epochs', 1, 15)}",
-            f"minibatch={math.ceil(SLOTS_X_UAVS * envs / minibatches)}",
+            f"minibatch={math.ceil(EPISODE_SLOTS * uavs * envs / minibatches)}",
             f"gae_lambda={trial.suggest_float('gae_lambda', *GAE_LAMBDA_RANGE):.6g}",
             f"huber_delta={trial.suggest_float('huber_delta', 0.5, 10.0, log=True):.6g}"]
 
@@ -102,7 +105,16 @@ class Trainer:
                             run_name(self.method, self.tune["scenario"], seed))
 
     def settings(self, trial):
-        return qmix_space(trial) if self.method == "qmix" else mappo_space(trial, self.plan["envs"])
+        if self.method == "qmix":
+            return qmix_space(trial)
+        return mappo_space(trial, self.plan["envs"], fleet_size(self.plan.get("config"), self.plan["set"]))
+
+    def simulator_flags(self):
+        """The plan's simulator config and overrides, as every trial's run and
+        evaluation take them."""
+        config = self.plan.get("config")
+        flags = ["--config", os.path.join(ROOT, config)] if config else []
+        return flags + sum((["--set", s] for s in self.plan["set"]), [])
 
     def train_command(self, folder, seed, settings, stop_at):
         flag = "--qmix" if self.method == "qmix" else "--ppo"
@@ -111,8 +123,7 @@ class Trainer:
                "--episodes", str(self.tune["episodes"]), "--stop-at", str(stop_at),
                "--envs", str(self.plan["envs"]), "--seed", str(seed), "--run-dir", folder,
                "--snapshots", "0", "--quiet"]
-        cmd += sum((["--set", s] for s in self.plan["set"]), [])
-        return cmd + sum(([flag, s] for s in settings), [])
+        return cmd + self.simulator_flags() + sum(([flag, s] for s in settings), [])
 
     def train_all_seeds(self, trial_number, settings, stop_at, log):
         """Trains the trial's run of every tuning seed up to `stop_at`, the
@@ -132,7 +143,7 @@ class Trainer:
     def evaluate(self, folder, seed, trained, log):
         """Mean greedy evaluation reward (and coverage) of the run's policy now."""
         envsim = os.path.join(self.bin_dir, "services", "envsim", "envsim")
-        sets = ["--scenario", self.tune["scenario"]] + sum((["--set", s] for s in self.plan["set"]), [])
+        sets = ["--scenario", self.tune["scenario"]] + self.simulator_flags()
         rewards, coverages = [], []
         for name, cmd in evaluation.runs_of_one_policy(
                 self.ev, envsim, sets, seed, self.method, os.path.join(folder, "policy.tagw"),

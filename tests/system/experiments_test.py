@@ -396,6 +396,36 @@ class RunnerTest(unittest.TestCase):
             self.assertIn(expect, res.stderr, extra)
         self.assertEqual(len(trials()), 3)  # the refused commands added nothing
 
+    def test_a_search_trains_and_evaluates_on_the_plans_fleet(self):
+        path = write_plan(self.tmp, ["tag-mappo"], episodes=8)
+        with open(path, "a") as f:
+            f.write("config: deploy/configs/fleets/k8.yaml\n"
+                    "evaluation: {episodes: 1, slots: 40}\n"
+                    "tune: {seeds: [101], episodes: 8, min_episodes: 8, reduction_factor: 2, "
+                    "trials: 2, methods: [tag-mappo]}\n")
+        root = os.path.join(self.tmp, "runs")
+        res = subprocess.run([PY, RUNNER, "tune", path, "--runs-root", root, "--bin-dir", BUILD],
+                             capture_output=True, text=True, timeout=600)
+        self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+        import optuna
+        import yaml
+        trials = optuna.load_study(study_name="tag-mappo",
+                                   storage=f"sqlite:///{os.path.join(root, 'tiny', 'optuna.db')}").trials
+        self.assertEqual(len(trials), 2)
+        for t in trials:
+            run = os.path.join(root, "tiny", "trials", "tag-mappo", f"trial{t.number:03d}",
+                               "tag-mappo-urban-s101")
+            configs = [os.path.join(run, "config.yaml")] + [
+                os.path.join(run, "evaluation", e, "config.yaml")
+                for e in sorted(os.listdir(os.path.join(run, "evaluation")))]
+            self.assertEqual(len(configs), 7)  # the run and its 6 evaluation runs
+            for c in configs:
+                with open(c) as f:
+                    self.assertEqual(yaml.safe_load(f)["uav"]["count"], 8, c)
+            # T x K_U x E agent-slots an update, split in the trial's number of minibatches.
+            self.assertIn(f"minibatch={-(-200 * 8 * 4 // t.params['minibatches'])}",
+                          t.user_attrs["settings"])
+
     def test_bad_plans_get_clear_errors(self):
         cases = {"methods: [tag-mappo, dqn]": "dqn",
                  "episodes: -3": "episodes",
