@@ -1,0 +1,44 @@
+# A brief search at K_U = 16 (issue 23: "re-tune briefly where the fleet size
+# changes what works"), on the task of beyond-k16-f25-ho: 16 UAVs and 476 users
+# (deploy/configs/fleets/k16.yaml), 25 % of the fleet failing staggered in half
+# the episodes, the handoff weight scaled to the paper's users (0.1 x 140 / 476).
+# As the tune plan (deploy/tagtools/tuning.py): the same budget for TAG-MAPPO
+# and MLP-MAPPO, successive halving from 320 episodes by a factor 3 up to 960
+# (the phases at the paper's shares), scored by the greedy evaluation reward
+# over the three phases without and with the plan's failures; Table II and
+# the quick settings enqueued first.  The trials' minibatches are split over
+# the 200 x 16 x 8 agent-slots of an update.
+#   /usr/bin/python3 deploy/study/experiments.py tune tune-k16 --methods tag-mappo
+#   /usr/bin/python3 deploy/study/experiments.py tune tune-k16 --methods mlp-mappo
+# Not run yet.  Expected cost (a K_U = 16 episode is about 0.33 s a run, two
+# runs at a time, AMD EPYC AVX-512): 12 trials x 320 episodes, a third of
+# them on to 960, two seeds at once: about 70 min a method, one method a
+# session.
+name: tune-k16
+description: equal-budget search for TAG-MAPPO and MLP-MAPPO at K_U = 16 (urban, 25 % failures, the handoff weight scaled; 960 episodes a trial)
+methods: [tag-mappo, mlp-mappo]
+scenarios: [urban]
+seeds: [101, 102]
+episodes: 960
+envs: 8
+checkpoint_every: 10
+config: deploy/configs/fleets/k16.yaml
+set:
+  - phase.merging_from_episode=307
+  - phase.evacuation_from_episode=634
+  - failure.share=0.25
+  - failure.staggered=true
+  - reward.handoff_weight=0.0294118
+tune:
+  scenario: urban
+  seeds: [101, 102]
+  episodes: 960
+  min_episodes: 320
+  reduction_factor: 3
+  trials: 12
+  methods: [tag-mappo, mlp-mappo]
+evaluation:
+  episodes: 2
+  slots: 200
+  phases: [standard, merging, evacuation]
+  failures: [none, one]
