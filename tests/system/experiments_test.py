@@ -38,10 +38,11 @@ resilience: {{runs: 2, slots: 40, fail_slot: 20}}
 """
 
 
-def write_plan(folder, methods, episodes=16, envs=4):
+def write_plan(folder, methods, episodes=16, envs=4, extra=""):
+    """The tiny plan, with `extra` (YAML lines) appended."""
     path = os.path.join(folder, "plan.yaml")
     with open(path, "w") as f:
-        f.write(TINY.format(methods=", ".join(methods), episodes=episodes, envs=envs))
+        f.write(TINY.format(methods=", ".join(methods), episodes=episodes, envs=envs) + extra)
     return path
 
 
@@ -397,12 +398,11 @@ class RunnerTest(unittest.TestCase):
         self.assertEqual(len(trials()), 3)  # the refused commands added nothing
 
     def test_a_search_trains_and_evaluates_on_the_plans_fleet(self):
-        path = write_plan(self.tmp, ["tag-mappo"], episodes=8)
-        with open(path, "a") as f:
-            f.write("config: deploy/configs/fleets/k8.yaml\n"
-                    "evaluation: {episodes: 1, slots: 40}\n"
-                    "tune: {seeds: [101], episodes: 8, min_episodes: 8, reduction_factor: 2, "
-                    "trials: 2, methods: [tag-mappo]}\n")
+        path = write_plan(self.tmp, ["tag-mappo"], episodes=8, extra=(
+            "config: deploy/configs/fleets/k8.yaml\n"
+            "evaluation: {episodes: 1, slots: 40}\n"
+            "tune: {seeds: [101], episodes: 8, min_episodes: 8, reduction_factor: 2, "
+            "trials: 2, methods: [tag-mappo]}\n"))
         root = os.path.join(self.tmp, "runs")
         res = subprocess.run([PY, RUNNER, "tune", path, "--runs-root", root, "--bin-dir", BUILD],
                              capture_output=True, text=True, timeout=600)
