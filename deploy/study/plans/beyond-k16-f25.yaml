@@ -7,13 +7,12 @@
 # seeds, greedy evaluation apart from training in every phase without and with
 # failures (the "one" setting here is an episode with this plan's failures).
 #   /usr/bin/python3 deploy/study/experiments.py run beyond-k16-f25 --jobs 2 --scenarios urban
-# Not yet run: its cost per run grows with (K_U + 1) M links a slot (8092 here
-# against 700 at K_U = 4) and with K_U agents in the update. Measured on
-# 2026-12-18 (beyond-k16-f25, urban, seed 1, AMD EPYC AVX-512, two at a time,
-# niced beside a container build, stopped after 13 min): TAG-MAPPO 1368
-# episodes (2000 in about 19 min), the attention actor 424 (about 61 min).
-# A seed of the eight entries is then about 70 min with --jobs 2: run the
-# part a seed or two at a time (--seeds 1,2), each within a session.
+# Run (seeds 1-2, urban): with the spec's handoff weight nothing learns at this
+# size (docs/results/beyond-2026-12-18/k16-f25-urban); see beyond-k16-f25-ho.
+# Measured on 2026-12-18 (beyond-k16-f25, urban, seeds 1-2, AMD EPYC AVX-512,
+# two at a time, the attention actor in the eigen engine): TAG-MAPPO 10.3 min a
+# run, the attention actor 13.4, TA-GAT in range 8.8, MLP-MAPPO 9.6, QMIX 7-8;
+# 51 min of training for two seeds, about 2 min of evaluation.
 name: beyond-k16-f25
 description: K_U = 16, 25 % failures staggered; TAG-MAPPO (MLP and attention actors, and TA-GAT over in-range neighbours), MLP-MAPPO, QMIX, K-Means, hover
 methods: [tag-mappo, tag-mappo-attention, tag-mappo-in-range, mlp-mappo, qmix, kmeans, hover, random]
