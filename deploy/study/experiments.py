@@ -52,7 +52,7 @@ import yaml
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from tagtools import evaluation, tuning  # noqa: E402
 from tagtools import paths as tp  # noqa: E402
-from tagtools.fleets import fleet_size  # noqa: E402
+from tagtools.fleets import fleet_size, simulator_flags  # noqa: E402
 from tagtools.methods import BASELINES, LEARNED, MAPPO, PHASES, SCENARIO_ORDER as SCENARIOS  # noqa: E402
 from tagtools.runs import episodes_recorded, run_name  # noqa: E402
 
@@ -235,8 +235,7 @@ def policy_arch(plan, name):
 
 
 def scenario_sets(plan, scenario):
-    config = ["--config", os.path.join(ROOT, plan["config"])] if "config" in plan else []
-    return ["--scenario", scenario] + config + sum((["--set", s] for s in plan["set"]), [])
+    return ["--scenario", scenario] + simulator_flags(plan)
 
 
 def build_runs(plan, root, bin_dir, mode):

@@ -1,4 +1,5 @@
-"""Fleet sizes of simulator configs (deploy/configs/fleets/)."""
+"""A study plan's simulator settings: the flags every run of it takes, and
+the fleet size of its config (deploy/configs/fleets/)."""
 import os
 
 import yaml
@@ -17,3 +18,10 @@ def fleet_size(config, sets):
         if s.startswith("uav.count="):
             count = int(s.split("=", 1)[1])
     return count
+
+
+def simulator_flags(plan):
+    """The plan's simulator config and `set` overrides as envsim and
+    tag_learn flags (--config PATH, then --set KEY=VALUE each)."""
+    config = ["--config", os.path.join(ROOT, plan["config"])] if plan.get("config") else []
+    return config + sum((["--set", s] for s in plan["set"]), [])

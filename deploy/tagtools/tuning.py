@@ -24,8 +24,7 @@ import os
 import subprocess
 
 from tagtools import evaluation
-from tagtools.fleets import fleet_size
-from tagtools.paths import ROOT
+from tagtools.fleets import fleet_size, simulator_flags
 from tagtools.runs import read_rows, run_name
 
 EPISODE_SLOTS = 200  # T of the paper's scenarios
@@ -109,13 +108,6 @@ class Trainer:
             return qmix_space(trial)
         return mappo_space(trial, self.plan["envs"], fleet_size(self.plan.get("config"), self.plan["set"]))
 
-    def simulator_flags(self):
-        """The plan's simulator config and overrides, as every trial's run and
-        evaluation take them."""
-        config = self.plan.get("config")
-        flags = ["--config", os.path.join(ROOT, config)] if config else []
-        return flags + sum((["--set", s] for s in self.plan["set"]), [])
-
     def train_command(self, folder, seed, settings, stop_at):
         flag = "--qmix" if self.method == "qmix" else "--ppo"
         cmd = [os.path.join(self.bin_dir, "services", "learner", "tag_learn"), "train",
@@ -123,7 +115,7 @@ class Trainer:
                "--episodes", str(self.tune["episodes"]), "--stop-at", str(stop_at),
                "--envs", str(self.plan["envs"]), "--seed", str(seed), "--run-dir", folder,
                "--snapshots", "0", "--quiet"]
-        return cmd + self.simulator_flags() + sum(([flag, s] for s in settings), [])
+        return cmd + simulator_flags(self.plan) + sum(([flag, s] for s in settings), [])
 
     def train_all_seeds(self, trial_number, settings, stop_at, log):
         """Trains the trial's run of every tuning seed up to `stop_at`, the
@@ -143,7 +135,7 @@ class Trainer:
     def evaluate(self, folder, seed, trained, log):
         """Mean greedy evaluation reward (and coverage) of the run's policy now."""
         envsim = os.path.join(self.bin_dir, "services", "envsim", "envsim")
-        sets = ["--scenario", self.tune["scenario"]] + self.simulator_flags()
+        sets = ["--scenario", self.tune["scenario"]] + simulator_flags(self.plan)
         rewards, coverages = [], []
         for name, cmd in evaluation.runs_of_one_policy(
                 self.ev, envsim, sets, seed, self.method, os.path.join(folder, "policy.tagw"),
