@@ -82,21 +82,18 @@ def main():
                 samples[level].setdefault(name, []).append(value)
         print(f"round {r + 1} of {args.rounds} done", file=sys.stderr)
 
-    def cell(level, name):
-        values = samples[level].get(name)
-        if not values:
-            return "-"
-        ns = statistics.median(v[0] for v in values)
+    def median(values):  # (ns, ns per link or None) over the rounds
         links = [v[1] for v in values if v[1] is not None]
-        text = f"{ns / 1e3:.2f} µs"
-        if links:
-            text += f", {statistics.median(links):.1f} ns/link"
-        return text
+        return statistics.median(v[0] for v in values), statistics.median(links) if links else None
 
-    names = list(samples["AVX-512 clones"])
-    table = [[n, cell("AVX-512 clones", n), cell("AVX2 only", n),
-              f"{statistics.median(v[0] for v in samples['AVX2 only'][n]) / statistics.median(v[0] for v in samples['AVX-512 clones'][n]):.2f}×"]
-             for n in names if n in samples["AVX2 only"]]
+    medians = {level: {n: median(v) for n, v in by_name.items()} for level, by_name in samples.items()}
+    wide, narrow = medians["AVX-512 clones"], medians["AVX2 only"]
+
+    def cell(ns, per_link):
+        return f"{ns / 1e3:.2f} µs" + (f", {per_link:.1f} ns/link" if per_link is not None else "")
+
+    table = [[n, cell(*wide[n]), cell(*narrow[n]), f"{narrow[n][0] / wide[n][0]:.2f}×"]
+             for n in wide if n in narrow]
     print(f"{cpu_description()}; medians of {args.rounds} interleaved rounds, CPU time\n")
     print("\n".join(markdown_table(["benchmark", "AVX-512 clones", "AVX2 only", "AVX2 / AVX-512"], table)))
     return 0
