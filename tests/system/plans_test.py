@@ -50,14 +50,10 @@ with tempfile.TemporaryDirectory() as root:
             check(False, f"{name}: {e}")
             continue
         check(len(runs) > 0, f"{name}: loads, {len(runs)} runs")
-        config = plan.get("config")
         for scenario in plan["scenarios"]:
-            cmd = [envsim, "config", "--scenario", scenario]
-            if config:
-                cmd += ["--config", os.path.join(SOURCE, config)]
-            for s in plan["set"]:
-                cmd += ["--set", s]
-            out = subprocess.run(cmd, capture_output=True, text=True)
+            # The simulator flags every run of the plan takes.
+            out = subprocess.run([envsim, "config"] + experiments.scenario_sets(plan, scenario),
+                                 capture_output=True, text=True)
             check(out.returncode == 0,
                   f"{name}, {scenario}: envsim takes its config and sets {out.stderr.strip()}")
             if out.returncode:
