@@ -117,14 +117,16 @@ set_tests_properties(bench_round_trip_smoke PROPERTIES LABELS integration TIMEOU
 # longer soaks: more --kills and --episodes).
 set(TAG_SOAK_DIR ${PROJECT_BINARY_DIR}/test_runs/fault_soak)
 add_test(NAME fault_injection_soak
-  COMMAND bash -c "rm -rf '${TAG_SOAK_DIR}' && /usr/bin/python3 '${PROJECT_SOURCE_DIR}/deploy/soak/fault_soak.py' --kills 12 --episodes 600 --envs 2 --set episode.slots=100 --min-gap 0.5 --max-gap 1.5 --seed 3 --run-dir '${TAG_SOAK_DIR}'")
+  COMMAND bash -c "rm -rf '${TAG_SOAK_DIR}' && /usr/bin/python3 '${PROJECT_SOURCE_DIR}/deploy/soak/fault_soak.py' --kills 12 --episodes 1200 --envs 2 --set episode.slots=100 --min-gap 0.5 --max-gap 1.5 --seed 3 --run-dir '${TAG_SOAK_DIR}'")
 set_tests_properties(fault_injection_soak PROPERTIES LABELS integration TIMEOUT 600 RUN_SERIAL TRUE)
 
 # The same with the launcher's supervisor doing the restarts, and SIGSTOP /
 # SIGCONT among the signals (the long soak of docs/operations.md, short).
+# The episodes: enough for the kills on a fast machine (at 300, CI's run
+# was over after 6 of the 8).
 set(TAG_SUPERVISED_SOAK_DIR ${PROJECT_BINARY_DIR}/test_runs/soak_supervised)
 add_test(NAME fault_soak_supervised
-  COMMAND bash -c "rm -rf '${TAG_SUPERVISED_SOAK_DIR}' && /usr/bin/python3 '${PROJECT_SOURCE_DIR}/deploy/soak/fault_soak.py' --kills 8 --episodes 300 --envs 2 --set episode.slots=100 --min-gap 0.5 --max-gap 1.5 --seed 2 --signals kill,term,stop --supervised --run-dir '${TAG_SUPERVISED_SOAK_DIR}'")
+  COMMAND bash -c "rm -rf '${TAG_SUPERVISED_SOAK_DIR}' && /usr/bin/python3 '${PROJECT_SOURCE_DIR}/deploy/soak/fault_soak.py' --kills 8 --episodes 1500 --envs 2 --set episode.slots=100 --min-gap 0.5 --max-gap 1.5 --seed 2 --signals kill,term,stop --supervised --run-dir '${TAG_SUPERVISED_SOAK_DIR}'")
 set_tests_properties(fault_soak_supervised PROPERTIES LABELS integration TIMEOUT 600 RUN_SERIAL TRUE)
 
 # libFuzzer targets for every decoder (policy blob, snapshot, config, wire),

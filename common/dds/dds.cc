@@ -263,6 +263,14 @@ bool EnvelopeReader::Drop(std::atomic<uint64_t>* counter, const std::string& why
 }
 
 DdsContext::~DdsContext() {
+  if (watch_.joinable()) {
+    {
+      std::lock_guard<std::mutex> lk(watch_mu_);
+      watch_stop_ = true;
+    }
+    watch_cv_.notify_all();
+    watch_.join();
+  }
   if (participant_) {
     participant_->delete_contained_entities();
     fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
@@ -297,10 +305,41 @@ Status DdsContext::Init(int domain, const std::string& profile_file, const std::
   participant_ = factory->create_participant(domain, qos);
   if (!participant_) return Status::Error("cannot create a DDS participant on domain " +
                                           std::to_string(domain));
+  name_ = name;
+  // The others drop this participant when no announcement of it came for a
+  // lease; the last one may have gone out up to a period before a freeze.
+  const auto& discovery = qos.wire_protocol().builtin.discovery_config;
+  const auto to_ms = [](const Duration_t& d) {
+    return std::chrono::milliseconds(static_cast<int64_t>(d.seconds) * 1000 + d.nanosec / 1000000);
+  };
+  freeze_limit_ = std::max(std::chrono::milliseconds(100),
+                           to_ms(discovery.leaseDuration) -
+                               to_ms(discovery.leaseDuration_announcementperiod));
   fdds::TypeSupport type(new tag::wire::EnvelopePubSubType());
   if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK)
     return Status::Error("cannot register the Envelope type");
   return Status::Ok();
+}
+
+void DdsContext::WatchForFreezes(std::function<void()> on_frozen) {
+  watch_ = std::thread([this, on_frozen = std::move(on_frozen)] {
+    constexpr auto kTick = std::chrono::milliseconds(50);
+    std::unique_lock<std::mutex> lk(watch_mu_);
+    auto last = std::chrono::steady_clock::now();
+    while (!watch_cv_.wait_for(lk, kTick, [this] { return watch_stop_; })) {
+      const auto now = std::chrono::steady_clock::now();
+      const auto gap = std::chrono::duration_cast<std::chrono::milliseconds>(now - last);
+      last = now;
+      if (gap <= freeze_limit_) continue;
+      spdlog::error("{}: this process was frozen for {} ms, longer than the {} ms the other "
+                    "participants wait for its announcements: they have dropped it; it stops "
+                    "to be started afresh",
+                    name_, gap.count(), freeze_limit_.count());
+      frozen_ = true;
+      on_frozen();
+      return;
+    }
+  });
 }
 
 fdds::Topic* DdsContext::TopicFor(const std::string& name) {

@@ -29,6 +29,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "common/run_summary.h"
@@ -202,6 +203,20 @@ class DdsContext {
   // DDS chose; see Init).
   int claimed_participant_id() const { return claimed_id_; }
 
+  // Watches, on a thread of its own, for this process being frozen (SIGSTOP,
+  // starved of CPU) for longer than its participant's lease less one lease
+  // announcement: the others have then dropped it while it kept them, and
+  // Fast DDS 2.9 does not mend that one-sided drop (seen in the fault soak:
+  // an actor paused 1.2 s had its actions never acknowledged again; a
+  // learner's commands never reached an envsim paused 2.5 s, and the run
+  // stalled).  Then, once, it logs and calls `on_frozen` (it must be quick:
+  // a service's Stop); frozen() tells the process to exit with kExitFrozen
+  // so that the supervisor starts a fresh one.  Call after Init.
+  void WatchForFreezes(std::function<void()> on_frozen);
+  bool frozen() const { return frozen_.load(); }
+  // How long a freeze may last unnoticed by the others (0 before Init).
+  std::chrono::milliseconds freeze_limit() const { return freeze_limit_; }
+
  private:
   eprosima::fastdds::dds::Topic* TopicFor(const std::string& name);
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
@@ -210,7 +225,18 @@ class DdsContext {
   double lease_s_ = 0.5;
   int domain_ = 0;
   int claimed_id_ = -1;  // shared memory: the participant id this process claimed
+  std::string name_;
+  std::chrono::milliseconds freeze_limit_{0};
+  std::atomic<bool> frozen_{false};
+  std::mutex watch_mu_;
+  std::condition_variable watch_cv_;
+  bool watch_stop_ = false;
+  std::thread watch_;
 };
+
+// The exit status of a service that found itself frozen past its lease
+// (DdsContext::WatchForFreezes): not 0, so the supervisor restarts it.
+inline constexpr int kExitFrozen = 3;
 
 // Hash of a publication handle, the `writer` of Sample and LivelinessEvent.
 uint64_t WriterId(const unsigned char* handle_bytes, size_t n);

@@ -5,9 +5,12 @@
                          [--run-dir DIR] [--set key=value]... [--signals kill,term,stop]
                          [--supervised]
 
-At random moments it sends SIGKILL or SIGTERM (or, with --signals ...,stop,
-SIGSTOP and SIGCONT 0.5-3 s later) to a random process (an actor, the envsim
-or the learner), then restarts it; with --supervised the launcher's
+At random moments spread over the run it sends SIGKILL or SIGTERM (or, with
+--signals ...,stop, SIGSTOP and SIGCONT 0.5-3 s later) to a random process
+(an actor, the envsim or the learner), then restarts it.  Kill i of n waits
+its random gap (--min-gap..--max-gap s) and then until the run has recorded
+i/(n+1) of its episodes, so a fast machine cannot finish the run before the
+last kill (CI's did, with gaps alone: 6 of 8 kills); with --supervised the launcher's
 supervisor restarts what died, and the soak only what SIGTERM stopped
 cleanly (exit 0 is "done" to the supervisor).  The long soak of
 docs/operations.md:
@@ -33,7 +36,8 @@ checks that:
   segments are cleaned none of the run's is left (a segment some process
   still held would be).
 - the run never stalls: an episode finishes at least every --stall seconds;
-- every process of the end exited 0, and a learner killed during the soak
+- every process of the end exited 0 (but one that had died and was
+  awaiting the supervisor's restart when the run ended), and a learner killed during the soak
   came back by resuming (its summary.json's resumed_at_episode > 0), not by
   starting over.
 The default profile is the local deployment's (UDP on loopback): with
@@ -89,6 +93,10 @@ def main():
     signals = [s.strip() for s in a.signals.split(",") if s.strip()]
     if not signals or any(s not in names for s in signals):
         p.error(f"--signals {a.signals!r}: a comma-separated list of kill, term, stop")
+    if "stop" in signals and not a.supervised:
+        # A process frozen past its DDS lease exits by itself (status 3) to be
+        # started afresh: only the supervisor restarts what exits by itself.
+        p.error("--signals with stop needs --supervised")
     argv = ["--episodes", str(a.episodes), "--envs", str(a.envs), "--seed", str(a.seed),
             "--checkpoint-every", "1", "--profile", a.profile, "--agents", str(a.agents),
             "--set", f"uav.count={a.agents}"] + sum((["--set", s] for s in a.set), []) + (
@@ -126,6 +134,8 @@ def main():
     try:
         for i in range(a.kills):
             time.sleep(rng.uniform(a.min_gap, a.max_gap))
+            wait_for_episodes(launcher, a.episodes * (i + 1) // (a.kills + 1), t_end, a.stall,
+                              a.supervised)
             shm_in_use = max(shm_in_use, len(run_local.shared_memory_files() - shm_before))
             if learner_done(launcher, a.supervised) is not None:
                 print(f"[soak] the run finished before kill {i + 1}", flush=True)
@@ -166,6 +176,9 @@ def main():
     finally:
         stop_watch.set()
         watcher.join()
+        # Died and waiting for the supervisor's restart when the run ended:
+        # its exit status is that death's, not a crash on the way out.
+        awaiting_restart = set(launcher.pending)
         forced = launcher.stop_processes()
     # Before any cleanup: what the processes left.
     domain_left = run_local.domain_processes(launcher.domain)
@@ -176,7 +189,8 @@ def main():
     problems = []
     # Every process's own exit status: the learner's end, envsim's shutdown,
     # the actors' SIGTERM: all 0 (a crash on the way out is a problem too).
-    bad_exits = {name: p.returncode for name, p in launcher.procs.items() if p.returncode != 0}
+    bad_exits = {name: p.returncode for name, p in launcher.procs.items()
+                 if p.returncode != 0 and name not in awaiting_restart}
     if bad_exits:
         problems.append(f"processes that did not exit 0: {bad_exits}")
     # A learner killed during the soak must have come back by resuming from
@@ -223,7 +237,9 @@ def main():
     for line in recovery_table(kills, progress):
         print(line, flush=True)
     print(f"[soak] {launcher.restart_count()} restart(s) by "
-          f"the supervisor, {launcher.replacements} wedged actor(s) replaced", flush=True)
+          f"the supervisor, {launcher.replacements} wedged actor(s) replaced"
+          + (f"; awaiting a restart at the end: {', '.join(sorted(awaiting_restart))}"
+             if awaiting_restart else ""), flush=True)
     print(f"[soak] {total} kills survived (actor {kinds['actor']}, envsim {kinds['envsim']}, "
           f"learner {kinds['learner']}); {len(rows)} episodes; "
           + ("OK" if not problems else "PROBLEMS: " + "; ".join(problems)), flush=True)
@@ -267,6 +283,21 @@ def learner_done(launcher, supervised):
     if launcher.gave_up:
         raise RuntimeError(f"the supervisor gave up on {launcher.gave_up}")
     return None
+
+
+def wait_for_episodes(launcher, target, t_end, stall_s, supervised):
+    """Returns once the run has recorded `target` episodes or is over; raises
+    as wait_for_learner does if it stalls or the soak's time is up."""
+    last, last_change = episodes_recorded(launcher.run_dir), time.time()
+    while last < target and learner_done(launcher, supervised) is None:
+        time.sleep(0.1)
+        now, done = time.time(), episodes_recorded(launcher.run_dir)
+        if done != last:
+            last, last_change = done, now
+        if now - last_change > stall_s:
+            raise RuntimeError(f"stalled: no episode finished for {stall_s:.0f} s (at episode {done})")
+        if now > t_end:
+            raise RuntimeError(f"the soak's time ran out at episode {done}")
 
 
 def wait_for_learner(launcher, t_end, stall_s, supervised=False):

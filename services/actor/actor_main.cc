@@ -77,6 +77,7 @@ int Serve(const tag::actor::ActorOptions& base, int first, int last,
   const std::string who = first == last ? "actor " + std::to_string(first)
                                         : "actors " + std::to_string(first) + "-" +
                                               std::to_string(last);
+  StopFlag flag;             // outlives the context's freeze watch, which may set it
   tag::dds::DdsContext dds;  // outlives the nodes (declared first)
   const std::string participant =
       first == last ? "tag-actor-" + std::to_string(first)
@@ -98,8 +99,8 @@ int Serve(const tag::actor::ActorOptions& base, int first, int last,
     }
   }
   spdlog::info("{}: serving", who);
-  StopFlag flag;
   tag::StopOnSignals(&flag);
+  dds.WatchForFreezes([&flag] { flag.Stop(); });
   while (!flag.stop) {
     for (auto& n : nodes) n->Tick();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -127,7 +128,7 @@ int Serve(const tag::actor::ActorOptions& base, int first, int last,
     spdlog::error("{}: {}", who, s.message());
     return EXIT_FAILURE;
   }
-  return EXIT_SUCCESS;
+  return dds.frozen() ? tag::dds::kExitFrozen : EXIT_SUCCESS;
 }
 
 }  // namespace

@@ -447,11 +447,16 @@ TEST_F(DistributedTest, KilledActorFailsItsUavAndARestartedOneServesAgain) {
   EXPECT_NE(Slurp(dir_ / "envsim.log").find("actor 2 is back"), std::string::npos);
 }
 
-TEST_F(DistributedTest, StoppedActorIsAFailureAndServesAgainOnceContinued) {
+TEST_F(DistributedTest, StoppedActorIsAFailureExitsOnceContinuedAndARestartedOneServes) {
   // A hung actor process (SIGSTOP) stops asserting liveliness as a dead one
-  // does; once continued it answers envsim's probes and rejoins.
+  // does.  Continued, it finds it was frozen past its participant's lease
+  // (the others dropped it; Fast DDS does not mend a one-sided drop) and
+  // exits with status 3 so that a fresh one (here the test's, under the
+  // launcher its supervisor's) rejoins.
   const std::vector<std::string> sim = {"--set", "episode.slots=60", "--set", "failure.mode=none"};
-  StartLearner(40, sim);
+  // Long enough for the restarted actor to serve again (about 25 ms an episode).
+  constexpr int kEpisodes = 400;
+  StartLearner(kEpisodes, sim);
   StartEnvsim(sim, {"--fault", "1:2:20"});
   for (int k = 0; k < 4; ++k) StartActor(k);
   ASSERT_TRUE(WaitFor(dir_ / "envsim.log", "FAULT kill-actor 1", 60)) << Slurp(dir_ / "envsim.log");
@@ -461,14 +466,20 @@ TEST_F(DistributedTest, StoppedActorIsAFailureAndServesAgainOnceContinued) {
   const double detect_s = std::chrono::duration<double>(Clock::now() - stopped).count();
   EXPECT_LT(detect_s, 1.0);  // a hung actor is detected as a dead one is
   std::printf("failure detection after SIGSTOP: %.3f s\n", detect_s);
-  ASSERT_TRUE(WaitFor(dir_ / "learner.log", "episode      6/40", 60));
+  ASSERT_TRUE(WaitFor(dir_ / "learner.log", "episode      6/" + std::to_string(kEpisodes), 60));
+  // Frozen past the 1 s participant lease whatever the machine's speed.
+  std::this_thread::sleep_until(stopped + std::chrono::milliseconds(1500));
   procs_.Signal("actor1", SIGCONT);
+  ASSERT_EQ(procs_.Wait("actor1", 10), 3) << Slurp(dir_ / "actor1.log");
+  EXPECT_NE(Slurp(dir_ / "actor1.log").find("this process was frozen for"), std::string::npos);
+  EXPECT_EQ(Slurp(dir_ / "envsim.log").find("actor 1 is back"), std::string::npos);
+  StartActor(1);
   ASSERT_EQ(procs_.Wait("learner", 180), 0) << Slurp(dir_ / "learner.log");
   const auto rows = Metrics(dir_ / "run");
-  ASSERT_EQ(rows.size(), 40u);
+  ASSERT_EQ(rows.size(), static_cast<size_t>(kEpisodes));
   EXPECT_EQ(rows[1].at("alive_uavs_end"), "4");
   EXPECT_EQ(rows[2].at("alive_uavs_end"), "3");
-  EXPECT_EQ(rows[39].at("alive_uavs_end"), "4") << "the continued actor serves again";
+  EXPECT_EQ(rows.back().at("alive_uavs_end"), "4") << "the restarted actor serves again";
   EXPECT_NE(Slurp(dir_ / "envsim.log").find("actor 1 is back"), std::string::npos);
 }
 

@@ -14,6 +14,11 @@ death; past its restart budget the run ends with an error naming it.
 - With --restart-budget 0 a SIGKILLed envsim ends the run: exit status 1,
   a line naming envsim0 and its signal, and the episodes written before the
   kill are still in metrics.csv.
+- A process frozen (SIGSTOP, SIGCONT 1.5 s later) past its participant's
+  lease (1 s) has been dropped by the others, a drop Fast DDS does not mend:
+  it finds that out itself, exits with status 3, and is restarted; an envsim
+  or learner so frozen gives the run without a death, an actor is a UAV
+  failed and back.  The control: frozen 0.3 s, nobody is restarted.
 The victims are found among the launcher's own children by their command
 line (the test's DDS domain) and killed by PID.
 """
@@ -61,9 +66,11 @@ class SupervisorTest(unittest.TestCase):
         shutil.rmtree(cls.tmp, ignore_errors=True)
 
     def run_and_kill(self, name, binary, *extra, envsim_id=None, after_episodes=16,
-                     on_kill=None):
+                     on_kill=None, freeze_s=None, agent=None):
         """Starts the launcher, SIGKILLs its `binary` process (with
-        `envsim_id`: the envsim of that --id; never a standby learner) once
+        `envsim_id`: the envsim of that --id, with `agent` the actor of that
+        --agent; never a standby learner; with
+        `freeze_s`: SIGSTOP, then SIGCONT that many seconds later) once
         `after_episodes` episodes are recorded, calls on_kill(run folder)
         right after the kill, and returns (exit status, output, run folder)."""
         run = os.path.join(self.tmp, name)
@@ -81,11 +88,17 @@ class SupervisorTest(unittest.TestCase):
             victims = [p for p in domain_processes(domain)
                        if os.path.basename(cmdline(p)[0]) == binary.encode()
                        and b"--standby" not in cmdline(p)]
-            if envsim_id is not None:
-                victims = [p for p in victims
-                           if cmdline(p)[cmdline(p).index(b"--id") + 1] == str(envsim_id).encode()]
+            for flag, value in (("--id", envsim_id), ("--agent", agent)):
+                if value is not None:
+                    victims = [p for p in victims if cmdline(p)[cmdline(p).index(flag.encode()) + 1]
+                               == str(value).encode()]
             self.assertEqual(len(victims), 1, victims)
-            os.kill(victims[0], signal.SIGKILL)
+            if freeze_s is None:
+                os.kill(victims[0], signal.SIGKILL)
+            else:
+                os.kill(victims[0], signal.SIGSTOP)
+                time.sleep(freeze_s)
+                os.kill(victims[0], signal.SIGCONT)
             if on_kill:
                 on_kill(run)
             out, _ = launcher.communicate(timeout=240)
@@ -174,6 +187,51 @@ class SupervisorTest(unittest.TestCase):
         self.assertEqual(code, 0, out)
         self.assertIn("[launcher] envsim1 died (signal SIGKILL); restart 1 of 5", out)
         self.assertNotIn("envsim0 died", out)
+        self.expect_the_twin(run)
+
+    def assert_restarted_frozen(self, out, run, name, log):
+        self.assertIn(f"[launcher] {name} died (exit status 3); restart 1 of 5", out)
+        with open(os.path.join(run, "restarts.json")) as f:
+            restarts = json.load(f)
+        self.assertEqual({n: [r["cause"] for r in rs] for n, rs in restarts.items()},
+                         {name: ["exit status 3"]})
+        with open(os.path.join(run, "logs", log)) as f:
+            self.assertRegex(f.read(), r"this process was frozen for 1[5-9]\d\d ms, longer than "
+                                       r"the 750 ms the other participants wait")
+
+    def test_a_frozen_envsim_restarts_itself_and_the_run_equals_one_without_a_death(self):
+        code, out, run = self.run_and_kill("envsim-frozen", "envsim_node", freeze_s=1.5)
+        self.assertEqual(code, 0, out)
+        self.assert_restarted_frozen(out, run, "envsim0", "envsim0.log")
+        self.expect_the_twin(run)
+
+    def test_a_frozen_learner_restarts_itself_resumes_and_the_run_equals_one_without_a_death(self):
+        code, out, run = self.run_and_kill("learner-frozen", "learner", freeze_s=1.5)
+        self.assertEqual(code, 0, out)
+        self.assert_restarted_frozen(out, run, "learner", "learner.log")
+        with open(os.path.join(run, "logs", "learner.summary.json")) as f:
+            summary = json.load(f)
+        self.assertEqual(summary["episodes_done"], 48)
+        self.assertGreaterEqual(summary["resumed_at_episode"], 16)
+        self.expect_the_twin(run)
+
+    def test_a_frozen_actor_restarts_itself_and_its_uav_comes_back(self):
+        # Long enough for the restarted actor to serve again (6 ms an episode here).
+        code, out, run = self.run_and_kill("actor-frozen", "actor", "--episodes", "1200",
+                                           freeze_s=1.5, agent=2)
+        self.assertEqual(code, 0, out)
+        self.assert_restarted_frozen(out, run, "actor2", "actor2.log")
+        with open(os.path.join(run, "logs", "envsim0.log")) as f:
+            log = f.read()
+        lost, back = log.find("actor 2 lost liveliness"), log.find("actor 2 is back")
+        self.assertTrue(0 <= lost < back, log)  # failed, then served again
+
+    def test_a_process_frozen_shorter_than_the_lease_is_not_restarted(self):
+        code, out, run = self.run_and_kill("envsim-paused", "envsim_node", freeze_s=0.3)
+        self.assertEqual(code, 0, out)
+        self.assertIn("0 actor kill(s), 0 restart(s)", out)  # positive control: the line is there
+        self.assertNotIn("died", out)
+        self.assertFalse(os.path.exists(os.path.join(run, "restarts.json")))
         self.expect_the_twin(run)
 
     def test_past_its_budget_a_dying_process_ends_the_run_naming_it(self):

@@ -60,6 +60,7 @@ Status EnvSimNode::Configure(const EnvSimOptions& opt) {
   Status s = dds_.Init(opt.domain, opt.profile_file, "tag-envsim-" + std::to_string(opt.envsim_id),
                        opt.liveliness_lease_s);
   if (!s.ok()) return s;
+  dds_.WatchForFreezes([this] { Stop(); });
   obs_writers_.clear();
   for (int k = 0; k < opt.sim.uav.count; ++k) {
     obs_writers_.push_back(dds_.Writer(topics::ObservationTopic(k), dds::QosKind::kLatest));

@@ -115,6 +115,9 @@ class EnvSimNode {
   // episodes asked for and records them.
   Status Run();
   void Stop() { stop_ = true; }
+  // Stopped because this process was frozen past its DDS lease: it must
+  // exit with dds::kExitFrozen (DdsContext::WatchForFreezes).
+  bool frozen() const { return dds_.frozen(); }
   const EnvSimCounters& counters() const { return counters_; }
   std::vector<std::string> DropReport() const { return dds_.DropReport(); }
   void AddDropsTo(RunSummary* summary) const { dds_.AddDropsTo(summary); }

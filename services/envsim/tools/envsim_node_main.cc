@@ -116,5 +116,5 @@ int main(int argc, char** argv) {
     spdlog::error("envsim_node: {}", s.message());
     return EXIT_FAILURE;
   }
-  return EXIT_SUCCESS;
+  return node.frozen() ? tag::dds::kExitFrozen : EXIT_SUCCESS;
 }

@@ -27,6 +27,7 @@ Status LearnerNode::Configure(const LearnerOptions& opt) {
   Status d = dds_.Init(opt.domain, opt.profile_file,
                        opt.standby ? "tag-learner-standby" : "tag-learner");
   if (!d.ok()) return d;
+  dds_.WatchForFreezes([this] { Stop(); });
   instance_ = std::random_device{}() * 4294967296ULL + std::random_device{}() + 1;
   if (opt.standby) {
     standby_control_reader_ = dds_.Reader(topics::kControl, dds::QosKind::kLatched);

@@ -62,6 +62,9 @@ class LearnerNode {
   // finished (its SHUTDOWN seen) or Stop() (*took_over false).
   Status WaitAsStandby(bool* took_over);
   void Stop() { stop_ = true; }
+  // Stopped because this process was frozen past its DDS lease: it must
+  // exit with dds::kExitFrozen (DdsContext::WatchForFreezes).
+  bool frozen() const { return dds_.frozen(); }
   uint64_t dropped_steps() const { return dropped_steps_; }
   std::vector<std::string> DropReport() const { return dds_.DropReport(); }
   void AddDropsTo(RunSummary* summary) const { dds_.AddDropsTo(summary); }

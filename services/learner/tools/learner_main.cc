@@ -85,6 +85,7 @@ int main(int argc, char** argv) {
       summary["took_over"] = false;
       if (tag::Status w = summary.Write(summary_path); !w.ok())
         spdlog::error("learner: {}", w.message());
+      if (node.frozen()) return tag::dds::kExitFrozen;
       return EXIT_SUCCESS;  // the run finished (or a stop) without needing it
     }
   }
@@ -113,6 +114,7 @@ int main(int argc, char** argv) {
     spdlog::error("learner: {}", s.message());
     return EXIT_FAILURE;
   }
+  if (node.frozen()) return tag::dds::kExitFrozen;  // checkpointed: resumed by the next start
   std::printf("learner: done; dropped %llu malformed rollout steps, %llu stale slots\n",
               static_cast<unsigned long long>(node.dropped_steps()),
               static_cast<unsigned long long>(node.stale_slots()));
