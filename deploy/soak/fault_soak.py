@@ -119,13 +119,22 @@ def main():
     t_end = time.time() + a.timeout
     forced = []
     kills = []  # (kind, signal name, time, episodes recorded then)
-    learner_resumes_at = None
+    # What the learner's next start must resume from (the newest checkpoint
+    # at its last death; -1: none yet); a list, as the watcher sets it too.
+    learner_resumes_at = [None]
+    learner_deaths_seen = []  # the learner processes whose death was noted
     progress = []  # (time, episodes recorded), sampled every 0.1 s
     stop_watch = threading.Event()
 
     def watch():
         while not stop_watch.is_set():
             progress.append((time.time(), episodes_recorded(launcher.run_dir)))
+            # A death the soak did not cause: a learner frozen past its lease
+            # checkpoints and exits 3 (a SIGKILL's is noted by the soak too).
+            learner = launcher.procs["learner"]
+            if learner.poll() not in (None, 0) and learner not in learner_deaths_seen:
+                learner_deaths_seen.append(learner)
+                learner_resumes_at[0] = newest_checkpoint(launcher.run_dir)
             if a.supervised:
                 launcher.supervise("learner")
             stop_watch.wait(0.1)
@@ -160,8 +169,8 @@ def main():
                       f"{pause:.1f} s", flush=True)
                 continue
             proc.wait(timeout=30)
-            if victim == "learner":  # what its next start must resume from (-1: none yet)
-                learner_resumes_at = newest_checkpoint(launcher.run_dir)
+            if victim == "learner":  # what its next start must resume from
+                learner_resumes_at[0] = newest_checkpoint(launcher.run_dir)
             by_soak = not a.supervised or proc.returncode == 0
             print(f"[soak] kill {i + 1}: {signal.Signals(sig).name} {victim} (pid {proc.pid}, exit "
                   f"{proc.returncode}); restarted by {'the soak' if by_soak else 'the supervisor'}",
@@ -196,15 +205,15 @@ def main():
     # A learner killed during the soak must have come back by resuming from
     # the newest checkpoint its death left, not by starting over (its last
     # start's summary.json says where it began; -1: a fresh start).
-    if learner_resumes_at is not None:
+    if learner_resumes_at[0] is not None:
         try:
             resumed = read_summary(launcher.summary_path("learner"))["resumed_at_episode"]
         except (OSError, KeyError, ValueError):
             resumed = None
-        if resumed != learner_resumes_at:
+        if resumed != learner_resumes_at[0]:
             problems.append(f"the learner was killed {kinds['learner']} time(s); its last start "
                             f"resumed at episode {resumed}, not at the newest checkpoint "
-                            f"({learner_resumes_at})")
+                            f"({learner_resumes_at[0]})")
     if code != 0:
         problems.append(f"learner exit {code}")
     total = sum(kinds.values())
