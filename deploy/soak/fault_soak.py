@@ -143,8 +143,8 @@ def main():
     try:
         for i in range(a.kills):
             time.sleep(rng.uniform(a.min_gap, a.max_gap))
-            wait_for_episodes(launcher, a.episodes * (i + 1) // (a.kills + 1), t_end, a.stall,
-                              a.supervised)
+            wait_for_learner(launcher, t_end, a.stall, a.supervised,
+                             episodes=a.episodes * (i + 1) // (a.kills + 1))
             shm_in_use = max(shm_in_use, len(run_local.shared_memory_files() - shm_before))
             if learner_done(launcher, a.supervised) is not None:
                 print(f"[soak] the run finished before kill {i + 1}", flush=True)
@@ -294,28 +294,14 @@ def learner_done(launcher, supervised):
     return None
 
 
-def wait_for_episodes(launcher, target, t_end, stall_s, supervised):
-    """Returns once the run has recorded `target` episodes or is over; raises
-    as wait_for_learner does if it stalls or the soak's time is up."""
-    last, last_change = episodes_recorded(launcher.run_dir), time.time()
-    while last < target and learner_done(launcher, supervised) is None:
-        time.sleep(0.1)
-        now, done = time.time(), episodes_recorded(launcher.run_dir)
-        if done != last:
-            last, last_change = done, now
-        if now - last_change > stall_s:
-            raise RuntimeError(f"stalled: no episode finished for {stall_s:.0f} s (at episode {done})")
-        if now > t_end:
-            raise RuntimeError(f"the soak's time ran out at episode {done}")
-
-
-def wait_for_learner(launcher, t_end, stall_s, supervised=False):
-    """The learner's exit code once it finishes; raises if no episode was
-    recorded for `stall_s` seconds or the soak's time is up."""
+def wait_for_learner(launcher, t_end, stall_s, supervised=False, episodes=None):
+    """The learner's exit code once it finishes; given `episodes`, None as
+    soon as the run has recorded that many before it finished.  Raises if
+    no episode was recorded for `stall_s` seconds or the soak's time is up."""
     last, last_change = episodes_recorded(launcher.run_dir), time.time()
     while True:
         code = learner_done(launcher, supervised)
-        if code is not None:
+        if code is not None or (episodes is not None and last >= episodes):
             return code
         now = time.time()
         done = episodes_recorded(launcher.run_dir)
@@ -325,7 +311,7 @@ def wait_for_learner(launcher, t_end, stall_s, supervised=False):
             raise RuntimeError(f"stalled: no episode finished for {stall_s:.0f} s (at episode {done})")
         if now > t_end:
             raise RuntimeError(f"the soak's time ran out at episode {done}")
-        time.sleep(0.5)
+        time.sleep(0.1 if episodes is not None else 0.5)
 
 
 def load_each_checkpoint(launcher):
