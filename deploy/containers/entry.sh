@@ -31,9 +31,22 @@ case $role in
     # SIGTERM or SIGINT reaches every one still running; the container's exit
     # code is 0 when each of those stopped cleanly (one that died before,
     # a node failure, does not count).
+    # An actor that exits 3 was frozen past its DDS lease (the others dropped
+    # it): it is started afresh; any other end is its UAV's failure and stays.
     n=${1:-4}
     pids=()
-    for ((k = 0; k < n; k++)); do "$BIN/actor" --agent "$k" --agents "$n" --profile "$PROFILE" & pids+=($!); done
+    run_actor() {  # in a subshell of its own; SIGTERM or SIGINT stops its actor
+      local k=$1 child status
+      trap 'kill -TERM "$child" 2>/dev/null; wait "$child"; exit $?' TERM INT
+      while :; do
+        "$BIN/actor" --agent "$k" --agents "$n" --profile "$PROFILE" & child=$!
+        status=0
+        wait "$child" || status=$?  # (set -e would end the subshell here)
+        [ "$status" -eq 3 ] || exit "$status"
+        echo "entry.sh: actor $k was frozen past its DDS lease; starting it afresh" >&2
+      done
+    }
+    for ((k = 0; k < n; k++)); do run_actor "$k" & pids+=($!); done
     stop_actors() {
       local running=() status=0
       for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && running+=("$p"); done

@@ -162,6 +162,19 @@ def check_run(compose):
     print(f"container_test: training completed ({EPISODES} episodes, UAVs alive at the end of each "
           f"{alive}); "
           f"actors 0, 1, 3 still running", flush=True)
+    # Actor 1 frozen past its DDS lease (envsim, still up, drops it) exits 3
+    # and entry.sh starts it afresh: a new PID, the others' unchanged.
+    podman("exec", f"{PREFIX}-actors", "kill", "-STOP", str(after[1]))
+    time.sleep(1.5)
+    podman("exec", f"{PREFIX}-actors", "kill", "-CONT", str(after[1]))
+    wait_for_log("actors", "entry.sh: actor 1 was frozen past its DDS lease; starting it afresh", 10)
+    time.sleep(0.5)  # the new actor's exec
+    thawed = actor_pids()
+    if sorted(thawed) != [0, 1, 3] or thawed[1] == after[1] or \
+            (thawed[0], thawed[3]) != (after[0], after[3]):
+        fail(f"actors after actor 1's freeze: {thawed}, expected 0 and 3 as {after} and a new 1")
+    print(f"container_test: actor 1 frozen 1.5 s exited and was started afresh (PID {after[1]} -> "
+          f"{thawed[1]})", flush=True)
     # The rest stop on their stop signal by themselves, within podman's
     # 10 s (before the cleanup's rm -f): exit 0, not 137 (SIGKILLed).
     for name in ("envsim", "actors", "discovery"):
