@@ -19,6 +19,8 @@ import sys
 import tempfile
 
 build, source = sys.argv[1], sys.argv[2]
+sys.path.insert(0, os.path.join(source, "deploy", "soak"))
+import fleet_deaths  # noqa: E402
 fleet = os.path.join(source, "deploy", "configs", "fleets", "k16.yaml")
 slots = ["--set", "episode.slots=40"]
 plan = ["--set", "failure.probability=1", "--set", "failure.share=0.25", "--set", "failure.staggered=true",
@@ -41,33 +43,18 @@ try:
 
 
     def in_process(name, extra):
-        """The episode in-process, and each UAV's first slot down and back."""
+        """The episode in-process, its trace, and each UAV's first slot down and back."""
         local = os.path.join(work, name)
-        subprocess.run([os.path.join(build, "services", "envsim", "envsim"), "run", "--policy", policy,
-                        "--method", "tag-mappo", "--config", fleet, "--episodes", "1", "--seed", "5",
-                        "--phase", "standard", "--run-dir", local, "--quiet"] + slots + plan + extra,
-                       check=True, stdout=subprocess.DEVNULL)
-        trace = rows(os.path.join(local, "trace.csv"))
-        down, back = {}, {}
-        for r in trace:
-            for k in range(16):
-                if r[f"uav{k}_alive"] == "0" and k not in down:
-                    down[k] = int(r["slot"])
-                if r[f"uav{k}_alive"] == "1" and k in down and k not in back:
-                    back[k] = int(r["slot"])
-        return local, trace, down, back
-
+        fleet_deaths.in_process(build, policy, fleet, 1, 5, local, slots + plan + extra)
+        died = fleet_deaths.deaths(os.path.join(local, "trace.csv"))
+        down = {k: d for (_, k), (d, _) in died.items()}
+        back = {k: b for (_, k), (_, b) in died.items() if b is not None}
+        return local, rows(os.path.join(local, "trace.csv")), down, back
 
     def serve(name, kills):
         service = os.path.join(work, name)
-        res = subprocess.run([sys.executable, os.path.join(source, "deploy", "run_local.py"), "--bin-dir", build,
-                              "--policy", policy, "--config", fleet, "--episodes", "1", "--envs", "1",
-                              "--seed", "5", "--run-dir", service, "--domain", str(os.getpid() % 150 + 60),
-                              "--set", "failure.mode=none"] + slots + kills,
-                             capture_output=True, text=True, timeout=300)
-        assert res.returncode == 0, res.stdout + res.stderr
-        return service, res.stdout
-
+        return service, fleet_deaths.serve(build, policy, fleet, 1, 5, service, kills, slots,
+                                           os.getpid() % 150 + 60)
 
     def same(local, trace, service):
         served = rows(os.path.join(service, "trace.csv"))
@@ -83,7 +70,7 @@ try:
     assert len(down) == 4, f"a quarter of 16 is 4 failures, got {down}"
     assert all(10 <= s <= 30 for s in down.values()), down
     assert not back, back
-    service, out = serve("service", sum((["--kill-actor", f"{k}:0:{s}"] for k, s in sorted(down.items())), []))
+    service, out = serve("service", fleet_deaths.kill_flags({(0, k): (s, None) for k, s in down.items()}))
     assert "4 actor kill(s)" in out, out
     served = same(local, trace, service)
     assert [r["alive_uavs"] for r in served][-1] == "12"
@@ -94,7 +81,7 @@ try:
     local, trace, down, back = in_process("local-back", ["--set", "failure.recover_after_slots=6"])
     print("in-process with recovery (UAV: down, back):", {k: (down[k], back.get(k)) for k in down})
     assert len(down) == 4 and back == {k: s + 6 for k, s in down.items()}, (down, back)
-    kills = sum((["--kill-actor", f"{k}:0:{s}:{s + 6}"] for k, s in sorted(down.items())), [])
+    kills = fleet_deaths.kill_flags({(0, k): (s, s + 6) for k, s in down.items()})
     service, out = serve("service-back", kills)
     assert "4 actor kill(s)" in out and out.count("[launcher] restarting actor") == 4, out
     served = same(local, trace, service)
