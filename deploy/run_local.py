@@ -26,7 +26,9 @@ final checkpoint), then SIGKILL after a grace period; leftover shared-memory
 segments are removed with `fastdds shm clean`. --kill-actor K:E:S makes the
 envsim whose iteration holds episode E announce slot S, and this launcher
 then SIGKILLs actor K, a real node failure; one actor serves all of an
-envsim's environments, so UAV K fails in every episode of that iteration.
+envsim's environments, so UAV K fails in every episode of that iteration;
+as the next iteration begins envsim asks for actor K again, and this
+launcher starts it (in-process a failed UAV is back at the next episode).
 --kill-actor K:E:S:B also starts actor K again at slot B of that iteration
 (envsim announces it and waits for the new actor's answer), its UAV serving
 from slot B: failure.recover_after_slots = B - S by real process restart.

@@ -12,7 +12,7 @@ service:  deploy/run_local.py --policy: envsim and 4 actor processes over DDS,
 no learner, and the launcher SIGKILLs actor K when envsim reaches slot 100
 of the episode (--kill-actor K:EPISODE:100); envsim sees the liveliness
 lapse and fails the UAV. One launcher run per episode (episode e is the last
-of e + 1), since a killed actor's UAV stays down for the rest of its run.
+of e + 1), each standing alone.
 Greedy, standard phase, 200 slots, no random failure; the policies are
 STUDY/train/<method>-<scenario>-s<seed>/policy.tagw.
 

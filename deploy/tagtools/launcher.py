@@ -63,9 +63,11 @@ def parse_args(argv=None, description=None):
     p.add_argument("--bin-dir", default=tp.DEFAULT_BUILD)
     p.add_argument("--kill-actor", action="append", default=[], metavar="K:EPISODE:SLOT[:BACK]",
                    help="SIGKILL actor K at slot SLOT of the iteration that holds EPISODE (its "
-                        "UAV fails in all of that iteration's episodes); with BACK, start it "
-                        "again at slot BACK of that iteration, its UAV serving from there (as "
-                        "failure.recover_after_slots = BACK - SLOT in-process)")
+                        "UAV fails in all of that iteration's episodes) and start it again as "
+                        "the next iteration begins (in-process a failed UAV is back at the next "
+                        "episode); with BACK, start it again at slot BACK of that iteration, "
+                        "its UAV serving from there (as failure.recover_after_slots = BACK - "
+                        "SLOT in-process)")
     p.add_argument("--restart-after", type=float, help="restart a killed actor after S seconds")
     p.add_argument("--deaf-actor", action="append", default=[], metavar="K:N",
                    help="fault injection: actor K receives nothing after N answers while its "
@@ -250,12 +252,15 @@ class Launcher:
         if "--summary" not in cmd:
             cmd = cmd + ["--summary", self.summary_path(name)]
         self.cmds[name] = (cmd, on_line)
-        self.intended.discard(name)
         log = open(os.path.join(self.logs, f"{name}.log"), "a")
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 text=True, bufsize=1, start_new_session=True)
+        # Together, under the lock the supervisor reads both with: between the
+        # two it saw a scripted kill's dead process as not intended and started
+        # a second actor beside the one envsim's restart asked for.
         with self.lock:
             self.procs[name] = proc
+            self.intended.discard(name)
 
         def pump():
             for line in proc.stdout:
@@ -485,9 +490,10 @@ class Launcher:
         folder).  A process past its budget sets gave_up."""
         with self.lock:
             procs = dict(self.procs)
+            intended = set(self.intended)
         for name, p in procs.items():
             code = p.poll()
-            if code is None or code == 0 or name in self.intended or name in self.pending:
+            if code is None or code == 0 or name in intended or name in self.pending:
                 continue
             if name == "learner" and self.standby_alive():
                 # The standby takes over within about its lease; if it has
@@ -515,8 +521,11 @@ class Launcher:
                   f"{self.a.restart_budget} in {delay:.1f} s", flush=True)
             self.pending.add(name)
 
-            def again(n=name):
-                if not self.stopping and self.stop_signal is None:
+            def again(n=name, dead=p):
+                with self.lock:
+                    current = self.procs.get(n)
+                # Not if another started it meanwhile (envsim's restart of a killed actor).
+                if not self.stopping and self.stop_signal is None and current is dead:
                     self.restart(n)
                 self.pending.discard(n)
             timer = threading.Timer(delay, again)
@@ -571,6 +580,8 @@ class Launcher:
             flags += ["--action-timeout", str(self.a.action_timeout)]
         if self.a.wedged_after_slots is not None:
             flags += ["--wedged-after-slots", str(self.a.wedged_after_slots)]
+        if self.a.kill_actor:  # this launcher starts a killed actor again when envsim asks
+            flags += ["--restart-killed-next-iteration"]
         return flags
 
     def start_all(self):

@@ -92,6 +92,25 @@ try:
     print("killed and started again at their slots, 4 actors give the in-process run with recovery: "
           "metrics.csv and 40 trace rows, 16 alive at the end")
 
+    # Two episodes without recovery: in-process a failed UAV is back at the
+    # next episode; over DDS (one environment an iteration) envsim asks for
+    # each actor killed in episode 0 as episode 1 begins and holds slot 0
+    # until it answers: compare_runs.py finds the two runs equal.
+    local = os.path.join(work, "local-two")
+    fleet_deaths.in_process(build, policy, fleet, 2, 5, local, slots + plan)
+    died = fleet_deaths.deaths(os.path.join(local, "trace.csv"))
+    assert [e for e, _ in sorted(died)] == [0] * 4 + [1] * 4, died
+    service = os.path.join(work, "service-two")
+    out = fleet_deaths.serve(build, policy, fleet, 2, 5, service, fleet_deaths.kill_flags(died), slots,
+                             os.getpid() % 150 + 60)
+    assert "8 actor kill(s)" in out and out.count("[launcher] restarting actor") == 4, out
+    assert rows(os.path.join(service, "trace.csv"))[40]["alive_uavs"] == "16"  # episode 1, slot 0
+    compared = subprocess.run([sys.executable, os.path.join(source, "deploy", "study", "compare_runs.py"),
+                               local, service], capture_output=True, text=True)
+    assert compared.returncode == 0, compared.stdout
+    print("two episodes, 8 actors SIGKILLed, the 4 of episode 0 started again as episode 1 begins: "
+          "compare_runs.py finds the in-process run's metrics.csv and trace.csv")
+
     # A back slot that does not follow the kill's: refused at start, by name.
     bad = subprocess.run([sys.executable, os.path.join(source, "deploy", "run_local.py"), "--bin-dir", build,
                           "--config", fleet, "--episodes", "1", "--kill-actor", "3:0:20:12"] + slots,

@@ -16,7 +16,9 @@ few seconds, and 48 episodes once ended within them on CI's machine) and SIGKILL
   the configured (500, 500, 25) m, 4 UAVs, 140 users inside the 1000 m area,
   each served by one node (the nodes' counts add up to 140 and match the
   users' own serving nodes); UAV 2 is alive in every frame before the kill
-  and failed in every frame after it, and actor 2's health says not present;
+  and failed in every frame after it in its iteration, and actor 2's health
+  says not present there; the launcher starts it again as the next
+  iteration begins, and from there it is present and its UAV alive;
 - sees the learner's progress reach 192 of 192 episodes.
 Bad clients are closed, and only they: malformed JSON and a binary message
 (status, then close code 1008), an oversized message (1009); an unsubscribed
@@ -195,7 +197,9 @@ class MonitorTest(unittest.TestCase):
         last = {f["episode"] for f in fleet if f["slot"] == 99}
         self.assertEqual(set(range(12, EPISODES, 4)) - last, set())
         users_at = {(u["episode"], u["slot"]): u for u in users}
-        after_kill = lambda f: (f["episode"], f["slot"]) >= (KILL_EPISODE, KILL_SLOT)
+        # Down from the kill to the end of its iteration (episodes 8-11, 4
+        # environments); the launcher starts the actor again as the next begins.
+        after_kill = lambda f: f["episode"] // 4 == KILL_EPISODE // 4 and f["slot"] >= KILL_SLOT
         n_before = n_after = 0
         for f in fleet:
             self.assertEqual(len(f["nodes"]), 5)
@@ -221,10 +225,13 @@ class MonitorTest(unittest.TestCase):
                 self.assertEqual(counts, [n["serving_users"] for n in f["nodes"]])
         self.assertGreater(n_before, 0)
         self.assertGreater(n_after, 0)
-        late = [h for h in health if (h["episode"], h["slot"]) > (KILL_EPISODE, KILL_SLOT)]
+        late = [h for h in health if h["episode"] // 4 == KILL_EPISODE // 4 and h["slot"] > KILL_SLOT]
         self.assertTrue(late)
         self.assertTrue(all(not h["actors"][2]["present"] for h in late))
         self.assertTrue(all(h["actors"][0]["present"] for h in late))
+        back = [h for h in health if h["episode"] >= KILL_EPISODE // 4 * 4 + 4]
+        self.assertTrue(back)
+        self.assertTrue(all(h["actors"][2]["present"] for h in back))
         progress = got["/learner"]
         self.assertTrue(progress)
         self.assertEqual(progress[-1]["episodes_total"], EPISODES)

@@ -145,6 +145,26 @@ int EnvSimNode::AcceptActions(const dds::Sample& sample, uint64_t iteration, int
 void EnvSimNode::ResetForIteration(const IterationRequest& req) {
   venv_->Reset(req.base_episode, req.phase);  // common/seeds.h: episode n's seed, wherever it runs
   DrainLiveliness(nullptr);
+  for (int k : wanted_next_iteration_) {
+    if (present_[k]) continue;  // back already
+    std::printf("FAULT restart-actor %d episode %lld slot 0\n", k,
+                static_cast<long long>(req.base_episode));
+    std::fflush(stdout);
+    ++counters_.restarts_announced;
+    if (AwaitNewActor(k, 0, {}, kRestartHoldS)) {
+      ++counters_.restarts_served;
+      spdlog::info("envsim {}: actor {} is back; UAV {} serves episode {} from slot 0",
+                   opt_.envsim_id, k, k, req.base_episode);
+    } else {
+      std::printf("FAULT restart-missed %d episode %lld slot 0\n", k,
+                  static_cast<long long>(req.base_episode));
+      std::fflush(stdout);
+      spdlog::warn("envsim {}: actor {} not back {:.0f} s after its announced restart; its UAV "
+                   "stays down",
+                   opt_.envsim_id, k, kRestartHoldS);
+    }
+  }
+  wanted_next_iteration_.clear();
   for (int k = 0; k < venv_->spec().num_agents; ++k)
     if (!present_[k]) venv_->FailUav(k);  // no live actor: the UAV is down from the start
 }
@@ -170,6 +190,8 @@ void EnvSimNode::InjectDueFaults(int64_t base_episode, int t) {
     if (present_[f.agent])
       spdlog::warn("envsim {}: actor {} still alive {:.0f} s after its announced fault; going on",
                    opt_.envsim_id, f.agent, kFaultHoldS);
+    if (f.back_slot < 0 && opt_.restart_killed_next_iteration)
+      wanted_next_iteration_.push_back(f.agent);
   }
   for (const FaultSpec& f : opt_.faults) {
     if (!holds(f) || f.back_slot != t) continue;

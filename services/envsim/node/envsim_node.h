@@ -91,6 +91,13 @@ struct EnvSimOptions {
   // holds the slot until the new actor answers; the UAV keeps flying.
   // 0: never.
   int wedged_after_slots = 20;
+  // A fault without back_slot: the actor is wanted again as the next
+  // iteration begins, as in-process a failed UAV is back at the next
+  // episode.  envsim prints "FAULT restart-actor <agent> episode <E> slot 0"
+  // (E: that iteration's first), holds slot 0 until the new actor answers
+  // (at most kRestartHoldS), and the UAV serves the whole episode.  Off: it
+  // stays down until an actor comes back by itself.
+  bool restart_killed_next_iteration = false;
   EvaluationOptions evaluate;
 };
 
@@ -202,6 +209,7 @@ class EnvSimNode {
   std::vector<StepResult> results_;
   std::vector<bool> present_;             // agent has a live actor
   std::vector<int> unanswered_slots_;     // per agent: slots in a row it was awaited in vain
+  std::vector<int> wanted_next_iteration_;  // killed without a back slot (restart_killed_next_iteration)
   std::atomic<bool> stop_{false};
   EnvSimCounters counters_;
   // The live view (tag/v1/env/monitor): envsim 0's environment 0, at most

@@ -39,6 +39,9 @@ int main(int argc, char** argv) {
                  "at exit, write every complete slot's obs->action round trip (us), one a line");
   app.add_option("--fault", faults, "print FAULT kill-actor at agent:episode:slot, and with :back_slot FAULT "
                  "restart-actor there, the UAV serving again from that slot (repeatable)");
+  app.add_flag("--restart-killed-next-iteration", opt.restart_killed_next_iteration,
+               "a --fault without back_slot: FAULT restart-actor at slot 0 of the next iteration, "
+               "held until the new actor answers (the UAV back at the next episode, as in-process)");
   auto* evaluate = app.add_option("--evaluate", opt.evaluate.episodes,
                                   "run this many episodes without a learner, recorded in --run-dir")
                        ->check(CLI::Range(int64_t{1}, int64_t{1000000000}));
