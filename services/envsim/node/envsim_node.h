@@ -199,6 +199,7 @@ class EnvSimNode {
 
   EnvSimOptions opt_;
   std::unique_ptr<VectorEnv> venv_;
+  std::atomic<bool> stop_{false};  // before dds_: its freeze watch may set it until dds_ is gone
   dds::DdsContext dds_;
   std::vector<std::unique_ptr<dds::EnvelopeWriter>> obs_writers_;  // per agent
   std::unique_ptr<dds::EnvelopeWriter> rollout_writer_;
@@ -210,7 +211,6 @@ class EnvSimNode {
   std::vector<bool> present_;             // agent has a live actor
   std::vector<int> unanswered_slots_;     // per agent: slots in a row it was awaited in vain
   std::vector<int> wanted_next_iteration_;  // killed without a back slot (restart_killed_next_iteration)
-  std::atomic<bool> stop_{false};
   EnvSimCounters counters_;
   // The live view (tag/v1/env/monitor): envsim 0's environment 0, at most
   // 20 frames a second, written only while a monitor is matched.  Per-agent health for it: each actor's

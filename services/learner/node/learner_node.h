@@ -87,11 +87,11 @@ class LearnerNode {
   LearnerOptions opt_;
   envsim::EnvSpec spec_;
   std::unique_ptr<LearnerSession> session_;
+  std::atomic<bool> stop_{false};  // before dds_: its freeze watch may set it until dds_ is gone
   dds::DdsContext dds_;
   std::unique_ptr<dds::EnvelopeWriter> policy_writer_, control_writer_, progress_writer_;
   std::unique_ptr<dds::EnvelopeReader> rollout_reader_;
   std::unique_ptr<dds::EnvelopeReader> standby_control_reader_;  // the active learner's commands
-  std::atomic<bool> stop_{false};
   uint64_t dropped_steps_ = 0, stale_slots_ = 0, resent_commands_ = 0;
   static constexpr std::chrono::seconds kResendAfter{1};
   uint64_t instance_ = 0;  // random per start (Control.learner_instance)
