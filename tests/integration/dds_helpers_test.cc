@@ -2,7 +2,10 @@
 // Fast DDS delivers to a reader of the same participant in process): the
 // handler mode and TakeAtLeast, on which the actor and envsim round trip rely.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include <atomic>
 #include <chrono>
@@ -135,6 +138,36 @@ TEST_F(DdsHelpersTest, LatchedTopicsHearTheStrongestLiveWriterOfAKeyOnly) {
   ASSERT_TRUE(s);
   EXPECT_EQ(s->payload, "weak 3");
   EXPECT_FALSE(r->Take(std::chrono::milliseconds(200)));
+}
+
+// The freeze watch: the limit from the profile (deploy/qos/local.xml: lease
+// 1 s, announcements every 0.25 s: 0.75 s), nothing while the process runs
+// (the control), one call once the whole process was SIGSTOPped 1.2 s by a
+// child of its own.
+TEST_F(DdsHelpersTest, AFreezeLongerThanTheLeaseLessAnAnnouncementIsSeenOnce) {
+  EXPECT_EQ(dds_.freeze_limit(), std::chrono::milliseconds(750));
+  std::atomic<int> calls{0};
+  dds_.WatchForFreezes([&calls] { ++calls; });
+  std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+  EXPECT_EQ(calls.load(), 0);
+  EXPECT_FALSE(dds_.frozen());
+  const pid_t self = getpid();
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {  // async-signal-safe calls only
+    kill(self, SIGSTOP);
+    usleep(1200 * 1000);
+    kill(self, SIGCONT);
+    _exit(0);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);  // returns once this process runs again
+  const auto until = Clock::now() + std::chrono::seconds(2);
+  while (calls.load() == 0 && Clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // a second call would come now
+  EXPECT_EQ(calls.load(), 1);
+  EXPECT_TRUE(dds_.frozen());
 }
 
 }  // namespace
