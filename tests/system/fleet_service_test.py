@@ -111,6 +111,26 @@ try:
     print("two episodes, 8 actors SIGKILLed, the 4 of episode 0 started again as episode 1 begins: "
           "compare_runs.py finds the in-process run's metrics.csv and trace.csv")
 
+    # Training, 3 episodes of one environment: tag_learn train with the
+    # failures against the synchronous service with those actors SIGKILLed
+    # (placed from a hover run of the same seed; 40 slots, failures in
+    # [10, 30]): the same metrics.csv, train.csv and final weights.
+    schedule = os.path.join(work, "schedule")
+    fleet_deaths.in_process(build, None, fleet, 3, 5, schedule, slots + plan)
+    died = fleet_deaths.deaths(os.path.join(schedule, "trace.csv"))
+    assert [e for e, _ in sorted(died)] == [0] * 4 + [1] * 4 + [2] * 4, died
+    local = os.path.join(work, "train-local")
+    fleet_deaths.train_in_process(build, fleet, 3, 5, local, slots + plan)
+    service = os.path.join(work, "train-service")
+    out = fleet_deaths.serve(build, None, fleet, 3, 5, service, fleet_deaths.kill_flags(died), slots,
+                             os.getpid() % 150 + 60)
+    assert "12 actor kill(s)" in out, out
+    compared = subprocess.run([sys.executable, os.path.join(source, "deploy", "study", "compare_runs.py"),
+                               local, service], capture_output=True, text=True)
+    assert compared.returncode == 0 and "policy.tagw: identical" in compared.stdout, compared.stdout
+    print("training, 3 episodes with 12 actors SIGKILLed: metrics.csv, train.csv and policy.tagw "
+          "those of tag_learn train with the failures")
+
     # A back slot that does not follow the kill's: refused at start, by name.
     bad = subprocess.run([sys.executable, os.path.join(source, "deploy", "run_local.py"), "--bin-dir", build,
                           "--config", fleet, "--episodes", "1", "--kill-actor", "3:0:20:12"] + slots,
