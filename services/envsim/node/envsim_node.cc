@@ -146,27 +146,29 @@ void EnvSimNode::ResetForIteration(const IterationRequest& req) {
   venv_->Reset(req.base_episode, req.phase);  // common/seeds.h: episode n's seed, wherever it runs
   DrainLiveliness(nullptr);
   for (int k : wanted_next_iteration_) {
-    if (present_[k]) continue;  // back already
-    std::printf("FAULT restart-actor %d episode %lld slot 0\n", k,
-                static_cast<long long>(req.base_episode));
-    std::fflush(stdout);
-    ++counters_.restarts_announced;
-    if (AwaitNewActor(k, 0, {}, kRestartHoldS)) {
-      ++counters_.restarts_served;
-      spdlog::info("envsim {}: actor {} is back; UAV {} serves episode {} from slot 0",
-                   opt_.envsim_id, k, k, req.base_episode);
-    } else {
-      std::printf("FAULT restart-missed %d episode %lld slot 0\n", k,
-                  static_cast<long long>(req.base_episode));
-      std::fflush(stdout);
-      spdlog::warn("envsim {}: actor {} not back {:.0f} s after its announced restart; its UAV "
-                   "stays down",
-                   opt_.envsim_id, k, kRestartHoldS);
-    }
+    if (present_[k] || !AnnounceRestart(k, req.base_episode, 0)) continue;  // back already, or missed
+    ++counters_.restarts_served;
+    spdlog::info("envsim {}: actor {} is back; UAV {} serves episode {} from slot 0",
+                 opt_.envsim_id, k, k, req.base_episode);
   }
   wanted_next_iteration_.clear();
   for (int k = 0; k < venv_->spec().num_agents; ++k)
     if (!present_[k]) venv_->FailUav(k);  // no live actor: the UAV is down from the start
+}
+
+bool EnvSimNode::AnnounceRestart(int k, int64_t episode, int t) {
+  std::printf("FAULT restart-actor %d episode %lld slot %d\n", k, static_cast<long long>(episode), t);
+  std::fflush(stdout);
+  ++counters_.restarts_announced;
+  if (!present_[k]) AwaitNewActor(k, t, {}, kRestartHoldS);
+  if (present_[k]) return true;
+  // The launcher counts this as a fault asked for that did not happen.
+  std::printf("FAULT restart-missed %d episode %lld slot %d\n", k, static_cast<long long>(episode), t);
+  std::fflush(stdout);
+  spdlog::warn("envsim {}: actor {} not back {:.0f} s after its announced restart; its UAV stays "
+               "down",
+               opt_.envsim_id, k, kRestartHoldS);
+  return false;
 }
 
 void EnvSimNode::InjectDueFaults(int64_t base_episode, int t) {
@@ -194,22 +196,7 @@ void EnvSimNode::InjectDueFaults(int64_t base_episode, int t) {
       wanted_next_iteration_.push_back(f.agent);
   }
   for (const FaultSpec& f : opt_.faults) {
-    if (!holds(f) || f.back_slot != t) continue;
-    std::printf("FAULT restart-actor %d episode %lld slot %d\n", f.agent,
-                static_cast<long long>(f.episode), f.back_slot);
-    std::fflush(stdout);
-    ++counters_.restarts_announced;
-    if (!present_[f.agent]) AwaitNewActor(f.agent, t, {}, kRestartHoldS);
-    if (!present_[f.agent]) {
-      // The launcher counts this as a fault asked for that did not happen.
-      std::printf("FAULT restart-missed %d episode %lld slot %d\n", f.agent,
-                  static_cast<long long>(f.episode), f.back_slot);
-      std::fflush(stdout);
-      spdlog::warn("envsim {}: actor {} not back {:.0f} s after its announced restart; its UAV "
-                   "stays down",
-                   opt_.envsim_id, f.agent, kRestartHoldS);
-      continue;
-    }
+    if (!holds(f) || f.back_slot != t || !AnnounceRestart(f.agent, f.episode, t)) continue;
     venv_->RecoverUav(f.agent);  // in every environment: it serves this slot
     ++counters_.restarts_served;
     spdlog::info("envsim {}: actor {} is back; UAV {} serves again from slot {}",

@@ -161,6 +161,10 @@ class EnvSimNode {
   // Announces each scripted fault due at this slot and holds the slot until
   // the actor's liveliness is lost (at most kFaultHoldS).
   void InjectDueFaults(int64_t base_episode, int t);
+  // Prints "FAULT restart-actor k episode E slot t" and holds until actor k
+  // answers (at most kRestartHoldS); false, after "FAULT restart-missed",
+  // if it does not.
+  bool AnnounceRestart(int k, int64_t episode, int t);
   // Asks for every actor that is wedged (see wedged_after_slots) to be
   // replaced and holds slot t until the new one answers.
   void ReplaceWedgedActors(int t);
