@@ -131,7 +131,7 @@ def main():
         in_process(a.bin_dir, None, a.config, a.episodes, a.seed, schedule, failures)
         died = deaths(os.path.join(schedule, "trace.csv"))
         train_in_process(a.bin_dir, a.config, a.episodes, a.seed, local, failures)
-        return report(a, None, died, local)
+        return report(a, None, died, local, sets)
     policy = a.policy
     if policy is None:
         train = os.path.join(a.run_dir, "train")
@@ -141,16 +141,16 @@ def main():
                        check=True, stdout=subprocess.DEVNULL)
         policy = os.path.join(train, "policy.tagw")
     in_process(a.bin_dir, policy, a.config, a.episodes, a.seed, local, failures)
-    return report(a, policy, deaths(os.path.join(local, "trace.csv")), local)
+    return report(a, policy, deaths(os.path.join(local, "trace.csv")), local, sets)
 
 
-def report(a, policy, died, local):
+def report(a, policy, died, local, sets):
     """The service run with `died`'s deaths, then compare_runs.py's verdict."""
     back = sum(1 for _, b in died.values() if b is not None)
     print(f"fleet_deaths: in-process, {len(died)} UAV failures over {a.episodes} episodes, "
           f"{back} back; the service kills those actors at those slots", flush=True)
     out = serve(a.bin_dir, policy, a.config, a.episodes, a.seed, os.path.join(a.run_dir, "service"),
-                kill_flags(died), sum((["--set", s] for s in a.set), []), a.domain)
+                kill_flags(died), sets, a.domain)
     print(next((l for l in out.splitlines() if l.startswith("[launcher] done")), out[-500:]), flush=True)
     return subprocess.run([sys.executable, os.path.join(SOURCE, "deploy", "study", "compare_runs.py"),
                            local, os.path.join(a.run_dir, "service")]).returncode
