@@ -555,7 +555,8 @@ def main():
                    "in parts; figures and claims cover what is complete)")
     p.add_argument("--trials", type=int,
                    help="tune: finished trials a method should have (default: the plan's)")
-    p.add_argument("--methods", help="tune: comma-separated, extend only these of the plan's methods")
+    p.add_argument("--methods", help="comma-separated: run (or tune: extend) only these of the "
+                   "plan's methods and arms (the comparison that matters first, the rest later)")
     p.add_argument("--probe", action="append",
                    help="tune: KEY=VALUE, enqueue each extended method's best trial with this "
                         "parameter changed (repeatable; e.g. gae_lambda=0.6 past a range's edge)")
@@ -576,7 +577,9 @@ def main():
     runs = build_runs(plan, root, os.path.abspath(args.bin_dir), args.mode)
     for flag, text, allowed, key, parse in (("--scenarios", args.scenarios, plan["scenarios"],
                                              "scenario", str),
-                                            ("--seeds", args.seeds, plan["seeds"], "seed", int)):
+                                            ("--seeds", args.seeds, plan["seeds"], "seed", int),
+                                            ("--methods", args.methods, plan["methods"], "method",
+                                             str)):
         if not text:
             continue
         try:

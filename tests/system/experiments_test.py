@@ -134,6 +134,27 @@ class RunnerTest(unittest.TestCase):
         self.assertIn("other settings", third.stderr)
         self.assertEqual(mtimes, {p: os.path.getmtime(p) for p in self._metrics_files(study)})
 
+    def test_methods_runs_only_the_named_methods_of_the_plan(self):
+        plan = write_plan(self.tmp, ["tag-mappo", "kmeans", "hover"], episodes=8)
+        root = os.path.join(self.tmp, "runs")
+        bad = run_runner(plan, root, "--methods", "kmeans,k-means")
+        self.assertEqual(bad.returncode, 2)
+        self.assertIn("--methods ['k-means'] are not in the plan's", bad.stderr)
+        self.assertFalse(os.path.exists(os.path.join(root, "tiny")))
+        res = run_runner(plan, root, "--methods", "kmeans,hover")
+        self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+        study = os.path.join(root, "tiny")
+        self.assertEqual(sorted(os.listdir(os.path.join(study, "train"))),
+                         ["hover-urban-s1", "kmeans-urban-s1"])
+        # (The resilience test flies the learned methods and K-Means, not hover.)
+        self.assertEqual(os.listdir(os.path.join(study, "resilience")), ["kmeans-urban-s1"])
+        # The rest of the plan is still to do, and a later run does it alone.
+        rest = run_runner(plan, root, "--methods", "tag-mappo")
+        self.assertEqual(rest.returncode, 0, rest.stdout + rest.stderr)
+        self.assertEqual(rest.stdout.count(": skipped"), 0, rest.stdout)
+        self.assertEqual(sorted(os.listdir(os.path.join(study, "train"))),
+                         ["hover-urban-s1", "kmeans-urban-s1", "tag-mappo-urban-s1"])
+
     def test_arms_and_resilience_variants(self):
         # An arm trains its method with its own settings, into a folder of its
         # name; a stochastic variant samples the MAPPO policies only.
