@@ -26,12 +26,23 @@ client gets nothing while a subscribed one gets frames in the same window.
 A client asking for no subprotocol is refused (HTTP 400). Over HTTP the page
 and its script are served, an unknown path is 404, and a fault request is
 403 without --allow-faults.
+
+In a second run, the monitor frozen past its DDS lease (SIGSTOP 1.5 s, as a
+starved or paused process): the client connected before the freeze, on the
+same WebSocket, gets fleet frames of later episodes than any before it, and
+the learner's progress past it. A participant that only reads comes back by
+itself (what a freeze breaks is a reliable writer's state: the actor's,
+envsim's and the learner's writers, which is why they exit 3 to be started
+afresh); so the monitor has no freeze watch, and keeps its pages connected.
 """
 import asyncio
 import json
 import os
+import signal
 import struct
+import subprocess
 import sys
+import time
 import unittest
 import urllib.error
 import urllib.request
@@ -91,6 +102,62 @@ class MonitorTest(unittest.TestCase):
         out = "".join(run.lines)
         self.assertEqual(run.proc.returncode, 0, out)
         self.assertIn("1 actor kill(s)", out)
+
+    def test_a_frozen_monitor_serves_the_same_client_again(self):
+        run_dir = os.path.join(os.environ.get("TMPDIR", "/tmp"), f"tag_monitor_freeze_{os.getpid()}")
+        # Twice the first run's length: its end (the monitor's with it) must
+        # not fall in the seconds read after the freeze.
+        run = LiveRun(LAUNCHER, BUILD, run_dir, 2 * EPISODES, "--checkpoint-every", "100")
+        try:
+            self.assertTrue(run.ready.wait(120) and run.url, "".join(run.lines))
+            pid = int(subprocess.run(["pgrep", "-P", str(run.proc.pid), "-x", "monitor"],
+                                     capture_output=True, text=True, check=True).stdout)
+            before, after = asyncio.run(self.freeze_session(run.url.replace("http://", "ws://"), pid))
+        finally:
+            run.wait()
+        self.assertEqual(run.proc.returncode, 0, "".join(run.lines))
+        with open(os.path.join(run_dir, "logs", "monitor.log")) as f:
+            log = f.read()
+        for topic in ("/fleet", "/learner"):
+            self.assertGreaterEqual(len(before[topic]), 2, f"{topic} before the freeze")
+            self.assertGreaterEqual(len(after[topic]), 2, f"{topic} after the freeze: {len(after['/fleet'])} fleet, {len(after['/learner'])} progress; {log[-600:]}")
+        # Fleet frames of episodes after any seen before the freeze, and the
+        # learner's progress past it.
+        self.assertGreater(min(f["episode"] for f in after["/fleet"]),
+                           max(f["episode"] for f in before["/fleet"]))
+        self.assertGreater(min(p["episodes_done"] for p in after["/learner"]),
+                           max(p["episodes_done"] for p in before["/learner"]))
+
+    async def freeze_session(self, uri, pid):
+        """({topic: messages} before the freeze, the same from 2 s after it ended)."""
+        ws = await websockets.connect(uri, subprotocols=[SUB], max_size=None)
+        await recv_json(ws)
+        adv = await recv_json(ws)
+        ids = {c["topic"]: c["id"] for c in adv["channels"]}
+        await ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+            {"id": 7, "channelId": ids["/fleet"]}, {"id": 8, "channelId": ids["/learner"]}]}))
+        topic_of = {7: "/fleet", 8: "/learner"}
+
+        async def read_until(enough, seconds):
+            got = {"/fleet": [], "/learner": []}
+            end = time.monotonic() + seconds
+            while not enough(got) and time.monotonic() < end:
+                try:
+                    sub, _, body = frame(await asyncio.wait_for(ws.recv(), end - time.monotonic()))
+                except asyncio.TimeoutError:
+                    break
+                got[topic_of[sub]].append(body)
+            return got
+
+        # Positive control: both topics flow before the freeze.
+        before = await read_until(lambda g: len(g["/fleet"]) >= 3 and len(g["/learner"]) >= 2, 30)
+        os.kill(pid, signal.SIGSTOP)
+        time.sleep(1.5)  # the process, not this client, is frozen: a blocking sleep is what we want
+        os.kill(pid, signal.SIGCONT)
+        await read_until(lambda g: False, 2.0)  # what was queued while frozen arrives first
+        after = await read_until(lambda g: len(g["/fleet"]) >= 3 and len(g["/learner"]) >= 2, 10)
+        await ws.close()
+        return before, after
 
     def http_checks(self, url):
         page = urllib.request.urlopen(url, timeout=10).read().decode()
