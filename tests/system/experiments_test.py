@@ -23,6 +23,7 @@ PY = "/usr/bin/python3"
 RUNNER = os.path.join(SOURCE, "deploy", "study", "experiments.py")
 PLOTS = os.path.join(SOURCE, "deploy", "study", "plots.py")
 CLAIMS = os.path.join(SOURCE, "deploy", "study", "claims.py")
+PUBLISH = os.path.join(SOURCE, "deploy", "study", "publish.py")
 
 TINY = """name: tiny
 methods: [{methods}]
@@ -96,6 +97,29 @@ class RunnerTest(unittest.TestCase):
         self.assertEqual(len(run["absolute_metrics"]["coverage"]), 2)
         self.assertIn("## Probability that TAG-MAPPO improves on each method",
                       open(os.path.join(study, "evaluation.md")).read())
+
+        # publish.py: the part's results folder, from this study.
+        dest = os.path.join(self.tmp, "docs", "part")
+        pub = subprocess.run([PY, PUBLISH, study, dest], capture_output=True, text=True)
+        self.assertEqual(pub.returncode, 0, pub.stdout + pub.stderr)
+        figures = sorted(f for f in os.listdir(os.path.join(study, "figures")) if f.endswith(".png"))
+        self.assertTrue(figures)
+        self.assertEqual(sorted(os.listdir(dest)), sorted(
+            ["ablations.md", "claims.md", "data", "evaluation-coverage.md",
+             "evaluation-handoffs.md", "evaluation.csv.gz", "evaluation.md", "marl_eval.json.gz",
+             "plan.yaml"] + figures))
+        with gzip.open(os.path.join(dest, "marl_eval.json.gz"), "rt") as f:
+            self.assertEqual(json.load(f), j)
+        with open(os.path.join(dest, "evaluation-coverage.md")) as f:
+            self.assertIn("coverage", f.read())
+        self.assertEqual(sorted(os.listdir(os.path.join(dest, "data"))), sorted(
+            [f"{m}-urban-s1.episodes.csv.gz" for m in ("tag-mappo", "qmix", "kmeans")] +
+            [f"{m}-urban-s1.updates.csv.gz" for m in ("tag-mappo", "qmix")]))
+        self.assertIn("README.md is still to write", pub.stdout)
+        no_eval = subprocess.run([PY, PUBLISH, os.path.join(self.tmp, "nothing"), dest],
+                                 capture_output=True, text=True)
+        self.assertEqual(no_eval.returncode, 2)
+        self.assertIn("has no evaluation/", no_eval.stderr)
 
     def test_runs_skips_complete_runs_and_refuses_conflicting_settings(self):
         plan = write_plan(self.tmp, ["tag-mappo", "qmix", "kmeans"])
