@@ -218,6 +218,14 @@ std::optional<Sample> EnvelopeReader::Take(std::chrono::steady_clock::duration t
   return s;
 }
 
+std::optional<Sample> EnvelopeReader::TryTake() {
+  std::lock_guard<std::mutex> lk(mu_);
+  if (queue_.empty()) return std::nullopt;
+  Sample s = std::move(queue_.front());
+  queue_.pop_front();
+  return s;
+}
+
 std::vector<Sample> EnvelopeReader::TakeAtLeast(size_t want,
                                                 std::chrono::steady_clock::duration timeout) {
   std::unique_lock<std::mutex> lk(mu_);

@@ -117,6 +117,9 @@ class EnvelopeReader {
   // Waits up to `timeout` for the next sample (liveliness events do not wake
   // it: callers that watch liveliness poll TakeLiveliness between takes).
   std::optional<Sample> Take(std::chrono::steady_clock::duration timeout);
+  // The next sample if one is queued, without waiting (no system call: polled
+  // every slot).
+  std::optional<Sample> TryTake();
   // Waits up to `timeout` until at least `want` samples are queued, then
   // returns every queued sample (fewer, or none, at the timeout).  The
   // waiter is woken once, not once per sample: envsim waits for K actions.

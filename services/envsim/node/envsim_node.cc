@@ -88,18 +88,26 @@ void EnvSimNode::DrainLiveliness(StepRecord* rec) {
     const int k = it->second;
     writer_agent_.erase(it);
     if (!present_[k]) continue;
-    present_[k] = false;
-    venv_->FailUav(k);  // in every environment at once
+    FailAgent(k, rec);
     ++counters_.liveliness_failures;
-    if (rec) {  // it no longer acts in this slot either
-      for (int e = 0; e < rec->num_envs; ++e) {
-        rec->alive[e * rec->num_agents + k] = 0;
-        rec->acted[e * rec->num_agents + k] = 0;
-      }
-    }
     spdlog::warn("envsim {}: actor {} lost liveliness: UAV {} failed in all {} environments",
                  opt_.envsim_id, k, k, venv_->size());
   }
+}
+
+void EnvSimNode::FailAgent(int k, StepRecord* rec) {
+  present_[k] = false;
+  venv_->FailUav(k);  // in every environment at once
+  if (!rec) return;
+  for (int e = 0; e < rec->num_envs; ++e) {  // it no longer acts in this slot either
+    rec->alive[e * rec->num_agents + k] = 0;
+    rec->acted[e * rec->num_agents + k] = 0;
+  }
+}
+
+bool EnvSimNode::HasKnownWriter(int k) const {
+  return std::any_of(writer_agent_.begin(), writer_agent_.end(),
+                     [k](const auto& w) { return w.second == k; });
 }
 
 bool EnvSimNode::DecodeActions(const dds::Sample& sample, msg::Actions* a) {
@@ -328,6 +336,7 @@ uint64_t EnvSimNode::CollectActions(const IterationRequest& req, int t, int outs
   while (outstanding > 0 && !stop_) {
     const auto now = Clock::now();
     if (now >= deadline) break;
+    if (req.training && SupersededBy(req.learner_instance)) return oldest_version;
     if (now >= next_resend) {
       // The first exchange after a peer's death was seen to vanish without
       // a trace; asking again is harmless (an actor's answer to a slot is
@@ -380,6 +389,14 @@ int EnvSimNode::HoverLateAgents(const IterationRequest& req, int t,
   int late = 0;
   for (int k = 0; k < K; ++k) {
     if (!waiting[k]) continue;
+    if (!HasKnownWriter(k)) {
+      FailAgent(k, rec);
+      ++counters_.never_heard_failures;
+      spdlog::warn("envsim {}: actor {} has not answered this envsim (slot {}, iteration {}): "
+                   "no live actor, UAV {} failed in all {} environments",
+                   opt_.envsim_id, k, t, req.iteration, k, E);
+      continue;
+    }
     // Alive but late: hover this slot, and keep the sample out of the
     // losses (its action was not drawn from the policy).  The UAV stays
     // alive in the record: GAE's return chain and the critic's view of
@@ -443,6 +460,10 @@ StatusOr<EnvSimNode::IterationResult> EnvSimNode::RunIteration(const IterationRe
   bool step_pending = false;  // step_msg holds a slot not yet sent
   for (int t = 0; t < T; ++t) {
     if (stop_) return result;
+    if (req.training && SupersededBy(req.learner_instance)) {
+      result.superseded = true;
+      return result;
+    }
     InjectDueFaults(req.base_episode, t);
     ReplaceWedgedActors(t);
     DrainLiveliness(nullptr);
@@ -450,6 +471,11 @@ StatusOr<EnvSimNode::IterationResult> EnvSimNode::RunIteration(const IterationRe
     const auto published = Clock::now();
     const int outstanding = PublishObservations(req, t, rec, &x);
     const uint64_t oldest_version = CollectActions(req, t, outstanding, published, &x, &rec);
+    if (req.training && next_command_ &&
+        next_command_->learner_instance() != req.learner_instance) {  // while it waited
+      result.superseded = true;
+      return result;
+    }
     // The previous slot's rollout step goes out only now: the learner decodes
     // it while this process steps, not while the actors compute (two cores).
     if (step_pending) {
@@ -547,6 +573,33 @@ Status EnvSimNode::Evaluate() {
   return Status::Ok();
 }
 
+std::optional<msg::Control> EnvSimNode::TakeCommand(std::chrono::milliseconds wait) {
+  std::optional<dds::Sample> s =
+      wait.count() == 0 ? control_reader_->TryTake() : control_reader_->Take(wait);
+  if (!s) return std::nullopt;
+  msg::Control c;
+  if (!control_reader_->Decode(*s, &c)) return std::nullopt;
+  return c;
+}
+
+std::optional<msg::Control> EnvSimNode::NextCommand(std::chrono::milliseconds wait) {
+  if (!next_command_) return TakeCommand(wait);
+  std::optional<msg::Control> held = std::move(next_command_);
+  next_command_.reset();
+  return held;
+}
+
+bool EnvSimNode::SupersededBy(uint64_t instance) {
+  // A command of this learner start mid-iteration is a repeat (the next
+  // iteration's comes after this one's rollout), which Run skips as already
+  // run: a newer one replaces it. A shutdown is kept.
+  const bool replaceable = !next_command_ || (next_command_->learner_instance() == instance &&
+                                              next_command_->command() != msg::Control::SHUTDOWN);
+  if (replaceable)
+    if (std::optional<msg::Control> c = TakeCommand(std::chrono::milliseconds(0))) next_command_ = c;
+  return next_command_ && next_command_->learner_instance() != instance;
+}
+
 Status EnvSimNode::Run() {
   if (opt_.evaluate.episodes > 0) return Evaluate();
   spdlog::info("envsim {}: {} environments, waiting for the learner", opt_.envsim_id,
@@ -554,11 +607,10 @@ Status EnvSimNode::Run() {
   int64_t last_iteration = -1;
   uint64_t last_instance = 0;
   while (!stop_) {
-    auto s = control_reader_->Take(std::chrono::milliseconds(50));
+    std::optional<msg::Control> next = NextCommand(std::chrono::milliseconds(50));
     DrainLiveliness(nullptr);
-    if (!s) continue;
-    msg::Control c;
-    if (!control_reader_->Decode(*s, &c)) continue;
+    if (!next) continue;
+    const msg::Control& c = *next;
     if (c.command() == msg::Control::SHUTDOWN) {
       spdlog::info("envsim {}: shutdown by the learner", opt_.envsim_id);
       break;
@@ -587,7 +639,15 @@ Status EnvSimNode::Run() {
     req.greedy = c.greedy();
     req.learner_instance = c.learner_instance();
     req.training = true;
-    if (StatusOr<IterationResult> it = RunIteration(req); !it.ok()) return it.status();
+    StatusOr<IterationResult> it = RunIteration(req);
+    if (!it.ok()) return it.status();
+    if (it->superseded) {
+      spdlog::warn("envsim {}: iteration {} of learner start {:x} cut off: start {:x} commands "
+                   "now (the actors follow its weights)",
+                   opt_.envsim_id, c.iteration(), c.learner_instance(),
+                   next_command_ ? next_command_->learner_instance() : 0);
+      continue;  // its rollout is not this learner's; the new command runs next
+    }
     spdlog::info("envsim {}: iteration {} done in {:.2f} s ({} missed actions)", opt_.envsim_id,
                  c.iteration(), std::chrono::duration<double>(Clock::now() - t_start).count(),
                  counters_.missed_actions - missed_before);

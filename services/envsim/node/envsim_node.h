@@ -25,6 +25,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -104,6 +105,7 @@ struct EnvSimOptions {
 struct EnvSimCounters {
   uint64_t slots = 0, missed_actions = 0, stale_actions = 0, bad_actions = 0;
   uint64_t liveliness_failures = 0, resent_observations = 0;
+  uint64_t never_heard_failures = 0;  // agents failed for a missed deadline with no actor known
   uint64_t unsent_observations = 0;  // writes DDS refused (a full history: a reader not acking)
   uint64_t faults_announced = 0;  // "FAULT kill-actor" lines printed (scripted faults)
   uint64_t restarts_announced = 0;  // "FAULT restart-actor" lines printed
@@ -144,6 +146,7 @@ class EnvSimNode {
   struct IterationResult {
     std::vector<EpisodeRow> episodes;              // one per environment
     uint64_t oldest_policy_version = UINT64_MAX;   // the oldest weights that acted (none: max)
+    bool superseded = false;  // cut off: another learner start commands now (next_command_)
   };
   // A slot's exchange with the actors: each agent's observations (kept for
   // a resend) and whether its answer is still awaited.
@@ -182,7 +185,11 @@ class EnvSimNode {
   uint64_t CollectActions(const IterationRequest& req, int t, int outstanding,
                           Clock::time_point published, SlotExchange* x, StepRecord* rec);
   void RecordRoundTrip(int agent, uint64_t policy_version, double round_trip_us);
-  // Agents still awaited hover and give no sample; returns how many.
+  // Agents still awaited hover and give no sample; returns how many. One
+  // whose actor this process has no writer of (never heard since it started,
+  // or forgotten for a replacement that never came) fails instead: there is
+  // no live actor to be late (a restarted envsim does not know the UAVs that
+  // failed before it).
   int HoverLateAgents(const IterationRequest& req, int t, const std::vector<bool>& waiting,
                       StepRecord* rec);
   Status StepEnvironments(const IterationRequest& req, StepRecord* rec,
@@ -191,6 +198,19 @@ class EnvSimNode {
                          uint64_t policy_version, bool final, msg::RolloutStep* out);
   Status Evaluate();
   void DrainLiveliness(StepRecord* rec);
+  // The next learner command: the one held back by a superseded iteration,
+  // else one taken from the control topic within `wait`.
+  std::optional<msg::Control> NextCommand(std::chrono::milliseconds wait);
+  std::optional<msg::Control> TakeCommand(std::chrono::milliseconds wait);  // decoded, or none
+  // During a training iteration of `instance`: has a command of another
+  // learner start (restarted, resumed, a standby's) arrived? The actors
+  // follow that learner's weights and refuse the old one's observations, so
+  // the iteration cannot finish; the command is held for Run.
+  bool SupersededBy(uint64_t instance);
+  // Agent k has no live actor: its UAV fails in every environment, and in
+  // this slot's record (`rec`, if given) too.
+  void FailAgent(int k, StepRecord* rec);
+  bool HasKnownWriter(int k) const;
   // Decodes and checks one actions sample (a malformed one is counted bad and
   // dropped) and maps its writer to its agent; false if it is not valid.
   bool DecodeActions(const dds::Sample& sample, msg::Actions* a);
@@ -208,6 +228,7 @@ class EnvSimNode {
   std::vector<std::unique_ptr<dds::EnvelopeWriter>> obs_writers_;  // per agent
   std::unique_ptr<dds::EnvelopeWriter> rollout_writer_;
   std::unique_ptr<dds::EnvelopeReader> action_reader_, control_reader_;
+  std::optional<msg::Control> next_command_;  // taken during an iteration, run next
   std::map<uint64_t, int> writer_agent_;  // action writer -> agent
   RunFolder* trace_ = nullptr;            // evaluation: where every slot is traced
   std::vector<int> actions_;              // a slot's actions, reused

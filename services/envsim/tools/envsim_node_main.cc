@@ -84,9 +84,10 @@ int main(int argc, char** argv) {
   tag::Status s = node.Run();
   const auto& c = node.counters();
   spdlog::info("envsim {}: {} slots, {} missed actions, {} stale, {} bad, {} liveliness failures, "
-               "{} re-sent observation rounds; obs->action round trip p50 {:.0f} us, p99 {:.0f} us",
+               "{} never heard, {} re-sent observation rounds; obs->action round trip p50 {:.0f} us, p99 {:.0f} us",
                opt.envsim_id, c.slots, c.missed_actions, c.stale_actions, c.bad_actions,
-               c.liveliness_failures, c.resent_observations, c.RoundTripQuantileUs(0.5),
+               c.liveliness_failures, c.never_heard_failures, c.resent_observations,
+               c.RoundTripQuantileUs(0.5),
                c.RoundTripQuantileUs(0.99));
   for (const std::string& line : node.DropReport())
     spdlog::info("envsim {}: {}", opt.envsim_id, line);
@@ -97,6 +98,7 @@ int main(int argc, char** argv) {
   summary["stale_actions"] = c.stale_actions;
   summary["bad_actions"] = c.bad_actions;
   summary["liveliness_failures"] = c.liveliness_failures;  // actor deaths seen
+  summary["never_heard_failures"] = c.never_heard_failures;  // no actor known at a deadline
   summary["resent_observation_rounds"] = c.resent_observations;
   summary["unsent_observations"] = c.unsent_observations;
   summary["faults_announced"] = c.faults_announced;
