@@ -103,6 +103,24 @@ TEST_F(DdsHelpersTest, TakeAtLeastReturnsAllQueuedOnceEnoughArrived) {
   EXPECT_TRUE(r->TakeAtLeast(1, std::chrono::milliseconds(50)).empty());
 }
 
+TEST_F(DdsHelpersTest, TryTakeGivesWhatIsQueuedInOrderAndNothingElse) {
+  auto w = dds_.Writer(Topic("try"), QosKind::kStream);
+  auto r = dds_.Reader(Topic("try"), QosKind::kStream);
+  ASSERT_TRUE(w && r);
+  WaitMatched(*w, *r);
+  EXPECT_FALSE(r->TryTake());  // nothing written yet
+  ASSERT_TRUE(w->WriteRaw(3, kSchemaVersion, "third"));
+  ASSERT_TRUE(w->WriteRaw(4, kSchemaVersion, "fourth"));
+  const auto until = Clock::now() + std::chrono::seconds(10);
+  std::vector<std::string> got;
+  while (got.size() < 2 && Clock::now() < until) {
+    if (std::optional<Sample> s = r->TryTake()) got.push_back(s->payload);
+    else std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  EXPECT_EQ(got, (std::vector<std::string>{"third", "fourth"}));
+  EXPECT_FALSE(r->TryTake());  // taken once each
+}
+
 TEST_F(DdsHelpersTest, LatchedTopicsHearTheStrongestLiveWriterOfAKeyOnly) {
   // Two learners' writers (two participants) on one key: while the
   // stronger lives, the weaker's samples are not delivered; once it is
