@@ -20,33 +20,39 @@ else
   echo "entry.sh: set TAG_DISCOVERY_SERVER or TAG_PEERS" >&2
   exit 2
 fi
+# Runs a process of the service; SIGTERM or SIGINT stops it. One that exits
+# 3 was frozen past its DDS lease (the others dropped it, dds::kExitFrozen):
+# it is started afresh (a learner resumes from its run folder's newest
+# checkpoint); any other end is the container's, an actor's its UAV's failure.
+restart_when_frozen() {  # NAME COMMAND...
+  local name=$1 child status
+  shift
+  trap 'kill -TERM "$child" 2>/dev/null; wait "$child"; exit $?' TERM INT
+  while :; do
+    "$@" & child=$!
+    status=0
+    wait "$child" || status=$?  # (set -e would end the script here)
+    [ "$status" -eq 3 ] || exit "$status"
+    echo "entry.sh: $name was frozen past its DDS lease; starting it afresh" >&2
+  done
+}
 case $role in
-  learner) exec "$BIN/learner" --profile "$PROFILE" "$@" ;;
-  envsim) exec "$BIN/envsim_node" --profile "$PROFILE" "$@" ;;
+  learner) restart_when_frozen learner "$BIN/learner" --profile "$PROFILE" "$@" ;;
+  envsim) restart_when_frozen envsim "$BIN/envsim_node" --profile "$PROFILE" "$@" ;;
   # The page must be reachable from outside the container: --bind 0.0.0.0
   # and publish the port (-p 127.0.0.1:8765:8765) to keep it on the host.
   monitor) exec "$BIN/monitor" --profile "$PROFILE" --web-dir /opt/tag/web "$@" ;;
   actors)
-    # All UAV actors of a host in one container, as the namespace test runs them.
-    # SIGTERM or SIGINT reaches every one still running; the container's exit
-    # code is 0 when each of those stopped cleanly (one that died before,
-    # a node failure, does not count).
-    # An actor that exits 3 was frozen past its DDS lease (the others dropped
-    # it): it is started afresh; any other end is its UAV's failure and stays.
+    # All UAV actors of a host in one container, as the namespace test runs them,
+    # each in a subshell of its own. SIGTERM or SIGINT reaches every one still
+    # running; the container's exit code is 0 when each of those stopped
+    # cleanly (one that died before, a node failure, does not count).
     n=${1:-4}
     pids=()
-    run_actor() {  # in a subshell of its own; SIGTERM or SIGINT stops its actor
-      local k=$1 child status
-      trap 'kill -TERM "$child" 2>/dev/null; wait "$child"; exit $?' TERM INT
-      while :; do
-        "$BIN/actor" --agent "$k" --agents "$n" --profile "$PROFILE" & child=$!
-        status=0
-        wait "$child" || status=$?  # (set -e would end the subshell here)
-        [ "$status" -eq 3 ] || exit "$status"
-        echo "entry.sh: actor $k was frozen past its DDS lease; starting it afresh" >&2
-      done
-    }
-    for ((k = 0; k < n; k++)); do run_actor "$k" & pids+=($!); done
+    for ((k = 0; k < n; k++)); do
+      (restart_when_frozen "actor $k" "$BIN/actor" --agent "$k" --agents "$n" --profile "$PROFILE") &
+      pids+=($!)
+    done
     stop_actors() {
       local running=() status=0
       for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && running+=("$p"); done

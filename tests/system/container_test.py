@@ -5,7 +5,10 @@ project's Dockerfile on a debootstrapped Debian 12 base
 deploy/containers/compose.yaml (discovery server, learner, envsim, actors, each
 at its address) is started from that file on a network this test creates.
 Actor 2 is SIGKILLed inside its container mid-run: envsim must see its UAV
-fail, and training must complete.
+fail, and training must complete; envsim, then the learner, are frozen past
+their DDS lease (SIGSTOP 1.5 s) mid-run: each exits 3 and its container's
+entry.sh starts it afresh (the learner resuming its run); after training,
+actor 1 is frozen too.
 
     container_test.py SOURCE_DIR
 
@@ -29,9 +32,11 @@ IMAGE = "localhost/tag-mappo:latest"
 PREFIX = f"tagc{os.getpid()}"
 NETWORK = PREFIX
 VOLUME = f"{PREFIX}-runs"
-# A short run: 8 episodes of 40 slots, 2 environments, no scripted failure;
-# envsim asks for actor 2's death at iteration 2, slot 10.
-EPISODES = 8
+# A short run: 400 episodes of 40 slots (long enough for two freezes and
+# their restarts), 2 environments, no scripted failure; envsim asks for actor
+# 2's death at iteration 2, slot 10.
+EPISODES = 400
+FROZEN_S = 1.5  # past the lease less an announcement (0.75 s), dds::kExitFrozen
 OVERRIDES = {
     "learner": ({"--episodes": str(EPISODES), "--envs": "2"},
                 ["--set", "episode.slots=40", "--set", "failure.mode=none"]),
@@ -95,6 +100,32 @@ def wait_exited(service, seconds):
     fail(f"{service} still {state(service)[0]} after {seconds} s")
 
 
+def service_pid(service, binary):
+    """The PID of /opt/tag/bin/BINARY inside SERVICE's container (one must run)."""
+    out = podman("exec", f"{PREFIX}-{service}", "pgrep", "-f", f"/opt/tag/bin/{binary} ",
+                 check=False).stdout.split()
+    if len(out) != 1:
+        fail(f"{service}: {len(out)} processes of {binary} running, expected 1")
+    return int(out[0])
+
+
+def freeze(service, binary):
+    """SIGSTOP the service's process FROZEN_S, then SIGCONT; it must exit 3 and
+    entry.sh start a new one (another PID)."""
+    before = service_pid(service, binary)
+    podman("exec", f"{PREFIX}-{service}", "kill", "-STOP", str(before))
+    time.sleep(FROZEN_S)
+    podman("exec", f"{PREFIX}-{service}", "kill", "-CONT", str(before))
+    wait_for_log(service, f"entry.sh: {service} was frozen past its DDS lease; starting it afresh",
+                 10)
+    time.sleep(0.5)  # the new process's exec
+    after = service_pid(service, binary)
+    if after == before:
+        fail(f"{service}: still PID {before} after its freeze")
+    print(f"container_test: {service} frozen {FROZEN_S} s exited and was started afresh "
+          f"(PID {before} -> {after})", flush=True)
+
+
 def actor_pids():
     """{agent index: PID inside the actors container} of the running actors."""
     out = podman("exec", f"{PREFIX}-actors", "pgrep", "-a", "-f", "/opt/tag/bin/actor ",
@@ -136,6 +167,9 @@ def check_run(compose):
     wait_for_log("envsim", "actor 2 lost liveliness", 10)
     print(f"container_test: actor 2 (PID {before[2]} in its container) SIGKILLed; envsim saw "
           f"its UAV fail within {time.monotonic() - killed_at:.1f} s", flush=True)
+    freeze("envsim", "envsim_node")
+    freeze("learner", "learner")
+    wait_for_log("learner", "learner: resumed at episode", 30)
     code = wait_exited("learner", 300)
     if code != 0:
         fail(f"the learner exited with {code}:\n" + logs("learner")[-2000:])
@@ -150,18 +184,19 @@ def check_run(compose):
     # envsim asks for the kill in episode 2 (2 environments: episodes 2 and 3
     # run together) at slot 10; it waits at most 0.25 s a slot for the dead
     # actor, so the 0.5 s lease ends within a few slots, long before slot 40:
-    # both end with 3 UAVs, and every later episode starts without UAV 2.
+    # both end with 3 UAVs, and every later episode starts without UAV 2,
+    # the restarted envsim's too (actor 2 never answers it).
     alive = [int(r["alive_uavs_end"]) for r in rows]
-    if alive != [4, 4, 3, 3, 3, 3, 3, 3]:
-        fail(f"alive UAVs at each episode's end: {alive}; expected [4, 4, 3, 3, 3, 3, 3, 3]")
+    if alive != [4, 4] + [3] * (EPISODES - 2):
+        fail(f"alive UAVs at each episode's end: {alive}; expected 4, 4, then 3 in all "
+             f"{EPISODES - 2} others")
     if not os.path.isfile(os.path.join(run_dir, "policy.tagw")):
         fail("no policy.tagw in the learner's run folder")
     after = actor_pids()
     if sorted(after) != [0, 1, 3]:
         fail(f"actors running after the kill: {sorted(after)}, expected [0, 1, 3]")
-    print(f"container_test: training completed ({EPISODES} episodes, UAVs alive at the end of each "
-          f"{alive}); "
-          f"actors 0, 1, 3 still running", flush=True)
+    print(f"container_test: training completed ({EPISODES} episodes; UAVs alive at the end: 4, 4, "
+          f"then 3 in the other {EPISODES - 2}); actors 0, 1, 3 still running", flush=True)
     # Actor 1 frozen past its DDS lease (envsim, still up, drops it) exits 3
     # and entry.sh starts it afresh: a new PID, the others' unchanged.
     podman("exec", f"{PREFIX}-actors", "kill", "-STOP", str(after[1]))
