@@ -212,14 +212,15 @@ std::optional<Sample> EnvelopeReader::Take(std::chrono::steady_clock::duration t
   // actor's observations, after an envsim restart) spun here at full CPU.
   wake_at_ = 1;
   cv_.wait_for(lk, timeout, [&] { return !queue_.empty() || interrupted_; });
-  if (queue_.empty()) return std::nullopt;
-  Sample s = std::move(queue_.front());
-  queue_.pop_front();
-  return s;
+  return PopFrontLocked();
 }
 
 std::optional<Sample> EnvelopeReader::TryTake() {
   std::lock_guard<std::mutex> lk(mu_);
+  return PopFrontLocked();
+}
+
+std::optional<Sample> EnvelopeReader::PopFrontLocked() {
   if (queue_.empty()) return std::nullopt;
   Sample s = std::move(queue_.front());
   queue_.pop_front();

@@ -144,6 +144,7 @@ class EnvelopeReader {
   bool DropBadContent(const std::string& why) { return Drop(&drops_->bad_content, why); }
 
  private:
+  std::optional<Sample> PopFrontLocked();  // mu_ held
   friend class DdsContext;
   class Listener;
   bool Drop(std::atomic<uint64_t>* counter, const std::string& why);

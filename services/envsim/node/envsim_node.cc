@@ -471,8 +471,7 @@ StatusOr<EnvSimNode::IterationResult> EnvSimNode::RunIteration(const IterationRe
     const auto published = Clock::now();
     const int outstanding = PublishObservations(req, t, rec, &x);
     const uint64_t oldest_version = CollectActions(req, t, outstanding, published, &x, &rec);
-    if (req.training && next_command_ &&
-        next_command_->learner_instance() != req.learner_instance) {  // while it waited
+    if (req.training && HeldCommandSupersedes(req.learner_instance)) {  // while it waited
       result.superseded = true;
       return result;
     }
@@ -597,6 +596,10 @@ bool EnvSimNode::SupersededBy(uint64_t instance) {
                                               next_command_->command() != msg::Control::SHUTDOWN);
   if (replaceable)
     if (std::optional<msg::Control> c = TakeCommand(std::chrono::milliseconds(0))) next_command_ = c;
+  return HeldCommandSupersedes(instance);
+}
+
+bool EnvSimNode::HeldCommandSupersedes(uint64_t instance) const {
   return next_command_ && next_command_->learner_instance() != instance;
 }
 

@@ -207,6 +207,7 @@ class EnvSimNode {
   // follow that learner's weights and refuse the old one's observations, so
   // the iteration cannot finish; the command is held for Run.
   bool SupersededBy(uint64_t instance);
+  bool HeldCommandSupersedes(uint64_t instance) const;  // without taking anything
   // Agent k has no live actor: its UAV fails in every environment, and in
   // this slot's record (`rec`, if given) too.
   void FailAgent(int k, StepRecord* rec);
