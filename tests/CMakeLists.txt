@@ -24,6 +24,7 @@ tag_cc_test(NAME envsim_test LABELS unit
        unit/envsim/sim_config_test.cc
        unit/envsim/snapshot_test.cc
        unit/envsim/random_test.cc
+       unit/envsim/slot_deadline_test.cc
   DEPS tag::envsim_core)
 
 # The C++ evaluator against the independent Python implementation of the spec.

@@ -50,7 +50,7 @@ tag_cc_library(NAME rollout_codec
   DEPS tag::envsim_core tag::messages tag::wire_checks)
 
 tag_cc_library(NAME envsim_node
-  HDRS node/envsim_node.h
+  HDRS node/envsim_node.h node/slot_deadline.h
   SRCS node/envsim_node.cc
   DEPS tag::envsim_core tag::rollout_codec tag::dds tag::wire_checks)
 tag_cc_binary(NAME envsim_node_cli OUTPUT_NAME envsim_node SRCS tools/envsim_node_main.cc

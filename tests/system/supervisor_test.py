@@ -66,11 +66,12 @@ class SupervisorTest(unittest.TestCase):
         shutil.rmtree(cls.tmp, ignore_errors=True)
 
     def run_and_kill(self, name, binary, *extra, envsim_id=None, after_episodes=16,
-                     on_kill=None, freeze_s=None, agent=None):
+                     on_kill=None, freeze_s=None, freezes=1, agent=None):
         """Starts the launcher, SIGKILLs its `binary` process (with
         `envsim_id`: the envsim of that --id, with `agent` the actor of that
         --agent; never a standby learner; with
-        `freeze_s`: SIGSTOP, then SIGCONT that many seconds later) once
+        `freeze_s`: SIGSTOP, then SIGCONT that many seconds later, `freezes`
+        times 0.1 s apart) once
         `after_episodes` episodes are recorded, calls on_kill(run folder)
         right after the kill, and returns (exit status, output, run folder)."""
         run = os.path.join(self.tmp, name)
@@ -96,9 +97,11 @@ class SupervisorTest(unittest.TestCase):
             if freeze_s is None:
                 os.kill(victims[0], signal.SIGKILL)
             else:
-                os.kill(victims[0], signal.SIGSTOP)
-                time.sleep(freeze_s)
-                os.kill(victims[0], signal.SIGCONT)
+                for i in range(freezes):
+                    time.sleep(0.1 if i else 0)
+                    os.kill(victims[0], signal.SIGSTOP)
+                    time.sleep(freeze_s)
+                    os.kill(victims[0], signal.SIGCONT)
             if on_kill:
                 on_kill(run)
             out, _ = launcher.communicate(timeout=240)
@@ -227,7 +230,10 @@ class SupervisorTest(unittest.TestCase):
         self.assertTrue(0 <= lost < back, log)  # failed, then served again
 
     def test_a_process_frozen_shorter_than_the_lease_is_not_restarted(self):
-        code, out, run = self.run_and_kill("envsim-paused", "envsim_node", freeze_s=0.3)
+        # Each stop outlasts the 0.25 s deadline of a slot's answers: envsim
+        # must not take the answers waiting in the transport for missed.
+        code, out, run = self.run_and_kill("envsim-paused", "envsim_node", freeze_s=0.3,
+                                           freezes=3, after_episodes=8)
         self.assertEqual(code, 0, out)
         self.assertIn("0 actor kill(s), 0 restart(s)", out)  # positive control: the line is there
         self.assertNotIn("died", out)

@@ -14,6 +14,7 @@
 #include "messages.pb.h"
 #include "services/envsim/run/baseline_runner.h"
 #include "services/envsim/node/rollout_codec.h"
+#include "services/envsim/node/slot_deadline.h"
 
 namespace tag::envsim {
 
@@ -329,13 +330,13 @@ uint64_t EnvSimNode::CollectActions(const IterationRequest& req, int t, int outs
                                     StepRecord* rec) {
   const int K = venv_->spec().num_agents;
   uint64_t oldest_version = UINT64_MAX;
-  const auto deadline =
-      Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
-                         t == 0 ? opt_.first_slot_timeout_s : opt_.action_timeout_s));
+  SlotDeadline deadline(
+      Clock::now(), std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                        t == 0 ? opt_.first_slot_timeout_s : opt_.action_timeout_s)));
   auto next_resend = Clock::now() + kResendInterval;
   while (outstanding > 0 && !stop_) {
     const auto now = Clock::now();
-    if (now >= deadline) break;
+    if (deadline.Passed(now)) break;
     if (req.training && SupersededBy(req.learner_instance)) return oldest_version;
     if (now >= next_resend) {
       // The first exchange after a peer's death was seen to vanish without
@@ -349,7 +350,7 @@ uint64_t EnvSimNode::CollectActions(const IterationRequest& req, int t, int outs
     // Woken once all outstanding answers are in (or at 50 ms, to watch
     // liveliness), not once per answer.
     const std::vector<dds::Sample> batch = action_reader_->TakeAtLeast(
-        outstanding, std::min<Clock::duration>(deadline - now, std::chrono::milliseconds(50)));
+        outstanding, deadline.NextWait(now, std::chrono::milliseconds(50)));
     DrainLiveliness(rec);
     for (int k = 0; k < K; ++k)
       if (x->waiting[k] && !present_[k]) {
