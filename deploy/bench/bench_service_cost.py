@@ -4,14 +4,18 @@ whether two round trips in flight hide it (issue 23 asks for at most 1.2x at
 E = 8):
 
     deploy/bench/bench_service_cost.py [--bin-dir build] [--runs 3] [--episodes 256] [--envs 8]
+                                       [--variants inprocess,service,...]
 
-Three variants, interleaved in each round so the machine's drift falls on
+The variants, interleaved in each round so the machine's drift falls on
 all alike, all seed 1, urban, at the build's defaults:
   inprocess       `tag_learn train --envs E`
   service         deploy/run_local.py --envs E (learner, one envsim, 4 actors)
   service-2x      deploy/run_local.py --envsims 2 --envs E/2: the same
                   episodes byte for byte, two envsims whose obs -> action round
                   trips overlap (each steps while the actors answer the other)
+  service-1actor  deploy/run_local.py --actors-per-process 4: one actor
+                  process answers all four UAVs (fewer wake-ups a slot: one
+                  process woken by the observations instead of four)
 For each: the steady ms/episode (as deploy/bench/bench_training.py), its
 ratio to inprocess, and the CPU time each kind of process used (read from
 /proc while the run goes, summed over the processes of that kind the run
@@ -37,6 +41,7 @@ from tagtools.tables import markdown_table  # noqa: E402
 KIND_OF = {"tag_learn": "learner", "learner": "learner", "envsim_node": "envsim", "actor": "actors"}
 KINDS = ("learner", "envsim", "actors")
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
+VARIANTS = ("inprocess", "service", "service-2x", "service-1actor")
 SLOTS_PER_EPISODE = 200  # deploy/configs/urban.yaml's episode.slots, which both trainers use
 
 
@@ -80,6 +85,8 @@ def run_variant(variant, args, run_dir):
         cmd = [sys.executable, tp.RUN_LOCAL, "--bin-dir", b, "--episodes", str(args.episodes),
                "--envs", str(args.envs // envsims), "--envsims", str(envsims), "--seed", "1",
                "--run-dir", run_dir, "--checkpoint-every", "1000"]
+        if variant == "service-1actor":
+            cmd += ["--actors-per-process", "4"]
     last = {}
     with open(run_dir + ".log", "w") as log:
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)
@@ -101,12 +108,17 @@ def main():
     p.add_argument("--runs", type=int, default=3)
     p.add_argument("--episodes", type=int, default=256)
     p.add_argument("--envs", type=int, default=8)
+    p.add_argument("--variants", default=",".join(VARIANTS),
+                   help="comma-separated, of " + ", ".join(VARIANTS) + " (the first is the base)")
     args = p.parse_args()
+    variants = args.variants.split(",")
+    unknown = [v for v in variants if v not in VARIANTS]
+    if unknown or len(set(variants)) != len(variants):
+        p.error(f"--variants {args.variants}: each once, of {', '.join(VARIANTS)}")
     if args.envs < 2 or args.envs % 2:
         p.error("--envs must be even (service-2x gives each envsim half)")
     if args.episodes < 3 * args.envs or args.episodes % args.envs:
         p.error("--episodes must be a multiple of --envs, at least 3 x --envs")
-    variants = ["inprocess", "service", "service-2x"]
     ms, cpu = {v: [] for v in variants}, {v: [] for v in variants}
     tmp = tempfile.mkdtemp(prefix="tag_bench_service_cost_")
     try:
@@ -121,7 +133,7 @@ def main():
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     slots = args.episodes // args.envs * SLOTS_PER_EPISODE  # steps of the E environments
-    base = statistics.median(ms["inprocess"])
+    base = statistics.median(ms[variants[0]])
     rows = []
     for v in variants:
         med = statistics.median(ms[v])
@@ -131,7 +143,7 @@ def main():
         rows.append(row)
     print()
     print("\n".join(markdown_table(
-        ["variant", "ms/episode", "/ inprocess", "learner CPU ms/slot", "envsim CPU ms/slot",
+        ["variant", "ms/episode", f"/ {variants[0]}", "learner CPU ms/slot", "envsim CPU ms/slot",
          "actors CPU ms/slot"], rows)))
     print(f"\n(medians of {args.runs} runs, {args.episodes} episodes, E = {args.envs}; a slot: "
           f"one step of all E environments; CPU: user + system)")
