@@ -15,8 +15,19 @@
   (task A runs 0, 5, 10 -> 0, 0.5, 1), turned round for handoffs (fewer is
   better: 10 -> 0), and never sign-flipped where K-Means is below random;
 - marl_eval_json: the layout environment -> task -> method -> run_<seed> ->
-  step_k {step_count, metric lists} with absolute_metrics the last step's.
+  step_k {step_count, metric lists} with absolute_metrics the last step's;
+- regimes.py on a results folder made here: MLP-MAPPO covers 0.5 in every
+  task and seed, TAG-MAPPO 0.6/0.7/0.8 (seeds 1-3) in standard, 0.6 in
+  merging, 0.45 in evacuation: differences 0.2 +- t(0.975, 2) 0.1 / sqrt 3
+  = 0.248 (not clear of 0), +0.100 and -0.050 with no spread (clear), P =
+  (1 + 1 + 1 + 1 + 0 + 0) / 6 = 0.67; an earlier point, a zero-shot fleet
+  and a baseline in the file change nothing; PART:urban leaves out the
+  file's other scenario, a missing one is named.
 """
+import csv
+import gzip
+import subprocess
+import tempfile
 import os
 import sys
 import unittest
@@ -104,6 +115,75 @@ class EvaluationTest(unittest.TestCase):
         self.assertEqual(run["step_1"]["step_count"], 16)
         self.assertEqual(run["step_0"]["coverage"], [8.0, 9.0])
         self.assertEqual(run["absolute_metrics"]["reward"], [16.0, 17.0])
+
+
+class RegimesTest(unittest.TestCase):
+    REGIMES = os.path.join(os.path.abspath(sys.argv[1]), "deploy", "study", "regimes.py")
+
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="tag_regimes_")
+        self.part = os.path.join(self.tmp, "k8-f50-urban")
+        os.makedirs(self.part)
+        with open(os.path.join(self.part, "plan.yaml"), "w") as f:
+            f.write("name: beyond-k8-f50\nepisodes: 2000\nconfig: deploy/configs/fleets/k8.yaml\n"
+                    "set: [failure.share=0.5, failure.staggered=true, "
+                    "reward.handoff_weight=0.0294118]\n")
+        tag = {"standard": {1: 0.6, 2: 0.7, 3: 0.8}, "merging": {1: 0.6, 2: 0.6, 3: 0.6},
+               "evacuation": {1: 0.45, 2: 0.45, 3: 0.45}}
+        rows = []
+
+        def add(method, scenario, seed, trained, phase, coverage):
+            for failure in ("none", "one"):
+                for episode in (0, 1):
+                    rows.append([method, scenario, seed, trained, phase, failure, episode,
+                                 100 * coverage, coverage, 0.5, 10, 1e4])
+        for phase, by_seed in tag.items():
+            for seed, coverage in by_seed.items():
+                add("tag-mappo", "urban", seed, 2000, phase, coverage)
+                add("mlp-mappo", "urban", seed, 2000, phase, 0.5)
+                add("tag-mappo", "urban", seed, 1000, phase, 0.0)  # an earlier point
+                add("mlp-mappo", "urban@k12", seed, 2000, phase, 0.9)  # another fleet
+                add("kmeans", "urban", seed, 0, phase, 0.99)
+                for method in ("tag-mappo", "mlp-mappo"):  # a second scenario, level
+                    add(method, "rural", seed, 2000, phase, 0.3)
+        with gzip.open(os.path.join(self.part, "evaluation.csv.gz"), "wt", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(evaluate.COLUMNS)
+            w.writerows(rows)
+
+    def tearDown(self):
+        import shutil
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def run_regimes(self, *parts):
+        out = os.path.join(self.tmp, "regimes.md")
+        done = subprocess.run([sys.executable, self.REGIMES, *parts, "--out", out],
+                              capture_output=True, text=True)
+        lines = open(out).read().splitlines() if done.returncode == 0 else []
+        return done, lines
+
+    def test_the_row_by_hand(self):
+        done, lines = self.run_regimes(self.part)
+        self.assertEqual(done.returncode, 0, done.stderr)
+        self.assertEqual([line.split("|")[4].strip() for line in lines if line.startswith("| 8 ")],
+                         ["rural", "urban"])  # a row a scenario
+        done, lines = self.run_regimes(self.part + ":urban")
+        self.assertEqual(done.returncode, 0, done.stderr)
+        rows = [line for line in lines if line.startswith("| 8 ")]
+        self.assertEqual(len(rows), 1, lines)
+        cells = [c.strip() for c in rows[0].strip("|").split("|")]
+        self.assertEqual(cells[:6], ["8", "50%, staggered", "0.0294", "urban", "2000", "3"])
+        self.assertEqual(cells[6], "+0.200 [-0.048, +0.448]")
+        self.assertEqual(cells[7], "**+0.100 [+0.100, +0.100]**")
+        self.assertEqual(cells[8], "**-0.050 [-0.050, -0.050]**")
+        self.assertEqual(cells[9], "0.67 [0.67, 0.67]")
+        self.assertEqual(cells[10], "0.67 [0.67, 0.67]")
+
+    def test_a_missing_scenario_is_named(self):
+        done, _ = self.run_regimes(self.part + ":suburban")
+        self.assertEqual(done.returncode, 2)
+        self.assertIn("no tag-mappo and mlp-mappo runs in scenario 'suburban' (it has rural, urban)",
+                      done.stderr)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,204 @@
+#!/usr/bin/python3
+"""Where a topology-aware critic wins: one row per regime (fleet size,
+failures, scenario) of TAG-MAPPO against MLP-MAPPO, read from committed
+results folders alone:
+
+    deploy/study/regimes.py PART [PART ...] [--out FILE.md] [--figure FILE.png]
+    PART = docs/results/<plan>-<date>/<part>[:<scenario>]   (default: every scenario in it)
+
+Each PART is a folder publish.py filled (evaluation.csv.gz, plan.yaml). Per
+regime, at the end of training, greedy, both failure settings averaged, as
+in evaluate.py: the paired difference TAG-MAPPO - MLP-MAPPO per phase in
+coverage (over the seeds both have, 95 % Student-t interval, bold when the
+interval clears 0), and P(TAG-MAPPO > MLP-MAPPO) over the regime's six tasks
+(phase x failure) in coverage and in reward with its stratified-bootstrap
+interval. The probability of improvement compares runs within a task only,
+so it needs no normalisation. The figure shows the coverage differences.
+"""
+import argparse
+import csv
+import gzip
+import os
+import sys
+
+import numpy as np
+import yaml
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from tagtools import evaluation  # noqa: E402
+from tagtools.fleets import fleet_size  # noqa: E402
+from tagtools.stats import paired_difference, probability_of_improvement_interval  # noqa: E402
+from tagtools.tables import markdown_table  # noqa: E402
+
+REFERENCE, OTHER = "tag-mappo", "mlp-mappo"
+PAPER_HANDOFF_WEIGHT = 0.1  # the spec's 0.1 C_ho
+
+
+def read_evaluation_csv(path):
+    """evaluate.py's evaluation.csv.gz as rows in collect()'s types."""
+    ints = ("seed", "trained", "episode")
+    with gzip.open(path, "rt", newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows or any(c not in rows[0] for c in evaluation.METRICS + ints):
+        raise ValueError(f"{path}: not an evaluation.csv.gz of evaluate.py (columns "
+                         f"{sorted(rows[0]) if rows else 'none'})")
+    for r in rows:
+        for c in ints:
+            r[c] = int(r[c])
+        for m in evaluation.METRICS:
+            r[m] = float(r[m])
+    return rows
+
+
+def regime_of(plan):
+    """(fleet size, failures as text, handoff weight) of a study plan."""
+    sets = dict(s.split("=", 1) for s in plan.get("set") or [])
+    if "failure.share" in sets:
+        failures = f"{float(sets['failure.share']):.0%}"
+    elif "failure.count" in sets:
+        failures = f"{sets['failure.count']} UAVs"
+    else:
+        failures = "1 UAV"
+    if sets.get("failure.staggered") == "true":
+        failures += ", staggered"
+    weight = float(sets.get("reward.handoff_weight", PAPER_HANDOFF_WEIGHT))
+    return fleet_size(plan.get("config"), plan.get("set") or []), failures, weight
+
+
+def by_seed(final, method, scenario, phase):
+    """{seed: the metric averaged over both failure settings} (seeds in both)."""
+    per = [final.get((method, scenario, phase, f), {}) for f in evaluation.FAILURES]
+    per = [d for d in per if d]
+    seeds = set.intersection(*(set(d) for d in per)) if per else set()
+    return {s: float(np.mean([d[s] for d in per])) for s in seeds}
+
+
+def task_matrix(final, method, scenario):
+    """[seeds, tasks] of one method over the scenario's phase x failure tasks
+    (seeds all tasks have), the tasks in evaluate.py's order so that the
+    bootstrap draws, and so the intervals, are its own."""
+    tasks = sorted((p, f) for p in evaluation.PHASES for f in evaluation.FAILURES)
+    per = [final.get((method, scenario, p, f), {}) for p, f in tasks]
+    seeds = sorted(set.intersection(*(set(d) for d in per)))
+    return np.array([[d[s] for d in per] for s in seeds], dtype=float)
+
+
+def regime_rows(part, scenario_wanted):
+    """One row a scenario of `part`: its regime and the comparisons."""
+    with open(os.path.join(part, "plan.yaml")) as f:
+        plan = yaml.safe_load(f)
+    rows = read_evaluation_csv(os.path.join(part, "evaluation.csv.gz"))
+    rows = [r for r in rows if evaluation.split_fleet(r["scenario"])[1] is None]  # not zero-shot
+    uavs, failures, weight = regime_of(plan)
+    cover, reward = evaluation.final_scores(rows, "coverage"), evaluation.final_scores(rows, "reward")
+    scenarios = sorted({k[1] for k in cover if k[0] in (REFERENCE, OTHER)})
+    if scenario_wanted:
+        if scenario_wanted not in scenarios:
+            raise ValueError(f"{part}: no {REFERENCE} and {OTHER} runs in scenario "
+                             f"'{scenario_wanted}' (it has {', '.join(scenarios) or 'none'})")
+        scenarios = [scenario_wanted]
+    out = []
+    for scenario in scenarios:
+        phases = {}
+        for phase in evaluation.PHASES:
+            phases[phase] = paired_difference(by_seed(cover, REFERENCE, scenario, phase),
+                                              by_seed(cover, OTHER, scenario, phase))
+        p_cov = probability_of_improvement_interval(task_matrix(cover, REFERENCE, scenario),
+                                                    task_matrix(cover, OTHER, scenario))
+        p_rew = probability_of_improvement_interval(task_matrix(reward, REFERENCE, scenario),
+                                                    task_matrix(reward, OTHER, scenario))
+        out.append({"part": part, "scenario": scenario, "uavs": uavs, "failures": failures,
+                    "handoff_weight": weight, "episodes": plan.get("episodes"),
+                    "seeds": min(n for _, _, n in phases.values()), "phases": phases,
+                    "p_coverage": p_cov, "p_reward": p_rew})
+    return out
+
+
+def difference_text(mean, half, n):
+    if n < 2:
+        return f"{mean:+.3f} (n={n})"
+    text = f"{mean:+.3f} [{mean - half:+.3f}, {mean + half:+.3f}]"
+    return f"**{text}**" if mean - half > 0 or mean + half < 0 else text
+
+
+def report(regimes, root, command):
+    header = ["K_U", "failures", "λ_ho", "scenario", "episodes", "seeds",
+              "Δ coverage standard", "Δ coverage merging", "Δ coverage evacuation",
+              "P(TAG > MLP) coverage", "P(TAG > MLP) reward", "folder"]
+    table = []
+    for g in regimes:
+        cells = [str(g["uavs"]), g["failures"], f"{g['handoff_weight']:.3g}", g["scenario"],
+                 str(g["episodes"]), str(g["seeds"])]
+        cells += [difference_text(*g["phases"][p]) for p in evaluation.PHASES]
+        cells += ["{:.2f} [{:.2f}, {:.2f}]".format(*g["p_coverage"]),
+                  "{:.2f} [{:.2f}, {:.2f}]".format(*g["p_reward"])]
+        name = "/".join(os.path.normpath(g["part"]).split(os.sep)[-2:])  # <plan>-<date>/<part>
+        cells.append(f"[{name}]({os.path.relpath(g['part'], root)}/README.md)")
+        table.append(cells)
+    return ["# Where the topology-aware critic wins: TAG-MAPPO against MLP-MAPPO by regime", "",
+            "Generated from the committed results folders' `evaluation.csv.gz` and "
+            "`plan.yaml` by", "", "```", command, "```", "", "Greedy evaluation apart from training, at the "
+            "end of training; Δ = TAG-MAPPO − MLP-MAPPO coverage per phase, both failure "
+            "settings averaged, paired over seeds with its 95 % Student-t interval (**bold**: "
+            "clear of 0); P over the six tasks (phase × failure) with its 95 % "
+            "stratified-bootstrap interval.", ""] + markdown_table(header, table)
+
+
+def figure(regimes, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7.5, 0.45 * len(regimes) + 1.4))
+    offsets = {p: o for p, o in zip(evaluation.PHASES, (-0.22, 0.0, 0.22))}
+    markers = {"standard": "o", "merging": "s", "evacuation": "^"}
+    for i, g in enumerate(regimes):
+        for phase in evaluation.PHASES:
+            mean, half, n = g["phases"][phase]
+            ax.errorbar(mean, i + offsets[phase], xerr=half if n > 1 else None,
+                        fmt=markers[phase], color=f"C{evaluation.PHASES.index(phase)}",
+                        label=phase if i == 0 else None, capsize=2, ms=4)
+    ax.axvline(0, color="grey", lw=0.8)
+    ax.set_yticks(range(len(regimes)))
+    ax.set_yticklabels([f"K_U={g['uavs']}, {g['failures'].split(',')[0]}, {g['scenario']} "
+                        f"(n={g['seeds']})" for g in regimes], fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xlabel("coverage, TAG-MAPPO − MLP-MAPPO (greedy, end of training, 95 % CI)")
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("parts", nargs="+", metavar="PART")
+    p.add_argument("--out", help="the Markdown table (default: print it)")
+    p.add_argument("--figure", help="a PNG of the coverage differences")
+    a = p.parse_args()
+    regimes = []
+    try:
+        for spec in a.parts:
+            part, _, scenario = spec.partition(":")
+            for needed in ("evaluation.csv.gz", "plan.yaml"):
+                if not os.path.isfile(os.path.join(part, needed)):
+                    raise ValueError(f"{part}: no {needed} (not a results folder of publish.py)")
+            regimes += regime_rows(part, scenario or None)
+    except (ValueError, OSError, yaml.YAMLError) as e:
+        print(f"regimes: error: {e}", file=sys.stderr)
+        return 2
+    command = " \\\n    ".join(["/usr/bin/python3 deploy/study/regimes.py"] + a.parts + (
+        [f"--out {a.out}"] if a.out else []) + ([f"--figure {a.figure}"] if a.figure else []))
+    lines = report(regimes, os.path.dirname(os.path.abspath(a.out)) if a.out else os.getcwd(),
+                   command)
+    if a.out:
+        with open(a.out, "w") as f:
+            f.write("\n".join(lines) + "\n")
+    else:
+        print("\n".join(lines))
+    if a.figure:
+        figure(regimes, a.figure)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
