@@ -17,14 +17,12 @@ Numbers keep 5 significant digits. A tune study's trial runs are named
 <method>-trial<NNN>-<run>. Prints what it wrote and the total size.
 """
 import argparse
-import csv
 import glob
-import gzip
 import os
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from tagtools.runs import TIMING_COLUMNS, read_rows  # noqa: E402
+from tagtools.runs import TIMING_COLUMNS, read_rows, write_csv_gz  # noqa: E402
 
 EPISODE_COLUMNS = ["reward", "coverage", "jain", "handoffs", "energy_efficiency_bps_per_w",
                    "alive_uavs_end"]
@@ -37,14 +35,6 @@ def short(v):
         return v
 
 
-def write_gz(path, header, rows):
-    with gzip.open(path + ".tmp", "wt", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(header)
-        w.writerows(rows)
-    os.replace(path + ".tmp", path)
-
-
 def compact_run(folder, name, out, every):
     written = []
     updates = read_rows(os.path.join(folder, "train.csv"))
@@ -52,7 +42,7 @@ def compact_run(folder, name, out, every):
         keep = [c for c in updates[0] if c not in TIMING_COLUMNS]
         picked = [r for i, r in enumerate(updates) if i % every == every - 1 or i == len(updates) - 1]
         path = os.path.join(out, f"{name}.updates.csv.gz")
-        write_gz(path, keep, [[short(r[c]) for c in keep] for r in picked])
+        write_csv_gz(path, keep, [[short(r[c]) for c in keep] for r in picked])
         written.append(path)
     episodes = read_rows(os.path.join(folder, "metrics.csv"))
     if episodes:
@@ -62,7 +52,7 @@ def compact_run(folder, name, out, every):
             rows.append([block[0]["episode"], block[0]["phase"], len(block)] +
                         [short(sum(float(r[c]) for r in block) / len(block)) for c in EPISODE_COLUMNS])
         path = os.path.join(out, f"{name}.episodes.csv.gz")
-        write_gz(path, ["first_episode", "phase", "episodes"] + EPISODE_COLUMNS, rows)
+        write_csv_gz(path, ["first_episode", "phase", "episodes"] + EPISODE_COLUMNS, rows)
         written.append(path)
     return written
 

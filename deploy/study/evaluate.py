@@ -25,9 +25,7 @@ A task's score is min-max normalised over every method's runs of the task
 (score_matrices).
 """
 import argparse
-import csv
 import datetime
-import gzip
 import json
 import os
 import re
@@ -40,6 +38,7 @@ from tagtools import evaluation  # noqa: E402
 from tagtools.methods import BASELINES, label, ordered  # noqa: E402
 from tagtools.stats import (interval_verdict, iqm_interval, paired_difference,  # noqa: E402
                             probability_of_improvement_interval)
+from tagtools.runs import write_csv_gz  # noqa: E402
 from tagtools.study import write_report  # noqa: E402
 from tagtools.tables import markdown_table  # noqa: E402
 
@@ -52,15 +51,6 @@ def plain(v):
     if isinstance(v, float):
         return f"{v:.6g}"
     return str(v)
-
-
-def write_csv_gz(rows, path):
-    with gzip.open(path + ".tmp", "wt", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(COLUMNS)
-        for r in rows:
-            w.writerow([plain(r[c]) for c in COLUMNS])
-    os.replace(path + ".tmp", path)
 
 
 # Metrics where less is better: their scores and verdicts are turned round.
@@ -191,7 +181,8 @@ def main():
     if not rows:
         print(f"evaluate: error: '{a.study}' holds no evaluation/*/*/metrics.csv", file=sys.stderr)
         return 2
-    write_csv_gz(rows, os.path.join(a.study, "evaluation.csv.gz"))
+    write_csv_gz(os.path.join(a.study, "evaluation.csv.gz"), COLUMNS,
+                 ([plain(r[c]) for c in COLUMNS] for r in rows))
     with open(os.path.join(a.study, "marl_eval.json"), "w") as f:
         json.dump(evaluation.marl_eval_json(rows), f, separators=(",", ":"))
     # The reward's report is evaluation.md; another metric's evaluation-<metric>.md beside it.

@@ -5,6 +5,8 @@ A study's run folder is named <method>-<scenario>-s<seed> (methods may hold
 dashes); the launcher adds a time stamp to its default folder.
 """
 import csv
+import gzip
+import io
 import json
 import os
 
@@ -14,6 +16,18 @@ TEXT_COLUMNS = {"method", "scenario", "phase"}
 # Columns that measure time, not the algorithm: compared runs leave them out.
 TIMING_COLUMNS = {"wall_time_s", "rollout_s", "update_s", "env_steps_per_s",
                   "seconds_per_episode"}
+
+
+def write_csv_gz(path, header, rows):
+    """A CSV, gzipped with no time stamp in its header (the same rows give the
+    same bytes, so a results folder written again shows no change in git),
+    written beside and moved into place."""
+    with gzip.GzipFile(path + ".tmp", "wb", mtime=0) as raw, \
+            io.TextIOWrapper(raw, newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        w.writerows(rows)
+    os.replace(path + ".tmp", path)
 
 
 def run_name(method, scenario, seed):

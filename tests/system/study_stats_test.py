@@ -117,6 +117,20 @@ class EvaluationTest(unittest.TestCase):
         self.assertEqual(run["absolute_metrics"]["reward"], [16.0, 17.0])
 
 
+class CsvGzTest(unittest.TestCase):
+    def test_no_time_stamp_so_the_same_rows_give_the_same_bytes(self):
+        from tagtools.runs import write_csv_gz
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "a.csv.gz")
+            write_csv_gz(path, ["x", "y"], [[1, 0.5], [2, 0.25]])
+            with open(path, "rb") as f:
+                head = f.read(8)
+            self.assertEqual(head[:2], b"\x1f\x8b")  # RFC 1952: ID1 ID2
+            self.assertEqual(head[4:8], b"\0\0\0\0")  # MTIME: 0, none
+            with gzip.open(path, "rb") as f:  # the csv module's line ends, as before
+                self.assertEqual(f.read(), b"x,y\r\n1,0.5\r\n2,0.25\r\n")
+
+
 class RegimesTest(unittest.TestCase):
     REGIMES = os.path.join(os.path.abspath(sys.argv[1]), "deploy", "study", "regimes.py")
 
