@@ -16,8 +16,6 @@ interval. The probability of improvement compares runs within a task only,
 so it needs no normalisation. The figure shows the coverage differences.
 """
 import argparse
-import csv
-import gzip
 import os
 import sys
 
@@ -32,22 +30,6 @@ from tagtools.tables import markdown_table  # noqa: E402
 
 REFERENCE, OTHER = "tag-mappo", "mlp-mappo"
 PAPER_HANDOFF_WEIGHT = 0.1  # the spec's 0.1 C_ho
-
-
-def read_evaluation_csv(path):
-    """evaluate.py's evaluation.csv.gz as rows in collect()'s types."""
-    ints = ("seed", "trained", "episode")
-    with gzip.open(path, "rt", newline="") as f:
-        rows = list(csv.DictReader(f))
-    if not rows or any(c not in rows[0] for c in evaluation.METRICS + ints):
-        raise ValueError(f"{path}: not an evaluation.csv.gz of evaluate.py (columns "
-                         f"{sorted(rows[0]) if rows else 'none'})")
-    for r in rows:
-        for c in ints:
-            r[c] = int(r[c])
-        for m in evaluation.METRICS:
-            r[m] = float(r[m])
-    return rows
 
 
 def regime_of(plan):
@@ -87,7 +69,7 @@ def regime_rows(part, scenario_wanted):
     """One row a scenario of `part`: its regime and the comparisons."""
     with open(os.path.join(part, "plan.yaml")) as f:
         plan = yaml.safe_load(f)
-    rows = read_evaluation_csv(os.path.join(part, "evaluation.csv.gz"))
+    rows = evaluation.read_csv_gz(os.path.join(part, "evaluation.csv.gz"))
     rows = [r for r in rows if evaluation.split_fleet(r["scenario"])[1] is None]  # not zero-shot
     uavs, failures, weight = regime_of(plan)
     cover, reward = evaluation.final_scores(rows, "coverage"), evaluation.final_scores(rows, "reward")

@@ -25,6 +25,8 @@ The protocol (a plan's `evaluation:` settings, these defaults):
 Greedy means the most probable action for MAPPO and the argmax Q for QMIX
 (epsilon = 0), as an actor in evaluation acts.
 """
+import csv
+import gzip
 import os
 import re
 
@@ -158,6 +160,25 @@ def collect(study_root):
                        "phase": phase, "failure": failure, "episode": int(r["episode"])}
                 row.update({m: float(r[m]) for m in METRICS})
                 rows.append(row)
+    return rows
+
+
+def read_csv_gz(path):
+    """evaluate.py's evaluation.csv.gz (a results folder's) as collect()'s rows."""
+    ints = ("seed", "trained", "episode")
+    with gzip.open(path, "rt", newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows or any(c not in rows[0] for c in METRICS + ints):
+        raise ValueError(f"{path}: not an evaluation.csv.gz of evaluate.py (columns "
+                         f"{sorted(rows[0]) if rows else 'none'})")
+    for line, r in enumerate(rows, start=2):
+        try:
+            for c in ints:
+                r[c] = int(r[c])
+            for m in METRICS:
+                r[m] = float(r[m])
+        except (TypeError, ValueError):
+            raise ValueError(f"{path}: line {line}: not a number where one belongs") from None
     return rows
 
 

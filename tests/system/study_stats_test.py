@@ -22,7 +22,8 @@
   = 0.248 (not clear of 0), +0.100 and -0.050 with no spread (clear), P =
   (1 + 1 + 1 + 1 + 0 + 0) / 6 = 0.67; an earlier point, a zero-shot fleet
   and a baseline in the file change nothing; PART:urban leaves out the
-  file's other scenario, a missing one is named.
+  file's other scenario, a missing one is named, and so is the line of a
+  value that is no number.
 """
 import csv
 import gzip
@@ -192,6 +193,19 @@ class RegimesTest(unittest.TestCase):
         self.assertEqual(cells[8], "**-0.050 [-0.050, -0.050]**")
         self.assertEqual(cells[9], "0.67 [0.67, 0.67]")
         self.assertEqual(cells[10], "0.67 [0.67, 0.67]")
+
+    def test_a_value_that_is_no_number_is_named_by_line(self):
+        path = os.path.join(self.part, "evaluation.csv.gz")
+        with gzip.open(path, "rt", newline="") as f:
+            lines = f.read().splitlines()
+        cells = lines[3].split(",")
+        cells[evaluate.COLUMNS.index("coverage")] = "x"
+        lines[3] = ",".join(cells)
+        with gzip.open(path, "wt", newline="") as f:
+            f.write("\n".join(lines) + "\n")
+        done, _ = self.run_regimes(self.part)
+        self.assertEqual(done.returncode, 2)
+        self.assertIn(f"{path}: line 4: not a number where one belongs", done.stderr)
 
     def test_a_missing_scenario_is_named(self):
         done, _ = self.run_regimes(self.part + ":suburban")
