@@ -152,16 +152,12 @@ def task_report(rows, reference, metric, heading, expected=()):
         phase_rows = []
         for scenario in sorted({t[0] for t in tasks}):
             for phase in [p for p in evaluation.PHASES if any(t[1] == p for t in tasks)]:
-                def by_seed(m):
-                    per = [final.get((m, scenario, phase, f), {}) for f in evaluation.DEFAULTS["failures"]]
-                    per = [d for d in per if d]
-                    seeds = set.intersection(*(set(d) for d in per)) if per else set()
-                    return {s: float(np.mean([d[s] for d in per])) for s in seeds}
-                ref = by_seed(reference)
+                ref = evaluation.phase_by_seed(final, reference, scenario, phase)
                 for m in methods:
                     if m == reference:
                         continue
-                    mean, half, n = paired_difference(ref, by_seed(m))
+                    mean, half, n = paired_difference(
+                        ref, evaluation.phase_by_seed(final, m, scenario, phase))
                     if n:
                         phase_rows.append([scenario, phase, label(m),
                                            f"{mean:+.4g} [{mean - half:+.4g}, {mean + half:+.4g}] (n={n})",

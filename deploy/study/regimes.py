@@ -47,14 +47,6 @@ def regime_of(plan):
     return fleet_size(plan.get("config"), plan.get("set") or []), failures, weight
 
 
-def by_seed(final, method, scenario, phase):
-    """{seed: the metric averaged over both failure settings} (seeds in both)."""
-    per = [final.get((method, scenario, phase, f), {}) for f in evaluation.FAILURES]
-    per = [d for d in per if d]
-    seeds = set.intersection(*(set(d) for d in per)) if per else set()
-    return {s: float(np.mean([d[s] for d in per])) for s in seeds}
-
-
 def task_matrix(final, method, scenario):
     """[seeds, tasks] of one method over the scenario's phase x failure tasks
     (seeds all tasks have), the tasks in evaluate.py's order so that the
@@ -83,8 +75,9 @@ def regime_rows(part, scenario_wanted):
     for scenario in scenarios:
         phases = {}
         for phase in evaluation.PHASES:
-            phases[phase] = paired_difference(by_seed(cover, REFERENCE, scenario, phase),
-                                              by_seed(cover, OTHER, scenario, phase))
+            phases[phase] = paired_difference(
+                evaluation.phase_by_seed(cover, REFERENCE, scenario, phase),
+                evaluation.phase_by_seed(cover, OTHER, scenario, phase))
         p_cov = probability_of_improvement_interval(task_matrix(cover, REFERENCE, scenario),
                                                     task_matrix(cover, OTHER, scenario))
         p_rew = probability_of_improvement_interval(task_matrix(reward, REFERENCE, scenario),

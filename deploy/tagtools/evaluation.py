@@ -198,6 +198,16 @@ def final_scores(rows, metric="reward"):
     return {k: {s: sum(v) / len(v) for s, v in by_seed.items()} for k, by_seed in acc.items()}
 
 
+def phase_by_seed(final, method, scenario, phase):
+    """{seed: a final_scores() metric averaged over both failure settings}
+    of one method and phase (the seeds every setting has): what the paired
+    per-phase differences pair."""
+    per = [final.get((method, scenario, phase, f), {}) for f in DEFAULTS["failures"]]
+    per = [d for d in per if d]
+    seeds = set.intersection(*(set(d) for d in per)) if per else set()
+    return {s: sum(d[s] for d in per) / len(per) for s in seeds}
+
+
 def marl_eval_json(rows, environment="tag-uav-network"):
     """The evaluations in marl-eval's raw-data layout (instadeepai/marl-eval:
     environment -> task -> algorithm -> run -> step_k {step_count, metric:
