@@ -51,6 +51,27 @@ tag_cc_benchmark(NAME dds_benchmark
   DEPS tag::dds)
 target_compile_definitions(dds_benchmark PRIVATE TAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# Data-sharing delivery needs a bounded, unkeyed type: a benchmark's own.
+if(TAG_BUILD_BENCHMARKS)
+set(TAG_BENCH_IDL_OUT ${PROJECT_BINARY_DIR}/generated/bench)
+file(MAKE_DIRECTORY ${TAG_BENCH_IDL_OUT})
+set(TAG_BOUNDED_SRCS
+  ${TAG_BENCH_IDL_OUT}/bounded_envelope.cxx ${TAG_BENCH_IDL_OUT}/bounded_envelopePubSubTypes.cxx)
+add_custom_command(
+  OUTPUT ${TAG_BOUNDED_SRCS}
+  COMMAND ${TAG_FASTDDSGEN} -replace -d ${TAG_BENCH_IDL_OUT}
+          ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/bounded_envelope.idl
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/bounded_envelope.idl
+  COMMENT "fastddsgen bounded_envelope.idl"
+  VERBATIM)
+tag_cc_benchmark(NAME dds_datasharing_benchmark
+  SRCS benchmark/dds_datasharing_benchmark.cc ${TAG_BOUNDED_SRCS}
+  DEPS fastrtps fastcdr)
+target_include_directories(dds_datasharing_benchmark PRIVATE ${TAG_BENCH_IDL_OUT})
+target_include_directories(dds_datasharing_benchmark PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(dds_datasharing_benchmark PRIVATE TAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+
 tag_cc_benchmark(NAME learner_benchmark
   SRCS benchmark/learner_benchmark.cc
   DEPS tag::learn)

@@ -1,17 +1,25 @@
 // The floor of the obs -> action round trip, over the project's DDS helpers
 // (tag::dds) and nothing else: no simulation, no learner, no inference.
-//   * BM_DdsRoundTrip/2600/1/500: one ping-pong between two processes, with
-//     the payload of an actor's observations (E = 16: 2.6 KB).
-//   * BM_DdsRoundTrip/2600/4/2000: a slot's pattern: one message to each of
-//     4 echo processes (the actors), 4 answers back, and 2 ms between rounds
+// Args {payload bytes per agent, agents, echo processes, pause us, mode}:
+//   * /2600/1/1/500/0: one ping-pong between two processes, with the
+//     payload of an actor's observations (E = 16: 2.6 KB).
+//   * /2600/4/4/2000/0: a slot's pattern: one message to each of 4 echo
+//     processes (the actors), 4 answers back, and 2 ms between rounds
 //     (envsim's step), so every echo process is asleep when its ping comes.
-//   * BM_DdsRoundTrip/10400/4/2000/1: the same with one message of all four
-//     observations that every echo process reads (a wire contract with one
-//     observation message per slot instead of one per agent).
+//   * /2600/4/4/2000/1: the same with one message of all four observations
+//     that every echo process reads (one observation message per slot).
+//   * /2600/4/1/2000/0: one echo process for the four agents
+//     (run_local.py --actors-per-process 4): a message per agent each way.
+//   * /2600/4/1/2000/2: the same batched: one message of the four agents'
+//     observations to the process, one answer of all four back.
 // The echo processes answer on the receive thread with SCHED_BATCH, as the
 // actors do; this one waits in TakeAtLeast, as envsim does.
 //   build/tests/dds_benchmark [--profile deploy/qos/local_shm.xml] [benchmark flags]
-// Counters: p50_us, p90_us and p99_us of the round trip (real time).
+// Counters: p50_us, p90_us and p99_us of the round trip (real time), and
+// cpu_us: the CPU time (user + system) of this process and the echo
+// processes together per round, from the first round to the last (the
+// start-up and discovery left out): on two cores the messages' CPU, not
+// the wait, is what a slot pays.
 #include <benchmark/benchmark.h>
 #include <sched.h>
 #include <spawn.h>
@@ -29,6 +37,7 @@
 
 #include "common/dds/dds.h"
 #include "common/quantile.h"
+#include "process_cpu.h"
 
 extern char** environ;
 
@@ -45,25 +54,40 @@ constexpr uint32_t kStopKey = 0xFFFFFFFFu;
 std::string g_profile = TAG_SOURCE_DIR "/deploy/qos/local_shm.xml";
 int g_domain = 0;
 
-// Echo process k: answers every ping on its topic with the payload (keyed k)
-// until told to stop.
-int RunEcho(int domain, const std::string& profile, int k, bool shared_ping) {
+enum class Mode { kPerAgent = 0, kSharedPing = 1, kBatched = 2 };
+
+// Echo process serving agents [first, first + count): answers every ping on
+// their topics with the payload, keyed by the agent (batched: one answer of
+// all its agents, keyed by the first), until told to stop.
+int RunEcho(int domain, const std::string& profile, int first, int count, Mode mode) {
   // As the actors run by default (services/actor: --scheduling batch).
   sched_param param{};
   if (sched_setscheduler(0, SCHED_BATCH, &param) != 0) std::perror("echo: SCHED_BATCH");
   tag::dds::DdsContext dds;
-  if (tag::Status s = dds.Init(domain, profile, "tag-bench-echo-" + std::to_string(k)); !s.ok()) {
-    std::fprintf(stderr, "echo %d: %s\n", k, s.message().c_str());
+  if (tag::Status s = dds.Init(domain, profile, "tag-bench-echo-" + std::to_string(first));
+      !s.ok()) {
+    std::fprintf(stderr, "echo %d: %s\n", first, s.message().c_str());
     return 1;
   }
   auto pong = dds.Writer(kPong, tag::dds::QosKind::kStream);
   std::atomic<bool> stop{false};
-  auto ping = dds.Reader(PingTopic(shared_ping ? -1 : k), tag::dds::QosKind::kStream,
-                         [&](tag::dds::EnvelopeReader&, tag::dds::Sample s) {
-                           if (s.key == kStopKey) stop = true;
-                           else pong->WriteRaw(static_cast<uint32_t>(k), s.schema_version,
-                                               s.payload);
-                         });
+  std::vector<std::unique_ptr<tag::dds::EnvelopeReader>> pings;
+  auto reader = [&](int topic_agent, int answer_key) {
+    return dds.Reader(PingTopic(topic_agent), tag::dds::QosKind::kStream,
+                      [&, answer_key](tag::dds::EnvelopeReader&, tag::dds::Sample s) {
+                        if (s.key == kStopKey)
+                          stop = true;
+                        else
+                          pong->WriteRaw(static_cast<uint32_t>(answer_key), s.schema_version,
+                                         s.payload);
+                      });
+  };
+  if (mode == Mode::kSharedPing)
+    pings.push_back(reader(-1, first));
+  else if (mode == Mode::kBatched)
+    pings.push_back(reader(first, first));
+  else
+    for (int k = first; k < first + count; ++k) pings.push_back(reader(k, k));
   const auto give_up = Clock::now() + std::chrono::minutes(10);
   while (!stop && Clock::now() < give_up) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   return 0;
@@ -75,10 +99,28 @@ void StopAll(const std::vector<pid_t>& pids) {
 }
 
 void BM_DdsRoundTrip(benchmark::State& state) {
-  const size_t payload_bytes = static_cast<size_t>(state.range(0));
-  const int echoes = static_cast<int>(state.range(1));
-  const auto pause = std::chrono::microseconds(state.range(2));
-  const bool shared_ping = state.range(3) != 0;  // one message for all, not one each
+  const size_t bytes_per_agent = static_cast<size_t>(state.range(0));
+  const int agents = static_cast<int>(state.range(1));
+  const int processes = static_cast<int>(state.range(2));
+  const auto pause = std::chrono::microseconds(state.range(3));
+  const Mode mode = static_cast<Mode>(state.range(4));
+  if (processes < 1 || agents % processes != 0) {
+    state.SkipWithError("the agents must split evenly over the echo processes");
+    return;
+  }
+  const int per_process = agents / processes;
+  // The pings written each round (topic agent, payload agents) and the answers expected.
+  std::vector<std::pair<int, int>> pings_of_round;
+  int answers = agents;
+  if (mode == Mode::kSharedPing) {
+    pings_of_round = {{-1, agents}};
+    answers = processes;
+  } else if (mode == Mode::kBatched) {
+    for (int p = 0; p < processes; ++p) pings_of_round.push_back({p * per_process, per_process});
+    answers = processes;
+  } else {
+    for (int k = 0; k < agents; ++k) pings_of_round.push_back({k, 1});
+  }
   const std::string domain = std::to_string(g_domain);
   char self[4096] = {0};
   if (readlink("/proc/self/exe", self, sizeof(self) - 1) < 0) {
@@ -86,9 +128,14 @@ void BM_DdsRoundTrip(benchmark::State& state) {
     return;
   }
   std::vector<pid_t> pids;
-  for (int k = 0; k < echoes; ++k) {
-    std::vector<std::string> args = {self, "--echo", domain, g_profile, std::to_string(k),
-                                     shared_ping ? "1" : "0"};
+  for (int p = 0; p < processes; ++p) {
+    std::vector<std::string> args = {self,
+                                     "--echo",
+                                     domain,
+                                     g_profile,
+                                     std::to_string(p * per_process),
+                                     std::to_string(per_process),
+                                     std::to_string(static_cast<int>(mode))};
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -100,6 +147,7 @@ void BM_DdsRoundTrip(benchmark::State& state) {
     }
     pids.push_back(pid);
   }
+  int64_t rounds = 0;
   {
     tag::dds::DdsContext dds;
     if (tag::Status s = dds.Init(g_domain, g_profile, "tag-bench-client"); !s.ok()) {
@@ -108,35 +156,44 @@ void BM_DdsRoundTrip(benchmark::State& state) {
       return;
     }
     std::vector<std::unique_ptr<tag::dds::EnvelopeWriter>> pings;
-    for (int k = 0; k < (shared_ping ? 1 : echoes); ++k)
-      pings.push_back(dds.Writer(PingTopic(shared_ping ? -1 : k), tag::dds::QosKind::kStream));
+    std::vector<std::string> payloads;
+    for (const auto& [topic_agent, payload_agents] : pings_of_round) {
+      pings.push_back(dds.Writer(PingTopic(topic_agent), tag::dds::QosKind::kStream));
+      payloads.emplace_back(bytes_per_agent * static_cast<size_t>(payload_agents), 'x');
+    }
+    const int readers_per_ping = mode == Mode::kSharedPing ? processes : 1;
     auto pong = dds.Reader(kPong, tag::dds::QosKind::kStream);
     const auto deadline = Clock::now() + std::chrono::seconds(20);
     auto matched = [&] {
-      if (pong->Matched() < echoes) return false;
+      if (pong->Matched() < processes) return false;
       for (auto& w : pings)
-        if (w->Matched() < (shared_ping ? echoes : 1)) return false;
+        if (w->Matched() < readers_per_ping) return false;
       return true;
     };
     while (!matched() && Clock::now() < deadline)
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    const std::string payload(payload_bytes, 'x');
     std::vector<double> rtt_us;
     bool lost = false;
+    const double cpu_before_s =
+        tag::bench::CpuSeconds(pids);  // after the start-up and the matching
     for (auto _ : state) {
       const auto t0 = Clock::now();
-      for (auto& w : pings) w->WriteRaw(1, tag::dds::kSchemaVersion, payload);
+      for (size_t i = 0; i < pings.size(); ++i)
+        pings[i]->WriteRaw(1, tag::dds::kSchemaVersion, payloads[i]);
       size_t got = 0;
       const auto give_up = t0 + std::chrono::seconds(2);
-      while (got < static_cast<size_t>(echoes) && Clock::now() < give_up)
-        got += pong->TakeAtLeast(echoes - got, give_up - Clock::now()).size();
-      if (got < static_cast<size_t>(echoes)) {
+      while (got < static_cast<size_t>(answers) && Clock::now() < give_up)
+        got += pong->TakeAtLeast(answers - got, give_up - Clock::now()).size();
+      if (got < static_cast<size_t>(answers)) {
         lost = true;
         break;
       }
       rtt_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+      ++rounds;
       std::this_thread::sleep_for(pause);
     }
+    const double cpu_s = tag::bench::CpuSeconds(pids) - cpu_before_s;
+    if (rounds > 0) state.counters["cpu_us"] = 1e6 * cpu_s / static_cast<double>(rounds);
     for (auto& w : pings) w->WriteRaw(kStopKey, tag::dds::kSchemaVersion, "");
     if (lost) state.SkipWithError("an answer missing after 2 s (not matched?)");
     if (!rtt_us.empty()) {
@@ -148,11 +205,13 @@ void BM_DdsRoundTrip(benchmark::State& state) {
   }
   StopAll(pids);
 }
-// {payload bytes, echo processes, pause between rounds in us, one shared ping}
+// {payload bytes per agent, agents, echo processes, pause between rounds in us, mode}
 BENCHMARK(BM_DdsRoundTrip)
-    ->Args({2600, 1, 500, 0})
-    ->Args({2600, 4, 2000, 0})
-    ->Args({4 * 2600, 4, 2000, 1})
+    ->Args({2600, 1, 1, 500, 0})
+    ->Args({2600, 4, 4, 2000, 0})
+    ->Args({2600, 4, 4, 2000, 1})
+    ->Args({2600, 4, 1, 2000, 0})
+    ->Args({2600, 4, 1, 2000, 2})
     ->Iterations(5000)
     ->UseRealTime()
     ->Unit(benchmark::kMicrosecond);
@@ -160,8 +219,9 @@ BENCHMARK(BM_DdsRoundTrip)
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc == 6 && std::strcmp(argv[1], "--echo") == 0)
-    return RunEcho(std::atoi(argv[2]), argv[3], std::atoi(argv[4]), std::atoi(argv[5]) != 0);
+  if (argc == 7 && std::strcmp(argv[1], "--echo") == 0)
+    return RunEcho(std::atoi(argv[2]), argv[3], std::atoi(argv[4]), std::atoi(argv[5]),
+                   static_cast<Mode>(std::atoi(argv[6])));
   benchmark::Initialize(&argc, argv);
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--profile") == 0 && i + 1 < argc) {
