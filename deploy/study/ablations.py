@@ -24,7 +24,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from tagtools.methods import label  # noqa: E402
 from tagtools.runs import parse_run_name, read_columns  # noqa: E402
 from tagtools.stats import TAIL_SHARE, level, paired_difference, seed_means, tail_mean  # noqa: E402
-from tagtools.study import end_of_training, open_study, recovery, write_report  # noqa: E402
+from tagtools.study import end_of_training, generated_by, open_study, recovery, write_report  # noqa: E402
 from tagtools.tables import markdown_table  # noqa: E402
 TRAINING = [("coverage", "coverage", 1.0, 3), ("handoffs", "handoffs / episode", 1.0, 0),
             ("energy_efficiency_bps_per_w", "EE (Mbit/J)", 1e-6, 3),
@@ -121,7 +121,8 @@ def main():
         return 2
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     lines = ["# Ablations against " + label(args.reference), "",
-             f"Generated {now} by `deploy/study/ablations.py {args.study}` from the study's CSVs.", "",
+             f"Generated {now} by {generated_by('ablations.py', args.study)} from the study's CSVs.",
+             "",
              "Each cell: arm - reference, mean ± 95 % CI half-width (Student t), n pairs; "
              "* marks an interval that excludes 0.", ""]
     lines += build(study, args.study, args.reference)

@@ -37,7 +37,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from tagtools.methods import METHOD_ORDER, SCENARIO_ORDER, label  # noqa: E402
 from tagtools.tables import markdown_table  # noqa: E402
 from tagtools.stats import interval_verdict, level, paired_difference, seed_means  # noqa: E402
-from tagtools.study import end_of_training, open_study, recovery, write_report  # noqa: E402
+from tagtools.study import end_of_training, generated_by, open_study, recovery, write_report  # noqa: E402
 
 REFERENCE = "tag-mappo"
 # The methods whose recovery a resilience test measures (random has none to speak of).
@@ -197,7 +197,7 @@ def main():
                     for c in m.values()), default=0)
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     lines = ["# Claims of the paper against this study", "",
-             f"Generated {now} by `deploy/study/claims.py {args.study}` from the study's CSVs"
+             f"Generated {now} by {generated_by('claims.py', args.study)} from the study's CSVs"
              + (f" (plan `{args.plan_name}`)" if args.plan_name else "")
              + f": {episodes} training episodes per run, seeds {seeds}.", "",
              ] + markdown_table(["claim", "paper", "this study", "verdict"], rows)

@@ -39,7 +39,7 @@ from tagtools.methods import BASELINES, label, ordered  # noqa: E402
 from tagtools.stats import (interval_verdict, iqm_interval, paired_difference,  # noqa: E402
                             probability_of_improvement_interval)
 from tagtools.runs import write_csv_gz  # noqa: E402
-from tagtools.study import write_report  # noqa: E402
+from tagtools.study import generated_by, write_report  # noqa: E402
 from tagtools.tables import markdown_table  # noqa: E402
 
 COLUMNS = ["method", "scenario", "seed", "trained", "phase", "failure", "episode"] + \
@@ -85,7 +85,7 @@ def report(rows, reference, metric, study):
     training fleet that cannot fly it are marked."""
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     lines = ["# Greedy evaluation apart from training", "",
-             f"Generated {now} by `deploy/study/evaluate.py {study}` from "
+             f"Generated {now} by {generated_by('evaluate.py', study)} from "
              f"`evaluation.csv.gz` ({len(rows)} evaluation episodes). Metric: {metric}, the "
              "mean over a seed's evaluation episodes at the end of training; greedy (MAPPO: "
              "the argmax; QMIX: epsilon 0) on the evaluation seeds."]

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """A finished study part, made ready to commit under docs/results/:
 
-    deploy/study/publish.py STUDY DEST [--every 50]
+    deploy/study/publish.py STUDY DEST [--every 50] [--scenario NAME]
 
 STUDY is a runs/<plan>/ folder that deploy/study/experiments.py filled. This
 writes the reports a part's results folder holds, then copies them into
@@ -16,6 +16,12 @@ DEST (made if missing):
                      and episode blocks)
 DEST/README.md, the part's own account, is not written: it is kept if there,
 and its absence is reported. A study without evaluation runs is an error.
+
+--scenario NAME publishes one scenario of a study folder that holds several
+(a plan run one scenario at a time into the same runs root): the reports,
+figures, claims and data are made anew from a view of STUDY that links only
+that scenario's runs (its zero-shot fleets, NAME@k12, included), so every
+table, IQM and probability of improvement covers that scenario alone.
 """
 import argparse
 import glob
@@ -24,9 +30,14 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
+
+import yaml
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from tagtools import paths as tp  # noqa: E402
+from tagtools.runs import parse_run_name  # noqa: E402
+from tagtools.study import SCENARIO_VIEW_ENV  # noqa: E402
 
 COMPACT = os.path.join(tp.DEPLOY, "study", "compact.py")
 METRICS = ("reward", "coverage", "handoffs")  # reward's report is evaluation.md
@@ -41,11 +52,43 @@ def run(cmd):
                            f"{done.stdout[-1500:]}{done.stderr[-1500:]}")
 
 
+def stage_folders(study):
+    """The stage folders of a study (train, evaluation, resilience...)."""
+    return sorted(d for d in os.listdir(study) if os.path.isdir(os.path.join(study, d))
+                  and (d in ("train", "evaluation") or d.startswith("resilience")))
+
+
+def scenario_view(study, scenario, view_parent):
+    """A folder named as `study` under `view_parent` whose stage folders link
+    only the runs of `scenario` (and of its fleets, scenario@kN), with the
+    plan narrowed to it; the number of runs linked."""
+    view = os.path.join(view_parent, os.path.basename(os.path.normpath(study)))
+    linked = 0
+    for stage in stage_folders(study):
+        os.makedirs(os.path.join(view, stage))
+        for run in sorted(os.listdir(os.path.join(study, stage))):
+            try:
+                run_scenario = parse_run_name(run)[1]
+            except ValueError:
+                continue  # not a run folder
+            if run_scenario.split("@")[0] == scenario:
+                os.symlink(os.path.abspath(os.path.join(study, stage, run)),
+                           os.path.join(view, stage, run))
+                linked += 1
+    with open(os.path.join(study, "plan.yaml")) as f:
+        plan = yaml.safe_load(f)
+    plan["scenarios"] = [scenario]
+    with open(os.path.join(view, "plan.yaml"), "w") as f:
+        yaml.safe_dump(plan, f, sort_keys=False)
+    return view, linked, plan
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("study", help="runs/<plan>/")
     p.add_argument("dest", help="docs/results/<plan>-<date>/<part>/")
     p.add_argument("--every", type=int, default=50, help="compact.py's --every (default 50)")
+    p.add_argument("--scenario", help="publish this scenario of the study alone")
     a = p.parse_args()
     if not os.path.isdir(os.path.join(a.study, "evaluation")):
         print(f"publish: error: {a.study} has no evaluation/ (not a study of the evaluation "
@@ -53,33 +96,54 @@ def main():
         return 2
     if a.every < 1:
         p.error("--every must be at least 1")
+    if a.scenario is None:
+        return publish(a.study, a.dest, a.every)
+    with tempfile.TemporaryDirectory(prefix="tag_publish_") as tmp:
+        view, linked, plan = scenario_view(a.study, a.scenario, tmp)
+        if not os.listdir(os.path.join(view, "evaluation")):
+            print(f"publish: error: {a.study} has no evaluation run of scenario "
+                  f"'{a.scenario}'", file=sys.stderr)
+            return 2
+        print(f"publish: {a.scenario}: {linked} runs of {a.study}")
+        os.environ[SCENARIO_VIEW_ENV] = f"{a.scenario}:{a.study}"  # the reports' provenance
+        try:  # what experiments.py's post-processing writes, for this scenario alone
+            run([sys.executable, tp.PLOTS, view])
+            run([sys.executable, tp.CLAIMS, view, "--plan-name", plan["name"]])
+        except RuntimeError as e:
+            print(f"publish: error: {e}", file=sys.stderr)
+            return 1
+        return publish(view, a.dest, a.every)
+
+
+def publish(study, dest, every):
+    """Writes the reports of `study` and copies them into `dest`."""
     try:
         for metric in METRICS:
-            run([sys.executable, tp.EVALUATE, a.study, "--metric", metric])
-        run([sys.executable, tp.ABLATIONS, a.study])
-        os.makedirs(a.dest, exist_ok=True)
-        run([sys.executable, COMPACT, a.study, os.path.join(a.dest, "data"), "--every",
-             str(a.every)])
+            run([sys.executable, tp.EVALUATE, study, "--metric", metric])
+        run([sys.executable, tp.ABLATIONS, study])
+        os.makedirs(dest, exist_ok=True)
+        run([sys.executable, COMPACT, study, os.path.join(dest, "data"), "--every",
+             str(every)])
     except RuntimeError as e:
         print(f"publish: error: {e}", file=sys.stderr)
         return 1
-    missing = [name for name in COPIED if not os.path.isfile(os.path.join(a.study, name))]
+    missing = [name for name in COPIED if not os.path.isfile(os.path.join(study, name))]
     if missing:
-        print(f"publish: error: {a.study} lacks {', '.join(missing)}", file=sys.stderr)
+        print(f"publish: error: {study} lacks {', '.join(missing)}", file=sys.stderr)
         return 1
     for name in COPIED:
-        shutil.copyfile(os.path.join(a.study, name), os.path.join(a.dest, name))
-    with open(os.path.join(a.study, "marl_eval.json"), "rb") as src, \
-            gzip.GzipFile(os.path.join(a.dest, "marl_eval.json.gz"), "wb", mtime=0) as out:
+        shutil.copyfile(os.path.join(study, name), os.path.join(dest, name))
+    with open(os.path.join(study, "marl_eval.json"), "rb") as src, \
+            gzip.GzipFile(os.path.join(dest, "marl_eval.json.gz"), "wb", mtime=0) as out:
         shutil.copyfileobj(src, out)
-    figures = sorted(glob.glob(os.path.join(a.study, "figures", "*.png")))
+    figures = sorted(glob.glob(os.path.join(study, "figures", "*.png")))
     for path in figures:
-        shutil.copyfile(path, os.path.join(a.dest, os.path.basename(path)))
-    size = sum(os.path.getsize(os.path.join(d, f)) for d, _, fs in os.walk(a.dest) for f in fs)
-    print(f"publish: {a.dest}: {len(COPIED) + 1} reports, {len(figures)} figures, "
-          f"{len(os.listdir(os.path.join(a.dest, 'data')))} data files, {size / 1e6:.1f} MB")
-    if not os.path.isfile(os.path.join(a.dest, "README.md")):
-        print(f"publish: {a.dest}/README.md is still to write (what was run, the numbers, "
+        shutil.copyfile(path, os.path.join(dest, os.path.basename(path)))
+    size = sum(os.path.getsize(os.path.join(d, f)) for d, _, fs in os.walk(dest) for f in fs)
+    print(f"publish: {dest}: {len(COPIED) + 1} reports, {len(figures)} figures, "
+          f"{len(os.listdir(os.path.join(dest, 'data')))} data files, {size / 1e6:.1f} MB")
+    if not os.path.isfile(os.path.join(dest, "README.md")):
+        print(f"publish: {dest}/README.md is still to write (what was run, the numbers, "
               "what they say)")
     return 0
 

@@ -19,6 +19,22 @@ import yaml
 from tagtools import methods, runs
 from tagtools.stats import tail_mean
 
+# Set by deploy/study/publish.py --scenario for the reports it makes from a
+# view of one scenario's runs: "SCENARIO:STUDY", the study the view is of.
+SCENARIO_VIEW_ENV = "TAG_SCENARIO_VIEW"
+
+
+def generated_by(script, study_path):
+    """How a report says which command made it: `deploy/study/<script> STUDY`,
+    or, from publish.py's view of one scenario, that scenario's runs of the
+    study (the view itself is a temporary folder nobody can run again)."""
+    view = os.environ.get(SCENARIO_VIEW_ENV)
+    if view:
+        scenario, original = view.split(":", 1)
+        return (f"`deploy/study/{script}` on the {scenario} runs of `{original}` "
+                f"(`deploy/study/publish.py {original} DEST --scenario {scenario}`)")
+    return f"`deploy/study/{script} {study_path}`"
+
 
 class Study:
     def __init__(self, root):

@@ -121,6 +121,58 @@ class RunnerTest(unittest.TestCase):
         self.assertEqual(no_eval.returncode, 2)
         self.assertIn("has no evaluation/", no_eval.stderr)
 
+    def test_publish_scenario_makes_a_part_of_one_scenario_of_a_shared_study_folder(self):
+        # One study folder holding two scenarios, as a plan run one scenario
+        # at a time into the same runs root leaves it.
+        path = write_plan(self.tmp, ["tag-mappo", "kmeans"])
+        with open(path) as f:
+            text = f.read().replace("scenarios: [urban]", "scenarios: [urban, rural]")
+        with open(path, "w") as f:
+            f.write(text + "evaluation: {episodes: 2, slots: 40, snapshots: 2}\n")
+        root = os.path.join(self.tmp, "runs")
+        res = run_runner(path, root)
+        self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+        study = os.path.join(root, "tiny")
+        dest = os.path.join(self.tmp, "docs", "rural")
+        pub = subprocess.run([PY, PUBLISH, study, dest, "--scenario", "rural"],
+                             capture_output=True, text=True)
+        self.assertEqual(pub.returncode, 0, pub.stdout + pub.stderr)
+        self.assertIn("publish: rural: 6 runs of", pub.stdout)  # train, evaluation, resilience x 2
+        with gzip.open(os.path.join(dest, "evaluation.csv.gz"), "rt") as f:
+            rows = list(csv.DictReader(f))
+        # (2 TAG-MAPPO points + 1 K-Means) x 3 phases x 2 failure settings x 2 episodes
+        self.assertEqual(len(rows), 3 * 3 * 2 * 2)
+        self.assertEqual({r["scenario"] for r in rows}, {"rural"})
+        with gzip.open(os.path.join(study, "evaluation.csv.gz"), "rt") as f:
+            rural_of_study = [r for r in csv.DictReader(f) if r["scenario"] == "rural"]
+        self.assertEqual(rows, rural_of_study)
+        pngs = sorted(f for f in os.listdir(dest) if f.endswith(".png"))
+        self.assertIn("resilience_rural.png", pngs)
+        self.assertNotIn("resilience_urban.png", pngs)
+        self.assertEqual(sorted(os.listdir(os.path.join(dest, "data"))), sorted(
+            ["kmeans-rural-s1.episodes.csv.gz", "tag-mappo-rural-s1.episodes.csv.gz",
+             "tag-mappo-rural-s1.updates.csv.gz"]))
+        with open(os.path.join(dest, "evaluation-coverage.md")) as f:
+            report = f.read()
+        self.assertIn(f"on the rural runs of `{study}`", report)
+        self.assertNotIn("| urban |", report)
+        self.assertIn("| rural | standard | none |", report)
+        with open(os.path.join(dest, "claims.md")) as f:
+            self.assertIn(f"on the rural runs of `{study}`", f.read())
+        with open(os.path.join(dest, "plan.yaml")) as f:
+            self.assertIn("scenarios:\n- rural\n", f.read())
+        # The study folder itself is left as it was: no view, no report of one scenario.
+        self.assertEqual(sorted(os.listdir(os.path.join(study, "evaluation"))),
+                         sorted(f"{m}-{s}-s1" for m in ("tag-mappo", "kmeans")
+                                for s in ("urban", "rural")))
+        with open(os.path.join(study, "evaluation.md")) as f:
+            self.assertIn("| urban |", f.read())
+        none = subprocess.run([PY, PUBLISH, study, os.path.join(self.tmp, "x"), "--scenario",
+                               "suburban"], capture_output=True, text=True)
+        self.assertEqual(none.returncode, 2)
+        self.assertIn("has no evaluation run of scenario 'suburban'", none.stderr)
+        self.assertFalse(os.path.exists(os.path.join(self.tmp, "x")))
+
     def test_runs_skips_complete_runs_and_refuses_conflicting_settings(self):
         plan = write_plan(self.tmp, ["tag-mappo", "qmix", "kmeans"])
         root = os.path.join(self.tmp, "runs")

@@ -23,7 +23,10 @@
   (1 + 1 + 1 + 1 + 0 + 0) / 6 = 0.67; an earlier point, a zero-shot fleet
   and a baseline in the file change nothing; PART:urban leaves out the
   file's other scenario, a missing one is named, and so is the line of a
-  value that is no number.
+  value that is no number;
+- publish.scenario_view links, of a folder holding urban and rural runs,
+  exactly the rural ones of each stage (rural@k12 too, ruralx and files
+  not), and narrows the plan's scenarios to [rural].
 """
 import csv
 import gzip
@@ -38,6 +41,7 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.abspath(sys.argv[1]), "deploy"))
 sys.path.insert(0, os.path.join(os.path.abspath(sys.argv[1]), "deploy", "study"))
 import evaluate  # noqa: E402
+import publish  # noqa: E402
 from tagtools import evaluation  # noqa: E402
 from tagtools.stats import (_resampled, iqm, iqm_interval, probability_of_improvement)  # noqa: E402
 
@@ -212,6 +216,41 @@ class RegimesTest(unittest.TestCase):
         self.assertEqual(done.returncode, 2)
         self.assertIn("no tag-mappo and mlp-mappo runs in scenario 'suburban' (it has rural, urban)",
                       done.stderr)
+
+
+class ScenarioViewTest(unittest.TestCase):
+    def test_only_the_scenarios_runs_are_linked(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            study = os.path.join(tmp, "study")
+            names = {"train": ["tag-mappo-urban-s1", "tag-mappo-rural-s1", "kmeans-rural-s2",
+                               "kmeans-ruralx-s1"],
+                     "evaluation": ["tag-mappo-rural-s1", "tag-mappo-attention-rural@k12-s1",
+                                    "tag-mappo-urban@k12-s1"],
+                     "resilience-evacuation-greedy": ["kmeans-rural-s1", "kmeans-urban-s1"],
+                     "figures": ["hover-rural-s1"]}  # not a stage folder
+            for stage, runs in names.items():
+                for run in runs:
+                    os.makedirs(os.path.join(study, stage, run))
+            with open(os.path.join(study, "train", "notes.txt"), "w") as f:
+                f.write("not a run\n")
+            with open(os.path.join(study, "plan.yaml"), "w") as f:
+                f.write("name: p\nscenarios: [urban, rural]\nseeds: [1, 2]\n")
+            out = os.path.join(tmp, "view")
+            os.makedirs(out)
+            view, linked, plan = publish.scenario_view(study, "rural", out)
+            self.assertEqual(view, os.path.join(out, "study"))
+            got = {stage: sorted(os.listdir(os.path.join(view, stage)))
+                   for stage in sorted(os.listdir(view)) if stage != "plan.yaml"}
+            self.assertEqual(got, {
+                "evaluation": ["tag-mappo-attention-rural@k12-s1", "tag-mappo-rural-s1"],
+                "resilience-evacuation-greedy": ["kmeans-rural-s1"],
+                "train": ["kmeans-rural-s2", "tag-mappo-rural-s1"]})
+            self.assertEqual(linked, 5)
+            self.assertEqual(os.readlink(os.path.join(view, "train", "kmeans-rural-s2")),
+                             os.path.join(study, "train", "kmeans-rural-s2"))
+            self.assertEqual(plan, {"name": "p", "scenarios": ["rural"], "seeds": [1, 2]})
+            with open(os.path.join(view, "plan.yaml")) as f:
+                self.assertEqual(f.read(), "name: p\nscenarios:\n- rural\nseeds:\n- 1\n- 2\n")
 
 
 if __name__ == "__main__":
