@@ -13,7 +13,7 @@ DEST (made if missing):
   ablations.md       deploy/study/ablations.py (training diagnostics, critics)
   claims.md, plan.yaml, and every figure (STUDY/figures/*.png)
   data/              deploy/study/compact.py's per-run data (--every updates
-                     and episode blocks)
+                     and episode blocks), made anew: an earlier data/ is replaced
 DEST/README.md, the part's own account, is not written: it is kept if there,
 and its absence is reported. A study without evaluation runs is an error.
 
@@ -122,8 +122,13 @@ def publish(study, dest, every):
             run([sys.executable, tp.EVALUATE, study, "--metric", metric])
         run([sys.executable, tp.ABLATIONS, study])
         os.makedirs(dest, exist_ok=True)
-        run([sys.executable, COMPACT, study, os.path.join(dest, "data"), "--every",
-             str(every)])
+        # data/ is made whole, so no file of an earlier publication of more
+        # runs stays behind; the old one goes only once the new one is there.
+        fresh = os.path.join(dest, "data.new")
+        shutil.rmtree(fresh, ignore_errors=True)
+        run([sys.executable, COMPACT, study, fresh, "--every", str(every)])
+        shutil.rmtree(os.path.join(dest, "data"), ignore_errors=True)
+        os.rename(fresh, os.path.join(dest, "data"))
     except RuntimeError as e:
         print(f"publish: error: {e}", file=sys.stderr)
         return 1

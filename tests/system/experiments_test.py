@@ -134,6 +134,13 @@ class RunnerTest(unittest.TestCase):
         self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
         study = os.path.join(root, "tiny")
         dest = os.path.join(self.tmp, "docs", "rural")
+        # What an earlier publication of both scenarios left there: replaced,
+        # but the part's README is kept.
+        os.makedirs(os.path.join(dest, "data"))
+        with open(os.path.join(dest, "data", "tag-mappo-urban-s1.episodes.csv.gz"), "w") as f:
+            f.write("stale\n")
+        with open(os.path.join(dest, "README.md"), "w") as f:
+            f.write("# the rural part\n")
         pub = subprocess.run([PY, PUBLISH, study, dest, "--scenario", "rural"],
                              capture_output=True, text=True)
         self.assertEqual(pub.returncode, 0, pub.stdout + pub.stderr)
@@ -152,6 +159,9 @@ class RunnerTest(unittest.TestCase):
         self.assertEqual(sorted(os.listdir(os.path.join(dest, "data"))), sorted(
             ["kmeans-rural-s1.episodes.csv.gz", "tag-mappo-rural-s1.episodes.csv.gz",
              "tag-mappo-rural-s1.updates.csv.gz"]))
+        with open(os.path.join(dest, "README.md")) as f:
+            self.assertEqual(f.read(), "# the rural part\n")
+        self.assertNotIn("README.md is still to write", pub.stdout)
         with open(os.path.join(dest, "evaluation-coverage.md")) as f:
             report = f.read()
         self.assertIn(f"on the rural runs of `{study}`", report)

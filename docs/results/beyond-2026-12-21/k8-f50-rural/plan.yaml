@@ -10,8 +10,6 @@ methods:
 - hover
 - random
 scenarios:
-- urban
-- suburban
 - rural
 seeds:
 - 1
