@@ -13,9 +13,19 @@ coverage (over the seeds both have, 95 % Student-t interval, bold when the
 interval clears 0), and P(TAG-MAPPO > MLP-MAPPO) over the regime's six tasks
 (phase x failure) in coverage and in reward with its stratified-bootstrap
 interval. The probability of improvement compares runs within a task only,
-so it needs no normalisation. The figure shows the coverage differences.
+so it needs no normalisation. And how even the TA-GAT critic's attention
+is at the end of training, the mechanism the paper argues through: its
+entropy over the nodes present divided by ln of their number (1: uniform,
+every neighbour weighed alike), from the last update in the part's
+data/tag-mappo-<scenario>-s<seed>.updates.csv.gz, mean over seeds ("-"
+where the part holds no such data). The figure shows the coverage
+differences.
 """
 import argparse
+import csv
+import glob
+import gzip
+import math
 import os
 import sys
 
@@ -57,6 +67,28 @@ def task_matrix(final, method, scenario):
     return np.array([[d[s] for d in per] for s in seeds], dtype=float)
 
 
+def attention_evenness(part, scenario):
+    """(mean over seeds, seeds) of the TA-GAT critic's attention entropy /
+    ln(nodes present) at the last update of each TAG-MAPPO run of the
+    scenario in part/data/; None without such data."""
+    values = []
+    pattern = os.path.join(part, "data", f"{REFERENCE}-{scenario}-s*.updates.csv.gz")
+    for path in sorted(glob.glob(pattern)):
+        with gzip.open(path, "rt", newline="") as f:
+            rows = list(csv.DictReader(f))
+        if not rows or not rows[-1].get("attention_entropy"):
+            continue
+        try:
+            entropy = float(rows[-1]["attention_entropy"])
+            nodes = float(rows[-1]["present_neighbours"])
+        except (KeyError, TypeError, ValueError):
+            raise ValueError(f"{path}: line {len(rows) + 1}: no attention_entropy and "
+                             "present_neighbours numbers") from None
+        if nodes > 1:
+            values.append(entropy / math.log(nodes))
+    return (float(np.mean(values)), len(values)) if values else None
+
+
 def regime_rows(part, scenario_wanted):
     """One row a scenario of `part`: its regime and the comparisons."""
     with open(os.path.join(part, "plan.yaml")) as f:
@@ -85,7 +117,8 @@ def regime_rows(part, scenario_wanted):
         out.append({"part": part, "scenario": scenario, "uavs": uavs, "failures": failures,
                     "handoff_weight": weight, "episodes": plan.get("episodes"),
                     "seeds": min(n for _, _, n in phases.values()), "phases": phases,
-                    "p_coverage": p_cov, "p_reward": p_rew})
+                    "p_coverage": p_cov, "p_reward": p_rew,
+                    "attention": attention_evenness(part, scenario)})
     return out
 
 
@@ -99,14 +132,16 @@ def difference_text(mean, half, n):
 def report(regimes, root, command):
     header = ["K_U", "failures", "λ_ho", "scenario", "episodes", "seeds",
               "Δ coverage standard", "Δ coverage merging", "Δ coverage evacuation",
-              "P(TAG > MLP) coverage", "P(TAG > MLP) reward", "folder"]
+              "P(TAG > MLP) coverage", "P(TAG > MLP) reward", "TA-GAT attention H / ln n",
+              "folder"]
     table = []
     for g in regimes:
         cells = [str(g["uavs"]), g["failures"], f"{g['handoff_weight']:.3g}", g["scenario"],
                  str(g["episodes"]), str(g["seeds"])]
         cells += [difference_text(*g["phases"][p]) for p in evaluation.PHASES]
         cells += ["{:.2f} [{:.2f}, {:.2f}]".format(*g["p_coverage"]),
-                  "{:.2f} [{:.2f}, {:.2f}]".format(*g["p_reward"])]
+                  "{:.2f} [{:.2f}, {:.2f}]".format(*g["p_reward"]),
+                  "{:.2f} (n={})".format(*g["attention"]) if g["attention"] else "-"]
         name = "/".join(os.path.normpath(g["part"]).split(os.sep)[-2:])  # <plan>-<date>/<part>
         cells.append(f"[{name}]({os.path.relpath(g['part'], root)}/README.md)")
         table.append(cells)
@@ -116,7 +151,10 @@ def report(regimes, root, command):
             "end of training; Δ = TAG-MAPPO − MLP-MAPPO coverage per phase, both failure "
             "settings averaged, paired over seeds with its 95 % Student-t interval (**bold**: "
             "clear of 0); P over the six tasks (phase × failure) with its 95 % "
-            "stratified-bootstrap interval.", ""] + markdown_table(header, table)
+            "stratified-bootstrap interval; TA-GAT attention H / ln n: the critic's attention "
+            "entropy over the n nodes present divided by its largest value, ln n (1: every "
+            "node weighed alike), at TAG-MAPPO's last update, mean over seeds.", ""] + \
+        markdown_table(header, table)
 
 
 def figure(regimes, path):

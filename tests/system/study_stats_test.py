@@ -23,7 +23,9 @@
   (1 + 1 + 1 + 1 + 0 + 0) / 6 = 0.67; an earlier point, a zero-shot fleet
   and a baseline in the file change nothing; PART:urban leaves out the
   file's other scenario, a missing one is named, and so is the line of a
-  value that is no number;
+  value that is no number; the attention column: the last updates' entropy
+  over 4 nodes ln 4 / 2 and ln 4 give (0.5 + 1) / 2 = 0.75 (n=2), an
+  earlier update and the attention actor's run ignored, "-" without data;
 - publish.scenario_view links, of a folder holding urban and rural runs,
   exactly the rural ones of each stage (rural@k12 too, ruralx and files
   not), and narrows the plan's scenarios to [rural].
@@ -169,6 +171,18 @@ class RegimesTest(unittest.TestCase):
             w = csv.writer(f)
             w.writerow(evaluate.COLUMNS)
             w.writerows(rows)
+        # The critic's attention at the last update: seed 1 half the largest
+        # entropy over 4 nodes, seed 2 all of it; earlier updates and the
+        # attention actor's run do not count.
+        os.makedirs(os.path.join(self.part, "data"))
+        ln4 = float(np.log(4))
+        for name, last in (("tag-mappo-urban-s1", ln4 / 2), ("tag-mappo-urban-s2", ln4),
+                           ("tag-mappo-attention-urban-s1", 0.0)):
+            with gzip.open(os.path.join(self.part, "data", name + ".updates.csv.gz"), "wt",
+                           newline="") as f:
+                w = csv.writer(f)
+                w.writerow(["update", "attention_entropy", "present_neighbours"])
+                w.writerows([[50, 0.1, 2], [100, last, 4]])
 
     def tearDown(self):
         import shutil
@@ -197,6 +211,10 @@ class RegimesTest(unittest.TestCase):
         self.assertEqual(cells[8], "**-0.050 [-0.050, -0.050]**")
         self.assertEqual(cells[9], "0.67 [0.67, 0.67]")
         self.assertEqual(cells[10], "0.67 [0.67, 0.67]")
+        self.assertEqual(cells[11], "0.75 (n=2)")  # (0.5 + 1) / 2
+        done, lines = self.run_regimes(self.part + ":rural")
+        rural = [c.strip() for c in [x for x in lines if x.startswith("| 8 ")][0].strip("|").split("|")]
+        self.assertEqual(rural[11], "-")  # no data of the scenario
 
     def test_a_value_that_is_no_number_is_named_by_line(self):
         path = os.path.join(self.part, "evaluation.csv.gz")
