@@ -1,17 +1,21 @@
 // The floor of the obs -> action round trip, over the project's DDS helpers
 // (tag::dds) and nothing else: no simulation, no learner, no inference.
-// Args {payload bytes per agent, agents, echo processes, pause us, mode}:
-//   * /2600/1/1/500/0: one ping-pong between two processes, with the
+// Args {payload bytes per agent, agents, echo processes, pause us, mode, live}:
+//   * /2600/1/1/500/0/0: one ping-pong between two processes, with the
 //     payload of an actor's observations (E = 16: 2.6 KB).
-//   * /2600/4/4/2000/0: a slot's pattern: one message to each of 4 echo
+//   * /2600/4/4/2000/0/0: a slot's pattern: one message to each of 4 echo
 //     processes (the actors), 4 answers back, and 2 ms between rounds
 //     (envsim's step), so every echo process is asleep when its ping comes.
-//   * /2600/4/4/2000/1: the same with one message of all four observations
+//   * /2600/4/4/2000/1/0: the same with one message of all four observations
 //     that every echo process reads (one observation message per slot).
-//   * /2600/4/1/2000/0: one echo process for the four agents
+//   * /2600/4/1/2000/0/0: one echo process for the four agents
 //     (run_local.py --actors-per-process 4): a message per agent each way.
-//   * /2600/4/1/2000/2: the same batched: one message of the four agents'
+//   * /2600/4/1/2000/2/0: the same batched: one message of the four agents'
 //     observations to the process, one answer of all four back.
+//   * /2600/4/4/2000/0/1: the slot's pattern with live = 1, the answers
+//     going as the actors' actions do, on a writer with MANUAL_BY_TOPIC
+//     liveliness (QosKind::kLiveStream: each write asserts it, the reader
+//     re-arms its lease); live = 0: plain kStream.
 // The echo processes answer on the receive thread with SCHED_BATCH, as the
 // actors do; this one waits in TakeAtLeast, as envsim does.
 //   build/tests/dds_benchmark [--profile deploy/qos/local_shm.xml] [benchmark flags]
@@ -59,7 +63,7 @@ enum class Mode { kPerAgent = 0, kSharedPing = 1, kBatched = 2 };
 // Echo process serving agents [first, first + count): answers every ping on
 // their topics with the payload, keyed by the agent (batched: one answer of
 // all its agents, keyed by the first), until told to stop.
-int RunEcho(int domain, const std::string& profile, int first, int count, Mode mode) {
+int RunEcho(int domain, const std::string& profile, int first, int count, Mode mode, bool live) {
   // As the actors run by default (services/actor: --scheduling batch).
   sched_param param{};
   if (sched_setscheduler(0, SCHED_BATCH, &param) != 0) std::perror("echo: SCHED_BATCH");
@@ -69,7 +73,7 @@ int RunEcho(int domain, const std::string& profile, int first, int count, Mode m
     std::fprintf(stderr, "echo %d: %s\n", first, s.message().c_str());
     return 1;
   }
-  auto pong = dds.Writer(kPong, tag::dds::QosKind::kStream);
+  auto pong = dds.Writer(kPong, live ? tag::dds::QosKind::kLiveStream : tag::dds::QosKind::kStream);
   std::atomic<bool> stop{false};
   std::vector<std::unique_ptr<tag::dds::EnvelopeReader>> pings;
   auto reader = [&](int topic_agent, int answer_key) {
@@ -104,6 +108,7 @@ void BM_DdsRoundTrip(benchmark::State& state) {
   const int processes = static_cast<int>(state.range(2));
   const auto pause = std::chrono::microseconds(state.range(3));
   const Mode mode = static_cast<Mode>(state.range(4));
+  const bool live = state.range(5) != 0;
   if (processes < 1 || agents % processes != 0) {
     state.SkipWithError("the agents must split evenly over the echo processes");
     return;
@@ -135,7 +140,8 @@ void BM_DdsRoundTrip(benchmark::State& state) {
                                      g_profile,
                                      std::to_string(p * per_process),
                                      std::to_string(per_process),
-                                     std::to_string(static_cast<int>(mode))};
+                                     std::to_string(static_cast<int>(mode)),
+                                     live ? "1" : "0"};
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -162,7 +168,8 @@ void BM_DdsRoundTrip(benchmark::State& state) {
       payloads.emplace_back(bytes_per_agent * static_cast<size_t>(payload_agents), 'x');
     }
     const int readers_per_ping = mode == Mode::kSharedPing ? processes : 1;
-    auto pong = dds.Reader(kPong, tag::dds::QosKind::kStream);
+    auto pong =
+        dds.Reader(kPong, live ? tag::dds::QosKind::kLiveStream : tag::dds::QosKind::kStream);
     const auto deadline = Clock::now() + std::chrono::seconds(20);
     auto matched = [&] {
       if (pong->Matched() < processes) return false;
@@ -205,13 +212,14 @@ void BM_DdsRoundTrip(benchmark::State& state) {
   }
   StopAll(pids);
 }
-// {payload bytes per agent, agents, echo processes, pause between rounds in us, mode}
+// {payload bytes per agent, agents, echo processes, pause between rounds in us, mode, live}
 BENCHMARK(BM_DdsRoundTrip)
-    ->Args({2600, 1, 1, 500, 0})
-    ->Args({2600, 4, 4, 2000, 0})
-    ->Args({2600, 4, 4, 2000, 1})
-    ->Args({2600, 4, 1, 2000, 0})
-    ->Args({2600, 4, 1, 2000, 2})
+    ->Args({2600, 1, 1, 500, 0, 0})
+    ->Args({2600, 4, 4, 2000, 0, 0})
+    ->Args({2600, 4, 4, 2000, 0, 1})
+    ->Args({2600, 4, 4, 2000, 1, 0})
+    ->Args({2600, 4, 1, 2000, 0, 0})
+    ->Args({2600, 4, 1, 2000, 2, 0})
     ->Iterations(5000)
     ->UseRealTime()
     ->Unit(benchmark::kMicrosecond);
@@ -219,9 +227,9 @@ BENCHMARK(BM_DdsRoundTrip)
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc == 7 && std::strcmp(argv[1], "--echo") == 0)
+  if (argc == 8 && std::strcmp(argv[1], "--echo") == 0)
     return RunEcho(std::atoi(argv[2]), argv[3], std::atoi(argv[4]), std::atoi(argv[5]),
-                   static_cast<Mode>(std::atoi(argv[6])));
+                   static_cast<Mode>(std::atoi(argv[6])), std::atoi(argv[7]) != 0);
   benchmark::Initialize(&argc, argv);
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--profile") == 0 && i + 1 < argc) {
