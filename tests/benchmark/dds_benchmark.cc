@@ -26,8 +26,6 @@
 // the wait, is what a slot pays.
 #include <benchmark/benchmark.h>
 #include <sched.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -40,10 +38,7 @@
 #include <vector>
 
 #include "common/dds/dds.h"
-#include "common/quantile.h"
-#include "process_cpu.h"
-
-extern char** environ;
+#include "echo_processes.h"
 
 namespace {
 
@@ -97,11 +92,6 @@ int RunEcho(int domain, const std::string& profile, int first, int count, Mode m
   return 0;
 }
 
-void StopAll(const std::vector<pid_t>& pids) {
-  for (pid_t p : pids) kill(p, SIGTERM);
-  for (pid_t p : pids) waitpid(p, nullptr, 0);
-}
-
 void BM_DdsRoundTrip(benchmark::State& state) {
   const size_t bytes_per_agent = static_cast<size_t>(state.range(0));
   const int agents = static_cast<int>(state.range(1));
@@ -126,39 +116,21 @@ void BM_DdsRoundTrip(benchmark::State& state) {
   } else {
     for (int k = 0; k < agents; ++k) pings_of_round.push_back({k, 1});
   }
-  const std::string domain = std::to_string(g_domain);
-  char self[4096] = {0};
-  if (readlink("/proc/self/exe", self, sizeof(self) - 1) < 0) {
-    state.SkipWithError("cannot find /proc/self/exe");
+  std::vector<std::vector<std::string>> echo_args;
+  for (int p = 0; p < processes; ++p)
+    echo_args.push_back({"--echo", std::to_string(g_domain), g_profile,
+                         std::to_string(p * per_process), std::to_string(per_process),
+                         std::to_string(static_cast<int>(mode)), live ? "1" : "0"});
+  std::vector<pid_t> pids;
+  if (std::string error; !tag::bench::SpawnSelf(echo_args, &pids, &error)) {
+    state.SkipWithError(error.c_str());
     return;
   }
-  std::vector<pid_t> pids;
-  for (int p = 0; p < processes; ++p) {
-    std::vector<std::string> args = {self,
-                                     "--echo",
-                                     domain,
-                                     g_profile,
-                                     std::to_string(p * per_process),
-                                     std::to_string(per_process),
-                                     std::to_string(static_cast<int>(mode)),
-                                     live ? "1" : "0"};
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    pid_t pid = 0;
-    if (posix_spawn(&pid, self, nullptr, nullptr, argv.data(), environ) != 0) {
-      state.SkipWithError("cannot start an echo process");
-      StopAll(pids);
-      return;
-    }
-    pids.push_back(pid);
-  }
-  int64_t rounds = 0;
   {
     tag::dds::DdsContext dds;
     if (tag::Status s = dds.Init(g_domain, g_profile, "tag-bench-client"); !s.ok()) {
       state.SkipWithError(s.message().c_str());
-      StopAll(pids);
+      tag::bench::StopAll(pids);
       return;
     }
     std::vector<std::unique_ptr<tag::dds::EnvelopeWriter>> pings;
@@ -196,21 +168,14 @@ void BM_DdsRoundTrip(benchmark::State& state) {
         break;
       }
       rtt_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
-      ++rounds;
       std::this_thread::sleep_for(pause);
     }
-    const double cpu_s = tag::bench::CpuSeconds(pids) - cpu_before_s;
-    if (rounds > 0) state.counters["cpu_us"] = 1e6 * cpu_s / static_cast<double>(rounds);
+    tag::bench::SetRoundTripCounters(state, rtt_us, tag::bench::CpuSeconds(pids) - cpu_before_s);
     for (auto& w : pings) w->WriteRaw(kStopKey, tag::dds::kSchemaVersion, "");
     if (lost) state.SkipWithError("an answer missing after 2 s (not matched?)");
-    if (!rtt_us.empty()) {
-      state.counters["p50_us"] = tag::Quantile(rtt_us, 0.5);
-      state.counters["p90_us"] = tag::Quantile(rtt_us, 0.9);
-      state.counters["p99_us"] = tag::Quantile(rtt_us, 0.99);
-    }
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
-  StopAll(pids);
+  tag::bench::StopAll(pids);
 }
 // {payload bytes per agent, agents, echo processes, pause between rounds in us, mode, live}
 BENCHMARK(BM_DdsRoundTrip)
@@ -230,17 +195,5 @@ int main(int argc, char** argv) {
   if (argc == 8 && std::strcmp(argv[1], "--echo") == 0)
     return RunEcho(std::atoi(argv[2]), argv[3], std::atoi(argv[4]), std::atoi(argv[5]),
                    static_cast<Mode>(std::atoi(argv[6])), std::atoi(argv[7]) != 0);
-  benchmark::Initialize(&argc, argv);
-  for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--profile") == 0 && i + 1 < argc) {
-      g_profile = argv[++i];
-    } else {
-      std::fprintf(stderr, "dds_benchmark: unknown argument '%s'\n", argv[i]);
-      return 2;
-    }
-  }
-  g_domain = 150 + getpid() % 80;  // a domain of its own, as the tests use
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return tag::bench::RunBenchmarks("dds_benchmark", argc, argv, &g_profile, &g_domain);
 }

@@ -12,8 +12,6 @@
 // round to the last.
 #include <benchmark/benchmark.h>
 #include <sched.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -38,10 +36,7 @@
 #include <vector>
 
 #include "bounded_envelopePubSubTypes.h"
-#include "common/quantile.h"
-#include "process_cpu.h"
-
-extern char** environ;
+#include "echo_processes.h"
 
 namespace {
 
@@ -165,41 +160,25 @@ int RunEcho(int domain, const std::string& profile, int k, bool data_sharing) {
   return 0;
 }
 
-void StopAll(const std::vector<pid_t>& pids) {
-  for (pid_t p : pids) kill(p, SIGTERM);
-  for (pid_t p : pids) waitpid(p, nullptr, 0);
-}
-
 void BM_BoundedRoundTrip(benchmark::State& state) {
   const size_t payload_bytes = static_cast<size_t>(state.range(0));
   const int echoes = static_cast<int>(state.range(1));
   const auto pause = std::chrono::microseconds(state.range(2));
   const bool data_sharing = state.range(3) != 0;
-  char self[4096] = {0};
-  if (readlink("/proc/self/exe", self, sizeof(self) - 1) < 0) {
-    state.SkipWithError("cannot find /proc/self/exe");
-    return;
-  }
+  std::vector<std::vector<std::string>> echo_args;
+  for (int k = 0; k < echoes; ++k)
+    echo_args.push_back({"--echo", std::to_string(g_domain), g_profile, std::to_string(k),
+                         data_sharing ? "1" : "0"});
   std::vector<pid_t> pids;
-  for (int k = 0; k < echoes; ++k) {
-    std::vector<std::string> args = {self,      "--echo",          std::to_string(g_domain),
-                                     g_profile, std::to_string(k), data_sharing ? "1" : "0"};
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    pid_t pid = 0;
-    if (posix_spawn(&pid, self, nullptr, nullptr, argv.data(), environ) != 0) {
-      state.SkipWithError("cannot start an echo process");
-      StopAll(pids);
-      return;
-    }
-    pids.push_back(pid);
+  if (std::string error; !tag::bench::SpawnSelf(echo_args, &pids, &error)) {
+    state.SkipWithError(error.c_str());
+    return;
   }
   {
     Endpoints dds;
     if (!dds.Init(g_domain, g_profile, data_sharing)) {
       state.SkipWithError("cannot create the participant");
-      StopAll(pids);
+      tag::bench::StopAll(pids);
       return;
     }
     std::mutex mu;
@@ -215,7 +194,7 @@ void BM_BoundedRoundTrip(benchmark::State& state) {
     fdds::DataReader* pong = dds.Reader(kPong, &listener);
     if (pong == nullptr || std::find(pings.begin(), pings.end(), nullptr) != pings.end()) {
       state.SkipWithError("cannot create the writers and the reader");
-      StopAll(pids);
+      tag::bench::StopAll(pids);
       return;
     }
     auto matched = [&] {
@@ -234,7 +213,7 @@ void BM_BoundedRoundTrip(benchmark::State& state) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     if (!matched()) {
       state.SkipWithError("the echo processes did not match in 20 s");
-      StopAll(pids);
+      tag::bench::StopAll(pids);
       return;
     }
     BoundedEnvelope ping;
@@ -242,7 +221,6 @@ void BM_BoundedRoundTrip(benchmark::State& state) {
     ping.payload(std::vector<uint8_t>(payload_bytes, 'x'));
     std::vector<double> rtt_us;
     bool lost = false;
-    int64_t rounds = 0;
     const double cpu_before_s = tag::bench::CpuSeconds(pids);
     for (auto _ : state) {
       const auto t0 = Clock::now();
@@ -250,7 +228,7 @@ void BM_BoundedRoundTrip(benchmark::State& state) {
         std::lock_guard<std::mutex> lock(mu);
         got = 0;
       }
-      ping.seq(static_cast<uint64_t>(rounds));
+      ping.seq(static_cast<uint64_t>(rtt_us.size()));
       for (fdds::DataWriter* w : pings) w->write(&ping);
       std::unique_lock<std::mutex> lock(mu);
       if (!answered.wait_for(lock, std::chrono::seconds(2), [&] { return got >= echoes; })) {
@@ -259,22 +237,15 @@ void BM_BoundedRoundTrip(benchmark::State& state) {
       }
       lock.unlock();
       rtt_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
-      ++rounds;
       std::this_thread::sleep_for(pause);
     }
-    const double cpu_s = tag::bench::CpuSeconds(pids) - cpu_before_s;
+    tag::bench::SetRoundTripCounters(state, rtt_us, tag::bench::CpuSeconds(pids) - cpu_before_s);
     ping.key(kStopKey);
     for (fdds::DataWriter* w : pings) w->write(&ping);
     if (lost) state.SkipWithError("an answer missing after 2 s (not matched?)");
-    if (!rtt_us.empty()) {
-      state.counters["p50_us"] = tag::Quantile(rtt_us, 0.5);
-      state.counters["p90_us"] = tag::Quantile(rtt_us, 0.9);
-      state.counters["p99_us"] = tag::Quantile(rtt_us, 0.99);
-      state.counters["cpu_us"] = 1e6 * cpu_s / static_cast<double>(rounds);
-    }
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
-  StopAll(pids);
+  tag::bench::StopAll(pids);
 }
 // {payload bytes, echo processes, pause between rounds in us, data sharing}
 BENCHMARK(BM_BoundedRoundTrip)
@@ -291,17 +262,5 @@ BENCHMARK(BM_BoundedRoundTrip)
 int main(int argc, char** argv) {
   if (argc == 6 && std::strcmp(argv[1], "--echo") == 0)
     return RunEcho(std::atoi(argv[2]), argv[3], std::atoi(argv[4]), std::atoi(argv[5]) != 0);
-  benchmark::Initialize(&argc, argv);
-  for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--profile") == 0 && i + 1 < argc) {
-      g_profile = argv[++i];
-    } else {
-      std::fprintf(stderr, "dds_datasharing_benchmark: unknown argument '%s'\n", argv[i]);
-      return 2;
-    }
-  }
-  g_domain = 150 + getpid() % 80;  // a domain of its own, as the tests use
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return tag::bench::RunBenchmarks("dds_datasharing_benchmark", argc, argv, &g_profile, &g_domain);
 }
