@@ -11,7 +11,9 @@ DEST (made if missing):
   evaluation.csv.gz  every evaluation episode (what the tables derive from)
   marl_eval.json.gz  the same in marl-eval's layout, gzipped
   ablations.md       deploy/study/ablations.py (training diagnostics, critics)
-  claims.md, plan.yaml, and every figure (STUDY/figures/*.png)
+  claims.md, plan.yaml, and every figure (STUDY/figures/*.png; a figure
+                     of plots.py's that an earlier publication left and this
+                     one does not write, resilience_urban.png say, is removed)
   data/              deploy/study/compact.py's per-run data (--every updates
                      and episode blocks), made anew: an earlier data/ is replaced
 DEST/README.md, the part's own account, is not written: it is kept if there,
@@ -41,6 +43,7 @@ from tagtools.study import SCENARIO_VIEW_ENV  # noqa: E402
 
 COMPACT = os.path.join(tp.DEPLOY, "study", "compact.py")
 METRICS = ("reward", "coverage", "handoffs")  # reward's report is evaluation.md
+PLOTS_FIGURES = ("training_*.png", "resilience_*.png")  # the names plots.py writes
 COPIED = ("evaluation.md", "evaluation-coverage.md", "evaluation-handoffs.md",
           "evaluation.csv.gz", "ablations.md", "claims.md", "plan.yaml")
 
@@ -142,6 +145,11 @@ def publish(study, dest, every):
             gzip.GzipFile(os.path.join(dest, "marl_eval.json.gz"), "wb", mtime=0) as out:
         shutil.copyfileobj(src, out)
     figures = sorted(glob.glob(os.path.join(study, "figures", "*.png")))
+    written = {os.path.basename(path) for path in figures}
+    for pattern in PLOTS_FIGURES:  # plots.py's of an earlier publication, not made now
+        for path in glob.glob(os.path.join(dest, pattern)):
+            if os.path.basename(path) not in written:
+                os.remove(path)
     for path in figures:
         shutil.copyfile(path, os.path.join(dest, os.path.basename(path)))
     size = sum(os.path.getsize(os.path.join(d, f)) for d, _, fs in os.walk(dest) for f in fs)

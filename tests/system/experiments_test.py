@@ -141,6 +141,9 @@ class RunnerTest(unittest.TestCase):
             f.write("stale\n")
         with open(os.path.join(dest, "README.md"), "w") as f:
             f.write("# the rural part\n")
+        for name in ("resilience_urban.png", "sketch.png"):  # plots.py's, and one by hand
+            with open(os.path.join(dest, name), "w") as f:
+                f.write("stale\n")
         pub = subprocess.run([PY, PUBLISH, study, dest, "--scenario", "rural"],
                              capture_output=True, text=True)
         self.assertEqual(pub.returncode, 0, pub.stdout + pub.stderr)
@@ -154,8 +157,9 @@ class RunnerTest(unittest.TestCase):
             rural_of_study = [r for r in csv.DictReader(f) if r["scenario"] == "rural"]
         self.assertEqual(rows, rural_of_study)
         pngs = sorted(f for f in os.listdir(dest) if f.endswith(".png"))
-        self.assertIn("resilience_rural.png", pngs)
-        self.assertNotIn("resilience_urban.png", pngs)
+        self.assertEqual(pngs, ["resilience_map_rural.png", "resilience_rural.png", "sketch.png",
+                                "training_coverage.png", "training_energy_efficiency.png",
+                                "training_handoffs.png", "training_reward.png"])
         self.assertEqual(sorted(os.listdir(os.path.join(dest, "data"))), sorted(
             ["kmeans-rural-s1.episodes.csv.gz", "tag-mappo-rural-s1.episodes.csv.gz",
              "tag-mappo-rural-s1.updates.csv.gz"]))
