@@ -16,9 +16,9 @@ interval. The probability of improvement compares runs within a task only,
 so it needs no normalisation. And how even the TA-GAT critic's attention
 is at the end of training, the mechanism the paper argues through: its
 entropy over the nodes present divided by ln of their number (1: uniform,
-every neighbour weighed alike), from the last update in the part's
-data/tag-mappo-<scenario>-s<seed>.updates.csv.gz, mean over seeds ("-"
-where the part holds no such data). The figure shows the coverage
+every neighbour weighed alike), over the stored updates of the last 20 %
+in the part's data/tag-mappo-<scenario>-s<seed>.updates.csv.gz, mean over
+seeds ("-" where the part holds no such data). The figure shows the coverage
 differences.
 """
 import argparse
@@ -39,6 +39,7 @@ from tagtools.stats import paired_difference, probability_of_improvement_interva
 from tagtools.tables import markdown_table  # noqa: E402
 
 REFERENCE, OTHER = "tag-mappo", "mlp-mappo"
+TAIL = 0.8  # the attention is read over the updates of the last 20 %, as ablations.py's
 PAPER_HANDOFF_WEIGHT = 0.1  # the spec's 0.1 C_ho
 
 
@@ -69,8 +70,9 @@ def task_matrix(final, method, scenario):
 
 def attention_evenness(part, scenario):
     """(mean over seeds, seeds) of the TA-GAT critic's attention entropy /
-    ln(nodes present) at the last update of each TAG-MAPPO run of the
-    scenario in part/data/; None without such data."""
+    ln(nodes present), each seed's mean over its stored updates in the last
+    20 % of its updates (data/ keeps every 50th), for the TAG-MAPPO runs of
+    the scenario in part/data/; None without such data."""
     values = []
     pattern = os.path.join(part, "data", f"{REFERENCE}-{scenario}-s*.updates.csv.gz")
     for path in sorted(glob.glob(pattern)):
@@ -78,14 +80,20 @@ def attention_evenness(part, scenario):
             rows = list(csv.DictReader(f))
         if not rows or not rows[-1].get("attention_entropy"):
             continue
+        evenness = []
         try:
-            entropy = float(rows[-1]["attention_entropy"])
-            nodes = float(rows[-1]["present_neighbours"])
+            last = int(rows[-1]["update"])
+            for line, r in enumerate(rows, start=2):
+                if int(r["update"]) < TAIL * last:
+                    continue
+                entropy, nodes = float(r["attention_entropy"]), float(r["present_neighbours"])
+                if nodes > 1:
+                    evenness.append(entropy / math.log(nodes))
         except (KeyError, TypeError, ValueError):
-            raise ValueError(f"{path}: line {len(rows) + 1}: no attention_entropy and "
+            raise ValueError(f"{path}: line {line}: no update, attention_entropy and "
                              "present_neighbours numbers") from None
-        if nodes > 1:
-            values.append(entropy / math.log(nodes))
+        if evenness:
+            values.append(float(np.mean(evenness)))
     return (float(np.mean(values)), len(values)) if values else None
 
 
@@ -153,7 +161,8 @@ def report(regimes, root, command):
             "clear of 0); P over the six tasks (phase × failure) with its 95 % "
             "stratified-bootstrap interval; TA-GAT attention H / ln n: the critic's attention "
             "entropy over the n nodes present divided by its largest value, ln n (1: every "
-            "node weighed alike), at TAG-MAPPO's last update, mean over seeds.", ""] + \
+            "node weighed alike), over TAG-MAPPO's stored updates of the last 20 % of "
+            "training, mean over seeds.", ""] + \
         markdown_table(header, table)
 
 

@@ -23,9 +23,10 @@
   (1 + 1 + 1 + 1 + 0 + 0) / 6 = 0.67; an earlier point, a zero-shot fleet
   and a baseline in the file change nothing; PART:urban leaves out the
   file's other scenario, a missing one is named, and so is the line of a
-  value that is no number; the attention column: the last updates' entropy
-  over 4 nodes ln 4 / 2 and ln 4 give (0.5 + 1) / 2 = 0.75 (n=2), an
-  earlier update and the attention actor's run ignored, "-" without data;
+  value that is no number; the attention column: over the last 20 % of
+  updates, entropies over 4 nodes of ln 4 / 2 (seed 1) and 0.8 and 1.2 ln 4
+  (seed 2) give (0.5 + 1) / 2 = 0.75 (n=2), an earlier update and the
+  attention actor's run ignored, "-" without data;
 - publish.scenario_view links, of a folder holding urban and rural runs,
   exactly the rural ones of each stage (rural@k12 too, ruralx and files
   not), and narrows the plan's scenarios to [rural].
@@ -171,18 +172,20 @@ class RegimesTest(unittest.TestCase):
             w = csv.writer(f)
             w.writerow(evaluate.COLUMNS)
             w.writerows(rows)
-        # The critic's attention at the last update: seed 1 half the largest
-        # entropy over 4 nodes, seed 2 all of it; earlier updates and the
-        # attention actor's run do not count.
+        # The critic's attention over the last 20 % of updates (80 and 100
+        # of 100): seed 1 half the largest entropy over 4 nodes, seed 2 0.8
+        # and 1.2 of it, 1 on average; update 50 and the attention actor's
+        # run do not count.
         os.makedirs(os.path.join(self.part, "data"))
         ln4 = float(np.log(4))
-        for name, last in (("tag-mappo-urban-s1", ln4 / 2), ("tag-mappo-urban-s2", ln4),
-                           ("tag-mappo-attention-urban-s1", 0.0)):
+        for name, tail in (("tag-mappo-urban-s1", (ln4 / 2, ln4 / 2)),
+                           ("tag-mappo-urban-s2", (0.8 * ln4, 1.2 * ln4)),
+                           ("tag-mappo-attention-urban-s1", (0.0, 0.0))):
             with gzip.open(os.path.join(self.part, "data", name + ".updates.csv.gz"), "wt",
                            newline="") as f:
                 w = csv.writer(f)
                 w.writerow(["update", "attention_entropy", "present_neighbours"])
-                w.writerows([[50, 0.1, 2], [100, last, 4]])
+                w.writerows([[50, 0.1, 2], [80, tail[0], 4], [100, tail[1], 4]])
 
     def tearDown(self):
         import shutil
