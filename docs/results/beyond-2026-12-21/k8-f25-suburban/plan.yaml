@@ -10,9 +10,7 @@ methods:
 - hover
 - random
 scenarios:
-- urban
 - suburban
-- rural
 seeds:
 - 1
 - 2
