@@ -80,7 +80,7 @@ def attention_evenness(part, scenario):
             rows = list(csv.DictReader(f))
         if not rows or not rows[-1].get("attention_entropy"):
             continue
-        evenness = []
+        evenness, line = [], len(rows) + 1  # the last row's line, until the loop starts
         try:
             last = int(rows[-1]["update"])
             for line, r in enumerate(rows, start=2):
