@@ -22,9 +22,7 @@ seeds ("-" where the part holds no such data). The figure shows the coverage
 differences.
 """
 import argparse
-import csv
 import glob
-import gzip
 import math
 import os
 import sys
@@ -35,11 +33,11 @@ import yaml
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from tagtools import evaluation  # noqa: E402
 from tagtools.fleets import fleet_size  # noqa: E402
-from tagtools.stats import paired_difference, probability_of_improvement_interval  # noqa: E402
+from tagtools.runs import read_csv_gz  # noqa: E402
+from tagtools.stats import TAIL_SHARE, paired_difference, probability_of_improvement_interval  # noqa: E402
 from tagtools.tables import markdown_table  # noqa: E402
 
 REFERENCE, OTHER = "tag-mappo", "mlp-mappo"
-TAIL = 0.8  # the attention is read over the updates of the last 20 %, as ablations.py's
 PAPER_HANDOFF_WEIGHT = 0.1  # the spec's 0.1 C_ho
 
 
@@ -76,15 +74,14 @@ def attention_evenness(part, scenario):
     values = []
     pattern = os.path.join(part, "data", f"{REFERENCE}-{scenario}-s*.updates.csv.gz")
     for path in sorted(glob.glob(pattern)):
-        with gzip.open(path, "rt", newline="") as f:
-            rows = list(csv.DictReader(f))
+        rows = read_csv_gz(path)
         if not rows or not rows[-1].get("attention_entropy"):
             continue
         evenness, line = [], len(rows) + 1  # the last row's line, until the loop starts
         try:
             last = int(rows[-1]["update"])
             for line, r in enumerate(rows, start=2):
-                if int(r["update"]) < TAIL * last:
+                if int(r["update"]) < (1 - TAIL_SHARE) * last:
                     continue
                 entropy, nodes = float(r["attention_entropy"]), float(r["present_neighbours"])
                 if nodes > 1:

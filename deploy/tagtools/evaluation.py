@@ -25,11 +25,10 @@ The protocol (a plan's `evaluation:` settings, these defaults):
 Greedy means the most probable action for MAPPO and the argmax Q for QMIX
 (epsilon = 0), as an actor in evaluation acts.
 """
-import csv
-import gzip
 import os
 import re
 
+from tagtools import runs
 from tagtools.methods import BASELINES, LEARNED, MAPPO, PHASES
 from tagtools.runs import parse_run_name, read_rows
 
@@ -166,8 +165,7 @@ def collect(study_root):
 def read_csv_gz(path):
     """evaluate.py's evaluation.csv.gz (a results folder's) as collect()'s rows."""
     ints = ("seed", "trained", "episode")
-    with gzip.open(path, "rt", newline="") as f:
-        rows = list(csv.DictReader(f))
+    rows = runs.read_csv_gz(path)
     if not rows or any(c not in rows[0] for c in METRICS + ints):
         raise ValueError(f"{path}: not an evaluation.csv.gz of evaluate.py (columns "
                          f"{sorted(rows[0]) if rows else 'none'})")

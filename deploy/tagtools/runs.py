@@ -18,6 +18,13 @@ TIMING_COLUMNS = {"wall_time_s", "rollout_s", "update_s", "env_steps_per_s",
                   "seconds_per_episode"}
 
 
+def read_csv_gz(path):
+    """The rows of a gzipped CSV (write_csv_gz's, or a results folder's) as
+    dicts of strings."""
+    with gzip.open(path, "rt", newline="") as f:
+        return list(csv.DictReader(f))
+
+
 def write_csv_gz(path, header, rows):
     """A CSV, gzipped with no time stamp in its header (the same rows give the
     same bytes, so a results folder written again shows no change in git),
