@@ -10,9 +10,11 @@
 # Cost per run grows with (K_U + 1) M links a slot (2268 here against 700 at
 # K_U = 4) and with K_U agents in the update. Run 2026-12-18 in urban (5 seeds,
 # 71 min of training two at a time): docs/results/beyond-2026-12-18/k8-f25-urban/.
+# The in-range arm (added 2026-12-21, after urban was run) is run outside urban:
+#   ... run beyond-k8-f25 --jobs 2 --scenarios suburban --methods tag-mappo-in-range
 name: beyond-k8-f25
-description: K_U = 8, 25 % failures staggered; TAG-MAPPO (MLP and attention actors), MLP-MAPPO, QMIX, K-Means, hover
-methods: [tag-mappo, tag-mappo-attention, mlp-mappo, qmix, kmeans, hover, random]
+description: K_U = 8, 25 % failures staggered; TAG-MAPPO (MLP and attention actors, and TA-GAT over in-range neighbours), MLP-MAPPO, QMIX, K-Means, hover
+methods: [tag-mappo, tag-mappo-attention, tag-mappo-in-range, mlp-mappo, qmix, kmeans, hover, random]
 scenarios: [urban, suburban, rural]
 seeds: [1, 2, 3, 4, 5]
 episodes: 2000
@@ -58,8 +60,12 @@ arms:
     method: tag-mappo
     ppo: [actor=attention]
     description: TAG-MAPPO with the attention actor (size-free weights)
+  tag-mappo-in-range:
+    method: tag-mappo
+    ppo: [critic_neighbours=in_range]
+    description: TA-GAT over the neighbours within R_comm only (at 1342 m, R_comm 500 m splits the fleet)
 resilience:
-  methods: [tag-mappo, tag-mappo-attention, mlp-mappo, qmix, kmeans]
+  methods: [tag-mappo, tag-mappo-attention, tag-mappo-in-range, mlp-mappo, qmix, kmeans]
   runs: 5
   slots: 200
   fail_slot: 100
