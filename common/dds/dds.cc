@@ -17,6 +17,7 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/GuidPrefix_t.hpp>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <spdlog/spdlog.h>
 
@@ -40,6 +41,10 @@ uint64_t WriterId(const unsigned char* b, size_t n) {
 namespace {
 
 uint64_t HandleId(const fdds::InstanceHandle_t& h) { return WriterId(h.value, sizeof(h.value)); }
+// A handle is its writer's GUID: the participant's 12-byte prefix, then the entity id.
+uint64_t ParticipantId(const fdds::InstanceHandle_t& h) {
+  return WriterId(h.value, eprosima::fastrtps::rtps::GuidPrefix_t::size);
+}
 
 bool UsesSharedMemory(const fdds::DomainParticipantQos& q) {
   for (const auto& t : q.transport().user_transports)
@@ -133,6 +138,7 @@ class EnvelopeReader::Listener : public fdds::DataReaderListener {
       s.seq = e.seq();
       s.payload.assign(e.payload().begin(), e.payload().end());
       s.writer = HandleId(info.publication_handle);
+      s.participant = ParticipantId(info.publication_handle);
       s.received = std::chrono::steady_clock::now();
       owner_->Push(std::move(s));
     }
@@ -143,10 +149,11 @@ class EnvelopeReader::Listener : public fdds::DataReaderListener {
     // one that is unmatched while alive (its participant's lease ran out)
     // only leaves the alive count.  Both are a loss.
     const uint64_t w = HandleId(st.last_publication_handle);
+    const uint64_t p = ParticipantId(st.last_publication_handle);
     if (st.not_alive_count_change > 0 || st.alive_count_change < 0)
-      owner_->PushLiveliness({w, false});
+      owner_->PushLiveliness({w, p, false});
     else if (st.alive_count_change > 0)
-      owner_->PushLiveliness({w, true});
+      owner_->PushLiveliness({w, p, true});
   }
 
  private:

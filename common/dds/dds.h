@@ -55,8 +55,9 @@ enum class QosKind {
                // learner's policy, control and progress): of several learners (a
                // standby that took over, a stopped one continued) readers take the
                // strongest live writer's samples of a key only
-  kLiveStream, // kStream plus liveliness with the context's lease (actions): the writer
-               // offers MANUAL_BY_TOPIC and its owner calls AssertLiveliness()
+  kLiveStream, // kStream plus liveliness with the context's lease (an actor's alive
+               // topic): the writer offers MANUAL_BY_TOPIC and its owner calls
+               // AssertLiveliness()
   kLatest,     // reliable, volatile, keep-last-1 (obs): each sample supersedes the key's
                // last, so a reader that stops acking (a killed process, until its
                // participant's lease ends) never fills the writer's history and
@@ -72,13 +73,15 @@ struct Sample {
   uint32_t schema_version = 0;
   uint64_t seq = 0;
   std::string payload;
-  uint64_t writer = 0;  // hash of the publication handle: identifies the sender
+  uint64_t writer = 0;       // hash of the publication handle: identifies the sender
+  uint64_t participant = 0;  // hash of its GUID prefix: the sender's participant
   std::chrono::steady_clock::time_point received;  // when the listener took it from DDS
 };
 
 // A change of a remote writer's liveliness, seen by a reader.
 struct LivelinessEvent {
   uint64_t writer = 0;
+  uint64_t participant = 0;  // as in Sample
   bool alive = false;
 };
 

@@ -6,6 +6,13 @@
 // topic every actor took all K agents' samples each slot, and four actors on
 // two cores made the obs -> action round trip's p99 about 2 ms (README,
 // issue 4).  Actions stay one keyed topic: only envsim reads them.
+//
+// Each UAV's liveliness has a topic of its own (tag/v1/actor/alive/<k>), on
+// which no sample is ever written: the actor asserts it every 100 ms
+// (MANUAL_BY_TOPIC), and envsim reads a lapse on topic k as UAV k's node
+// failure.  On the action writer, every answer re-armed the writer's lease
+// on both sides' timed-event threads, 60-100 us of CPU a slot
+// (docs/benchmarks.md).
 #ifndef COMMON_DDS_TOPICS_H_
 #define COMMON_DDS_TOPICS_H_
 
@@ -15,6 +22,7 @@ namespace tag::topics {
 
 inline constexpr const char* kObservationsPrefix = "tag/v1/env/obs/";  // + agent: envsim -> actor
 inline constexpr const char* kActions = "tag/v1/actor/action";      // actor -> envsim, key agent
+inline constexpr const char* kActorAlivePrefix = "tag/v1/actor/alive/";  // + agent: liveliness only
 inline constexpr const char* kRollout = "tag/v1/env/rollout";       // envsim -> learner, key envsim
 inline constexpr const char* kPolicy = "tag/v1/learner/policy";     // learner -> actors, latched
 inline constexpr const char* kControl = "tag/v1/learner/control";   // learner -> envsims, latched
@@ -27,6 +35,9 @@ inline constexpr const char* kProgress = "tag/v1/learner/progress"; // learner -
 inline std::string ObservationTopic(int agent) {
   return kObservationsPrefix + std::to_string(agent);
 }
+
+// The liveliness topic of agent k's actor.
+inline std::string ActorAliveTopic(int agent) { return kActorAlivePrefix + std::to_string(agent); }
 
 }  // namespace tag::topics
 

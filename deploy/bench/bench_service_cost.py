@@ -4,7 +4,7 @@ whether two round trips in flight hide it (issue 23 asks for at most 1.2x at
 E = 8):
 
     deploy/bench/bench_service_cost.py [--bin-dir build] [--runs 3] [--episodes 256] [--envs 8]
-                                       [--variants inprocess,service,...]
+                                       [--variants inprocess,service,...] [--old-bin-dir DIR]
 
 The variants, interleaved in each round so the machine's drift falls on
 all alike, all seed 1, urban, at the build's defaults:
@@ -16,6 +16,9 @@ all alike, all seed 1, urban, at the build's defaults:
   service-1actor  deploy/run_local.py --actors-per-process 4: one actor
                   process answers all four UAVs (fewer wake-ups a slot: one
                   process woken by the observations instead of four)
+With --old-bin-dir, every variant but inprocess also runs on that build's
+binaries ("service @old"), interleaved with the others: old and new binaries
+compared in the same rounds on the same machine.
 For each: the steady ms/episode (as deploy/bench/bench_training.py), its
 ratio to inprocess, and the CPU time each kind of process used (read from
 /proc while the run goes, summed over the processes of that kind the run
@@ -73,9 +76,8 @@ def descendants_cpu_s(root_pid):
     return found
 
 
-def run_variant(variant, args, run_dir):
-    """(steady ms/episode, {kind: cpu seconds}) of one run."""
-    b = args.bin_dir
+def run_variant(variant, b, args, run_dir):
+    """(steady ms/episode, {kind: cpu seconds}) of one run on the binaries of build b."""
     if variant == "inprocess":
         cmd = [tp.binary(b, "tag_learn"), "train", "--episodes", str(args.episodes), "--envs",
                str(args.envs), "--seed", "1", "--run-dir", run_dir, "--quiet",
@@ -110,32 +112,46 @@ def main():
     p.add_argument("--envs", type=int, default=8)
     p.add_argument("--variants", default=",".join(VARIANTS),
                    help="comma-separated, of " + ", ".join(VARIANTS) + " (the first is the base)")
+    p.add_argument("--old-bin-dir", default="",
+                   help="another build: its service variants run beside this build's")
     args = p.parse_args()
     variants = args.variants.split(",")
     unknown = [v for v in variants if v not in VARIANTS]
     if unknown or len(set(variants)) != len(variants):
         p.error(f"--variants {args.variants}: each once, of {', '.join(VARIANTS)}")
+    # The service's binaries in both builds; tag_learn (inprocess) in this one.
+    for b, names in ((args.bin_dir, ("tag_learn", "learner", "envsim_node", "actor")),
+                     (args.old_bin_dir, ("learner", "envsim_node", "actor"))):
+        missing = [n for n in names if b and not os.path.isfile(tp.binary(b, n))]
+        if missing:
+            p.error(f"build '{b}' has no {', '.join(missing)} (build it, or name the build "
+                    "directory)")
+    # (label, variant, build) in the order each round runs them.
+    configs = [(v, v, args.bin_dir) for v in variants]
+    if args.old_bin_dir:
+        configs += [(f"{v} @old", v, args.old_bin_dir) for v in variants if v != "inprocess"]
     if args.envs < 2 or args.envs % 2:
         p.error("--envs must be even (service-2x gives each envsim half)")
     if args.episodes < 3 * args.envs or args.episodes % args.envs:
         p.error("--episodes must be a multiple of --envs, at least 3 x --envs")
-    ms, cpu = {v: [] for v in variants}, {v: [] for v in variants}
+    labels = [label for label, _, _ in configs]
+    ms, cpu = {v: [] for v in labels}, {v: [] for v in labels}
     tmp = tempfile.mkdtemp(prefix="tag_bench_service_cost_")
     try:
         for r in range(args.runs):
-            for v in (variants if r % 2 == 0 else variants[::-1]):
-                run_dir = os.path.join(tmp, f"{v}-{r}")
-                m, c = run_variant(v, args, run_dir)
-                ms[v].append(m)
-                cpu[v].append(c)
-                print(f"run {r + 1}/{args.runs}  {v:10s} {m:6.1f} ms/episode", flush=True)
+            for label, v, b in (configs if r % 2 == 0 else configs[::-1]):
+                run_dir = os.path.join(tmp, f"{label.replace(' @', '-')}-{r}")
+                m, c = run_variant(v, b, args, run_dir)
+                ms[label].append(m)
+                cpu[label].append(c)
+                print(f"run {r + 1}/{args.runs}  {label:14s} {m:6.1f} ms/episode", flush=True)
                 shutil.rmtree(run_dir, ignore_errors=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     slots = args.episodes // args.envs * SLOTS_PER_EPISODE  # steps of the E environments
-    base = statistics.median(ms[variants[0]])
+    base = statistics.median(ms[labels[0]])
     rows = []
-    for v in variants:
+    for v in labels:
         med = statistics.median(ms[v])
         row = [v, f"{med:.1f}", f"{med / base:.2f}"]
         for k in KINDS:
@@ -146,7 +162,8 @@ def main():
         ["variant", "ms/episode", f"/ {variants[0]}", "learner CPU ms/slot", "envsim CPU ms/slot",
          "actors CPU ms/slot"], rows)))
     print(f"\n(medians of {args.runs} runs, {args.episodes} episodes, E = {args.envs}; a slot: "
-          f"one step of all E environments; CPU: user + system)")
+          f"one step of all E environments; CPU: user + system"
+          + (f"; @old: the binaries of {args.old_bin_dir}" if args.old_bin_dir else "") + ")")
 
 
 if __name__ == "__main__":

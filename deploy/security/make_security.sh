@@ -6,7 +6,7 @@
 # Then start each service with --profile OUT_DIR/profile_<role>.xml
 # (role: learner, envsim, actor, monitor).  Only the learner may write weights,
 # control and progress, only envsims observations, rollouts and the live
-# view's frames, only actors actions; the monitor only reads (the live view
+# view's frames, only actors actions and UAV liveliness; the monitor only reads (the live view
 # and the learner's progress); a participant without an identity of this CA
 # matches nothing.
 set -euo pipefail
@@ -88,9 +88,9 @@ for role in learner envsim actor monitor; do
     echo '<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"><permissions>'
     case $role in
       learner) grant learner tag/v1/learner/policy tag/v1/learner/control tag/v1/learner/progress -- tag/v1/env/rollout ;;
-      envsim) grant envsim "tag/v1/env/obs/*" tag/v1/env/rollout tag/v1/env/monitor -- tag/v1/actor/action tag/v1/learner/control ;;
+      envsim) grant envsim "tag/v1/env/obs/*" tag/v1/env/rollout tag/v1/env/monitor -- tag/v1/actor/action "tag/v1/actor/alive/*" tag/v1/learner/control ;;
       monitor) grant monitor -- tag/v1/env/monitor tag/v1/learner/progress ;;
-      actor) grant actor tag/v1/actor/action -- "tag/v1/env/obs/*" tag/v1/learner/policy ;;
+      actor) grant actor tag/v1/actor/action "tag/v1/actor/alive/*" -- "tag/v1/env/obs/*" tag/v1/learner/policy ;;
     esac
     echo '</permissions></dds>'
   } > "permissions_$role.xml"

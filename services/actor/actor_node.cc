@@ -55,8 +55,12 @@ Status ActorNode::Configure(const ActorOptions& opt, dds::DdsContext* dds) {
   }
   // The writer first: the readers' handlers answer on it from the moment
   // they exist.
-  action_writer_ = dds->Writer(topics::kActions, dds::QosKind::kLiveStream);
-  if (!action_writer_) return Status::Error("cannot create the actor's action writer");
+  action_writer_ = dds->Writer(topics::kActions, dds::QosKind::kStream);
+  alive_writer_ = dds->Writer(topics::ActorAliveTopic(opt.agent), dds::QosKind::kLiveStream);
+  if (!action_writer_ || !alive_writer_)
+    return Status::Error("cannot create the actor's action and liveliness writers");
+  alive_writer_->AssertLiveliness();  // envsim knows the UAV's actor from now on
+  last_assert_ = Clock::now().time_since_epoch().count();
   policy_reader_ = dds->Reader(topics::kPolicy, dds::QosKind::kLatched,
                                [this](dds::EnvelopeReader& r, dds::Sample s) {
                                  std::lock_guard<std::mutex> lk(mu_);
@@ -181,7 +185,6 @@ void ActorNode::Answer(const msg::Observations& obs, Clock::time_point received)
     out.add_log_probs(c.log_prob);
   }
   action_writer_->Write(opt_.agent, out);
-  last_write_ = Clock::now().time_since_epoch().count();
   ++counters_.answered;
   if (counters_.answer_us.size() < kMaxLatencySamples)
     counters_.answer_us.push_back(
@@ -190,11 +193,10 @@ void ActorNode::Answer(const msg::Observations& obs, Clock::time_point received)
 
 
 void ActorNode::Tick() {
-  // The readers' handlers do the work; this only keeps the UAV's liveliness
-  // asserted.  Each write asserts it (MANUAL_BY_TOPIC), so while actions
-  // flow an explicit assertion would only be one more message for envsim to
-  // wake for.  A handler stuck for kHungAfter stops the assertions: a hung
-  // answer path is a node failure, as a dead process is.
+  // The readers' handlers do the work; this keeps the UAV's liveliness
+  // asserted on its alive topic, every kAssertEvery.  A handler stuck for
+  // kHungAfter stops the assertions: a hung answer path is a node failure,
+  // as a dead process is.
   constexpr auto kAssertEvery = std::chrono::milliseconds(100);
   constexpr auto kHungAfter = std::chrono::milliseconds(200);
   const auto now = Clock::now();
@@ -206,13 +208,12 @@ void ActorNode::Tick() {
                   "liveliness",
                   opt_.agent, kHungAfter.count());
   hung_logged_ = hung;
-  const auto last = Clock::time_point(Clock::duration(std::max(last_write_.load(), last_assert_)));
-  // Under CPU starvation this loop and the answers run late; the gap since
-  // the last assertion is how close the actor came to its lease.
-  if (last_assert_ != 0 || last_write_.load() != 0)
-    max_gap_ticks_.store(std::max<int64_t>(max_gap_ticks_.load(), (now - last).count()));
-  if (!hung && now - last >= kAssertEvery) {
-    action_writer_->AssertLiveliness();
+  // Under CPU starvation this loop runs late; the gap since the last
+  // assertion is how close the actor came to its lease.
+  const auto last = Clock::time_point(Clock::duration(last_assert_));
+  max_gap_ticks_.store(std::max<int64_t>(max_gap_ticks_.load(), (now - last).count()));
+  if (!hung) {
+    alive_writer_->AssertLiveliness();
     last_assert_ = now.time_since_epoch().count();
   }
   next_assert_ = now + kAssertEvery;

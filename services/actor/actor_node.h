@@ -10,10 +10,11 @@
 // architecture, or older than the weights it runs is refused with a log
 // line and a counter, and the actor keeps what it had.  In synchronous
 // training an observation names the minimum policy version: the actor
-// answers only once it runs at least that version.  Its action writer has
-// MANUAL_BY_TOPIC liveliness: each write asserts it, and the main thread
-// asserts it when no action went out for 100 ms, unless a handler has been
-// stuck for 200 ms.  So its death, or a hang, is a node failure to envsim.
+// answers only once it runs at least that version.  Its UAV's liveliness
+// has a writer of its own (tag/v1/actor/alive/<agent>, MANUAL_BY_TOPIC, no
+// samples): the main thread asserts it every 100 ms, unless a handler has
+// been stuck for 200 ms.  So its death, or a hang, is a node failure to
+// envsim; the actions go on a plain reliable writer.
 // A process serves one UAV or several (actor --agents-range), each on a node
 // of its own, all on the participant the process owns (services/actor/actor_main.cc).
 #ifndef SERVICES_ACTOR_ACTOR_NODE_H_
@@ -52,8 +53,8 @@ struct ActorOptions {
 
 struct ActorCounters {
   uint64_t answered = 0, policies_adopted = 0, policies_refused = 0, bad_observations = 0;
-  // The largest time without a liveliness assertion (an explicit one or a
-  // write), as seen when it ended: how close to the lease this actor came.
+  // The largest time between two liveliness assertions, as seen when it
+  // ended: how close to the lease this actor came.
   double max_liveliness_gap_ms = 0;
   // Per answer: from the observation's arrival to the actions written (us).
   std::vector<float> answer_us;
@@ -90,14 +91,13 @@ class ActorNode {
   // Per envsim: the newest observation waiting for newer weights.
   std::map<uint32_t, msg::Observations> pending_;
   ActorCounters counters_;
-  std::atomic<int64_t> last_write_{0};  // steady_clock ticks of the last actions written
   std::atomic<int64_t> handler_busy_since_{0};  // a handler's start while it runs, else 0
   std::chrono::steady_clock::time_point next_assert_{};
-  int64_t last_assert_ = 0;  // steady_clock ticks of the last explicit assertion
+  int64_t last_assert_ = 0;  // steady_clock ticks of the last assertion
   std::atomic<int64_t> max_gap_ticks_{0};
   bool hung_logged_ = false;
   // Declared last, destroyed first: no handler runs once the readers are gone.
-  std::unique_ptr<dds::EnvelopeWriter> action_writer_;
+  std::unique_ptr<dds::EnvelopeWriter> action_writer_, alive_writer_;
   std::unique_ptr<dds::EnvelopeReader> obs_reader_, policy_reader_;
 };
 

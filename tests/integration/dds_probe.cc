@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
     std::vector<Kind> kinds;
     kinds.push_back({"rollout", 0, dds.Reader(tag::topics::kRollout, QosKind::kStream)});
     kinds.push_back({"observations", 1, dds.Reader(tag::topics::ObservationTopic(0), QosKind::kStream)});
-    kinds.push_back({"actions", 2, dds.Reader(tag::topics::kActions, QosKind::kLiveStream)});
+    kinds.push_back({"actions", 2, dds.Reader(tag::topics::kActions, QosKind::kStream)});
     kinds.push_back({"policy", 3, dds.Reader(tag::topics::kPolicy, QosKind::kLatched)});
     kinds.push_back({"control", 4, dds.Reader(tag::topics::kControl, QosKind::kLatched)});
     kinds.push_back({"fleet", 5, dds.Reader(tag::topics::kMonitor, QosKind::kSnapshot)});

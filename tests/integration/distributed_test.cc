@@ -644,7 +644,7 @@ TEST_F(DistributedTest, HostileMessagesOnEveryTopicAreDroppedAndCountedExactly) 
 
   // envsim, reading actions (no actor yet) and the learner's commands.
   StartEnvsim(sim);
-  auto actions = evil.Writer(topics::kActions, QosKind::kLiveStream);
+  auto actions = evil.Writer(topics::kActions, QosKind::kStream);
   auto control = evil.Writer(topics::kControl, QosKind::kLatched);
   ASSERT_NE(actions, nullptr);
   ASSERT_NE(control, nullptr);
@@ -771,6 +771,16 @@ TEST_F(DistributedTest, SecurityTrainsAndKeepsStrangersAndWrongRolesOut) {
   ASSERT_EQ(procs_.Wait("impostor", 30), 0);
   ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
   EXPECT_EQ(Metrics(dir_ / "run").size(), 12u);
+  // Every actor served the whole run under its grants: none lost its
+  // liveliness or went unheard (an actor refused a writer exits at start).
+  ASSERT_EQ(procs_.Wait("envsim", 10), 0) << "envsim did not shut down with the learner";
+  const std::string envsim_log = Slurp(dir_ / "envsim.log");
+  std::smatch served;
+  ASSERT_TRUE(std::regex_search(envsim_log, served,
+                                std::regex(R"((\d+) liveliness failures, (\d+) never heard)")))
+      << envsim_log;
+  EXPECT_EQ(served[1].str(), "0") << envsim_log;
+  EXPECT_EQ(served[2].str(), "0") << envsim_log;
   // The probes' own result lines (Fast DDS logs its security errors around them).
   auto result = [&](const std::string& name) {
     std::stringstream ss(Slurp(dir_ / (name + ".log")));

@@ -122,7 +122,10 @@ class EvaluationTest(unittest.TestCase):
             summary = json.load(f)
         self.assertEqual((summary["slots"], summary["faults_announced"],
                           summary["liveliness_failures"], summary["missed_actions"]), (80, 1, 1, 0))
-        self.assertEqual(set(summary["drops"]), {"tag/v1/actor/action", "tag/v1/learner/control"})
+        # Every topic envsim reads (none dropped anything).
+        self.assertEqual(set(summary["drops"]),
+                         {"tag/v1/actor/action", "tag/v1/learner/control"}
+                         | {f"tag/v1/actor/alive/{k}" for k in range(4)})
         # Episode 9 of a 4-episode run: refused at start, nothing made.
         refused = os.path.join(self.tmp, "refused")
         bad = subprocess.run([sys.executable, LAUNCHER, "--bin-dir", BUILD, "--policy", self.policy,

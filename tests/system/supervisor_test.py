@@ -44,6 +44,13 @@ SETTINGS = ["--episodes", "48", "--envs", "8", "--seed", "3", "--set", "episode.
             "--checkpoint-every", "1"]
 
 
+def newest_checkpoint(run):
+    """The episode of the run's newest checkpoint (ckpt-<episode>.pt), -1 if none."""
+    ckpts = [int(m.group(1)) for m in (re.fullmatch(r"ckpt-(\d+)\.pt", c) for c in
+             os.listdir(os.path.join(run, "checkpoints"))) if m]
+    return max(ckpts, default=-1)
+
+
 def cmdline(pid):
     try:
         with open(f"/proc/{pid}/cmdline", "rb") as f:
@@ -123,7 +130,15 @@ class SupervisorTest(unittest.TestCase):
         self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
 
     def test_a_killed_learner_is_restarted_and_the_run_equals_one_without_a_death(self):
-        code, out, run = self.run_and_kill("learner-killed", "learner")
+        # Killed once 16 episodes are recorded: after update 2's rollout,
+        # before or after its checkpoint (the update takes longer on a busy
+        # machine); the restart resumes at the newest checkpoint the kill left.
+        seen = {}
+
+        def on_kill(run):
+            seen["newest"] = newest_checkpoint(run)
+
+        code, out, run = self.run_and_kill("learner-killed", "learner", on_kill=on_kill)
         self.assertEqual(code, 0, out)
         self.assertIn("[launcher] learner died (signal SIGKILL); restart 1 of 5 in 0.5 s", out)
         self.assertIn("0 actor kill(s), 1 restart(s)", out)
@@ -132,7 +147,8 @@ class SupervisorTest(unittest.TestCase):
         with open(os.path.join(run, "logs", "learner.summary.json")) as f:
             summary = json.load(f)
         self.assertEqual(summary["episodes_done"], 48)
-        self.assertGreaterEqual(summary["resumed_at_episode"], 16)  # not a restart from scratch
+        self.assertIn(seen["newest"], (8, 16))  # update 1's checkpoint precedes episodes 9-16
+        self.assertEqual(summary["resumed_at_episode"], seen["newest"])  # not from scratch
         self.expect_the_twin(run)
 
     def test_a_killed_learner_is_taken_over_by_the_standby_and_the_run_equals_one_without_a_death(self):
@@ -144,9 +160,7 @@ class SupervisorTest(unittest.TestCase):
 
         def on_kill(run):
             t_kill = time.time()
-            ckpts = [int(m.group(1)) for m in (re.fullmatch(r"ckpt-(\d+)\.pt", c) for c in
-                     os.listdir(os.path.join(run, "checkpoints"))) if m]  # nothing writes them now
-            seen["newest"] = max(ckpts, default=-1)
+            seen["newest"] = newest_checkpoint(run)  # nothing writes them now
             log = os.path.join(run, "logs", "learner-standby.log")
             until = t_kill + 60
             while time.time() < until:

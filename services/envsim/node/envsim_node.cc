@@ -74,25 +74,42 @@ Status EnvSimNode::Configure(const EnvSimOptions& opt) {
     monitor_writer_ = dds_.Writer(topics::kMonitor, dds::QosKind::kSnapshot);
     if (!monitor_writer_) return Status::Error("cannot create the envsim's monitor writer");
   }
-  action_reader_ = dds_.Reader(topics::kActions, dds::QosKind::kLiveStream);
+  action_reader_ = dds_.Reader(topics::kActions, dds::QosKind::kStream);
   control_reader_ = dds_.Reader(topics::kControl, dds::QosKind::kLatched);
   if (!rollout_writer_ || !action_reader_ || !control_reader_)
     return Status::Error("cannot create the envsim's DDS readers and writers");
+  alive_readers_.clear();
+  for (int k = 0; k < opt.sim.uav.count; ++k) {
+    alive_readers_.push_back(dds_.Reader(topics::ActorAliveTopic(k), dds::QosKind::kLiveStream));
+    if (!alive_readers_.back())
+      return Status::Error("cannot create the liveliness reader of agent " + std::to_string(k));
+  }
   return Status::Ok();
 }
 
 void EnvSimNode::DrainLiveliness(StepRecord* rec) {
-  for (const dds::LivelinessEvent& ev : action_reader_->TakeLiveliness()) {
-    if (ev.alive) continue;  // a writer is known by its first actions, not its match
-    auto it = writer_agent_.find(ev.writer);
-    if (it == writer_agent_.end()) continue;
-    const int k = it->second;
-    writer_agent_.erase(it);
-    if (!present_[k]) continue;
-    FailAgent(k, rec);
-    ++counters_.liveliness_failures;
-    spdlog::warn("envsim {}: actor {} lost liveliness: UAV {} failed in all {} environments",
-                 opt_.envsim_id, k, k, venv_->size());
+  for (int k = 0; k < static_cast<int>(alive_readers_.size()); ++k) {
+    for (const dds::LivelinessEvent& ev : alive_readers_[k]->TakeLiveliness()) {
+      if (ev.alive) {  // its first assertion (or the first after a lapse)
+        alive_writers_[ev.writer] = {k, ev.participant};
+        continue;
+      }
+      auto it = alive_writers_.find(ev.writer);
+      if (it == alive_writers_.end()) continue;  // never alive, or forgotten for a replacement
+      alive_writers_.erase(it);
+      // The dead process's action writer of this UAV goes with it.
+      for (auto w = writer_agent_.begin(); w != writer_agent_.end();) {
+        if (w->second.agent == k && w->second.participant == ev.participant)
+          w = writer_agent_.erase(w);
+        else
+          ++w;
+      }
+      if (!present_[k]) continue;
+      FailAgent(k, rec);
+      ++counters_.liveliness_failures;
+      spdlog::warn("envsim {}: actor {} lost liveliness: UAV {} failed in all {} environments",
+                   opt_.envsim_id, k, k, venv_->size());
+    }
   }
 }
 
@@ -108,7 +125,7 @@ void EnvSimNode::FailAgent(int k, StepRecord* rec) {
 
 bool EnvSimNode::HasKnownWriter(int k) const {
   return std::any_of(writer_agent_.begin(), writer_agent_.end(),
-                     [k](const auto& w) { return w.second == k; });
+                     [k](const auto& w) { return w.second.agent == k; });
 }
 
 bool EnvSimNode::DecodeActions(const dds::Sample& sample, msg::Actions* a) {
@@ -120,7 +137,7 @@ bool EnvSimNode::DecodeActions(const dds::Sample& sample, msg::Actions* a) {
     action_reader_->DropBadContent(ok.message());
     return false;
   }
-  writer_agent_[sample.writer] = static_cast<int>(a->agent());
+  writer_agent_[sample.writer] = {static_cast<int>(a->agent()), sample.participant};
   return true;
 }
 
@@ -260,13 +277,15 @@ void EnvSimNode::ReplaceWedgedActors(int t) {
     // launcher kills the process is a replacement, not the UAV's failure.
     std::vector<uint64_t> old_writers;
     for (auto it = writer_agent_.begin(); it != writer_agent_.end();) {
-      if (it->second == k) {
+      if (it->second.agent == k) {
         old_writers.push_back(it->first);
         it = writer_agent_.erase(it);
       } else {
         ++it;
       }
     }
+    for (auto it = alive_writers_.begin(); it != alive_writers_.end();)
+      it = it->second.agent == k ? alive_writers_.erase(it) : std::next(it);
     std::printf("FAULT replace-actor %d slot %d (%d slots unanswered, liveliness asserted)\n", k,
                 t, unanswered_slots_[k]);
     std::fflush(stdout);

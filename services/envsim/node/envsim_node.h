@@ -13,8 +13,9 @@
 // (greedy or sampled), and records them in a run folder like any run
 // (config.yaml, metrics.csv, trace.csv).
 //
-// Node failure: each actor's action writer asserts liveliness.  When it is
-// lost (the actor process died, SIGKILL included) the agent's UAV fails in
+// Node failure: each actor asserts its UAV's liveliness on a topic of its
+// own (tag/v1/actor/alive/<k>, common/dds/topics.h).  When it is lost (the
+// actor process died, SIGKILL included, or hung) the agent's UAV fails in
 // every environment at once (FailUav: it stops serving and interfering) and
 // the episode goes on; an actor seen again rejoins from the next episode.
 #ifndef SERVICES_ENVSIM_NODE_ENVSIM_NODE_H_
@@ -197,6 +198,8 @@ class EnvSimNode {
   void EncodeRolloutStep(const IterationRequest& req, int t, const StepRecord& rec,
                          uint64_t policy_version, bool final, msg::RolloutStep* out);
   Status Evaluate();
+  // Fails every present agent whose actor lost its liveliness (an alive
+  // writer seen asserting, not forgotten for a replacement), also in `rec`.
   void DrainLiveliness(StepRecord* rec);
   // The next learner command: the one held back by a superseded iteration,
   // else one taken from the control topic within `wait`.
@@ -230,7 +233,14 @@ class EnvSimNode {
   std::unique_ptr<dds::EnvelopeWriter> rollout_writer_;
   std::unique_ptr<dds::EnvelopeReader> action_reader_, control_reader_;
   std::optional<msg::Control> next_command_;  // taken during an iteration, run next
-  std::map<uint64_t, int> writer_agent_;  // action writer -> agent
+  // A remote writer's agent and participant (the process it lives in).
+  struct WriterOf {
+    int agent = 0;
+    uint64_t participant = 0;
+  };
+  std::map<uint64_t, WriterOf> writer_agent_;   // action writer -> its agent
+  std::vector<std::unique_ptr<dds::EnvelopeReader>> alive_readers_;  // per agent
+  std::map<uint64_t, WriterOf> alive_writers_;  // alive writer seen asserting -> its agent
   RunFolder* trace_ = nullptr;            // evaluation: where every slot is traced
   std::vector<int> actions_;              // a slot's actions, reused
   std::vector<StepResult> results_;
