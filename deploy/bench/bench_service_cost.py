@@ -16,6 +16,8 @@ all alike, all seed 1, urban, at the build's defaults:
   service-1actor  deploy/run_local.py --actors-per-process 4: one actor
                   process answers all four UAVs (fewer wake-ups a slot: one
                   process woken by the observations instead of four)
+  service-shm     deploy/run_local.py --profile deploy/qos/local_shm.xml:
+                  shared memory beside loopback UDP
 With --old-bin-dir, every variant but inprocess also runs on that build's
 binaries ("service @old"), interleaved with the others: old and new binaries
 compared in the same rounds on the same machine.
@@ -44,7 +46,7 @@ from tagtools.tables import markdown_table  # noqa: E402
 KIND_OF = {"tag_learn": "learner", "learner": "learner", "envsim_node": "envsim", "actor": "actors"}
 KINDS = ("learner", "envsim", "actors")
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
-VARIANTS = ("inprocess", "service", "service-2x", "service-1actor")
+VARIANTS = ("inprocess", "service", "service-2x", "service-1actor", "service-shm")
 SLOTS_PER_EPISODE = 200  # deploy/configs/urban.yaml's episode.slots, which both trainers use
 
 
@@ -89,6 +91,8 @@ def run_variant(variant, b, args, run_dir):
                "--run-dir", run_dir, "--checkpoint-every", "1000"]
         if variant == "service-1actor":
             cmd += ["--actors-per-process", "4"]
+        if variant == "service-shm":
+            cmd += ["--profile", tp.QOS_LOCAL_SHM]
     last = {}
     with open(run_dir + ".log", "w") as log:
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)
