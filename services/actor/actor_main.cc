@@ -1,5 +1,5 @@
 // actor: one UAV agent's policy service (or several: --agents-range, one DDS
-// participant with a liveliness-asserting action writer per UAV, so killing
+// participant with an action writer and a liveliness writer per UAV, so killing
 // the process fails exactly its UAVs).  Stops on SIGINT/SIGTERM.
 //   actor --agent K | --agents-range A-B  [--agents 4] [--domain D]
 //         [--profile deploy/qos/local.xml] [--scheduling batch|normal] [--cpu N]
