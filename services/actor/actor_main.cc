@@ -167,6 +167,10 @@ int main(int argc, char** argv) {
                  "fault injection: after N answers receive nothing more, liveliness still "
                  "asserted (a wedged transport's symptom)")
       ->check(CLI::Range(int64_t{0}, int64_t{1} << 40));
+  app.add_option("--stall-after", opt.stall_after_answers,
+                 "fault injection: hold the answer after N answers 2 s, once (a hung answer "
+                 "path: liveliness is no longer asserted)")
+      ->check(CLI::Range(int64_t{0}, int64_t{1} << 40));
   CLI11_PARSE(app, argc, argv);
   int first = opt.agent, last = opt.agent;
   if (!*one && !*many) {

@@ -158,6 +158,12 @@ void ActorNode::HandleObservation(dds::EnvelopeReader& reader, const dds::Sample
     pending_[o.envsim_id()] = std::move(o);  // answered once the weights arrive
     return;
   }
+  if (!stalled_ && opt_.stall_after_answers >= 0 &&
+      counters_.answered == static_cast<uint64_t>(opt_.stall_after_answers)) {
+    stalled_ = true;  // injected: the answer path hangs, the process lives on
+    spdlog::warn("actor {}: stalling this answer 2 s (--stall-after)", opt_.agent);
+    std::this_thread::sleep_for(std::chrono::seconds(2));
+  }
   Answer(o, s.received);
 }
 

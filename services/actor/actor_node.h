@@ -49,6 +49,9 @@ struct ActorOptions {
   // while liveliness stays asserted: the symptom of a wedged transport.
   // -1: never.
   int64_t deaf_after_answers = -1;
+  // Fault injection (tests): the answer after this many is held 2 s on its
+  // receive thread, once: a hung answer path. -1: never.
+  int64_t stall_after_answers = -1;
 };
 
 struct ActorCounters {
@@ -96,6 +99,7 @@ class ActorNode {
   int64_t last_assert_ = 0;  // steady_clock ticks of the last assertion
   std::atomic<int64_t> max_gap_ticks_{0};
   bool hung_logged_ = false;
+  bool stalled_ = false;  // the injected stall happened
   // Declared last, destroyed first: no handler runs once the readers are gone.
   std::unique_ptr<dds::EnvelopeWriter> action_writer_, alive_writer_;
   std::unique_ptr<dds::EnvelopeReader> obs_reader_, policy_reader_;

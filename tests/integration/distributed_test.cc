@@ -428,7 +428,7 @@ TEST_F(DistributedTest, KilledActorFailsItsUavAndARestartedOneServesAgain) {
   procs_.Kill("actor2", SIGKILL);
   ASSERT_TRUE(WaitFor(dir_ / "envsim.log", "actor 2 lost liveliness", 10));
   const double detect_s = std::chrono::duration<double>(Clock::now() - killed).count();
-  // The action writer's liveliness lease is 0.5 s (the README's figure); the
+  // The UAV's liveliness lease is 0.5 s (the README's figure); the
   // log is polled every 20 ms: under 1 s, or detection is broken.
   EXPECT_LT(detect_s, 1.0);
   RecordProperty("failure_detection_s", std::to_string(detect_s));
@@ -445,6 +445,41 @@ TEST_F(DistributedTest, KilledActorFailsItsUavAndARestartedOneServesAgain) {
   EXPECT_EQ(rows[3].at("alive_uavs_end"), "3");
   EXPECT_EQ(rows[39].at("alive_uavs_end"), "4") << "the restarted actor serves again";
   EXPECT_NE(Slurp(dir_ / "envsim.log").find("actor 2 is back"), std::string::npos);
+}
+
+TEST_F(DistributedTest, AHungAnswerIsANodeFailureOfThatUavAlone) {
+  // The process lives (its participant announces itself, its main thread
+  // runs), but one answer hangs 2 s on the receive thread: after 200 ms the
+  // actor stops asserting its UAV's liveliness, so envsim fails the UAV as
+  // it would a dead actor's.  (What follows the hang is not tested here:
+  // seen once in two runs, the actor's policy reader then got one version
+  // every 6 s, and envsim asked for the actor's replacement as wedged.)
+  const std::vector<std::string> sim = {"--set", "episode.slots=60", "--set", "failure.mode=none"};
+  StartLearner(4, sim);  // 2 iterations of 2 environments
+  StartEnvsim(sim);
+  // Answer 80 of actor 1: iteration 1 (episodes 2 and 3), slot 20.
+  for (int k = 0; k < 4; ++k) StartActor(k, k == 1 ? std::vector<std::string>{"--stall-after", "80"}
+                                                   : std::vector<std::string>{});
+  ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
+  ASSERT_EQ(procs_.Wait("envsim", 10), 0) << "envsim did not shut down with the learner";
+  const std::string envsim_log = Slurp(dir_ / "envsim.log");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(envsim_log, m, std::regex(R"((\d+) liveliness failures, (\d+) never heard)")))
+      << envsim_log;
+  EXPECT_EQ(m[1].str(), "1") << envsim_log;  // actor 1's, once
+  EXPECT_EQ(m[2].str(), "0") << envsim_log;
+  EXPECT_NE(envsim_log.find("actor 1 lost liveliness"), std::string::npos) << envsim_log;
+  for (int k = 0; k < 4; ++k) {
+    const bool stuck = Slurp(dir_ / ("actor" + std::to_string(k) + ".log"))
+                           .find("has been stuck for over") != std::string::npos;
+    EXPECT_EQ(stuck, k == 1) << "actor " << k;  // the stalled one, and it alone
+  }
+  const auto rows = Metrics(dir_ / "run");
+  ASSERT_EQ(rows.size(), 4u);
+  EXPECT_EQ(rows[0].at("alive_uavs_end"), "4");
+  EXPECT_EQ(rows[1].at("alive_uavs_end"), "4");
+  EXPECT_EQ(rows[2].at("alive_uavs_end"), "3");  // failed mid-episode; the episode went on
+  EXPECT_EQ(rows[3].at("alive_uavs_end"), "3");
 }
 
 TEST_F(DistributedTest, StoppedActorIsAFailureExitsOnceContinuedAndARestartedOneServes) {
