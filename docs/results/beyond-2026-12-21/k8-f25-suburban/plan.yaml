@@ -1,9 +1,10 @@
 name: beyond-k8-f25
-description: K_U = 8, 25 % failures staggered; TAG-MAPPO (MLP and attention actors),
-  MLP-MAPPO, QMIX, K-Means, hover
+description: K_U = 8, 25 % failures staggered; TAG-MAPPO (MLP and attention actors,
+  and TA-GAT over in-range neighbours), MLP-MAPPO, QMIX, K-Means, hover
 methods:
 - tag-mappo
 - tag-mappo-attention
+- tag-mappo-in-range
 - mlp-mappo
 - qmix
 - kmeans
@@ -61,10 +62,17 @@ arms:
     ppo:
     - actor=attention
     description: TAG-MAPPO with the attention actor (size-free weights)
+  tag-mappo-in-range:
+    method: tag-mappo
+    ppo:
+    - critic_neighbours=in_range
+    description: TA-GAT over the neighbours within R_comm only (at 1342 m, R_comm
+      500 m splits the fleet)
 resilience:
   methods:
   - tag-mappo
   - tag-mappo-attention
+  - tag-mappo-in-range
   - mlp-mappo
   - qmix
   - kmeans
