@@ -21,6 +21,7 @@
 #include <sstream>
 #include <random>
 #include <thread>
+#include <utility>
 
 #include "common/dds/dds.h"
 #include "common/dds/topics.h"
@@ -168,6 +169,18 @@ class DistributedTest : public ::testing::Test {
                  With(With({kBin + "/services/actor/actor", "--agent", std::to_string(k)}, extra),
                       Dds()),
                  dir_ / ("actor" + std::to_string(k) + ".log"));
+  }
+  // Once the learner is done: envsim's exit, then from its summary line how
+  // many UAVs it failed for a lost liveliness and for an actor never heard.
+  std::pair<std::string, std::string> EnvsimFailures() {
+    EXPECT_EQ(procs_.Wait("envsim", 10), 0) << "envsim did not shut down with the learner";
+    const std::string log = Slurp(dir_ / "envsim.log");
+    std::smatch m;
+    if (!std::regex_search(log, m, std::regex(R"((\d+) liveliness failures, (\d+) never heard)"))) {
+      ADD_FAILURE() << "no summary line in envsim's log:\n" << log;
+      return {};
+    }
+    return {m[1].str(), m[2].str()};
   }
   // The runs compared byte for byte with tag_learn train: 20-slot episodes,
   // seed 3, random failures on (death masking is in it too).
@@ -461,14 +474,9 @@ TEST_F(DistributedTest, AHungAnswerIsANodeFailureOfThatUavAlone) {
   for (int k = 0; k < 4; ++k) StartActor(k, k == 1 ? std::vector<std::string>{"--stall-after", "80"}
                                                    : std::vector<std::string>{});
   ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
-  ASSERT_EQ(procs_.Wait("envsim", 10), 0) << "envsim did not shut down with the learner";
-  const std::string envsim_log = Slurp(dir_ / "envsim.log");
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(envsim_log, m, std::regex(R"((\d+) liveliness failures, (\d+) never heard)")))
-      << envsim_log;
-  EXPECT_EQ(m[1].str(), "1") << envsim_log;  // actor 1's, once
-  EXPECT_EQ(m[2].str(), "0") << envsim_log;
-  EXPECT_NE(envsim_log.find("actor 1 lost liveliness"), std::string::npos) << envsim_log;
+  // Actor 1's liveliness lost once; nobody unheard.
+  EXPECT_EQ(EnvsimFailures(), std::make_pair(std::string("1"), std::string("0")));
+  EXPECT_NE(Slurp(dir_ / "envsim.log").find("actor 1 lost liveliness"), std::string::npos);
   for (int k = 0; k < 4; ++k) {
     const bool stuck = Slurp(dir_ / ("actor" + std::to_string(k) + ".log"))
                            .find("has been stuck for over") != std::string::npos;
@@ -808,14 +816,7 @@ TEST_F(DistributedTest, SecurityTrainsAndKeepsStrangersAndWrongRolesOut) {
   EXPECT_EQ(Metrics(dir_ / "run").size(), 12u);
   // Every actor served the whole run under its grants: none lost its
   // liveliness or went unheard (an actor refused a writer exits at start).
-  ASSERT_EQ(procs_.Wait("envsim", 10), 0) << "envsim did not shut down with the learner";
-  const std::string envsim_log = Slurp(dir_ / "envsim.log");
-  std::smatch served;
-  ASSERT_TRUE(std::regex_search(envsim_log, served,
-                                std::regex(R"((\d+) liveliness failures, (\d+) never heard)")))
-      << envsim_log;
-  EXPECT_EQ(served[1].str(), "0") << envsim_log;
-  EXPECT_EQ(served[2].str(), "0") << envsim_log;
+  EXPECT_EQ(EnvsimFailures(), std::make_pair(std::string("0"), std::string("0")));
   // The probes' own result lines (Fast DDS logs its security errors around them).
   auto result = [&](const std::string& name) {
     std::stringstream ss(Slurp(dir_ / (name + ".log")));
