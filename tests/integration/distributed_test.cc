@@ -128,6 +128,13 @@ std::vector<std::map<std::string, std::string>> Metrics(const fs::path& run) {
   return Csv(run / "metrics.csv");
 }
 
+// One column of metrics.csv, episode by episode.
+std::vector<std::string> MetricsColumn(const fs::path& run, const std::string& column) {
+  std::vector<std::string> out;
+  for (const auto& row : Metrics(run)) out.push_back(row.at(column));
+  return out;
+}
+
 class DistributedTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -482,12 +489,9 @@ TEST_F(DistributedTest, AHungAnswerIsANodeFailureOfThatUavAlone) {
                            .find("has been stuck for over") != std::string::npos;
     EXPECT_EQ(stuck, k == 1) << "actor " << k;  // the stalled one, and it alone
   }
-  const auto rows = Metrics(dir_ / "run");
-  ASSERT_EQ(rows.size(), 4u);
-  EXPECT_EQ(rows[0].at("alive_uavs_end"), "4");
-  EXPECT_EQ(rows[1].at("alive_uavs_end"), "4");
-  EXPECT_EQ(rows[2].at("alive_uavs_end"), "3");  // failed mid-episode; the episode went on
-  EXPECT_EQ(rows[3].at("alive_uavs_end"), "3");
+  // Failed mid-episode in episodes 2 and 3; the episodes went on.
+  EXPECT_EQ(MetricsColumn(dir_ / "run", "alive_uavs_end"),
+            (std::vector<std::string>{"4", "4", "3", "3"}));
 }
 
 TEST_F(DistributedTest, StoppedActorIsAFailureExitsOnceContinuedAndARestartedOneServes) {
