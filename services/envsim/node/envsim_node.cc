@@ -98,12 +98,9 @@ void EnvSimNode::DrainLiveliness(StepRecord* rec) {
       if (it == alive_writers_.end()) continue;  // never alive, or forgotten for a replacement
       alive_writers_.erase(it);
       // The dead process's action writer of this UAV goes with it.
-      for (auto w = writer_agent_.begin(); w != writer_agent_.end();) {
-        if (w->second.agent == k && w->second.participant == ev.participant)
-          w = writer_agent_.erase(w);
-        else
-          ++w;
-      }
+      std::erase_if(writer_agent_, [&](const auto& w) {
+        return w.second.agent == k && w.second.participant == ev.participant;
+      });
       if (!present_[k]) continue;
       FailAgent(k, rec);
       ++counters_.liveliness_failures;
@@ -284,8 +281,7 @@ void EnvSimNode::ReplaceWedgedActors(int t) {
         ++it;
       }
     }
-    for (auto it = alive_writers_.begin(); it != alive_writers_.end();)
-      it = it->second.agent == k ? alive_writers_.erase(it) : std::next(it);
+    std::erase_if(alive_writers_, [k](const auto& w) { return w.second.agent == k; });
     std::printf("FAULT replace-actor %d slot %d (%d slots unanswered, liveliness asserted)\n", k,
                 t, unanswered_slots_[k]);
     std::fflush(stdout);
