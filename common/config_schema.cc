@@ -148,16 +148,20 @@ Status ConfigSchema::ApplyYaml(const YAML::Node& root) {
   }
 }
 
-Status ConfigSchema::ApplyYamlFile(const std::string& path) {
-  YAML::Node root;
+StatusOr<YAML::Node> LoadYamlFile(const std::string& path) {
   try {
-    root = YAML::LoadFile(path);
+    return YAML::LoadFile(path);
   } catch (const YAML::BadFile&) {
     return Status::Error("cannot read config file '" + path + "'");
   } catch (const YAML::Exception& e) {
     return Status::Error("config file '" + path + "' is not valid YAML: " + e.what());
   }
-  Status s = ApplyYaml(root);
+}
+
+Status ConfigSchema::ApplyYamlFile(const std::string& path) {
+  StatusOr<YAML::Node> root = LoadYamlFile(path);
+  if (!root.ok()) return root.status();
+  Status s = ApplyYaml(*root);
   if (!s.ok()) return Status::Error(path + ": " + s.message());
   return s;
 }

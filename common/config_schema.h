@@ -26,6 +26,10 @@ class Node;
 
 namespace tag {
 
+// Parses a YAML file; the error names the file and says whether it could not
+// be read or is not valid YAML.
+StatusOr<YAML::Node> LoadYamlFile(const std::string& path);
+
 class ConfigSchema {
  public:
   void AddDouble(std::string key, double* field, double min, double max, std::string doc);

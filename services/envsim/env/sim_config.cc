@@ -205,13 +205,9 @@ StatusOr<SimConfig> LoadSimConfig(const std::string& path, const std::vector<std
   std::string name = scenario;
   YAML::Node root;
   if (!path.empty()) {
-    try {
-      root = YAML::LoadFile(path);
-    } catch (const YAML::BadFile&) {
-      return Status::Error("cannot read config file '" + path + "'");
-    } catch (const YAML::Exception& e) {
-      return Status::Error("config file '" + path + "' is not valid YAML: " + e.what());
-    }
+    StatusOr<YAML::Node> file = LoadYamlFile(path);
+    if (!file.ok()) return file.status();
+    root = *file;
     if (name.empty() && root.IsMap() && root["scenario"] && root["scenario"].IsScalar())
       name = root["scenario"].Scalar();
   }

@@ -81,6 +81,14 @@ TEST(ConfigSchemaTest, NonScalarKeysAreErrorsNotCrashes) {
   EXPECT_FALSE(DemoSchema(d).ApplyYaml(YAML::Load("group:\n  ? [a, b]\n  : 1")).ok());
 }
 
+TEST(ConfigSchemaTest, AFileThatCannotBeReadIsNamed) {
+  Demo d;
+  Status st = DemoSchema(d).ApplyYamlFile("/nonexistent/demo.yaml");
+  ASSERT_FALSE(st.ok());
+  EXPECT_EQ(st.message(), "cannot read config file '/nonexistent/demo.yaml'");
+  EXPECT_EQ(d.rate, 1.5);  // nothing applied
+}
+
 TEST(ConfigSchemaTest, OverridesAndValidate) {
   Demo d;
   ConfigSchema s = DemoSchema(d);

@@ -15,6 +15,21 @@ std::string WriteTemp(const std::string& name, const std::string& text) {
   return path.string();
 }
 
+TEST(SimConfigTest, AnUnreadableOrInvalidFileIsNamedInTheError) {
+  const std::string missing = "/nonexistent/tag_cfg.yaml";
+  StatusOr<SimConfig> none = LoadSimConfig(missing, {}, "");
+  ASSERT_FALSE(none.ok());
+  EXPECT_EQ(none.status().message(), "cannot read config file '" + missing + "'");
+
+  const std::string bad = WriteTemp("bad.yaml", "users: {count: [140\n");
+  StatusOr<SimConfig> invalid = LoadSimConfig(bad, {}, "");
+  std::filesystem::remove(bad);
+  ASSERT_FALSE(invalid.ok());
+  const std::string prefix = "config file '" + bad + "' is not valid YAML: ";
+  EXPECT_EQ(invalid.status().message().substr(0, prefix.size()), prefix)
+      << invalid.status().message();
+}
+
 TEST(SimConfigTest, ScenarioPresetsOfTheSpec) {
   const SimConfig u = *ScenarioPreset("urban");
   EXPECT_EQ(u.channel.los_a, 12.08);
