@@ -17,7 +17,8 @@ phase trained last from winning.
 
 The two MAPPO variants share one search space; QMIX has its own.  Table II
 (the defaults) and the `quick` plan's settings are enqueued as the first
-trials of the MAPPO searches, QMIX's defaults first in its own.
+trials of the MAPPO searches (then a plan's enqueue_mappo points), QMIX's
+defaults first in its own.
 """
 import math
 import os
@@ -66,7 +67,9 @@ def qmix_space(trial):
             f"gradient_steps={trial.suggest_int('gradient_steps', 8, 200, log=True)}"]
 
 
-# Trials enqueued first: the paper's Table II (the defaults) and `quick`.
+# Trials enqueued first: the paper's Table II (the defaults) and `quick`; a
+# plan's `tune: {enqueue_mappo: [...]}` adds points after them (the settings
+# tuned at another fleet size, say, to score them on this search's budget).
 MAPPO_ENQUEUED = [
     {"actor_lr": 1e-4, "critic_lr": 5e-4, "anneal_lr": True, "entropy_schedule": "annealed",
      "entropy_start": 0.1, "entropy_end_share": 0.1, "epochs": 10, "minibatches": 25,
@@ -217,7 +220,7 @@ def run_search(plan, root, bin_dir, method, trials, probes=()):
                                 sampler=optuna.samplers.TPESampler(seed=tune["sampler_seed"]),
                                 pruner=pruner, load_if_exists=True)
     if not study.trials and method != "qmix":
-        for params in MAPPO_ENQUEUED:
+        for params in MAPPO_ENQUEUED + tune["enqueue_mappo"]:
             study.enqueue_trial(params)
     elif not study.trials:
         study.enqueue_trial(QMIX_ENQUEUED)
@@ -243,7 +246,27 @@ def run_search(plan, root, bin_dir, method, trials, probes=()):
 
 TUNE_DEFAULTS = {"scenario": "urban", "seeds": [101], "episodes": 1440, "min_episodes": 480,
                  "reduction_factor": 3, "trials": 12, "methods": ["tag-mappo", "mlp-mappo", "qmix"],
-                 "sampler_seed": 0, "learns_coverage": 0.5}
+                 "sampler_seed": 0, "learns_coverage": 0.5, "enqueue_mappo": []}
+
+# The parameters of one point of mappo_space: entropy_end_share only with the
+# annealed schedule.
+MAPPO_PARAMS = {"actor_lr", "critic_lr", "anneal_lr", "entropy_schedule", "entropy_start",
+                "epochs", "minibatches", "gae_lambda", "huber_delta"}
+
+
+def check_mappo_point(i, point):
+    """Raises ValueError unless `point` (enqueue_mappo's entry i) names every
+    parameter of mappo_space once, entropy_end_share iff annealed."""
+    if not isinstance(point, dict):
+        raise ValueError(f"tune enqueue_mappo[{i}] must be a mapping of search parameters")
+    annealed = point.get("entropy_schedule") == "annealed"
+    wanted = MAPPO_PARAMS | ({"entropy_end_share"} if annealed else set())
+    missing, unknown = sorted(wanted - set(point)), sorted(set(point) - wanted)
+    if missing or unknown:
+        raise ValueError(f"tune enqueue_mappo[{i}]: "
+                         + "; ".join(([f"missing {missing}"] if missing else [])
+                                     + ([f"unknown {unknown}"] if unknown else []))
+                         + f" (a point of the MAPPO search: {sorted(wanted)})")
 
 
 def tune_settings(value, learned):
@@ -265,6 +288,10 @@ def tune_settings(value, learned):
         raise ValueError("tune needs min_episodes <= episodes and reduction_factor >= 2")
     if not t["seeds"] or not all(isinstance(s, int) and s >= 0 for s in t["seeds"]):
         raise ValueError("tune seeds must be a non-empty list of non-negative integers")
+    if not isinstance(t["enqueue_mappo"], list):
+        raise ValueError("tune enqueue_mappo must be a list of points of the MAPPO search")
+    for i, point in enumerate(t["enqueue_mappo"]):
+        check_mappo_point(i, point)
     return t
 
 

@@ -508,12 +508,17 @@ class RunnerTest(unittest.TestCase):
             self.assertIn(expect, res.stderr, extra)
         self.assertEqual(len(trials()), 3)  # the refused commands added nothing
 
+    # A point of the MAPPO search (tuning.mappo_space), enqueued by a plan.
+    POINT = {"actor_lr": 0.0005, "critic_lr": 0.001, "anneal_lr": False,
+             "entropy_schedule": "annealed", "entropy_start": 0.02, "entropy_end_share": 0.5,
+             "epochs": 3, "minibatches": 7, "gae_lambda": 0.7, "huber_delta": 4.0}
+
     def test_a_search_trains_and_evaluates_on_the_plans_fleet(self):
         path = write_plan(self.tmp, ["tag-mappo"], episodes=8, extra=(
             "config: deploy/configs/fleets/k8.yaml\n"
             "evaluation: {episodes: 1, slots: 40}\n"
             "tune: {seeds: [101], episodes: 8, min_episodes: 8, reduction_factor: 2, "
-            "trials: 2, methods: [tag-mappo]}\n"))
+            "trials: 3, methods: [tag-mappo], enqueue_mappo: [" + json.dumps(self.POINT) + "]}\n"))
         root = os.path.join(self.tmp, "runs")
         res = subprocess.run([PY, RUNNER, "tune", path, "--runs-root", root, "--bin-dir", BUILD],
                              capture_output=True, text=True, timeout=600)
@@ -522,7 +527,12 @@ class RunnerTest(unittest.TestCase):
         import yaml
         trials = optuna.load_study(study_name="tag-mappo",
                                    storage=f"sqlite:///{os.path.join(root, 'tiny', 'optuna.db')}").trials
-        self.assertEqual(len(trials), 2)
+        self.assertEqual(len(trials), 3)
+        self.assertEqual(trials[2].params, self.POINT)  # after Table II and quick
+        self.assertEqual(trials[2].user_attrs["settings"],
+                         ["actor_lr=0.0005", "critic_lr=0.001", "anneal_lr=false",
+                          "entropy_start=0.02", "entropy_end=0.01", "epochs=3",
+                          "minibatch=915", "gae_lambda=0.7", "huber_delta=4"])
         for t in trials:
             run = os.path.join(root, "tiny", "trials", "tag-mappo", f"trial{t.number:03d}",
                                "tag-mappo-urban-s101")

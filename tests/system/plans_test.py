@@ -65,5 +65,29 @@ with tempfile.TemporaryDirectory() as root:
                 check(got is not None and str(got).lower() == str(yaml.safe_load(value)).lower(),
                       f"{name}, {scenario}: {key} resolves to {value} (got {got})")
 
+# A search's enqueued point is the setting it names: tune-k8 scores the K_U = 4
+# tuning that the beyond-k8 plans fly (mappo_space on the point, at K_U = 8,
+# gives their method_ppo word for word).
+from tagtools import tuning  # noqa: E402
+import optuna  # noqa: E402
+
+tune_k8 = experiments.load_plan(os.path.join(SOURCE, "deploy", "study", "plans", "tune-k8.yaml"))
+beyond_k8 = experiments.load_plan(os.path.join(SOURCE, "deploy", "study", "plans", "beyond-k8-f25.yaml"))
+points = tune_k8["tune"]["enqueue_mappo"]
+check(len(points) == 1, f"tune-k8.yaml: one point enqueued ({len(points)})")
+for method in ("tag-mappo", "mlp-mappo"):
+    got = tuning.mappo_space(optuna.trial.FixedTrial(points[0]), tune_k8["envs"], uavs=8)
+    check(got == beyond_k8["method_ppo"][method],
+          f"tune-k8.yaml: the enqueued point is beyond-k8-f25's {method} settings ({got})")
+# A point that does not name the search's parameters is refused by name.
+for point, expect in (({**points[0], "lr": 1e-3}, "unknown ['lr']"),
+                      ({k: v for k, v in points[0].items() if k != "epochs"}, "missing ['epochs']"),
+                      ({**points[0], "entropy_schedule": "constant"}, "unknown ['entropy_end_share']")):
+    try:
+        tuning.tune_settings({"enqueue_mappo": [point]}, experiments.LEARNED)
+        check(False, f"enqueue_mappo {sorted(point)} refused")
+    except ValueError as e:
+        check(f"enqueue_mappo[0]: {expect}" in str(e), f"enqueue_mappo refused: {e}")
+
 print(f"{len(failures)} failure(s)")
 sys.exit(1 if failures else 0)
