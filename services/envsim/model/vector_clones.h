@@ -2,7 +2,7 @@
 // target_clones picks one at load time from the CPU.  Built with CMake's
 // -DTAG_AVX512_CLONES=OFF the AVX-512 clone is left out, so a CPU with
 // AVX-512 runs the AVX2 code: how that path is measured on such a machine
-// (deploy/bench/bench_vector_levels.sh).
+// (deploy/bench/bench_vector_levels.py).
 #ifndef SERVICES_ENVSIM_MODEL_VECTOR_CLONES_H_
 #define SERVICES_ENVSIM_MODEL_VECTOR_CLONES_H_
 
