@@ -14,7 +14,7 @@
 #   ... run beyond-k8-f25 --jobs 2 --scenarios suburban --methods tag-mappo-in-range
 name: beyond-k8-f25
 description: K_U = 8, 25 % failures staggered; TAG-MAPPO (MLP and attention actors, and TA-GAT over in-range neighbours), MLP-MAPPO, QMIX, K-Means, hover
-methods: [tag-mappo, tag-mappo-attention, tag-mappo-in-range, mlp-mappo, qmix, kmeans, hover, random]
+methods: [tag-mappo, tag-mappo-attention, tag-mappo-in-range, tag-mappo-tuned-k8, mlp-mappo, mlp-mappo-tuned-k8, qmix, kmeans, hover, random]
 scenarios: [urban, suburban, rural]
 seeds: [1, 2, 3, 4, 5]
 episodes: 2000
@@ -64,6 +64,20 @@ arms:
     method: tag-mappo
     ppo: [critic_neighbours=in_range]
     description: TA-GAT over the neighbours within R_comm only (at 1342 m, R_comm 500 m splits the fleet)
+  # The settings the brief search at K_U = 8 picks for both (plan tune-k8,
+  # docs/results/tune-k8-2026-12-22: its `quick` trial), against the K_U = 4
+  # tuning above, on this plan's protocol (added 2026-12-22, run in urban):
+  #   ... run beyond-k8-f25 --jobs 2 --scenarios urban \
+  #       --methods tag-mappo,mlp-mappo,tag-mappo-tuned-k8,mlp-mappo-tuned-k8,kmeans,hover,random
+  tag-mappo-tuned-k8:
+    method: tag-mappo
+    ppo: &tuned_k8 [actor_lr=0.001, critic_lr=0.0005, anneal_lr=true, entropy_start=0.01,
+                    entropy_end=0.001, epochs=10, minibatch=512, gae_lambda=0.95, huber_delta=2]
+    description: TAG-MAPPO with the settings tuned at K_U = 8 (tune-k8)
+  mlp-mappo-tuned-k8:
+    method: mlp-mappo
+    ppo: *tuned_k8
+    description: MLP-MAPPO with the settings tuned at K_U = 8 (tune-k8)
 resilience:
   methods: [tag-mappo, tag-mappo-attention, tag-mappo-in-range, mlp-mappo, qmix, kmeans]
   runs: 5
