@@ -614,7 +614,7 @@ def main():
     n_train = sum(r.stage == "train" for r in runs)
     scenarios = sorted({r.scenario for r in runs})
     print(f"[experiments] plan '{plan['name']}': {n_train} training runs "
-          f"({len(plan['methods'])} methods x {len(scenarios)} scenario(s) x "
+          f"({len({r.method for r in runs if r.stage == 'train'})} methods x {len(scenarios)} scenario(s) x "
           f"{len({r.seed for r in runs if r.stage == 'train'})} seeds, {plan['episodes']} episodes), "
           f"{sum(r.stage == 'evaluation' for r in runs)} evaluation runs, "
           f"{sum(r.stage.startswith('resilience') for r in runs)} resilience runs, mode {args.mode}, "

@@ -233,6 +233,7 @@ class RunnerTest(unittest.TestCase):
         self.assertFalse(os.path.exists(os.path.join(root, "tiny")))
         res = run_runner(plan, root, "--methods", "kmeans,hover")
         self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+        self.assertIn("2 training runs (2 methods x 1 scenario(s) x 1 seeds", res.stdout)
         study = os.path.join(root, "tiny")
         self.assertEqual(sorted(os.listdir(os.path.join(study, "train"))),
                          ["hover-urban-s1", "kmeans-urban-s1"])
