@@ -79,6 +79,14 @@ for method in ("tag-mappo", "mlp-mappo"):
     got = tuning.mappo_space(optuna.trial.FixedTrial(points[0]), tune_k8["envs"], uavs=8)
     check(got == beyond_k8["method_ppo"][method],
           f"tune-k8.yaml: the enqueued point is beyond-k8-f25's {method} settings ({got})")
+# tune-k16's point is beyond-k16-f25-ho's settings but for the minibatch
+# (25 of the 200 x 16 x 8 agent-slots, the nearest the space holds to 712).
+tune_k16 = experiments.load_plan(os.path.join(SOURCE, "deploy", "study", "plans", "tune-k16.yaml"))
+beyond_k16 = experiments.load_plan(os.path.join(SOURCE, "deploy", "study", "plans", "beyond-k16-f25-ho.yaml"))
+got = tuning.mappo_space(optuna.trial.FixedTrial(tune_k16["tune"]["enqueue_mappo"][0]),
+                         tune_k16["envs"], uavs=16)
+want = [s if s != "minibatch=712" else "minibatch=1024" for s in beyond_k16["method_ppo"]["tag-mappo"]]
+check(got == want, f"tune-k16.yaml: the enqueued point is beyond-k16-f25-ho's settings, minibatch 1024 ({got})")
 # A point that does not name the search's parameters is refused by name.
 for point, expect in (({**points[0], "lr": 1e-3}, "unknown ['lr']"),
                       ({k: v for k, v in points[0].items() if k != "epochs"}, "missing ['epochs']"),

@@ -5,8 +5,8 @@
 # As the tune plan (deploy/tagtools/tuning.py): the same budget for TAG-MAPPO
 # and MLP-MAPPO, successive halving from 320 episodes by a factor 3 up to 960
 # (the phases at the paper's shares), scored by the greedy evaluation reward
-# over the three phases without and with the plan's failures; Table II and
-# the quick settings enqueued first.  The trials' minibatches are split over
+# over the three phases without and with the plan's failures; Table II, the
+# quick settings and the K_U = 4 tuning (below) enqueued first.  The trials' minibatches are split over
 # the 200 x 16 x 8 agent-slots of an update.
 #   /usr/bin/python3 deploy/study/experiments.py tune tune-k16 --methods tag-mappo
 #   /usr/bin/python3 deploy/study/experiments.py tune tune-k16 --methods mlp-mappo
@@ -37,6 +37,15 @@ tune:
   reduction_factor: 3
   trials: 12
   methods: [tag-mappo, mlp-mappo]
+  enqueue_mappo:
+    # the settings tuned at K_U = 4 that the beyond-k16 plans fly
+    # (docs/results/tune-lambda-2026-12-18, trial 13), their minibatch of 712
+    # agent-slots the nearest the space holds at K_U = 16: 25 minibatches of
+    # 1024 (36 would be 712); as tune-k8 did at 8.
+    - {actor_lr: 0.0006809834605199898, critic_lr: 0.0009033981693514593, anneal_lr: true,
+       entropy_schedule: annealed, entropy_start: 0.03350765866174034,
+       entropy_end_share: 0.2742037245771166, epochs: 8, minibatches: 25,
+       gae_lambda: 0.823719689732598, huber_delta: 3.2616999879935413}
 evaluation:
   episodes: 2
   slots: 200
