@@ -248,25 +248,48 @@ TUNE_DEFAULTS = {"scenario": "urban", "seeds": [101], "episodes": 1440, "min_epi
                  "reduction_factor": 3, "trials": 12, "methods": ["tag-mappo", "mlp-mappo", "qmix"],
                  "sampler_seed": 0, "learns_coverage": 0.5, "enqueue_mappo": []}
 
-# The parameters of one point of mappo_space: entropy_end_share only with the
-# annealed schedule.
-MAPPO_PARAMS = {"actor_lr", "critic_lr", "anneal_lr", "entropy_schedule", "entropy_start",
-                "epochs", "minibatches", "gae_lambda", "huber_delta"}
+class _PointCheck:
+    """Stands in for an Optuna trial in mappo_space: answers each suggestion
+    with the point's value, notes a value the space would not take (and
+    answers with one it would, so the space runs on), and what it asked."""
+
+    def __init__(self, point):
+        self.point, self.asked, self.problems = point, set(), []
+
+    def _answer(self, name, valid, what, fallback):
+        self.asked.add(name)
+        if name in self.point:
+            if valid(self.point[name]):
+                return self.point[name]
+            self.problems.append(f"{name}={self.point[name]!r} is not {what}")
+        return fallback
+
+    def suggest_float(self, name, low, high, log=False):
+        return self._answer(name, lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)
+                            and low <= v <= high, f"a number in [{low:g}, {high:g}]", low)
+
+    def suggest_int(self, name, low, high):
+        return self._answer(name, lambda v: isinstance(v, int) and not isinstance(v, bool)
+                            and low <= v <= high, f"an integer in [{low}, {high}]", low)
+
+    def suggest_categorical(self, name, choices):
+        return self._answer(name, lambda v: v in choices, f"one of {choices}", choices[0])
 
 
 def check_mappo_point(i, point):
-    """Raises ValueError unless `point` (enqueue_mappo's entry i) names every
-    parameter of mappo_space once, entropy_end_share iff annealed."""
+    """Raises ValueError unless `point` (enqueue_mappo's entry i) is a point of
+    mappo_space: every parameter it asks for, no other, each in its range
+    (Optuna would sample in place of a value outside it)."""
     if not isinstance(point, dict):
         raise ValueError(f"tune enqueue_mappo[{i}] must be a mapping of search parameters")
-    annealed = point.get("entropy_schedule") == "annealed"
-    wanted = MAPPO_PARAMS | ({"entropy_end_share"} if annealed else set())
-    missing, unknown = sorted(wanted - set(point)), sorted(set(point) - wanted)
-    if missing or unknown:
-        raise ValueError(f"tune enqueue_mappo[{i}]: "
-                         + "; ".join(([f"missing {missing}"] if missing else [])
-                                     + ([f"unknown {unknown}"] if unknown else []))
-                         + f" (a point of the MAPPO search: {sorted(wanted)})")
+    check = _PointCheck(point)
+    mappo_space(check, envs=1)
+    missing, unknown = sorted(check.asked - set(point)), sorted(set(point) - check.asked)
+    problems = ([f"missing {missing}"] if missing else []) + \
+        ([f"unknown {unknown}"] if unknown else []) + check.problems
+    if problems:
+        raise ValueError(f"tune enqueue_mappo[{i}]: " + "; ".join(problems)
+                         + f" (a point of the MAPPO search: {sorted(check.asked)})")
 
 
 def tune_settings(value, learned):

@@ -90,7 +90,9 @@ check(got == want, f"tune-k16.yaml: the enqueued point is beyond-k16-f25-ho's se
 # A point that does not name the search's parameters is refused by name.
 for point, expect in (({**points[0], "lr": 1e-3}, "unknown ['lr']"),
                       ({k: v for k, v in points[0].items() if k != "epochs"}, "missing ['epochs']"),
-                      ({**points[0], "entropy_schedule": "constant"}, "unknown ['entropy_end_share']")):
+                      ({**points[0], "entropy_schedule": "constant"}, "unknown ['entropy_end_share']"),
+                      ({**points[0], "minibatches": 36}, "minibatches=36 is not an integer in [1, 25]"),
+                      ({**points[0], "gae_lambda": "high"}, "gae_lambda='high' is not a number in [0.5, 1]")):
     try:
         tuning.tune_settings({"enqueue_mappo": [point]}, experiments.LEARNED)
         check(False, f"enqueue_mappo {sorted(point)} refused")
