@@ -248,6 +248,7 @@ TUNE_DEFAULTS = {"scenario": "urban", "seeds": [101], "episodes": 1440, "min_epi
                  "reduction_factor": 3, "trials": 12, "methods": ["tag-mappo", "mlp-mappo", "qmix"],
                  "sampler_seed": 0, "learns_coverage": 0.5, "enqueue_mappo": []}
 
+
 class _PointCheck:
     """Stands in for an Optuna trial in mappo_space: answers each suggestion
     with the point's value, notes a value the space would not take (and

@@ -87,7 +87,8 @@ got = tuning.mappo_space(optuna.trial.FixedTrial(tune_k16["tune"]["enqueue_mappo
                          tune_k16["envs"], uavs=16)
 want = [s if s != "minibatch=712" else "minibatch=1024" for s in beyond_k16["method_ppo"]["tag-mappo"]]
 check(got == want, f"tune-k16.yaml: the enqueued point is beyond-k16-f25-ho's settings, minibatch 1024 ({got})")
-# A point that does not name the search's parameters is refused by name.
+# A point that does not name the search's parameters, or holds a value outside
+# its range, is refused by name.
 for point, expect in (({**points[0], "lr": 1e-3}, "unknown ['lr']"),
                       ({k: v for k, v in points[0].items() if k != "epochs"}, "missing ['epochs']"),
                       ({**points[0], "entropy_schedule": "constant"}, "unknown ['entropy_end_share']"),
