@@ -172,6 +172,8 @@ def main():
     p.add_argument("study")
     p.add_argument("--reference", default="tag-mappo")
     p.add_argument("--metric", default="reward", choices=evaluation.METRICS)
+    p.add_argument("--out", help="the report's Markdown file (default: STUDY/evaluation.md for "
+                   "the reward, STUDY/evaluation-METRIC.md for another metric)")
     a = p.parse_args()
     rows = evaluation.collect(a.study)
     if not rows:
@@ -183,7 +185,7 @@ def main():
         json.dump(evaluation.marl_eval_json(rows), f, separators=(",", ":"))
     # The reward's report is evaluation.md; another metric's evaluation-<metric>.md beside it.
     name = "evaluation.md" if a.metric == "reward" else f"evaluation-{a.metric}.md"
-    write_report(report(rows, a.reference, a.metric, a.study), os.path.join(a.study, name))
+    write_report(report(rows, a.reference, a.metric, a.study), a.out or os.path.join(a.study, name))
     return 0
 
 

@@ -426,6 +426,18 @@ class RunnerTest(unittest.TestCase):
             rows = metrics_rows(os.path.join(ev, run, point))
             self.assertEqual(len(rows), 1)
             self.assertEqual(rows[0]["alive_uavs_end"], uavs)  # the fleet's size, no failure
+        # The same evaluation against another reference, into a file of its own:
+        # the default report (TAG-MAPPO's) stays as it was.
+        default = os.path.join(root, "tiny", "evaluation.md")
+        before = open(default).read()
+        out = os.path.join(self.tmp, "against-kmeans.md")
+        done = subprocess.run([PY, os.path.join(SOURCE, "deploy", "study", "evaluate.py"),
+                               os.path.join(root, "tiny"), "--reference", "kmeans", "--out", out],
+                              capture_output=True, text=True)
+        self.assertEqual(done.returncode, 0, done.stderr)
+        self.assertIn("## Probability that K-Means improves on each method", open(out).read())
+        self.assertIn("## Probability that TAG-MAPPO improves on each method", before)
+        self.assertEqual(open(default).read(), before)
         # The paper's fleet written out is the scenario's own: the same episode.
         untimed = lambda rows: [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]  # noqa: E731
         self.assertEqual(
