@@ -24,6 +24,7 @@ RUNNER = os.path.join(SOURCE, "deploy", "study", "experiments.py")
 PLOTS = os.path.join(SOURCE, "deploy", "study", "plots.py")
 CLAIMS = os.path.join(SOURCE, "deploy", "study", "claims.py")
 PUBLISH = os.path.join(SOURCE, "deploy", "study", "publish.py")
+EVALUATE = os.path.join(SOURCE, "deploy", "study", "evaluate.py")
 
 TINY = """name: tiny
 methods: [{methods}]
@@ -431,8 +432,8 @@ class RunnerTest(unittest.TestCase):
         default = os.path.join(root, "tiny", "evaluation.md")
         before = open(default).read()
         out = os.path.join(self.tmp, "against-kmeans.md")
-        done = subprocess.run([PY, os.path.join(SOURCE, "deploy", "study", "evaluate.py"),
-                               os.path.join(root, "tiny"), "--reference", "kmeans", "--out", out],
+        done = subprocess.run([PY, EVALUATE, os.path.join(root, "tiny"), "--reference", "kmeans",
+                               "--out", out],
                               capture_output=True, text=True)
         self.assertEqual(done.returncode, 0, done.stderr)
         self.assertIn("## Probability that K-Means improves on each method", open(out).read())
