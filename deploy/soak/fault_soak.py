@@ -80,6 +80,9 @@ def main():
     p.add_argument("--profile", default=tp.QOS_LOCAL,
                    help="Fast DDS profiles (default: the local deployment's, UDP on loopback; "
                         "deploy/qos/local_shm.xml adds shared memory)")
+    p.add_argument("--progress-every", type=int, default=100, metavar="EPISODES",
+                   help="the learner's progress line once every EPISODES episodes (default 100: "
+                        "the kills' lines stay in sight; 0: every iteration's)")
     p.add_argument("--stall", type=float, default=60.0,
                    help="seconds without a finished episode that count as a stalled run")
     p.add_argument("--signals", default="kill,term",
@@ -99,7 +102,7 @@ def main():
         p.error("--signals with stop needs --supervised")
     argv = ["--episodes", str(a.episodes), "--envs", str(a.envs), "--seed", str(a.seed),
             "--checkpoint-every", "1", "--profile", a.profile, "--agents", str(a.agents),
-            "--set", f"uav.count={a.agents}"] + sum((["--set", s] for s in a.set), []) + (
+            "--set", f"uav.count={a.agents}", "--progress-every", str(a.progress_every)] + sum((["--set", s] for s in a.set), []) + (
             ["--restart-budget", str(a.kills)] if a.supervised else [])
     if a.run_dir:
         if os.path.exists(os.path.join(a.run_dir, "metrics.csv")):
@@ -123,6 +126,7 @@ def main():
     # at its last death; -1: none yet); a list, as the watcher sets it too.
     learner_resumes_at = [None]
     learner_deaths_seen = []  # the learner processes whose death was noted
+    failure = None  # what stopped the soak early (a stall, a timeout, a budget spent)
     progress = []  # (time, episodes recorded), sampled every 0.1 s
     stop_watch = threading.Event()
 
@@ -181,7 +185,7 @@ def main():
         code = wait_for_learner(launcher, t_end, a.stall, a.supervised)
     except Exception as e:  # a timeout or a wedged process: report and fail
         print(f"[soak] FAILED: {e!r}", flush=True)
-        code = 1
+        code, failure = 1, repr(e)
     finally:
         stop_watch.set()
         watcher.join()
@@ -202,6 +206,10 @@ def main():
                  if p.returncode != 0 and name not in awaiting_restart}
     if bad_exits:
         problems.append(f"processes that did not exit 0: {bad_exits}")
+        for name in bad_exits:  # how each ended, from its own log
+            with open(os.path.join(launcher.logs, f"{name}.log"), errors="replace") as f:
+                for line in f.readlines()[-5:]:
+                    print(f"[soak] {name}.log: {line.rstrip()}", flush=True)
     # A learner killed during the soak must have come back by resuming from
     # the newest checkpoint its death left, not by starting over (its last
     # start's summary.json says where it began; -1: a fresh start).
@@ -214,7 +222,9 @@ def main():
             problems.append(f"the learner was killed {kinds['learner']} time(s); its last start "
                             f"resumed at episode {resumed}, not at the newest checkpoint "
                             f"({learner_resumes_at[0]})")
-    if code != 0:
+    if failure:
+        problems.append(failure)
+    elif code != 0:
         problems.append(f"learner exit {code}")
     total = sum(kinds.values())
     if total != a.kills:
@@ -252,7 +262,9 @@ def main():
     print(f"[soak] {total} kills survived (actor {kinds['actor']}, envsim {kinds['envsim']}, "
           f"learner {kinds['learner']}); {len(rows)} episodes; "
           + ("OK" if not problems else "PROBLEMS: " + "; ".join(problems)), flush=True)
-    print(f"{0 if problems else 1} passed, {1 if problems else 0} failed")
+    # The reason again on the last line: a CI log cut to its head and tail keeps it.
+    print(f"{0 if problems else 1} passed, {1 if problems else 0} failed"
+          + (": " + "; ".join(problems) if problems else ""))
     return 1 if problems else 0
 
 

@@ -125,7 +125,12 @@ def parse_args(argv=None, description=None):
     p.add_argument("--restart-backoff", type=float, default=1.0, metavar="S",
                    help="seconds before a restart of a process, doubled for each of its "
                         "restarts in the last minute, at most 10 (default 1)")
+    p.add_argument("--progress-every", type=int, default=0, metavar="EPISODES",
+                   help="print the learner's progress line once every EPISODES episodes "
+                        "(default 0: every line, one an iteration)")
     a = p.parse_args(argv)
+    if a.progress_every < 0:
+        p.error(f"--progress-every {a.progress_every}: a number of episodes, 0 or more")
     configured = config_values(p, a.config, a.set)
     if a.agents is None:
         a.agents = int(configured.get("uav.count", 4))
@@ -235,6 +240,7 @@ class Launcher:
         self.learner_died_at = None  # when the active learner was seen dead (standby mode)
         self.takeovers = 0
         self.t0 = time.time()
+        self.progress_printed = None  # the last progress line's episodes // --progress-every
 
     def common(self):
         sim = ["--config", os.path.abspath(self.a.config)] if self.a.config else []
@@ -248,17 +254,25 @@ class Launcher:
 
     def start(self, name, cmd, on_line=None):
         """Starts process `name` (its log: logs/<name>.log; its summary at exit:
-        logs/<name>.summary.json, by the --summary flag every service takes)."""
+        logs/<name>.summary.json, by the --summary flag every service takes).
+        Returns its Popen, or None once the launcher is stopping."""
         if "--summary" not in cmd:
             cmd = cmd + ["--summary", self.summary_path(name)]
         self.cmds[name] = (cmd, on_line)
-        log = open(os.path.join(self.logs, f"{name}.log"), "a")
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                text=True, bufsize=1, start_new_session=True)
-        # Together, under the lock the supervisor reads both with: between the
-        # two it saw a scripted kill's dead process as not intended and started
-        # a second actor beside the one envsim's restart asked for.
+        # Under the lock stop_processes sets `stopping` with: a restart due as
+        # the run ends (the supervisor's timer, envsim's restart of a killed
+        # actor) either starts before the processes are listed to be stopped
+        # or not at all; a later start would outlive the run.  The process and
+        # `intended` together, under the lock the supervisor reads both with:
+        # between the two it saw a scripted kill's dead process as not
+        # intended and started a second actor beside the one envsim's restart
+        # asked for.
         with self.lock:
+            if self.stopping:
+                return None
+            log = open(os.path.join(self.logs, f"{name}.log"), "a")
+            proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                    text=True, bufsize=1, start_new_session=True)
             self.procs[name] = proc
             self.intended.discard(name)
 
@@ -463,9 +477,17 @@ class Launcher:
                    + (["--allow-faults"] if self.a.allow_faults else []) + dds,
                    self.on_monitor_line)
 
-    @staticmethod
-    def on_learner_line(line):
-        if line.startswith("episode") or line.startswith("learner:") or "error" in line:
+    def on_learner_line(self, line):
+        if line.startswith("episode"):  # "episode    200/1500  reward ..."
+            every = self.a.progress_every
+            done = line.split()[1].split("/")
+            if every and done[0].isdigit():
+                step = int(done[0]) // every
+                if step == self.progress_printed and done[0] != done[-1]:
+                    return  # the last line is always printed
+                self.progress_printed = step
+            print(line.rstrip(), flush=True)
+        elif line.startswith("learner:") or "error" in line:
             print(line.rstrip(), flush=True)
 
     def on_evaluation_line(self, line):
@@ -636,9 +658,9 @@ class Launcher:
     def stop_processes(self, grace=10.0):
         """stop_all without the shared-memory cleanup (the fault soak checks
         what is left before it)."""
-        self.stopping = True
         forced = []
-        with self.lock:
+        with self.lock:  # no process starts after this (see start)
+            self.stopping = True
             procs = dict(self.procs)
         # A standby first and alone (it would take over from a learner that
         # stops), then the learner (it checkpoints), then everyone else.

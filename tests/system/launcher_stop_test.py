@@ -7,9 +7,13 @@ same command then resumes: the README's "clean stop on Ctrl-C".
 Each stop must end the launcher within 15 s with exit code 128 + signal,
 leave no process of its DDS domain (checked before this test removes any),
 and leave a newest checkpoint that the resumed learner loads ("resumed at
-episode N"), with every episode 0..N-1 in metrics.csv once.
+episode N"), with every episode 0..N-1 in metrics.csv once.  The launcher's
+own rules, on a Launcher object: nothing starts once it is stopping (a
+restart due as a run ends), and --progress-every thins the learner's lines.
 """
+import contextlib
 import csv
+import io
 import json
 import os
 import shutil
@@ -23,7 +27,7 @@ import unittest
 BUILD, SOURCE = (os.path.abspath(a) for a in sys.argv[1:3])
 LAUNCHER = os.path.join(SOURCE, "deploy", "run_local.py")
 sys.path.insert(0, os.path.join(SOURCE, "deploy"))
-from tagtools.launcher import domain_processes  # noqa: E402
+from tagtools.launcher import Launcher, domain_processes, parse_args  # noqa: E402
 
 
 class LauncherStopTest(unittest.TestCase):
@@ -97,6 +101,57 @@ class LauncherStopTest(unittest.TestCase):
             episodes = [int(r["episode"]) for r in csv.DictReader(f)]
         self.assertGreater(len(episodes), 0)
         self.assertEqual(episodes, list(range(len(episodes))))
+
+
+class LauncherRulesTest(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="tag_launcher_rules_")
+        self.addCleanup(shutil.rmtree, self.tmp, True)
+
+    def launcher(self, *flags):
+        return Launcher(parse_args(["--run-dir", os.path.join(self.tmp, "run"),
+                                    "--domain", str(os.getpid() % 150 + 60)] + list(flags)))
+
+    def test_nothing_starts_once_the_launcher_is_stopping(self):
+        launcher = self.launcher()
+        # "--summary" given: the launcher adds none (sleep would refuse it).
+        sleeper = ["bash", "-c", "exec sleep 30", "--summary", "unused"]
+        before = launcher.start("before", sleeper)
+        self.addCleanup(before.kill)
+        self.assertIsNone(before.poll())  # the control: a start before the stop runs
+        self.assertEqual(launcher.stop_processes(), [])
+        self.assertEqual(before.returncode, -signal.SIGTERM)
+        # A restart due now (a supervisor's timer, envsim's restart of a
+        # killed actor) starts nothing that would outlive the run.
+        self.assertIsNone(launcher.start("after", sleeper))
+        self.assertEqual(sorted(launcher.procs), ["before"])
+        self.assertFalse(os.path.exists(os.path.join(launcher.logs, "after.log")))
+
+    def learner_lines(self, launcher, total):
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            for done in range(2, total + 1, 2):  # an iteration of 2 episodes a line
+                launcher.on_learner_line(f"episode {done:6d}/{total}  reward 1.00  coverage 0.100\n")
+            launcher.on_learner_line("learner: done; dropped 0 malformed rollout steps\n")
+            launcher.on_learner_line("envsim0 says nothing of interest\n")
+        return out.getvalue().splitlines()
+
+    def test_progress_every_prints_the_first_line_of_each_span_and_the_last(self):
+        lines = self.learner_lines(self.launcher("--progress-every", "100"), 250)
+        # Spans of 100 episodes: 2 opens [0, 100), 100 [100, 200), 200 [200, 300);
+        # 250 is the last.
+        self.assertEqual([line.split()[1] for line in lines[:-1]],
+                         ["2/250", "100/250", "200/250", "250/250"])
+        self.assertEqual(lines[-1], "learner: done; dropped 0 malformed rollout steps")
+        # The default: every progress line.
+        self.assertEqual(len(self.learner_lines(self.launcher(), 250)), 125 + 1)
+
+    def test_a_negative_progress_every_is_refused_by_name(self):
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err), self.assertRaises(SystemExit) as stop:
+            parse_args(["--progress-every", "-1"])
+        self.assertEqual(stop.exception.code, 2)
+        self.assertIn("--progress-every -1: a number of episodes, 0 or more", err.getvalue())
 
 
 if __name__ == "__main__":
