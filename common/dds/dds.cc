@@ -337,8 +337,8 @@ Status DdsContext::Init(int domain, const std::string& profile_file, const std::
   return Status::Ok();
 }
 
-void DdsContext::WatchForFreezes(std::function<void()> on_frozen) {
-  watch_ = std::thread([this, on_frozen = std::move(on_frozen)] {
+void DdsContext::WatchForFreezes(std::function<void()> on_frozen, const std::string& then) {
+  watch_ = std::thread([this, on_frozen = std::move(on_frozen), then] {
     constexpr auto kTick = std::chrono::milliseconds(50);
     std::unique_lock<std::mutex> lk(watch_mu_);
     auto last = std::chrono::steady_clock::now();
@@ -348,9 +348,8 @@ void DdsContext::WatchForFreezes(std::function<void()> on_frozen) {
       last = now;
       if (gap <= freeze_limit_) continue;
       spdlog::error("{}: this process was frozen for {} ms, longer than the {} ms the other "
-                    "participants wait for its announcements: they have dropped it; it stops "
-                    "to be started afresh",
-                    name_, gap.count(), freeze_limit_.count());
+                    "participants wait for its announcements: they have dropped it; {}",
+                    name_, gap.count(), freeze_limit_.count(), then);
       frozen_ = true;
       on_frozen();
       return;
@@ -412,12 +411,17 @@ std::unique_ptr<EnvelopeReader> DdsContext::Reader(const std::string& topic, Qos
   return r;
 }
 
+std::string DdsContext::DropLine(const std::string& topic, const TopicDrops& d) {
+  return fmt::format(
+      "dds drops on {}: {} of another schema version, {} unparsable, {} of bad content", topic,
+      d.schema_version, d.unparsable, d.bad_content);
+}
+
 std::vector<std::string> DdsContext::DropReport() const {
   std::vector<std::string> lines;
   for (const auto& [topic, d] : reader_drops_)
-    lines.push_back(fmt::format(
-        "dds drops on {}: {} of another schema version, {} unparsable, {} of bad content", topic,
-        d->bad_version.load(), d->bad_payload.load(), d->bad_content.load()));
+    lines.push_back(DropLine(topic, {d->bad_version.load(), d->bad_payload.load(),
+                                     d->bad_content.load()}));
   return lines;
 }
 

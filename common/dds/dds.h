@@ -204,6 +204,9 @@ class DdsContext {
     uint64_t schema_version = 0, unparsable = 0, bad_content = 0;
   };
   std::map<std::string, TopicDrops> DropCounts() const;
+  // One DropReport line (for counts kept past a context, as the monitor's
+  // over its rejoins).
+  static std::string DropLine(const std::string& topic, const TopicDrops& d);
   // Adds DropCounts to a summary's "drops" (every reader's topic, zeros too).
   void AddDropsTo(RunSummary* summary) const;
   // The participant id claimed for a shared-memory profile (-1: none, Fast
@@ -218,8 +221,10 @@ class DdsContext {
   // learner's commands never reached an envsim paused 2.5 s, and the run
   // stalled).  Then, once, it logs and calls `on_frozen` (it must be quick:
   // a service's Stop); frozen() tells the process to exit with kExitFrozen
-  // so that the supervisor starts a fresh one.  Call after Init.
-  void WatchForFreezes(std::function<void()> on_frozen);
+  // so that the supervisor starts a fresh one.  Call after Init.  The log
+  // line ends with `then` (the monitor rejoins instead of exiting).
+  void WatchForFreezes(std::function<void()> on_frozen,
+                       const std::string& then = "it stops to be started afresh");
   bool frozen() const { return frozen_.load(); }
   // How long a freeze may last unnoticed by the others (0 before Init).
   std::chrono::milliseconds freeze_limit() const { return freeze_limit_; }

@@ -53,11 +53,11 @@ int main(int argc, char** argv) {
   const auto& c = node.counters();
   const auto& s = node.server_counters();
   spdlog::info("monitor: stopped; {} frames received, {} forwarded, {} rate-limited; {} clients, "
-               "{} closed for bad input, {} frames sent, {} superseded",
+               "{} closed for bad input, {} frames sent, {} superseded; {} DDS rejoin(s)",
                c.frames_received.load(), c.frames_forwarded.load(),
                c.frames_rate_limited.load(), s.clients_accepted.load(),
                s.clients_closed_bad_input.load(), s.frames_sent.load(),
-               s.frames_superseded.load());
+               s.frames_superseded.load(), c.dds_rejoins.load());
   for (const std::string& line : node.DropReport()) spdlog::info("monitor: {}", line);
   tag::RunSummary summary("monitor");
   summary["frames_received"] = c.frames_received.load();
@@ -67,6 +67,7 @@ int main(int argc, char** argv) {
   summary["clients_closed_bad_input"] = s.clients_closed_bad_input.load();
   summary["frames_sent"] = s.frames_sent.load();
   summary["frames_superseded"] = s.frames_superseded.load();
+  summary["dds_rejoins"] = c.dds_rejoins.load();
   node.AddDropsTo(&summary);
   if (tag::Status w = summary.Write(summary_path); !w.ok()) {
     spdlog::error("monitor: {}", w.message());

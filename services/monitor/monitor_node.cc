@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "common/dds/topics.h"
+#include "common/run_summary.h"
 #include "common/wire_checks.h"
 #include "messages.pb.h"
 #include "services/monitor/fleet_json.h"
@@ -22,15 +23,67 @@ Status MonitorNode::Configure(const MonitorOptions& opt) {
   health_ = server_->AddChannel(channels[3]);
   learner_ = server_->AddChannel(channels[4]);
   if (Status s = server_->Start(); !s.ok()) return s;
-  if (Status s = dds_.Init(opt.domain, opt.profile_file, "tag-monitor"); !s.ok()) return s;
-  frame_reader_ = dds_.Reader(topics::kMonitor, dds::QosKind::kSnapshot,
-                              [this](dds::EnvelopeReader& r, dds::Sample s) { OnFrame(r, s); });
+  return JoinDds();
+}
+
+Status MonitorNode::JoinDds() {
+  dds_ = std::make_unique<dds::DdsContext>();
+  if (Status s = dds_->Init(opt_.domain, opt_.profile_file, "tag-monitor"); !s.ok()) return s;
+  frame_reader_ = dds_->Reader(topics::kMonitor, dds::QosKind::kSnapshot,
+                               [this](dds::EnvelopeReader& r, dds::Sample s) { OnFrame(r, s); });
   progress_reader_ =
-      dds_.Reader(topics::kProgress, dds::QosKind::kLatched,
-                  [this](dds::EnvelopeReader& r, dds::Sample s) { OnProgress(r, s); });
+      dds_->Reader(topics::kProgress, dds::QosKind::kLatched,
+                   [this](dds::EnvelopeReader& r, dds::Sample s) { OnProgress(r, s); });
   if (!frame_reader_ || !progress_reader_)
     return Status::Error("cannot create the monitor's DDS readers");
+  // The watch thread only flags it: the context it runs in is what Run replaces.
+  dds_->WatchForFreezes([this] { rejoin_ = true; }, "it rejoins as a new participant");
   return Status::Ok();
+}
+
+void MonitorNode::RejoinDds() {
+  for (const auto& [topic, d] : dds_->DropCounts()) {
+    dds::DdsContext::TopicDrops& kept = earlier_drops_[topic];
+    kept.schema_version += d.schema_version;
+    kept.unparsable += d.unparsable;
+    kept.bad_content += d.bad_content;
+  }
+  frame_reader_.reset();
+  progress_reader_.reset();
+  dds_.reset();
+  ++counters_.dds_rejoins;
+  if (Status s = JoinDds(); !s.ok()) {
+    spdlog::error("monitor: cannot rejoin DDS ({}); trying again in 1 s", s.message());
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+    rejoin_ = true;
+    return;
+  }
+  spdlog::info("monitor: rejoined DDS as a new participant (rejoin {})",
+               counters_.dds_rejoins.load());
+}
+
+std::map<std::string, dds::DdsContext::TopicDrops> MonitorNode::AllDrops() const {
+  std::map<std::string, dds::DdsContext::TopicDrops> all = earlier_drops_;
+  if (dds_) {
+    for (const auto& [topic, d] : dds_->DropCounts()) {
+      dds::DdsContext::TopicDrops& t = all[topic];
+      t.schema_version += d.schema_version;
+      t.unparsable += d.unparsable;
+      t.bad_content += d.bad_content;
+    }
+  }
+  return all;
+}
+
+std::vector<std::string> MonitorNode::DropReport() const {
+  std::vector<std::string> lines;
+  for (const auto& [topic, d] : AllDrops()) lines.push_back(dds::DdsContext::DropLine(topic, d));
+  return lines;
+}
+
+void MonitorNode::AddDropsTo(RunSummary* summary) const {
+  for (const auto& [topic, d] : AllDrops())
+    summary->AddDrops(topic, d.schema_version, d.unparsable, d.bad_content);
 }
 
 void MonitorNode::OnFrame(dds::EnvelopeReader& reader, const dds::Sample& sample) {
@@ -64,7 +117,10 @@ void MonitorNode::OnProgress(dds::EnvelopeReader& reader, const dds::Sample& sam
 }
 
 void MonitorNode::Run() {
-  while (!stop_) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  while (!stop_) {
+    if (rejoin_.exchange(false)) RejoinDds();
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
   server_->Stop();
 }
 

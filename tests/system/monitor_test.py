@@ -28,12 +28,15 @@ and its script are served, an unknown path is 404, and a fault request is
 403 without --allow-faults.
 
 In a second run, the monitor frozen past its DDS lease (SIGSTOP 1.5 s, as a
-starved or paused process): the client connected before the freeze, on the
-same WebSocket, gets fleet frames of later episodes than any before it, and
-the learner's progress past it. A participant that only reads comes back by
-itself (what a freeze breaks is a reliable writer's state: the actor's,
-envsim's and the learner's writers, which is why they exit 3 to be started
-afresh); so the monitor has no freeze watch, and keeps its pages connected.
+starved or paused process): it logs the freeze and rejoins DDS as a new
+participant once (its summary's dds_rejoins is 1), and the client connected
+before the freeze, on the same WebSocket, gets fleet frames of later
+episodes than any before it, and the learner's progress past it. Without
+the rejoin a reader's participant was not always heard again: once, beside
+a study, envsim's frames never reached it after the freeze while the
+learner's progress did (the others had dropped it, and Fast DDS 2.9 does
+not always mend that). The other services exit 3 to be started afresh; the
+monitor keeps its pages connected.
 """
 import asyncio
 import json
@@ -118,6 +121,11 @@ class MonitorTest(unittest.TestCase):
         self.assertEqual(run.proc.returncode, 0, "".join(run.lines))
         with open(os.path.join(run_dir, "logs", "monitor.log")) as f:
             log = f.read()
+        self.assertRegex(log, r"tag-monitor: this process was frozen for 1[5-9]\d\d ms, .*; it "
+                              r"rejoins as a new participant")
+        self.assertIn("monitor: rejoined DDS as a new participant (rejoin 1)", log)
+        with open(os.path.join(run_dir, "logs", "monitor.summary.json")) as f:
+            self.assertEqual(json.load(f)["dds_rejoins"], 1)
         for topic in ("/fleet", "/learner"):
             self.assertGreaterEqual(len(before[topic]), 2, f"{topic} before the freeze")
             self.assertGreaterEqual(len(after[topic]), 2, f"{topic} after the freeze: {len(after['/fleet'])} fleet, {len(after['/learner'])} progress; {log[-600:]}")
