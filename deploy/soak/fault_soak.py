@@ -102,7 +102,8 @@ def main():
         p.error("--signals with stop needs --supervised")
     argv = ["--episodes", str(a.episodes), "--envs", str(a.envs), "--seed", str(a.seed),
             "--checkpoint-every", "1", "--profile", a.profile, "--agents", str(a.agents),
-            "--set", f"uav.count={a.agents}", "--progress-every", str(a.progress_every)] + sum((["--set", s] for s in a.set), []) + (
+            "--set", f"uav.count={a.agents}", "--progress-every", str(a.progress_every)] + sum(
+                (["--set", s] for s in a.set), []) + (
             ["--restart-budget", str(a.kills)] if a.supervised else [])
     if a.run_dir:
         if os.path.exists(os.path.join(a.run_dir, "metrics.csv")):

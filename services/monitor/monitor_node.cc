@@ -42,22 +42,17 @@ Status MonitorNode::JoinDds() {
 }
 
 void MonitorNode::RejoinDds() {
-  for (const auto& [topic, d] : dds_->DropCounts()) {
-    dds::DdsContext::TopicDrops& kept = earlier_drops_[topic];
-    kept.schema_version += d.schema_version;
-    kept.unparsable += d.unparsable;
-    kept.bad_content += d.bad_content;
-  }
+  earlier_drops_ = AllDrops();
   frame_reader_.reset();
   progress_reader_.reset();
   dds_.reset();
-  ++counters_.dds_rejoins;
   if (Status s = JoinDds(); !s.ok()) {
     spdlog::error("monitor: cannot rejoin DDS ({}); trying again in 1 s", s.message());
     std::this_thread::sleep_for(std::chrono::seconds(1));
     rejoin_ = true;
     return;
   }
+  ++counters_.dds_rejoins;
   spdlog::info("monitor: rejoined DDS as a new participant (rejoin {})",
                counters_.dds_rejoins.load());
 }
