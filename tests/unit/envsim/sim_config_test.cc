@@ -8,12 +8,21 @@
 namespace tag::envsim {
 namespace {
 
-std::string WriteTemp(const std::string& name, const std::string& text) {
-  const auto path = std::filesystem::temp_directory_path() /
-                    ("tag_cfg_" + std::to_string(::getpid()) + "_" + name);
-  std::ofstream(path) << text;
-  return path.string();
-}
+// A YAML file in the temp directory, removed when it goes out of scope.
+class TempYaml {
+ public:
+  TempYaml(const std::string& name, const std::string& text)
+      : path_((std::filesystem::temp_directory_path() /
+               ("tag_cfg_" + std::to_string(::getpid()) + "_" + name))
+                  .string()) {
+    std::ofstream(path_) << text;
+  }
+  ~TempYaml() { std::filesystem::remove(path_); }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
 
 TEST(SimConfigTest, AnUnreadableOrInvalidFileIsNamedInTheError) {
   const std::string missing = "/nonexistent/tag_cfg.yaml";
@@ -21,9 +30,9 @@ TEST(SimConfigTest, AnUnreadableOrInvalidFileIsNamedInTheError) {
   ASSERT_FALSE(none.ok());
   EXPECT_EQ(none.status().message(), "cannot read config file '" + missing + "'");
 
-  const std::string bad = WriteTemp("bad.yaml", "users: {count: [140\n");
+  const TempYaml file("bad.yaml", "users: {count: [140\n");
+  const std::string& bad = file.path();
   StatusOr<SimConfig> invalid = LoadSimConfig(bad, {}, "");
-  std::filesystem::remove(bad);
   ASSERT_FALSE(invalid.ok());
   const std::string prefix = "config file '" + bad + "' is not valid YAML: ";
   EXPECT_EQ(invalid.status().message().substr(0, prefix.size()), prefix)
@@ -44,8 +53,8 @@ TEST(SimConfigTest, ScenarioPresetsOfTheSpec) {
 }
 
 TEST(SimConfigTest, FileScenarioSelectsPresetAndKeysOverride) {
-  const auto path = WriteTemp("a.yaml", "scenario: rural\nchannel:\n  eta_los_db: 0.5\n");
-  StatusOr<SimConfig> cfg = LoadSimConfig(path);
+  const TempYaml file("a.yaml", "scenario: rural\nchannel:\n  eta_los_db: 0.5\n");
+  StatusOr<SimConfig> cfg = LoadSimConfig(file.path());
   ASSERT_TRUE(cfg.ok()) << cfg.status().message();
   EXPECT_EQ(cfg->channel.los_a, 4.88);
   EXPECT_EQ(cfg->channel.eta_los_db, 0.5);
@@ -100,21 +109,21 @@ TEST(SimConfigTest, BadConfigsNameTheKey) {
       {"users: 140\n", "users"},                                  // section given as a value
   };
   for (const Bad& b : cases) {
-    const auto path = WriteTemp("bad.yaml", b.yaml);
-    StatusOr<SimConfig> cfg = LoadSimConfig(path);
+    const TempYaml file("bad.yaml", b.yaml);
+    StatusOr<SimConfig> cfg = LoadSimConfig(file.path());
     ASSERT_FALSE(cfg.ok()) << b.yaml;
     EXPECT_NE(cfg.status().message().find(b.key), std::string::npos)
         << "'" << cfg.status().message() << "' does not name " << b.key;
   }
   EXPECT_FALSE(LoadSimConfig("/nonexistent/x.yaml").ok());
-  EXPECT_FALSE(LoadSimConfig(WriteTemp("broken.yaml", "uav: [1, 2\n")).ok());
+  EXPECT_FALSE(LoadSimConfig(TempYaml("broken.yaml", "uav: [1, 2\n").path()).ok());
 }
 
 TEST(SimConfigTest, ResolvedYamlLoadsBackIdentically) {
   SimConfig cfg = *ScenarioPreset("suburban");
   cfg.uav.count = 5;
-  const auto path = WriteTemp("round.yaml", SimConfigToYaml(cfg));
-  StatusOr<SimConfig> back = LoadSimConfig(path);
+  const TempYaml file("round.yaml", SimConfigToYaml(cfg));
+  StatusOr<SimConfig> back = LoadSimConfig(file.path());
   ASSERT_TRUE(back.ok()) << back.status().message();
   EXPECT_EQ(SimConfigToYaml(*back), SimConfigToYaml(cfg));
 }
