@@ -31,11 +31,24 @@ Result RunEnvsim(const std::string& args) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
 
+fs::path TempDirPath() {
+  return fs::temp_directory_path() / ("tag_cli_" + std::to_string(::getpid()));
+}
+
 fs::path TempDir() {
-  fs::path d = fs::temp_directory_path() / ("tag_cli_" + std::to_string(::getpid()));
+  fs::path d = TempDirPath();
   fs::create_directories(d);
   return d;
 }
+
+// This process's scratch folder goes when its tests are done (CTest runs
+// each test in a process of its own).
+class RemoveTempDir : public ::testing::Environment {
+ public:
+  void TearDown() override { fs::remove_all(TempDirPath()); }
+};
+const ::testing::Environment* const kRemoveTempDir =
+    ::testing::AddGlobalTestEnvironment(new RemoveTempDir);
 
 TEST(EnvsimCliTest, EvaluatePrintsTheSpecKeys) {
   const fs::path snap = TempDir() / "ok.json";

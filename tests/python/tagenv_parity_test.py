@@ -62,10 +62,12 @@ def fly(env, choose, phase_episodes=EPISODES):
 
 class Parity(unittest.TestCase):
     def envsim_run(self, *args):
-        folder = tempfile.mkdtemp(prefix="tagenv-parity-")
-        subprocess.run([ENVSIM, "run", "--quiet", "--seed", str(SEED), "--episodes", str(EPISODES),
-                        "--run-dir", folder, "--set", "failure.probability=1", *args], check=True, stdout=subprocess.DEVNULL)
-        return read_csv(os.path.join(folder, "metrics.csv")), read_csv(os.path.join(folder, "trace.csv"))
+        with tempfile.TemporaryDirectory(prefix="tagenv-parity-") as folder:
+            subprocess.run([ENVSIM, "run", "--quiet", "--seed", str(SEED), "--episodes",
+                            str(EPISODES), "--run-dir", folder, "--set", "failure.probability=1",
+                            *args], check=True, stdout=subprocess.DEVNULL)
+            return (read_csv(os.path.join(folder, "metrics.csv")),
+                    read_csv(os.path.join(folder, "trace.csv")))
 
     def check(self, cpp, py):
         cpp_episodes, cpp_slots = cpp

@@ -12,6 +12,7 @@ actor again and the map is back at 4. Screenshots of the page with 4 and with
 3 UAVs go to SCREENSHOT_DIR (default: the run folder), to be looked at.
 """
 import os
+import shutil
 import sys
 import time
 import unittest
@@ -41,6 +42,7 @@ class PageTest(unittest.TestCase):
     def tearDown(self):
         self.browser.quit()
         self.run.stop()  # the launcher stops every process it started
+        shutil.rmtree(self.run_dir, ignore_errors=True)  # its screenshots too, unless SHOTS
 
     @property
     def lines(self):

@@ -41,6 +41,7 @@ monitor keeps its pages connected.
 import asyncio
 import json
 import os
+import shutil
 import signal
 import struct
 import subprocess
@@ -94,6 +95,7 @@ async def closed_after(ws, send, timeout=10):
 class MonitorTest(unittest.TestCase):
     def test_protocol_fleet_failure_and_bad_clients(self):
         run_dir = os.path.join(os.environ.get("TMPDIR", "/tmp"), f"tag_monitor_{os.getpid()}")
+        self.addCleanup(shutil.rmtree, run_dir, True)  # after the checks
         run = LiveRun(LAUNCHER, BUILD, run_dir, EPISODES, "--checkpoint-every", "100",
                       "--kill-actor", f"2:{KILL_EPISODE}:{KILL_SLOT}")
         try:
@@ -108,6 +110,7 @@ class MonitorTest(unittest.TestCase):
 
     def test_a_frozen_monitor_serves_the_same_client_again(self):
         run_dir = os.path.join(os.environ.get("TMPDIR", "/tmp"), f"tag_monitor_freeze_{os.getpid()}")
+        self.addCleanup(shutil.rmtree, run_dir, True)  # after the checks
         # Twice the first run's length: its end (the monitor's with it) must
         # not fall in the seconds read after the freeze.
         run = LiveRun(LAUNCHER, BUILD, run_dir, 2 * EPISODES, "--checkpoint-every", "100")
