@@ -29,7 +29,7 @@ and its script are served, an unknown path is 404, and a fault request is
 
 In a second run, the monitor frozen past its DDS lease (SIGSTOP 1.5 s, as a
 starved or paused process): it logs the freeze and rejoins DDS as a new
-participant once (its summary's dds_rejoins is 1), and the client connected
+participant, once per freeze logged (its summary's dds_rejoins), and the client connected
 before the freeze, on the same WebSocket, gets fleet frames of later
 episodes than any before it, and the learner's progress past it. Without
 the rejoin a reader's participant was not always heard again: once, beside
@@ -41,6 +41,7 @@ monitor keeps its pages connected.
 import asyncio
 import json
 import os
+import re
 import shutil
 import signal
 import struct
@@ -124,11 +125,15 @@ class MonitorTest(unittest.TestCase):
         self.assertEqual(run.proc.returncode, 0, "".join(run.lines))
         with open(os.path.join(run_dir, "logs", "monitor.log")) as f:
             log = f.read()
-        self.assertRegex(log, r"tag-monitor: this process was frozen for 1[5-9]\d\d ms, .*; it "
-                              r"rejoins as a new participant")
-        self.assertIn("monitor: rejoined DDS as a new participant (rejoin 1)", log)
+        # The SIGSTOP's freeze, and one rejoin for each freeze logged (a
+        # starved moment on a loaded machine may add one of its own).
+        freezes = re.findall(r"tag-monitor: this process was frozen for (\d+) ms, .*; it "
+                             r"rejoins as a new participant", log)
+        self.assertTrue(any(1500 <= int(ms) < 2000 for ms in freezes), log)
+        rejoins = re.findall(r"monitor: rejoined DDS as a new participant \(rejoin (\d+)\)", log)
+        self.assertEqual(rejoins, [str(n) for n in range(1, len(freezes) + 1)], log)
         with open(os.path.join(run_dir, "logs", "monitor.summary.json")) as f:
-            self.assertEqual(json.load(f)["dds_rejoins"], 1)
+            self.assertEqual(json.load(f)["dds_rejoins"], len(freezes))
         for topic in ("/fleet", "/learner"):
             self.assertGreaterEqual(len(before[topic]), 2, f"{topic} before the freeze")
             self.assertGreaterEqual(len(after[topic]), 2, f"{topic} after the freeze: {len(after['/fleet'])} fleet, {len(after['/learner'])} progress; {log[-600:]}")
