@@ -427,12 +427,8 @@ std::vector<std::string> DdsContext::DropReport() const {
 
 std::map<std::string, DdsContext::TopicDrops> DdsContext::DropCounts() const {
   std::map<std::string, TopicDrops> out;
-  for (const auto& [topic, d] : reader_drops_) {
-    TopicDrops& t = out[topic];
-    t.schema_version += d->bad_version.load();
-    t.unparsable += d->bad_payload.load();
-    t.bad_content += d->bad_content.load();
-  }
+  for (const auto& [topic, d] : reader_drops_)
+    out[topic] += {d->bad_version.load(), d->bad_payload.load(), d->bad_content.load()};
   return out;
 }
 

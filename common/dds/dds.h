@@ -202,6 +202,12 @@ class DdsContext {
   // the drops of a summary.json.
   struct TopicDrops {
     uint64_t schema_version = 0, unparsable = 0, bad_content = 0;
+    TopicDrops& operator+=(const TopicDrops& o) {
+      schema_version += o.schema_version;
+      unparsable += o.unparsable;
+      bad_content += o.bad_content;
+      return *this;
+    }
   };
   std::map<std::string, TopicDrops> DropCounts() const;
   // One DropReport line (for counts kept past a context, as the monitor's

@@ -59,14 +59,8 @@ void MonitorNode::RejoinDds() {
 
 std::map<std::string, dds::DdsContext::TopicDrops> MonitorNode::AllDrops() const {
   std::map<std::string, dds::DdsContext::TopicDrops> all = earlier_drops_;
-  if (dds_) {
-    for (const auto& [topic, d] : dds_->DropCounts()) {
-      dds::DdsContext::TopicDrops& t = all[topic];
-      t.schema_version += d.schema_version;
-      t.unparsable += d.unparsable;
-      t.bad_content += d.bad_content;
-    }
-  }
+  if (dds_)
+    for (const auto& [topic, d] : dds_->DropCounts()) all[topic] += d;
   return all;
 }
 
