@@ -618,6 +618,19 @@ std::vector<long> DropsOn(const std::string& log, const std::string& topic) {
   return {std::stol(m[1]), std::stol(m[2]), std::stol(m[3])};
 }
 
+// The same counts from a process's summary.json ("drops": {topic:
+// {"schema_version", "unparsable", "bad_content"}}), what tools read: {V, P,
+// C}, or {-1} if the file or the topic is missing.
+std::vector<long> SummaryDropsOn(const fs::path& summary_path, const std::string& topic) {
+  std::ifstream in(summary_path);
+  if (!in) return {-1};
+  const nlohmann::json summary = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (!summary.is_object() || !summary.contains("drops") || !summary["drops"].contains(topic))
+    return {-1};
+  const nlohmann::json& d = summary["drops"][topic];
+  return {d.value("schema_version", -1L), d.value("unparsable", -1L), d.value("bad_content", -1L)};
+}
+
 // A hostile publisher on every topic the services read: on each, 2 messages
 // of another schema version, 2 that do not parse, and well-formed messages
 // each wrong in one way (an index, a size, a NaN).  Each process must drop
@@ -657,8 +670,13 @@ TEST_F(DistributedTest, HostileMessagesOnEveryTopicAreDroppedAndCountedExactly) 
   };
   auto bytes = [](const google::protobuf::MessageLite& m) { return m.SerializeAsString(); };
 
+  // Each process also writes its drops to a summary.json, what tools read.
+  auto summary_of = [&](const std::string& who) { return dir_ / (who + ".summary.json"); };
+  auto summary_flag = [&](const std::string& who) {
+    return std::vector<std::string>{"--summary", summary_of(who).string()};
+  };
   // The learner, reading rollout steps (no envsim yet).
-  StartLearner(16, sim);
+  StartLearner(16, sim, summary_flag("learner"));
   auto rollout = evil.Writer(topics::kRollout, QosKind::kStream);
   ASSERT_NE(rollout, nullptr);
   wait_matched(*rollout, "the learner");
@@ -690,7 +708,7 @@ TEST_F(DistributedTest, HostileMessagesOnEveryTopicAreDroppedAndCountedExactly) 
           {0, bytes(nan_reward)}, {0, bytes(final_without_episodes)}});
 
   // envsim, reading actions (no actor yet) and the learner's commands.
-  StartEnvsim(sim);
+  StartEnvsim(sim, summary_flag("envsim"));
   auto actions = evil.Writer(topics::kActions, QosKind::kStream);
   auto control = evil.Writer(topics::kControl, QosKind::kLatched);
   ASSERT_NE(actions, nullptr);
@@ -719,7 +737,7 @@ TEST_F(DistributedTest, HostileMessagesOnEveryTopicAreDroppedAndCountedExactly) 
   attack(*control, 100, {{104, bytes(sideways)}}, 1);
 
   // The actors, each reading its observations and the weights.
-  for (int k = 0; k < K; ++k) StartActor(k);
+  for (int k = 0; k < K; ++k) StartActor(k, summary_flag("actor" + std::to_string(k)));
   std::vector<std::unique_ptr<tag::dds::EnvelopeWriter>> obs;
   for (int k = 0; k < K; ++k) {
     obs.push_back(evil.Writer(topics::ObservationTopic(k), QosKind::kStream));
@@ -767,7 +785,7 @@ TEST_F(DistributedTest, HostileMessagesOnEveryTopicAreDroppedAndCountedExactly) 
 
   ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
   ASSERT_EQ(procs_.Wait("envsim", 15), 0) << Slurp(dir_ / "envsim.log");
-  for (int k = 0; k < K; ++k) procs_.Kill("actor" + std::to_string(k), SIGTERM);
+  for (int k = 0; k < K; ++k) procs_.Kill("actor" + std::to_string(k), SIGTERM);  // waits
   // Training went on as if nothing were sent: every episode, one update per
   // iteration, none acted with the hostile weights.
   const auto rows = Metrics(dir_ / "run");
@@ -779,10 +797,18 @@ TEST_F(DistributedTest, HostileMessagesOnEveryTopicAreDroppedAndCountedExactly) 
   EXPECT_EQ(DropsOn(learner, topics::kRollout), (std::vector<long>{2, 2, 5})) << learner;
   EXPECT_EQ(DropsOn(envsim, topics::kActions), (std::vector<long>{2, 2, 4})) << envsim;
   EXPECT_EQ(DropsOn(envsim, topics::kControl), (std::vector<long>{2, 2, 1})) << envsim;
+  // And the same in each summary.json.
+  EXPECT_EQ(SummaryDropsOn(summary_of("learner"), topics::kRollout), (std::vector<long>{2, 2, 5}));
+  EXPECT_EQ(SummaryDropsOn(summary_of("envsim"), topics::kActions), (std::vector<long>{2, 2, 4}));
+  EXPECT_EQ(SummaryDropsOn(summary_of("envsim"), topics::kControl), (std::vector<long>{2, 2, 1}));
   for (int k = 0; k < K; ++k) {
-    const std::string log = Slurp(dir_ / ("actor" + std::to_string(k) + ".log"));
+    const std::string actor = "actor" + std::to_string(k);
+    const std::string log = Slurp(dir_ / (actor + ".log"));
     EXPECT_EQ(DropsOn(log, topics::ObservationTopic(k)), (std::vector<long>{2, 2, 4})) << log;
     EXPECT_EQ(DropsOn(log, topics::kPolicy), (std::vector<long>{2, 2, 0})) << log;
+    EXPECT_EQ(SummaryDropsOn(summary_of(actor), topics::ObservationTopic(k)),
+              (std::vector<long>{2, 2, 4}));
+    EXPECT_EQ(SummaryDropsOn(summary_of(actor), topics::kPolicy), (std::vector<long>{2, 2, 0}));
     EXPECT_TRUE(log.find("policies adopted, 2 refused)") != std::string::npos) << log;
     EXPECT_TRUE(log.find("runs policy version 1000000000") == std::string::npos) << log;
   }
