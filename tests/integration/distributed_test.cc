@@ -211,6 +211,7 @@ class DistributedTest : public ::testing::Test {
     procs_.Kill("actors4-7", SIGTERM);
     procs_.Kill("envsim", SIGTERM);
     procs_.Kill("learner", SIGTERM);
+    procs_.Kill("monitor", SIGTERM);
     if (!HasFailure()) fs::remove_all(dir_);
   }
 
@@ -812,6 +813,54 @@ TEST_F(DistributedTest, HostileMessagesOnEveryTopicAreDroppedAndCountedExactly) 
     EXPECT_TRUE(log.find("policies adopted, 2 refused)") != std::string::npos) << log;
     EXPECT_TRUE(log.find("runs policy version 1000000000") == std::string::npos) << log;
   }
+}
+
+// The monitor, frozen past its lease, rejoins DDS as a new participant (its
+// readers with it): what the old participant's readers dropped must stay in
+// its counts.  A hostile writer's messages before the freeze (then the writer
+// is gone: a latched writer would hand its history to the new participant)
+// and another's after it; the summary adds both.
+TEST_F(DistributedTest, MonitorKeepsItsDropsOverARejoin) {
+  const fs::path summary_path = dir_ / "monitor.summary.json";
+  procs_.Start("monitor",
+               With({kBin + "/services/monitor/monitor", "--port", "0", "--summary",
+                     summary_path.string()},
+                    Dds()),
+               dir_ / "monitor.log");
+  tag::dds::DdsContext evil;
+  ASSERT_TRUE(evil.Init(std::stoi(domain_), kProfile, "tag-test-hostile").ok());
+  namespace topics = tag::topics;
+  // `schema` messages of another schema version, then `garbled` that do not
+  // parse, each on a key of its own (a latched writer keeps one per key).
+  auto attack = [&](uint32_t first_key, int schema, int garbled) {
+    auto w = evil.Writer(topics::kProgress, tag::dds::QosKind::kLatched);
+    ASSERT_NE(w, nullptr);
+    for (int i = 0; i < 600 && w->Matched() < 1; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    ASSERT_GE(w->Matched(), 1) << "the monitor never matched the hostile writer";
+    uint32_t key = first_key;
+    for (int i = 0; i < schema; ++i)
+      EXPECT_TRUE(w->WriteRaw(key++, tag::dds::kSchemaVersion + 1, ""));
+    for (int i = 0; i < garbled; ++i)
+      EXPECT_TRUE(w->WriteRaw(key++, tag::dds::kSchemaVersion, std::string("\x0a\xff\x01", 3)));
+    std::this_thread::sleep_for(std::chrono::seconds(1));  // reliable delivery, then the writer goes
+  };
+  attack(0, 2, 2);
+  procs_.Signal("monitor", SIGSTOP);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // past the lease (1 s)
+  procs_.Signal("monitor", SIGCONT);
+  ASSERT_TRUE(WaitFor(dir_ / "monitor.log", "rejoined DDS as a new participant (rejoin 1)", 30))
+      << Slurp(dir_ / "monitor.log");
+  attack(10, 1, 3);
+  procs_.Kill("monitor", SIGTERM);  // waits
+  std::ifstream in(summary_path);
+  ASSERT_TRUE(in) << Slurp(dir_ / "monitor.log");
+  const nlohmann::json summary = nlohmann::json::parse(in);
+  EXPECT_GE(summary.at("dds_rejoins").get<int>(), 1);
+  EXPECT_EQ(SummaryDropsOn(summary_path, topics::kProgress), (std::vector<long>{3, 5, 0}))
+      << Slurp(dir_ / "monitor.log");
+  // The log's line says the same.
+  EXPECT_EQ(DropsOn(Slurp(dir_ / "monitor.log"), topics::kProgress), (std::vector<long>{3, 5, 0}));
 }
 
 TEST_F(DistributedTest, SecurityTrainsAndKeepsStrangersAndWrongRolesOut) {
