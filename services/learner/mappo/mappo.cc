@@ -154,6 +154,7 @@ CriticInput MappoLearner::Inputs(const Rollout& r, int begin, int rows) const {
 }
 
 std::vector<float> MappoLearner::Values(const Rollout& r) {
+  AwaitCritic();
   torch::NoGradGuard no_grad;
   const int rows = (r.T + 1) * r.E * r.K;
   torch::Tensor v = critic_->Forward(Inputs(r, 0, rows), torch::Tensor());
@@ -164,6 +165,7 @@ std::vector<float> MappoLearner::Values(const Rollout& r) {
 
 double MappoLearner::FitCriticStep(const Rollout& r, const std::vector<float>& returns,
                                    const int64_t* rows, int len) {
+  AwaitCritic();
   const int n = (r.T + 1) * r.E * r.K;
   std::vector<float> target(len);
   for (int i = 0; i < len; ++i)
@@ -182,41 +184,116 @@ double MappoLearner::FitCriticStep(const Rollout& r, const std::vector<float>& r
   return loss.item<double>();
 }
 
-void MappoLearner::EigenMinibatch(const Rollout& r, const int64_t* rows, int len,
-                                  const std::vector<float>& adv,
-                                  const std::vector<float>& target) {
+void MappoLearner::DrawUpdate(const Rollout& r, std::vector<int64_t> live, Draws* d) {
+  using A = PolicyArch;
+  const int od = r.obs_dim;
+  const int actor_slots = (od - A::kNonNeighbourSize) / A::kNeighbourSize;
+  const bool critic_ros = cfg_.ros && cfg_.critic == "tag";
+  const int S = slots_;
+  d->order.assign(cfg_.epochs, {});
+  d->actor_swaps.clear();
+  d->critic_perms.clear();
+  if (critic_ros) d->critic_perms.reserve(static_cast<size_t>(cfg_.epochs) * live.size() * S);
+  std::vector<int> perm(S);
+  for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
+    std::shuffle(live.begin(), live.end(), rng_);
+    d->order[epoch] = live;
+    for (size_t b = 0; b < live.size(); b += cfg_.minibatch) {
+      const size_t end = std::min<size_t>(b + cfg_.minibatch, live.size());
+      if (cfg_.ros_actor)  // ShuffleNeighbourSlots's picks, over each sample's present slots
+        for (size_t i = b; i < end; ++i) {
+          const float* first = r.obs.data() + live[i] * od + A::kNeighbourOffset;
+          int present = 0;
+          while (present < actor_slots &&
+                 first[present * A::kNeighbourSize + A::kNeighbourFeatures] > 0.5f)
+            ++present;
+          for (int k = present - 1; k > 0; --k)
+            d->actor_swaps.push_back(std::uniform_int_distribution<int>(0, k)(rng_));
+        }
+      if (critic_ros)  // one permutation per sample of its neighbour slots and mask
+        for (size_t i = b; i < end; ++i) {
+          std::iota(perm.begin(), perm.end(), 0);
+          std::shuffle(perm.begin(), perm.end(), rng_);
+          for (int j = 0; j < S; ++j) d->critic_perms.push_back(static_cast<uint8_t>(perm[j]));
+        }
+    }
+  }
+}
+
+MinibatchStats MappoLearner::ActorStep(const Rollout& r, const int64_t* rows, int len,
+                                       const std::vector<float>& adv, double entropy_coef,
+                                       const int** swap) {
+  using A = PolicyArch;
   const int od = r.obs_dim;
   mb_obs_.resize(static_cast<size_t>(len) * od);
   mb_actions_.resize(len);
   mb_old_lp_.resize(len);
   mb_adv_.resize(len);
-  mb_target_.resize(len);
   for (int i = 0; i < len; ++i) {
     const int64_t s = rows[i];
     std::copy_n(r.obs.data() + s * od, od, mb_obs_.data() + static_cast<size_t>(i) * od);
     mb_actions_[i] = r.actions[s];
     mb_old_lp_[i] = r.log_probs[s];
     mb_adv_[i] = adv[s];
-    mb_target_[i] = target[s];
   }
-  // The same draws, in the same order, as the libtorch engine's.
-  if (cfg_.ros_actor) ShuffleNeighbourSlots(mb_obs_.data(), len, od, rng_);
-  if (cfg_.critic == "tag") {
+  if (cfg_.ros_actor) {  // ShuffleNeighbourSlots with the picks DrawUpdate made
+    const int slots = (od - A::kNonNeighbourSize) / A::kNeighbourSize;
+    float tmp[A::kNeighbourSize];
+    for (int j = 0; j < len; ++j) {
+      float* first = mb_obs_.data() + static_cast<size_t>(j) * od + A::kNeighbourOffset;
+      int present = 0;
+      while (present < slots && first[present * A::kNeighbourSize + A::kNeighbourFeatures] > 0.5f)
+        ++present;
+      for (int k = present - 1; k > 0; --k) {
+        const int pick = *(*swap)++;
+        if (pick == k) continue;
+        float* x = first + k * A::kNeighbourSize;
+        float* y = first + pick * A::kNeighbourSize;
+        std::copy_n(x, A::kNeighbourSize, tmp);
+        std::copy_n(y, A::kNeighbourSize, x);
+        std::copy_n(tmp, A::kNeighbourSize, y);
+      }
+    }
+  }
+  actor_opt_->ZeroGrad();
+  const PolicyArch& arch = actor_->arch();
+  const ActorLossStats a =
+      arch.kind == PolicyArch::Kind::kAttention
+          ? AttentionActorPpoBackward(actor_->DenseLayers(), arch.neighbour_slots(), mb_obs_.data(),
+                                      len, mb_actions_.data(), mb_old_lp_.data(), mb_adv_.data(),
+                                      cfg_.clip, entropy_coef, &actor_ws_)
+          : MlpActorPpoBackward(actor_->DenseLayers(), mb_obs_.data(), len, mb_actions_.data(),
+                                mb_old_lp_.data(), mb_adv_.data(), cfg_.clip, entropy_coef,
+                                &actor_ws_);
+  actor_opt_->ClipGradNorm(cfg_.max_grad_norm);
+  actor_opt_->Step();
+  MinibatchStats m;
+  m.policy_loss = a.policy_loss;
+  m.entropy = a.entropy;
+  m.approx_kl = a.approx_kl;
+  m.clip_fraction = a.clip_fraction;
+  return m;
+}
+
+MinibatchStats MappoLearner::CriticStep(const Rollout& r, const int64_t* rows, int len,
+                                        const uint8_t* perm) {
+  const std::vector<float>& target = critic_job_.target;
+  mb_target_.resize(len);
+  for (int i = 0; i < len; ++i) mb_target_[i] = target[rows[i]];
+  const bool tag = cfg_.critic == "tag";
+  if (tag) {
     const int ed = r.ego_dim, nd = r.neighbour_dim, S = slots_;
     mb_ego_.resize(static_cast<size_t>(len) * ed);
     mb_nb_.resize(static_cast<size_t>(len) * S * nd);
     mb_mask_.resize(static_cast<size_t>(len) * S);
-    std::vector<int> perm(S);
     for (int i = 0; i < len; ++i) {
       const int64_t s = rows[i];
       std::copy_n(r.ego.data() + s * ed, ed, mb_ego_.data() + static_cast<size_t>(i) * ed);
-      std::iota(perm.begin(), perm.end(), 0);
-      // ROS: one permutation per sample of its neighbour slots and mask.
-      if (cfg_.ros) std::shuffle(perm.begin(), perm.end(), rng_);
       for (int j = 0; j < S; ++j) {
-        std::copy_n(r.neighbours.data() + (s * S + perm[j]) * nd, nd,
+        const int from = perm ? perm[static_cast<size_t>(i) * S + j] : j;
+        std::copy_n(r.neighbours.data() + (s * S + from) * nd, nd,
                     mb_nb_.data() + (static_cast<size_t>(i) * S + j) * nd);
-        mb_mask_[static_cast<size_t>(i) * S + j] = r.mask[s * S + perm[j]];
+        mb_mask_[static_cast<size_t>(i) * S + j] = r.mask[s * S + from];
       }
     }
   } else {
@@ -225,6 +302,50 @@ void MappoLearner::EigenMinibatch(const Rollout& r, const int64_t* rows, int len
     for (int i = 0; i < len; ++i)
       std::copy_n(r.flat.data() + rows[i] * fd, fd, mb_flat_.data() + static_cast<size_t>(i) * fd);
   }
+  critic_opt_->ZeroGrad();
+  const CriticLossStats c =
+      tag ? TagCriticHuberBackward(static_cast<const TagCriticImpl&>(*critic_).Params(),
+                                   mb_ego_.data(), mb_nb_.data(), mb_mask_.data(), len, slots_,
+                                   mb_target_.data(), cfg_.huber_delta, &critic_ws_)
+          : MlpCriticHuberBackward(static_cast<const MlpCriticImpl&>(*critic_).DenseLayers(),
+                                   mb_flat_.data(), len, mb_target_.data(), cfg_.huber_delta,
+                                   &critic_ws_);
+  critic_opt_->ClipGradNorm(cfg_.max_grad_norm);
+  critic_opt_->Step();
+  MinibatchStats m;
+  m.value_loss = c.value_loss;
+  m.attention_entropy = c.attention_entropy;
+  m.present_neighbours = c.present_neighbours;
+  return m;
+}
+
+void MappoLearner::RunCriticEpochs() {
+  CriticJob& c = critic_job_;
+  const Rollout& r = *c.rollout;
+  const bool with_perms = !draws_.critic_perms.empty();
+  const uint8_t* perm = draws_.critic_perms.data();
+  for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
+    const std::vector<int64_t>& order = draws_.order[epoch];
+    const bool last_epoch = epoch + 1 == cfg_.epochs;
+    for (size_t b = 0; b < order.size(); b += cfg_.minibatch) {
+      const int len = static_cast<int>(std::min<int64_t>(cfg_.minibatch, order.size() - b));
+      const MinibatchStats m = CriticStep(r, order.data() + b, len, with_perms ? perm : nullptr);
+      if (with_perms) perm += static_cast<size_t>(len) * slots_;
+      if (!last_epoch) continue;
+      c.sum.Add(m);
+      ++c.minibatches;
+    }
+  }
+}
+
+void MappoLearner::AwaitCritic() {
+  CriticJob& c = critic_job_;
+  if (!c.pending) return;
+  c.pending = false;
+  if (c.on_lane)
+    lane_->Wait();
+  else
+    RunCriticEpochs();
 }
 
 // The samples that learn: the agent acted with the policy (a late actor's
@@ -299,58 +420,6 @@ void MinibatchStats::Add(const MinibatchStats& o) {
   present_neighbours += o.present_neighbours;
 }
 
-MinibatchStats MappoLearner::EigenStep(const UpdateBatch& batch, const int64_t* rows, int len,
-                                       bool last_epoch) {
-  const bool tag = cfg_.critic == "tag";
-  EigenMinibatch(batch.rollout, rows, len, batch.adv, batch.target);
-  ActorLossStats actor_stats;
-  CriticLossStats critic_stats;
-  const auto actor_pass = [&] {
-    actor_opt_->ZeroGrad();
-    const PolicyArch& arch = actor_->arch();
-    actor_stats =
-        arch.kind == PolicyArch::Kind::kAttention
-            ? AttentionActorPpoBackward(actor_->DenseLayers(), arch.neighbour_slots(),
-                                        mb_obs_.data(), len, mb_actions_.data(),
-                                        mb_old_lp_.data(), mb_adv_.data(), cfg_.clip,
-                                        batch.entropy_coef, &actor_ws_)
-            : MlpActorPpoBackward(actor_->DenseLayers(), mb_obs_.data(), len, mb_actions_.data(),
-                                  mb_old_lp_.data(), mb_adv_.data(), cfg_.clip,
-                                  batch.entropy_coef, &actor_ws_);
-    actor_opt_->ClipGradNorm(cfg_.max_grad_norm);
-    actor_opt_->Step();
-  };
-  const auto critic_pass = [&] {
-    critic_opt_->ZeroGrad();
-    critic_stats =
-        tag ? TagCriticHuberBackward(static_cast<const TagCriticImpl&>(*critic_).Params(),
-                                     mb_ego_.data(), mb_nb_.data(), mb_mask_.data(), len, slots_,
-                                     mb_target_.data(), cfg_.huber_delta, &critic_ws_)
-            : MlpCriticHuberBackward(static_cast<const MlpCriticImpl&>(*critic_).DenseLayers(),
-                                     mb_flat_.data(), len, mb_target_.data(), cfg_.huber_delta,
-                                     &critic_ws_);
-    critic_opt_->ClipGradNorm(cfg_.max_grad_norm);
-    critic_opt_->Step();
-  };
-  if (cfg_.update_threads > 1) {
-    if (!lane_) lane_ = std::make_unique<WorkerLane>();
-    lane_->RunBoth(critic_pass, actor_pass);
-  } else {
-    actor_pass();
-    critic_pass();
-  }
-  MinibatchStats m;
-  if (!last_epoch) return m;
-  m.policy_loss = actor_stats.policy_loss;
-  m.value_loss = critic_stats.value_loss;
-  m.entropy = actor_stats.entropy;
-  m.approx_kl = actor_stats.approx_kl;
-  m.clip_fraction = actor_stats.clip_fraction;
-  m.attention_entropy = critic_stats.attention_entropy;
-  m.present_neighbours = critic_stats.present_neighbours;
-  return m;
-}
-
 MinibatchStats MappoLearner::TorchStep(const UpdateBatch& batch, const int64_t* rows, int len,
                                        bool last_epoch) {
   const bool tag = cfg_.critic == "tag";
@@ -413,7 +482,22 @@ MinibatchStats MappoLearner::TorchStep(const UpdateBatch& batch, const int64_t* 
   return m;
 }
 
+MappoLearner::~MappoLearner() {
+  // The lane's job uses the members declared after it, destroyed first.
+  if (critic_job_.pending && critic_job_.on_lane) try {
+      lane_->Wait();
+    } catch (...) {
+    }
+}
+
 UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
+  UpdateStats st = BeginUpdate(r, progress);
+  FinishUpdate(&st);
+  return st;
+}
+
+UpdateStats MappoLearner::BeginUpdate(const Rollout& r, double progress) {
+  AwaitCritic();  // the last update's, if its caller did not finish it
   UpdateStats st;
   const int n = r.T * r.E * r.K;
   const std::vector<float> values = Values(r);
@@ -429,49 +513,87 @@ UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
 
   // The engine: the hand-written passes (eigen) or LibTorch autograd
   // (nets/eigen_backprop.h; both give the same gradients).
-  const bool eigen = cfg_.engine == "eigen";
-  const auto step = eigen ? &MappoLearner::EigenStep : &MappoLearner::TorchStep;
-  UpdateBatch batch{r, adv, target, st.entropy_coef, nullptr};
-  TorchBatch torch_batch;
-  if (!eigen) {
-    torch_batch.obs = FromVector(r.obs.data(), n, r.obs_dim);
-    torch_batch.actions =
-        torch::from_blob(const_cast<int64_t*>(r.actions.data()), {n}, torch::kInt64);
-    torch_batch.old_log_probs = FromVector(r.log_probs.data(), n, 1).squeeze(1);
-    torch_batch.advantages = FromVector(adv.data(), n, 1).squeeze(1);
-    torch_batch.targets = FromVector(target.data(), n, 1).squeeze(1);
-    torch_batch.critic = Inputs(r, 0, n);
-    batch.torch = &torch_batch;
-  }
   MinibatchStats sum;
-  for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
-    std::shuffle(live.begin(), live.end(), rng_);
-    const bool last_epoch = epoch + 1 == cfg_.epochs;
-    for (size_t b = 0; b < live.size(); b += cfg_.minibatch) {
-      const int len = static_cast<int>(std::min<int64_t>(cfg_.minibatch, live.size() - b));
-      const MinibatchStats m = (this->*step)(batch, live.data() + b, len, last_epoch);
-      if (!last_epoch) continue;
-      sum.Add(m);
-      ++st.minibatches;
+  if (cfg_.engine == "eigen") {
+    DrawUpdate(r, std::move(live), &draws_);
+    CriticJob& c = critic_job_;
+    c.rollout = &r;
+    c.target = std::move(target);
+    c.sum = MinibatchStats();
+    c.minibatches = 0;
+    c.pending = true;
+    c.on_lane = cfg_.update_threads > 1;
+    if (c.on_lane) {
+      if (!lane_) lane_ = std::make_unique<WorkerLane>();
+      if (!c.run) c.run = [this] { RunCriticEpochs(); };
+      lane_->Start(&c.run);
+    }
+    const int* swap = draws_.actor_swaps.data();
+    for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
+      const std::vector<int64_t>& order = draws_.order[epoch];
+      const bool last_epoch = epoch + 1 == cfg_.epochs;
+      for (size_t b = 0; b < order.size(); b += cfg_.minibatch) {
+        const int len = static_cast<int>(std::min<int64_t>(cfg_.minibatch, order.size() - b));
+        const MinibatchStats m = ActorStep(r, order.data() + b, len, adv, st.entropy_coef, &swap);
+        if (!last_epoch) continue;
+        sum.Add(m);
+        ++st.minibatches;
+      }
+    }
+  } else {
+    TorchBatch t;
+    t.obs = FromVector(r.obs.data(), n, r.obs_dim);
+    t.actions = torch::from_blob(const_cast<int64_t*>(r.actions.data()), {n}, torch::kInt64);
+    t.old_log_probs = FromVector(r.log_probs.data(), n, 1).squeeze(1);
+    t.advantages = FromVector(adv.data(), n, 1).squeeze(1);
+    t.targets = FromVector(target.data(), n, 1).squeeze(1);
+    t.critic = Inputs(r, 0, n);
+    const UpdateBatch batch{r, adv, target, st.entropy_coef, &t};
+    for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
+      std::shuffle(live.begin(), live.end(), rng_);
+      const bool last_epoch = epoch + 1 == cfg_.epochs;
+      for (size_t b = 0; b < live.size(); b += cfg_.minibatch) {
+        const int len = static_cast<int>(std::min<int64_t>(cfg_.minibatch, live.size() - b));
+        const MinibatchStats m = TorchStep(batch, live.data() + b, len, last_epoch);
+        if (!last_epoch) continue;
+        sum.Add(m);
+        ++st.minibatches;
+      }
+    }
+    if (st.minibatches) {
+      st.value_loss = sum.value_loss / st.minibatches;
+      if (cfg_.critic == "tag") {
+        st.attention_entropy = sum.attention_entropy / st.minibatches;
+        st.present_neighbours = sum.present_neighbours / st.minibatches;
+      }
     }
   }
   if (st.minibatches) {
     st.policy_loss = sum.policy_loss / st.minibatches;
-    st.value_loss = sum.value_loss / st.minibatches;
     st.entropy = sum.entropy / st.minibatches;
     st.approx_kl = sum.approx_kl / st.minibatches;
     st.clip_fraction = sum.clip_fraction / st.minibatches;
-    if (cfg_.critic == "tag") {
-      st.attention_entropy = sum.attention_entropy / st.minibatches;
-      st.present_neighbours = sum.present_neighbours / st.minibatches;
-    }
   }
   ++policy_version_;
   return st;
 }
 
+void MappoLearner::FinishUpdate(UpdateStats* st) {
+  CriticJob& c = critic_job_;
+  if (!c.pending) return;  // nothing left: the libtorch engine, or no sample learnt
+  AwaitCritic();
+  if (c.minibatches) {
+    st->value_loss = c.sum.value_loss / c.minibatches;
+    if (cfg_.critic == "tag") {
+      st->attention_entropy = c.sum.attention_entropy / c.minibatches;
+      st->present_neighbours = c.sum.present_neighbours / c.minibatches;
+    }
+  }
+}
+
 void MappoLearner::Save(const std::string& path, const std::string& extra_key,
                         const std::string& extra_value) const {
+  TORCH_CHECK(!critic_job_.pending, "MappoLearner::Save between BeginUpdate and FinishUpdate");
   torch::serialize::OutputArchive ar;
   WritePart(ar, "actor", *actor_);
   WritePart(ar, "critic", *critic_);
@@ -486,6 +608,7 @@ void MappoLearner::Save(const std::string& path, const std::string& extra_key,
 }
 
 std::string MappoLearner::Load(const std::string& path, const std::string& extra_key) {
+  AwaitCritic();
   torch::serialize::InputArchive ar;
   ar.load_from(path);
   c10::IValue kind;

@@ -20,6 +20,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -104,9 +105,23 @@ class MappoLearner {
   // The actor's architecture follows cfg.actor (obs_dim and num_actions given).
   MappoLearner(const PpoConfig& cfg, int obs_dim, int num_actions, int ego_dim, int slots,
                int neighbour_dim, int flat_dim, uint64_t seed);
+  ~MappoLearner();
+  MappoLearner(const MappoLearner&) = delete;
+  MappoLearner& operator=(const MappoLearner&) = delete;
 
   // One MAPPO update on `r`; `progress` in [0, 1] is the share of episodes done.
   UpdateStats Update(const Rollout& r, double progress);
+  // The same update in two halves, for a caller with other work meanwhile
+  // (the learner node: the next rollout).  BeginUpdate does all but the
+  // critic's epochs and returns with the new policy; with the eigen engine
+  // the critic's epochs run on the worker lane (update_threads = 2) or in
+  // FinishUpdate (1).  FinishUpdate waits for them and adds the critic's
+  // statistics (value loss, attention) to `st`.  `r` must stay unchanged
+  // until FinishUpdate returns.  Update = BeginUpdate + FinishUpdate, bit
+  // for bit: BeginUpdate makes every random draw of both halves, in the
+  // order the update always made them.
+  UpdateStats BeginUpdate(const Rollout& r, double progress);
+  void FinishUpdate(UpdateStats* st);
   // Values (denormalised) of the T+1 critic rows of `r` [(T+1)*E*K].
   std::vector<float> Values(const Rollout& r);
 
@@ -126,6 +141,7 @@ class MappoLearner {
 
   // Saves / restores networks, optimisers, value normaliser, policy version
   // and the RNG into an archive file (written to a temp file, then renamed).
+  // Not between BeginUpdate and FinishUpdate (the critic is then learning).
   void Save(const std::string& path, const std::string& extra_key = "",
             const std::string& extra_value = "") const;
   std::string Load(const std::string& path, const std::string& extra_key = "");
@@ -157,8 +173,6 @@ class MappoLearner {
     double entropy_coef;
     const TorchBatch* torch;           // the LibTorch engine only
   };
-  MinibatchStats EigenStep(const UpdateBatch& batch, const int64_t* rows, int len,
-                           bool last_epoch);
   MinibatchStats TorchStep(const UpdateBatch& batch, const int64_t* rows, int len,
                            bool last_epoch);
   std::vector<int64_t> perm_buf_;  // TorchStep's ROS permutations, reused
@@ -173,14 +187,40 @@ class MappoLearner {
   uint64_t policy_version_ = 0;
   int slots_ = 0;
   mutable std::mt19937_64 rng_;
-  // The eigen engine's gather of minibatch `rows` (ROS applied).
-  void EigenMinibatch(const Rollout& r, const int64_t* rows, int len, const std::vector<float>& adv,
-                      const std::vector<float>& target);
+  // The eigen engine, its actor and critic epochs apart.  The random draws
+  // of an update, made first in the order of the fused loop of the libtorch
+  // engine (per epoch the shuffle of the samples; per minibatch the actor's
+  // ROS swaps, then the critic's ROS permutations).
+  struct Draws {
+    std::vector<std::vector<int64_t>> order;  // per epoch: the samples, shuffled
+    std::vector<int> actor_swaps;             // ros_actor: Fisher-Yates picks, in order
+    std::vector<uint8_t> critic_perms;        // ROS: per epoch, per sample, its slot order
+  };
+  void DrawUpdate(const Rollout& r, std::vector<int64_t> live, Draws* d);
+  // One optimiser step of the actor (critic) on minibatch `rows` of the
+  // draws' epoch order; `*swap` (`perm`) is where its draws begin.
+  MinibatchStats ActorStep(const Rollout& r, const int64_t* rows, int len,
+                           const std::vector<float>& adv, double entropy_coef, const int** swap);
+  MinibatchStats CriticStep(const Rollout& r, const int64_t* rows, int len, const uint8_t* perm);
+  // The critic's epochs of the update BeginUpdate left pending.
+  void RunCriticEpochs();
+  void AwaitCritic();
+  struct CriticJob {
+    bool pending = false, on_lane = false;
+    const Rollout* rollout = nullptr;
+    std::vector<float> target;  // normalised value targets, per sample
+    MinibatchStats sum;         // over the last epoch's minibatches
+    int minibatches = 0;
+    std::function<void()> run;  // RunCriticEpochs, for the lane
+  };
+  Draws draws_;
+  CriticJob critic_job_;
   BackpropWorkspace actor_ws_, critic_ws_;
   std::unique_ptr<WorkerLane> lane_;  // update_threads == 2
-  // The minibatch's rows, gathered for the eigen engine.
-  std::vector<float> mb_obs_, mb_old_lp_, mb_adv_, mb_target_, mb_ego_, mb_nb_, mb_mask_, mb_flat_;
+  // The minibatch's rows, gathered for the eigen engine (the actor's, the critic's).
+  std::vector<float> mb_obs_, mb_old_lp_, mb_adv_;
   std::vector<int64_t> mb_actions_;
+  std::vector<float> mb_target_, mb_ego_, mb_nb_, mb_mask_, mb_flat_;
 };
 
 }  // namespace tag::learn

@@ -1,7 +1,8 @@
-// WorkerLane: one extra thread that runs a job while the caller runs another,
-// for MAPPO's update, whose actor and critic passes share nothing (each has
-// its own loss, gradients and optimiser).  Each job is single-threaded, so
-// the results are the same bit for bit with one lane or two.
+// WorkerLane: one extra thread that runs a job while the caller does
+// something else, for MAPPO's update, whose critic epochs share nothing with
+// the actor's (each has its own loss, gradients and optimiser) and can go on
+// while the next rollout runs.  Each job is single-threaded, so the results
+// are the same bit for bit with the lane or without.
 #ifndef SERVICES_LEARNER_MAPPO_WORKER_LANE_H_
 #define SERVICES_LEARNER_MAPPO_WORKER_LANE_H_
 
@@ -10,6 +11,7 @@
 #include <functional>
 #include <mutex>
 #include <thread>
+#include <utility>
 
 namespace tag::learn {
 
@@ -27,26 +29,21 @@ class WorkerLane {
   WorkerLane(const WorkerLane&) = delete;
   WorkerLane& operator=(const WorkerLane&) = delete;
 
-  // Runs `there` on the lane and `here` on the caller; returns when both
-  // are done, rethrowing what either threw.
-  void RunBoth(const std::function<void()>& here, const std::function<void()>& there) {
+  // Starts `job` on the lane and returns; `job` must outlive the Wait.
+  void Start(const std::function<void()>* job) {
     {
       std::lock_guard<std::mutex> lk(mu_);
-      job_ = &there;
+      job_ = job;
       done_ = false;
       error_ = nullptr;
     }
     cv_.notify_all();
-    std::exception_ptr mine;
-    try {
-      here();
-    } catch (...) {
-      mine = std::current_exception();
-    }
+  }
+  // Waits for the job Start gave (at once if none), rethrowing what it threw.
+  void Wait() {
     std::unique_lock<std::mutex> lk(mu_);
     cv_.wait(lk, [&] { return done_; });
-    if (mine) std::rethrow_exception(mine);
-    if (error_) std::rethrow_exception(error_);
+    if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
   }
 
  private:

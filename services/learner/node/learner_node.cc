@@ -126,8 +126,9 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
   const int K = spec_.num_agents, T = spec_.episode_slots;
   envsim::StepRecord rec;
   PublishPolicy();
-  // Iteration commands: synchronous runs send each one after the update
-  // (minimum version = the new weights); asynchronous runs send the next one
+  // Iteration commands: synchronous runs send each one once the update's
+  // policy is out (minimum version = the new weights), the critic still
+  // learning; asynchronous runs send the next one
   // as soon as a rollout is complete, before updating on it.
   auto send_iteration = [&](uint64_t iteration, int64_t first) {
     msg::Control c;
@@ -238,9 +239,17 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
     for (auto& r : rows) all.insert(all.end(), r.begin(), r.end());
     const double rollout_s = std::chrono::duration<double>(Clock::now() - t0).count();
     StatusOr<TrainReport> rep =
-        session_->Update(std::move(all), opt_.async ? oldest_version : version, rollout_s);
+        session_->BeginUpdate(std::move(all), opt_.async ? oldest_version : version, rollout_s);
     if (!rep.ok()) return rep.status();
     PublishPolicy();
+    // Synchronous: the next rollout starts on the new policy while the
+    // critic's epochs finish here (they read only this rollout; the next
+    // one's steps wait in the reader until FinishUpdate returns).
+    if (!opt_.async && !next_sent && session_->episodes_done() < episodes && !stop_) {
+      send_iteration(session_->update(), session_->episodes_done());
+      next_sent = true;
+    }
+    if (Status s = session_->FinishUpdate(&*rep); !s.ok()) return s;
     PublishProgress(*rep);
     if (on_update) on_update(*rep);
   }

@@ -36,6 +36,10 @@ struct TrainingSession::Impl {
   std::unique_ptr<MappoLearner> learner;
   std::optional<RolloutBuilder> builder;
   RunBook book;
+  // Between BeginUpdate and FinishUpdate: the update's statistics so far.
+  bool update_pending = false;
+  UpdateStats pending_stats;
+  int pending_episodes = 0;
 };
 
 TrainingSession::TrainingSession() : impl_(new Impl) {}
@@ -97,25 +101,49 @@ void TrainingSession::AddRow(int t, int first_env, const envsim::StepRecord& rec
 
 StatusOr<TrainReport> TrainingSession::Update(std::vector<envsim::EpisodeRow> rows,
                                               uint64_t behaviour_version, double rollout_s) {
+  StatusOr<TrainReport> rep = BeginUpdate(std::move(rows), behaviour_version, rollout_s);
+  if (!rep.ok()) return rep;
+  if (Status s = FinishUpdate(&*rep); !s.ok()) return s;
+  return rep;
+}
+
+StatusOr<TrainReport> TrainingSession::BeginUpdate(std::vector<envsim::EpisodeRow> rows,
+                                                   uint64_t behaviour_version, double rollout_s) {
   Impl& m = *impl_;
+  if (m.update_pending) return Status::Error("BeginUpdate before the last update was finished");
   const Rollout& rollout = m.builder->rollout();
   const auto t0 = std::chrono::steady_clock::now();
   const double progress = static_cast<double>(m.book.episodes_done()) / m.opt.episodes;
-  const UpdateStats st = m.learner->Update(rollout, progress);
-  const double update_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  m.pending_stats = m.learner->BeginUpdate(rollout, progress);
+  m.update_pending = true;
+  m.pending_episodes = static_cast<int>(rows.size());
+  const UpdateStats& st = m.pending_stats;
   TrainReport rep;
+  rep.update_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (Status s = m.book.RecordUpdate(rows, behaviour_version, &rep); !s.ok()) return s;
-  const int n = static_cast<int>(rows.size());
   rep.policy_version = m.learner->policy_version();
   rep.policy_loss = st.policy_loss;
-  rep.value_loss = st.value_loss;
   rep.entropy = st.entropy;
   rep.rollout_s = rollout_s;
-  rep.update_s = update_s;
-  rep.seconds_per_episode = n ? (rollout_s + update_s) / n : 0;
-  rep.env_steps_per_s =
-      static_cast<double>(rollout.T) * rollout.E * rollout.K / (rollout_s + update_s);
-  rep.wall_time_s = m.book.Wall();
+  return rep;
+}
+
+Status TrainingSession::FinishUpdate(TrainReport* rep) {
+  Impl& m = *impl_;
+  if (!m.update_pending) return Status::Error("FinishUpdate without BeginUpdate");
+  const auto t0 = std::chrono::steady_clock::now();
+  UpdateStats& st = m.pending_stats;
+  m.learner->FinishUpdate(&st);
+  m.update_pending = false;
+  // The update's time: its first half and what the caller waited here.
+  rep->update_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const Rollout& rollout = m.builder->rollout();
+  const int n = m.pending_episodes;
+  rep->value_loss = st.value_loss;
+  rep->seconds_per_episode = n ? (rep->rollout_s + rep->update_s) / n : 0;
+  rep->env_steps_per_s =
+      static_cast<double>(rollout.T) * rollout.E * rollout.K / (rep->rollout_s + rep->update_s);
+  rep->wall_time_s = m.book.Wall();
   // A diagnostic that does not apply (no failure in the update, an MLP
   // critic) is an empty field.
   auto opt_num = [](double v) {
@@ -123,8 +151,8 @@ StatusOr<TrainReport> TrainingSession::Update(std::vector<envsim::EpisodeRow> ro
     if (!std::isnan(v)) os << v;
     return os.str();
   };
-  m.book.train_csv() << rep.update << ',' << rep.episodes_done << ',' << rep.policy_version << ','
-                     << st.policy_loss << ',' << st.value_loss << ',' << st.entropy << ','
+  m.book.train_csv() << rep->update << ',' << rep->episodes_done << ',' << rep->policy_version
+                     << ',' << st.policy_loss << ',' << st.value_loss << ',' << st.entropy << ','
                      << st.approx_kl << ',' << st.clip_fraction << ',' << st.entropy_coef << ','
                      << st.actor_lr << ',' << st.samples << ',' << st.late_samples << ','
                      << opt_num(st.explained_variance) << ','
@@ -132,14 +160,14 @@ StatusOr<TrainReport> TrainingSession::Update(std::vector<envsim::EpisodeRow> ro
                      << opt_num(st.explained_variance_mc) << ','
                      << opt_num(st.explained_variance_mc_after_failure) << ','
                      << opt_num(st.attention_entropy) << ',' << opt_num(st.present_neighbours)
-                     << ',' << st.hover_share << ',' << rep.env_steps_per_s << ','
-                     << rep.wall_time_s << '\n'
+                     << ',' << st.hover_share << ',' << rep->env_steps_per_s << ','
+                     << rep->wall_time_s << '\n'
                      << std::flush;
   if (m.book.SnapshotDue())
     if (Status s = m.book.WriteSnapshot(m.learner->ExportPolicy()); !s.ok()) return s;
   if (m.book.CheckpointDue())
     if (Status s = Checkpoint(); !s.ok()) return s;
-  return rep;
+  return Status::Ok();
 }
 
 }  // namespace tag::learn

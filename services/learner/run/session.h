@@ -80,6 +80,17 @@ class LearnerSession {
   // policy_version and wall time).  Checkpoints when due or done.
   virtual StatusOr<TrainReport> Update(std::vector<envsim::EpisodeRow> rows,
                                        uint64_t behaviour_version, double rollout_s) = 0;
+  // Update in two halves, for a caller with other work meanwhile (the
+  // learner node starts the next rollout): BeginUpdate returns with the new
+  // policy and the episodes recorded; FinishUpdate completes `rep` (the
+  // critic's numbers), writes train.csv's row and the checkpoint when due.
+  // Nothing else of the session may be called between the two.  A session
+  // with nothing to overlap does it all in BeginUpdate.
+  virtual StatusOr<TrainReport> BeginUpdate(std::vector<envsim::EpisodeRow> rows,
+                                            uint64_t behaviour_version, double rollout_s) {
+    return Update(std::move(rows), behaviour_version, rollout_s);
+  }
+  virtual Status FinishUpdate(TrainReport* /*rep*/) { return Status::Ok(); }
   // Writes a checkpoint now (a clean shutdown).
   virtual Status Checkpoint() = 0;
 };
@@ -110,6 +121,10 @@ class TrainingSession : public LearnerSession {
   void AddRow(int t, int first_env, const envsim::StepRecord& rec) override;
   StatusOr<TrainReport> Update(std::vector<envsim::EpisodeRow> rows, uint64_t behaviour_version,
                                double rollout_s) override;
+  // The critic's epochs go on between the two (MappoLearner::BeginUpdate).
+  StatusOr<TrainReport> BeginUpdate(std::vector<envsim::EpisodeRow> rows,
+                                    uint64_t behaviour_version, double rollout_s) override;
+  Status FinishUpdate(TrainReport* rep) override;
   Status Checkpoint() override;
 
  private:

@@ -290,6 +290,87 @@ TEST(EigenBackpropTest, TwoUpdateThreadsGiveTheSameWeightsAsOne) {
   }
 }
 
+// The update in two halves (the learner node starts the next rollout in
+// between): BeginUpdate leaves the same policy as Update, FinishUpdate the
+// same critic and statistics, bit for bit, update after update.  With one
+// thread the critic is untouched until FinishUpdate (its epochs run there).
+TEST(EigenBackpropTest, BeginUpdateGivesThePolicyAndFinishUpdateTheCritic) {
+  for (const auto& [critic, threads] :
+       std::vector<std::pair<std::string, int>>{{"tag", 1}, {"tag", 2}, {"mlp", 2}}) {
+    PpoConfig cfg;
+    cfg.critic = critic;
+    cfg.epochs = 3;
+    cfg.minibatch = 64;
+    cfg.ros_actor = true;
+    cfg.update_threads = threads;
+    MappoLearner whole(cfg, 40, 11, 57, 4, 11, 77, 5), halves(cfg, 40, 11, 57, 4, 11, 77, 5);
+    const size_t actor_params = whole.actor()->parameters().size();
+    for (int u = 0; u < 3; ++u) {
+      const std::string where = critic + " critic, " + std::to_string(threads) +
+                                " thread(s), update " + std::to_string(u);
+      const Rollout r = RandomRollout(critic, 20, 2, 4, 10 + u);
+      const UpdateStats want = whole.Update(r, 0.1 * u);
+      const std::vector<torch::Tensor> critic_before = Params(halves);
+      UpdateStats got = halves.BeginUpdate(r, 0.1 * u);
+      const std::vector<torch::Tensor> mid = Params(halves), end_want = Params(whole);
+      for (size_t i = 0; i < actor_params; ++i)
+        EXPECT_TRUE(torch::equal(mid[i], end_want[i])) << where << ", actor parameter " << i;
+      EXPECT_EQ(halves.policy_version(), whole.policy_version()) << where;
+      EXPECT_EQ(got.policy_loss, want.policy_loss) << where;
+      EXPECT_EQ(got.value_loss, 0.0) << where << ": the critic's numbers come with FinishUpdate";
+      if (threads == 1) {
+        for (size_t i = actor_params; i < mid.size(); ++i)
+          EXPECT_TRUE(torch::equal(mid[i], critic_before[i])) << where << ", critic parameter " << i;
+      }
+      halves.FinishUpdate(&got);
+      const std::vector<torch::Tensor> end = Params(halves);
+      for (size_t i = actor_params; i < end.size(); ++i) {
+        EXPECT_TRUE(torch::equal(end[i], end_want[i])) << where << ", critic parameter " << i;
+        EXPECT_FALSE(torch::equal(end[i], critic_before[i])) << where << ", critic parameter " << i;
+      }
+      EXPECT_EQ(got.value_loss, want.value_loss) << where;
+      EXPECT_NE(got.value_loss, 0.0) << where;
+      auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
+      EXPECT_TRUE(same(got.attention_entropy, want.attention_entropy)) << where;  // NaN: MLP critic
+      EXPECT_TRUE(same(got.present_neighbours, want.present_neighbours)) << where;
+      EXPECT_EQ(std::isnan(got.attention_entropy), critic == "mlp") << where;
+    }
+  }
+}
+
+// The eigen engine makes the random draws of an update (the epochs'
+// shuffles, the actor's and the critic's ROS) up front, the libtorch engine
+// as it goes: the same draws in the same order, so the two engines end an
+// update with the same weights up to rounding.  The control: libtorch
+// without the actor's ROS (fewer draws, the rest shifted) ends far away.
+TEST(EigenBackpropTest, TheEnginesMakeTheSameDraws) {
+  Rollout r = RandomRollout("tag", 20, 2, 4, 10);
+  for (size_t i = 0; i < r.obs.size(); i += r.obs_dim)  // 3 neighbours present: ROS has work
+    for (int j = 0; j < 3; ++j)
+      r.obs[i + PolicyArch::kNeighbourOffset + j * PolicyArch::kNeighbourSize +
+            PolicyArch::kNeighbourFeatures] = 1.0f;
+  auto after = [&](const std::string& engine, bool ros_actor) {
+    PpoConfig cfg;
+    cfg.engine = engine;
+    cfg.epochs = 2;
+    cfg.minibatch = 64;
+    cfg.ros_actor = ros_actor;
+    MappoLearner m(cfg, 40, 11, 57, 4, 11, 77, 5);
+    m.Update(r, 0.0);
+    return Params(m);
+  };
+  auto max_diff = [](const std::vector<torch::Tensor>& a, const std::vector<torch::Tensor>& b) {
+    double d = 0;
+    for (size_t i = 0; i < a.size(); ++i) d = std::max(d, (a[i] - b[i]).abs().max().item<double>());
+    return d;
+  };
+  const std::vector<torch::Tensor> eigen = after("eigen", true);
+  const double same = max_diff(eigen, after("libtorch", true));
+  const double other = max_diff(eigen, after("libtorch", false));
+  EXPECT_LT(same, 1e-5);
+  EXPECT_GT(other, 1e-4);
+}
+
 // The eigen engine trains the attention actor too: there W_k's bias gets no
 // gradient (the softmax cancels it), so it stays as initialised; under
 // LibTorch autograd its rounding-level gradient, scaled up by Adam, moves it
