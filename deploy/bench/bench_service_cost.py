@@ -18,9 +18,10 @@ all alike, all seed 1, urban, at the build's defaults:
                   process woken by the observations instead of four)
   service-shm     deploy/run_local.py --profile deploy/qos/local_shm.xml:
                   shared memory beside loopback UDP
-With --old-bin-dir, every variant but inprocess also runs on that build's
-binaries ("service @old"), interleaved with the others: old and new binaries
-compared in the same rounds on the same machine.
+With --old-bin-dir, every variant also runs on that build's binaries
+("service @old"), interleaved with the others: old and new binaries compared
+in the same rounds on the same machine, each also against its own build's
+first variant.
 For each: the steady ms/episode (as deploy/bench/bench_training.py), its
 ratio to inprocess, and the CPU time each kind of process used (read from
 /proc while the run goes, summed over the processes of that kind the run
@@ -123,9 +124,9 @@ def main():
     unknown = [v for v in variants if v not in VARIANTS]
     if unknown or len(set(variants)) != len(variants):
         p.error(f"--variants {args.variants}: each once, of {', '.join(VARIANTS)}")
-    # The service's binaries in both builds; tag_learn (inprocess) in this one.
+    # The binaries of both builds.
     for b, names in ((args.bin_dir, ("tag_learn", "learner", "envsim_node", "actor")),
-                     (args.old_bin_dir, ("learner", "envsim_node", "actor"))):
+                     (args.old_bin_dir, ("tag_learn", "learner", "envsim_node", "actor"))):
         missing = [n for n in names if b and not os.path.isfile(tp.binary(b, n))]
         if missing:
             p.error(f"build '{b}' has no {', '.join(missing)} (build it, or name the build "
@@ -133,7 +134,7 @@ def main():
     # (label, variant, build) in the order each round runs them.
     configs = [(v, v, args.bin_dir) for v in variants]
     if args.old_bin_dir:
-        configs += [(f"{v} @old", v, args.old_bin_dir) for v in variants if v != "inprocess"]
+        configs += [(f"{v} @old", v, args.old_bin_dir) for v in variants]
     if args.envs < 2 or args.envs % 2:
         p.error("--envs must be even (service-2x gives each envsim half)")
     if args.episodes < 3 * args.envs or args.episodes % args.envs:
@@ -154,17 +155,21 @@ def main():
         shutil.rmtree(tmp, ignore_errors=True)
     slots = args.episodes // args.envs * SLOTS_PER_EPISODE  # steps of the E environments
     base = statistics.median(ms[labels[0]])
+    old_base = statistics.median(ms[f"{variants[0]} @old"]) if args.old_bin_dir else 0
     rows = []
     for v in labels:
         med = statistics.median(ms[v])
         row = [v, f"{med:.1f}", f"{med / base:.2f}"]
+        if args.old_bin_dir:
+            row.append(f"{med / (old_base if v.endswith(' @old') else base):.2f}")
         for k in KINDS:
             row.append(f"{1000 * statistics.median(c[k] for c in cpu[v]) / slots:.3f}")
         rows.append(row)
     print()
+    own = [f"/ its build's {variants[0]}"] if args.old_bin_dir else []
     print("\n".join(markdown_table(
-        ["variant", "ms/episode", f"/ {variants[0]}", "learner CPU ms/slot", "envsim CPU ms/slot",
-         "actors CPU ms/slot"], rows)))
+        ["variant", "ms/episode", f"/ {variants[0]}"] + own + ["learner CPU ms/slot",
+         "envsim CPU ms/slot", "actors CPU ms/slot"], rows)))
     print(f"\n(medians of {args.runs} runs, {args.episodes} episodes, E = {args.envs}; a slot: "
           f"one step of all E environments; CPU: user + system"
           + (f"; @old: the binaries of {args.old_bin_dir}" if args.old_bin_dir else "") + ")")

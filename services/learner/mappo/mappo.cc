@@ -93,25 +93,49 @@ std::vector<float> MonteCarloReturns(int T, int E, int K, const std::vector<floa
   return out;
 }
 
-void ShuffleNeighbourSlots(float* obs, int n, int obs_dim, std::mt19937_64& rng) {
+namespace {
+// The neighbour slots present in an observation: they come first.
+int PresentNeighbourSlots(const float* obs, int obs_dim) {
   using A = PolicyArch;
   const int slots = (obs_dim - A::kNonNeighbourSize) / A::kNeighbourSize;
+  const float* first = obs + A::kNeighbourOffset;
+  int present = 0;
+  while (present < slots && first[present * A::kNeighbourSize + A::kNeighbourFeatures] > 0.5f)
+    ++present;
+  return present;
+}
+}  // namespace
+
+void DrawNeighbourSwaps(const float* obs, int obs_dim, std::mt19937_64& rng,
+                        std::vector<int>* picks) {
+  for (int s = PresentNeighbourSlots(obs, obs_dim) - 1; s > 0; --s)
+    picks->push_back(std::uniform_int_distribution<int>(0, s)(rng));
+}
+
+void ApplyNeighbourSwaps(float* obs, int obs_dim, const int** next) {
+  using A = PolicyArch;
+  float* first = obs + A::kNeighbourOffset;
   float tmp[A::kNeighbourSize];
+  // Fisher-Yates over the present slots, 7 floats at a time.
+  for (int s = PresentNeighbourSlots(obs, obs_dim) - 1; s > 0; --s) {
+    const int r = *(*next)++;
+    if (r == s) continue;
+    float* a = first + s * A::kNeighbourSize;
+    float* b = first + r * A::kNeighbourSize;
+    std::copy_n(a, A::kNeighbourSize, tmp);
+    std::copy_n(b, A::kNeighbourSize, a);
+    std::copy_n(tmp, A::kNeighbourSize, b);
+  }
+}
+
+void ShuffleNeighbourSlots(float* obs, int n, int obs_dim, std::mt19937_64& rng) {
+  std::vector<int> picks;
   for (int j = 0; j < n; ++j) {
-    float* first = obs + static_cast<size_t>(j) * obs_dim + A::kNeighbourOffset;
-    int present = 0;
-    while (present < slots && first[present * A::kNeighbourSize + A::kNeighbourFeatures] > 0.5f)
-      ++present;
-    // Fisher-Yates over the present slots, 7 floats at a time.
-    for (int s = present - 1; s > 0; --s) {
-      const int r = std::uniform_int_distribution<int>(0, s)(rng);
-      if (r == s) continue;
-      float* a = first + s * A::kNeighbourSize;
-      float* b = first + r * A::kNeighbourSize;
-      std::copy_n(a, A::kNeighbourSize, tmp);
-      std::copy_n(b, A::kNeighbourSize, a);
-      std::copy_n(tmp, A::kNeighbourSize, b);
-    }
+    float* row = obs + static_cast<size_t>(j) * obs_dim;
+    picks.clear();
+    DrawNeighbourSwaps(row, obs_dim, rng, &picks);
+    const int* next = picks.data();
+    ApplyNeighbourSwaps(row, obs_dim, &next);
   }
 }
 
@@ -185,11 +209,11 @@ double MappoLearner::FitCriticStep(const Rollout& r, const std::vector<float>& r
 }
 
 void MappoLearner::DrawUpdate(const Rollout& r, std::vector<int64_t> live, Draws* d) {
-  using A = PolicyArch;
   const int od = r.obs_dim;
-  const int actor_slots = (od - A::kNonNeighbourSize) / A::kNeighbourSize;
   const bool critic_ros = cfg_.ros && cfg_.critic == "tag";
   const int S = slots_;
+  TORCH_CHECK(!critic_ros || S <= 256, "ROS keeps a neighbour slot's index in a byte: ", S,
+              " slots are more than 256");
   d->order.assign(cfg_.epochs, {});
   d->actor_swaps.clear();
   d->critic_perms.clear();
@@ -200,16 +224,9 @@ void MappoLearner::DrawUpdate(const Rollout& r, std::vector<int64_t> live, Draws
     d->order[epoch] = live;
     for (size_t b = 0; b < live.size(); b += cfg_.minibatch) {
       const size_t end = std::min<size_t>(b + cfg_.minibatch, live.size());
-      if (cfg_.ros_actor)  // ShuffleNeighbourSlots's picks, over each sample's present slots
-        for (size_t i = b; i < end; ++i) {
-          const float* first = r.obs.data() + live[i] * od + A::kNeighbourOffset;
-          int present = 0;
-          while (present < actor_slots &&
-                 first[present * A::kNeighbourSize + A::kNeighbourFeatures] > 0.5f)
-            ++present;
-          for (int k = present - 1; k > 0; --k)
-            d->actor_swaps.push_back(std::uniform_int_distribution<int>(0, k)(rng_));
-        }
+      if (cfg_.ros_actor)  // ShuffleNeighbourSlots's picks, sample by sample
+        for (size_t i = b; i < end; ++i)
+          DrawNeighbourSwaps(r.obs.data() + live[i] * od, od, rng_, &d->actor_swaps);
       if (critic_ros)  // one permutation per sample of its neighbour slots and mask
         for (size_t i = b; i < end; ++i) {
           std::iota(perm.begin(), perm.end(), 0);
@@ -223,7 +240,6 @@ void MappoLearner::DrawUpdate(const Rollout& r, std::vector<int64_t> live, Draws
 MinibatchStats MappoLearner::ActorStep(const Rollout& r, const int64_t* rows, int len,
                                        const std::vector<float>& adv, double entropy_coef,
                                        const int** swap) {
-  using A = PolicyArch;
   const int od = r.obs_dim;
   mb_obs_.resize(static_cast<size_t>(len) * od);
   mb_actions_.resize(len);
@@ -236,25 +252,9 @@ MinibatchStats MappoLearner::ActorStep(const Rollout& r, const int64_t* rows, in
     mb_old_lp_[i] = r.log_probs[s];
     mb_adv_[i] = adv[s];
   }
-  if (cfg_.ros_actor) {  // ShuffleNeighbourSlots with the picks DrawUpdate made
-    const int slots = (od - A::kNonNeighbourSize) / A::kNeighbourSize;
-    float tmp[A::kNeighbourSize];
-    for (int j = 0; j < len; ++j) {
-      float* first = mb_obs_.data() + static_cast<size_t>(j) * od + A::kNeighbourOffset;
-      int present = 0;
-      while (present < slots && first[present * A::kNeighbourSize + A::kNeighbourFeatures] > 0.5f)
-        ++present;
-      for (int k = present - 1; k > 0; --k) {
-        const int pick = *(*swap)++;
-        if (pick == k) continue;
-        float* x = first + k * A::kNeighbourSize;
-        float* y = first + pick * A::kNeighbourSize;
-        std::copy_n(x, A::kNeighbourSize, tmp);
-        std::copy_n(y, A::kNeighbourSize, x);
-        std::copy_n(tmp, A::kNeighbourSize, y);
-      }
-    }
-  }
+  if (cfg_.ros_actor)  // ShuffleNeighbourSlots with the picks DrawUpdate made
+    for (int j = 0; j < len; ++j)
+      ApplyNeighbourSwaps(mb_obs_.data() + static_cast<size_t>(j) * od, od, swap);
   actor_opt_->ZeroGrad();
   const PolicyArch& arch = actor_->arch();
   const ActorLossStats a =

@@ -320,7 +320,8 @@ TEST(EigenBackpropTest, BeginUpdateGivesThePolicyAndFinishUpdateTheCritic) {
       EXPECT_EQ(got.value_loss, 0.0) << where << ": the critic's numbers come with FinishUpdate";
       if (threads == 1) {
         for (size_t i = actor_params; i < mid.size(); ++i)
-          EXPECT_TRUE(torch::equal(mid[i], critic_before[i])) << where << ", critic parameter " << i;
+          EXPECT_TRUE(torch::equal(mid[i], critic_before[i]))
+              << where << ", critic parameter " << i;
       }
       halves.FinishUpdate(&got);
       const std::vector<torch::Tensor> end = Params(halves);
