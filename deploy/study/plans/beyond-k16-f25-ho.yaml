@@ -13,7 +13,7 @@
 # training for two seeds.
 name: beyond-k16-f25-ho
 description: K_U = 16, 25 % failures staggered, the handoff weight scaled to the paper's users; TAG-MAPPO (MLP and attention actors, and TA-GAT over in-range neighbours), MLP-MAPPO, QMIX, K-Means, hover
-methods: [tag-mappo, tag-mappo-attention, tag-mappo-in-range, mlp-mappo, qmix, kmeans, hover, random]
+methods: [tag-mappo, tag-mappo-attention, tag-mappo-in-range, mlp-mappo, mlp-mappo-tuned-k16, qmix, kmeans, hover, random]
 scenarios: [urban, suburban, rural]
 seeds: [1, 2, 3, 4, 5]
 episodes: 2000
@@ -64,6 +64,17 @@ arms:
     method: tag-mappo
     ppo: [critic_neighbours=in_range]
     description: TA-GAT over the neighbours within R_comm only (at 1844 m, R_comm 500 m splits the fleet)
+  # The setting the brief search at K_U = 16 picks for MLP-MAPPO (plan
+  # tune-k16, docs/results/tune-k16-2026-12-22: Table II, its trial 0; for
+  # TAG-MAPPO it picks the K_U = 4 tuning above), against the K_U = 4
+  # tuning, on this plan's protocol (added 2026-12-22, run in urban):
+  #   ... run beyond-k16-f25-ho --jobs 2 --scenarios urban \
+  #       --methods mlp-mappo,mlp-mappo-tuned-k16,kmeans,hover,random
+  mlp-mappo-tuned-k16:
+    method: mlp-mappo
+    ppo: [actor_lr=0.0001, critic_lr=0.0005, anneal_lr=true, entropy_start=0.1, entropy_end=0.01,
+          epochs=10, minibatch=1024, gae_lambda=0.95, huber_delta=2]
+    description: MLP-MAPPO with the setting tuned at K_U = 16 (tune-k16; Table II)
 resilience:
   methods: [tag-mappo, tag-mappo-attention, tag-mappo-in-range, mlp-mappo, qmix, kmeans]
   runs: 5

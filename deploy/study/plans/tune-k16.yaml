@@ -10,10 +10,10 @@
 # the 200 x 16 x 8 agent-slots of an update.
 #   /usr/bin/python3 deploy/study/experiments.py tune tune-k16 --methods tag-mappo
 #   /usr/bin/python3 deploy/study/experiments.py tune tune-k16 --methods mlp-mappo
-# Not run yet.  Expected cost (a K_U = 16 episode is about 0.33 s a run, two
-# runs at a time, AMD EPYC AVX-512): 12 trials x 320 episodes, a third of
-# them on to 960, two seeds at once: about 70 min a method, one method a
-# session.
+# Run 2026-12-22 (docs/results/tune-k16-2026-12-22; AMD EPYC AVX-512, 2 vCPUs):
+# 27 min for TAG-MAPPO, 38 for MLP-MAPPO beside other work.  TAG-MAPPO's
+# pick: the K_U = 4 tuning (trial 2); MLP-MAPPO's: Table II (trial 0), checked
+# on the full protocol as the arm mlp-mappo-tuned-k16 of beyond-k16-f25-ho.
 name: tune-k16
 description: equal-budget search for TAG-MAPPO and MLP-MAPPO at K_U = 16 (urban, 25 % failures, the handoff weight scaled; 960 episodes a trial)
 methods: [tag-mappo, mlp-mappo]
