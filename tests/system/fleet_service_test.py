@@ -25,6 +25,10 @@ fleet = os.path.join(source, "deploy", "configs", "fleets", "k16.yaml")
 slots = ["--set", "episode.slots=40"]
 plan = ["--set", "failure.probability=1", "--set", "failure.share=0.25", "--set", "failure.staggered=true",
         "--set", "failure.earliest_slot=10", "--set", "failure.latest_slot=30"]
+# Over DDS a late actor waits rather than hovering (the default 0.25 s
+# deadline let a loaded machine's stall change the episode once); a killed
+# actor's UAV still fails at its slot: envsim waits for the announced death.
+service_flags = slots + ["--action-timeout", "30"]
 work = tempfile.mkdtemp(prefix="fleet-service-")
 TIMINGS = {"wall_time_s", "policy_version"}
 
@@ -53,7 +57,7 @@ try:
 
     def serve(name, kills):
         service = os.path.join(work, name)
-        return service, fleet_deaths.serve(build, policy, fleet, 1, 5, service, kills, slots,
+        return service, fleet_deaths.serve(build, policy, fleet, 1, 5, service, kills, service_flags,
                                            os.getpid() % 150 + 60)
 
     def same(local, trace, service):
@@ -101,7 +105,8 @@ try:
     died = fleet_deaths.deaths(os.path.join(local, "trace.csv"))
     assert [e for e, _ in sorted(died)] == [0] * 4 + [1] * 4, died
     service = os.path.join(work, "service-two")
-    out = fleet_deaths.serve(build, policy, fleet, 2, 5, service, fleet_deaths.kill_flags(died), slots,
+    out = fleet_deaths.serve(build, policy, fleet, 2, 5, service, fleet_deaths.kill_flags(died),
+                             service_flags,
                              os.getpid() % 150 + 60)
     assert "8 actor kill(s)" in out and out.count("[launcher] restarting actor") == 4, out
     assert rows(os.path.join(service, "trace.csv"))[40]["alive_uavs"] == "16"  # episode 1, slot 0
@@ -122,7 +127,8 @@ try:
     local = os.path.join(work, "train-local")
     fleet_deaths.train_in_process(build, fleet, 3, 5, local, slots + plan)
     service = os.path.join(work, "train-service")
-    out = fleet_deaths.serve(build, None, fleet, 3, 5, service, fleet_deaths.kill_flags(died), slots,
+    out = fleet_deaths.serve(build, None, fleet, 3, 5, service, fleet_deaths.kill_flags(died),
+                             service_flags,
                              os.getpid() % 150 + 60)
     assert "12 actor kill(s)" in out, out
     compared = subprocess.run([sys.executable, os.path.join(source, "deploy", "study", "compare_runs.py"),
