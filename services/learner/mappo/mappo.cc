@@ -267,12 +267,8 @@ MinibatchStats MappoLearner::ActorStep(const Rollout& r, const int64_t* rows, in
                                 &actor_ws_);
   actor_opt_->ClipGradNorm(cfg_.max_grad_norm);
   actor_opt_->Step();
-  MinibatchStats m;
-  m.policy_loss = a.policy_loss;
-  m.entropy = a.entropy;
-  m.approx_kl = a.approx_kl;
-  m.clip_fraction = a.clip_fraction;
-  return m;
+  return {.policy_loss = a.policy_loss, .entropy = a.entropy, .approx_kl = a.approx_kl,
+          .clip_fraction = a.clip_fraction};
 }
 
 MinibatchStats MappoLearner::CriticStep(const Rollout& r, const int64_t* rows, int len,
@@ -312,30 +308,42 @@ MinibatchStats MappoLearner::CriticStep(const Rollout& r, const int64_t* rows, i
                                    &critic_ws_);
   critic_opt_->ClipGradNorm(cfg_.max_grad_norm);
   critic_opt_->Step();
-  MinibatchStats m;
-  m.value_loss = c.value_loss;
-  m.attention_entropy = c.attention_entropy;
-  m.present_neighbours = c.present_neighbours;
-  return m;
+  return {.value_loss = c.value_loss, .attention_entropy = c.attention_entropy,
+          .present_neighbours = c.present_neighbours};
 }
+
+namespace {
+// Every epoch's minibatches of the drawn sample orders, in order: `step` on
+// each, what the last epoch's give summed into `sum`.
+void RunEpochs(const std::vector<std::vector<int64_t>>& orders, int minibatch,
+               const std::function<MinibatchStats(const int64_t* rows, int len)>& step,
+               MinibatchStats* sum, int* minibatches) {
+  for (size_t epoch = 0; epoch < orders.size(); ++epoch) {
+    const std::vector<int64_t>& order = orders[epoch];
+    for (size_t b = 0; b < order.size(); b += minibatch) {
+      const int len = static_cast<int>(std::min<int64_t>(minibatch, order.size() - b));
+      const MinibatchStats m = step(order.data() + b, len);
+      if (epoch + 1 < orders.size()) continue;
+      sum->Add(m);
+      ++*minibatches;
+    }
+  }
+}
+}  // namespace
 
 void MappoLearner::RunCriticEpochs() {
   CriticJob& c = critic_job_;
   const Rollout& r = *c.rollout;
   const bool with_perms = !draws_.critic_perms.empty();
   const uint8_t* perm = draws_.critic_perms.data();
-  for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
-    const std::vector<int64_t>& order = draws_.order[epoch];
-    const bool last_epoch = epoch + 1 == cfg_.epochs;
-    for (size_t b = 0; b < order.size(); b += cfg_.minibatch) {
-      const int len = static_cast<int>(std::min<int64_t>(cfg_.minibatch, order.size() - b));
-      const MinibatchStats m = CriticStep(r, order.data() + b, len, with_perms ? perm : nullptr);
-      if (with_perms) perm += static_cast<size_t>(len) * slots_;
-      if (!last_epoch) continue;
-      c.sum.Add(m);
-      ++c.minibatches;
-    }
-  }
+  RunEpochs(
+      draws_.order, cfg_.minibatch,
+      [&](const int64_t* rows, int len) {
+        const MinibatchStats m = CriticStep(r, rows, len, with_perms ? perm : nullptr);
+        if (with_perms) perm += static_cast<size_t>(len) * slots_;
+        return m;
+      },
+      &c.sum, &c.minibatches);
 }
 
 void MappoLearner::AwaitCritic() {
@@ -529,17 +537,12 @@ UpdateStats MappoLearner::BeginUpdate(const Rollout& r, double progress) {
       lane_->Start(&c.run);
     }
     const int* swap = draws_.actor_swaps.data();
-    for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
-      const std::vector<int64_t>& order = draws_.order[epoch];
-      const bool last_epoch = epoch + 1 == cfg_.epochs;
-      for (size_t b = 0; b < order.size(); b += cfg_.minibatch) {
-        const int len = static_cast<int>(std::min<int64_t>(cfg_.minibatch, order.size() - b));
-        const MinibatchStats m = ActorStep(r, order.data() + b, len, adv, st.entropy_coef, &swap);
-        if (!last_epoch) continue;
-        sum.Add(m);
-        ++st.minibatches;
-      }
-    }
+    RunEpochs(
+        draws_.order, cfg_.minibatch,
+        [&](const int64_t* rows, int len) {
+          return ActorStep(r, rows, len, adv, st.entropy_coef, &swap);
+        },
+        &sum, &st.minibatches);
   } else {
     TorchBatch t;
     t.obs = FromVector(r.obs.data(), n, r.obs_dim);
