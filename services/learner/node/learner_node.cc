@@ -128,8 +128,8 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
   PublishPolicy();
   // Iteration commands: synchronous runs send each one once the update's
   // policy is out (minimum version = the new weights), the critic still
-  // learning; asynchronous runs send the next one
-  // as soon as a rollout is complete, before updating on it.
+  // learning; asynchronous runs send the next one as soon as a rollout is
+  // complete, before updating on it.
   auto send_iteration = [&](uint64_t iteration, int64_t first) {
     msg::Control c;
     c.set_command(msg::Control::RUN_ITERATION);
