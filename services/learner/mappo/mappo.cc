@@ -492,10 +492,11 @@ MinibatchStats MappoLearner::TorchStep(const UpdateBatch& batch, const int64_t* 
 
 MappoLearner::~MappoLearner() {
   // The lane's job uses the members declared after it, destroyed first.
-  if (critic_job_.pending && critic_job_.on_lane) try {
-      lane_->Wait();
-    } catch (...) {
-    }
+  if (!critic_job_.pending || !critic_job_.on_lane) return;
+  try {
+    lane_->Wait();
+  } catch (...) {  // a destructor does not throw; that update is lost with the learner
+  }
 }
 
 UpdateStats MappoLearner::Update(const Rollout& r, double progress) {
