@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """A finished study part, made ready to commit under docs/results/:
 
-    deploy/study/publish.py STUDY DEST [--every 50] [--scenario NAME]
+    deploy/study/publish.py STUDY DEST [--every 50] [--scenario NAME] [--reference METHOD]
 
 STUDY is a runs/<plan>/ folder that deploy/study/experiments.py filled. This
 writes the reports a part's results folder holds, then copies them into
@@ -18,6 +18,11 @@ DEST (made if missing):
                      and episode blocks), made anew: an earlier data/ is replaced
 DEST/README.md, the part's own account, is not written: it is kept if there,
 and its absence is reported. A study without evaluation runs is an error.
+
+--reference METHOD (default tag-mappo) is the method every report compares
+the others with (evaluate.py's and ablations.py's --reference): a part that
+compares two settings of another method, without TAG-MAPPO, names one of
+them. It must have training runs in STUDY (in the scenario published).
 
 --scenario NAME publishes one scenario of a study folder that holds several
 (a plan run one scenario at a time into the same runs root): the reports,
@@ -92,6 +97,8 @@ def main():
     p.add_argument("dest", help="docs/results/<plan>-<date>/<part>/")
     p.add_argument("--every", type=int, default=50, help="compact.py's --every (default 50)")
     p.add_argument("--scenario", help="publish this scenario of the study alone")
+    p.add_argument("--reference", default="tag-mappo",
+                   help="the method the reports compare the others with (default tag-mappo)")
     a = p.parse_args()
     if not os.path.isdir(os.path.join(a.study, "evaluation")):
         print(f"publish: error: {a.study} has no evaluation/ (not a study of the evaluation "
@@ -99,8 +106,14 @@ def main():
         return 2
     if a.every < 1:
         p.error("--every must be at least 1")
+    methods = trained_methods(a.study, a.scenario)
+    if a.reference not in methods:
+        where = f"{a.study}" + (f" (scenario {a.scenario})" if a.scenario else "")
+        print(f"publish: error: --reference {a.reference}: no training run of it in {where}; "
+              f"trained: {', '.join(sorted(methods)) or 'none'}", file=sys.stderr)
+        return 2
     if a.scenario is None:
-        return publish(a.study, a.dest, a.every)
+        return publish(a.study, a.dest, a.every, a.reference)
     with tempfile.TemporaryDirectory(prefix="tag_publish_") as tmp:
         view, linked, plan = scenario_view(a.study, a.scenario, tmp)
         if not os.listdir(os.path.join(view, "evaluation")):
@@ -115,15 +128,29 @@ def main():
         except RuntimeError as e:
             print(f"publish: error: {e}", file=sys.stderr)
             return 1
-        return publish(view, a.dest, a.every)
+        return publish(view, a.dest, a.every, a.reference)
 
 
-def publish(study, dest, every):
+def trained_methods(study, scenario=None):
+    """The methods with a training run in `study` (of `scenario`, if given)."""
+    train = os.path.join(study, "train")
+    methods = set()
+    for name in os.listdir(train) if os.path.isdir(train) else []:
+        try:
+            method, run_scenario, _ = parse_run_name(name)
+        except ValueError:
+            continue
+        if scenario is None or run_scenario.split("@")[0] == scenario:
+            methods.add(method)
+    return methods
+
+
+def publish(study, dest, every, reference="tag-mappo"):
     """Writes the reports of `study` and copies them into `dest`."""
     try:
         for metric in METRICS:
-            run([sys.executable, tp.EVALUATE, study, "--metric", metric])
-        run([sys.executable, tp.ABLATIONS, study])
+            run([sys.executable, tp.EVALUATE, study, "--metric", metric, "--reference", reference])
+        run([sys.executable, tp.ABLATIONS, study, "--reference", reference])
         os.makedirs(dest, exist_ok=True)
         # data/ is made whole, so no file of an earlier publication of more
         # runs stays behind; the old one goes only once the new one is there.

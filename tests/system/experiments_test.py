@@ -117,6 +117,26 @@ class RunnerTest(unittest.TestCase):
             [f"{m}-urban-s1.episodes.csv.gz" for m in ("tag-mappo", "qmix", "kmeans")] +
             [f"{m}-urban-s1.updates.csv.gz" for m in ("tag-mappo", "qmix")]))
         self.assertIn("README.md is still to write", pub.stdout)
+        # --reference: every report against another learned method.
+        other = os.path.join(self.tmp, "docs", "against-qmix")
+        pub = subprocess.run([PY, PUBLISH, study, other, "--reference", "qmix"],
+                             capture_output=True, text=True)
+        self.assertEqual(pub.returncode, 0, pub.stdout + pub.stderr)
+        for report in ("evaluation.md", "evaluation-coverage.md"):
+            with open(os.path.join(other, report)) as f:
+                text = f.read()
+            self.assertIn("## Probability that QMIX (masked) improves on each method", text)
+            self.assertNotIn("Probability that TAG-MAPPO improves", text)
+        with open(os.path.join(other, "ablations.md")) as f:
+            self.assertIn("QMIX (masked) itself:", f.read())
+        # A reference without a training run: refused by name, nothing written.
+        absent = os.path.join(self.tmp, "docs", "against-nobody")
+        pub = subprocess.run([PY, PUBLISH, study, absent, "--reference", "mlp-mappo"],
+                             capture_output=True, text=True)
+        self.assertEqual(pub.returncode, 2, pub.stdout + pub.stderr)
+        self.assertIn("--reference mlp-mappo: no training run of it in", pub.stderr)
+        self.assertIn("trained: kmeans, qmix, tag-mappo", pub.stderr)
+        self.assertFalse(os.path.exists(absent))
         no_eval = subprocess.run([PY, PUBLISH, os.path.join(self.tmp, "nothing"), dest],
                                  capture_output=True, text=True)
         self.assertEqual(no_eval.returncode, 2)
