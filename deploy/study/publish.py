@@ -106,19 +106,27 @@ def main():
         return 2
     if a.every < 1:
         p.error("--every must be at least 1")
-    methods = trained_methods(a.study, a.scenario)
-    if a.reference not in methods:
+
+    def reference_trained():
+        methods = trained_methods(a.study, a.scenario)
+        if a.reference in methods:
+            return True
         where = f"{a.study}" + (f" (scenario {a.scenario})" if a.scenario else "")
         print(f"publish: error: --reference {a.reference}: no training run of it in {where}; "
               f"trained: {', '.join(sorted(methods)) or 'none'}", file=sys.stderr)
-        return 2
+        return False
+
     if a.scenario is None:
+        if not reference_trained():
+            return 2
         return publish(a.study, a.dest, a.every, a.reference)
     with tempfile.TemporaryDirectory(prefix="tag_publish_") as tmp:
         view, linked, plan = scenario_view(a.study, a.scenario, tmp)
         if not os.listdir(os.path.join(view, "evaluation")):
             print(f"publish: error: {a.study} has no evaluation run of scenario "
                   f"'{a.scenario}'", file=sys.stderr)
+            return 2
+        if not reference_trained():
             return 2
         print(f"publish: {a.scenario}: {linked} runs of {a.study}")
         os.environ[SCENARIO_VIEW_ENV] = f"{a.scenario}:{a.study}"  # the reports' provenance

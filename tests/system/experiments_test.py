@@ -207,6 +207,13 @@ class RunnerTest(unittest.TestCase):
         self.assertEqual(none.returncode, 2)
         self.assertIn("has no evaluation run of scenario 'suburban'", none.stderr)
         self.assertFalse(os.path.exists(os.path.join(self.tmp, "x")))
+        # The reference is looked for among the scenario's runs.
+        none = subprocess.run([PY, PUBLISH, study, os.path.join(self.tmp, "x"), "--scenario",
+                               "rural", "--reference", "qmix"], capture_output=True, text=True)
+        self.assertEqual(none.returncode, 2)
+        self.assertIn("--reference qmix: no training run of it in", none.stderr)
+        self.assertIn("(scenario rural); trained: kmeans, tag-mappo", none.stderr)
+        self.assertFalse(os.path.exists(os.path.join(self.tmp, "x")))
 
     def test_runs_skips_complete_runs_and_refuses_conflicting_settings(self):
         plan = write_plan(self.tmp, ["tag-mappo", "qmix", "kmeans"])
