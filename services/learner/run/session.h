@@ -84,8 +84,9 @@ class LearnerSession {
   // learner node starts the next rollout): BeginUpdate returns with the new
   // policy and the episodes recorded; FinishUpdate completes `rep` (the
   // critic's numbers), writes train.csv's row and the checkpoint when due.
-  // Nothing else of the session may be called between the two.  A session
-  // with nothing to overlap does it all in BeginUpdate.
+  // Between the two only the accessors (episodes_done, update,
+  // policy_version, Policy) may be called.  A session with nothing to
+  // overlap does it all in BeginUpdate.
   virtual StatusOr<TrainReport> BeginUpdate(std::vector<envsim::EpisodeRow> rows,
                                             uint64_t behaviour_version, double rollout_s) {
     return Update(std::move(rows), behaviour_version, rollout_s);
