@@ -432,8 +432,10 @@ std::map<std::string, DdsContext::TopicDrops> DdsContext::DropCounts() const {
   return out;
 }
 
-void DdsContext::AddDropsTo(RunSummary* summary) const {
-  for (const auto& [topic, d] : DropCounts())
+void DdsContext::AddDropsTo(RunSummary* summary) const { AddDropsTo(DropCounts(), summary); }
+
+void DdsContext::AddDropsTo(const std::map<std::string, TopicDrops>& drops, RunSummary* summary) {
+  for (const auto& [topic, d] : drops)
     summary->AddDrops(topic, d.schema_version, d.unparsable, d.bad_content);
 }
 

@@ -215,6 +215,8 @@ class DdsContext {
   static std::string DropLine(const std::string& topic, const TopicDrops& d);
   // Adds DropCounts to a summary's "drops" (every reader's topic, zeros too).
   void AddDropsTo(RunSummary* summary) const;
+  // The same for counts kept past a context (the monitor's over its rejoins).
+  static void AddDropsTo(const std::map<std::string, TopicDrops>& drops, RunSummary* summary);
   // The participant id claimed for a shared-memory profile (-1: none, Fast
   // DDS chose; see Init).
   int claimed_participant_id() const { return claimed_id_; }

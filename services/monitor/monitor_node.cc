@@ -71,8 +71,7 @@ std::vector<std::string> MonitorNode::DropReport() const {
 }
 
 void MonitorNode::AddDropsTo(RunSummary* summary) const {
-  for (const auto& [topic, d] : AllDrops())
-    summary->AddDrops(topic, d.schema_version, d.unparsable, d.bad_content);
+  dds::DdsContext::AddDropsTo(AllDrops(), summary);
 }
 
 void MonitorNode::OnFrame(dds::EnvelopeReader& reader, const dds::Sample& sample) {
