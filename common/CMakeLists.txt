@@ -34,8 +34,9 @@ tag_cc_library(NAME run_summary
   DEPS tag::common nlohmann_json::nlohmann_json)
 
 # DDS helpers (Fast DDS participant from XML profiles, envelope writers and
-# readers with drop counters); used by the service nodes only.
+# readers with drop counters, the thread id cache under Fast DDS's lock
+# checks); used by the service nodes only.
 tag_cc_library(NAME dds
-  HDRS dds/dds.h dds/topics.h
-  SRCS dds/dds.cc
-  DEPS tag::common tag::idl tag::run_summary spdlog::spdlog)
+  HDRS dds/dds.h dds/topics.h dds/thread_id_cache.h
+  SRCS dds/dds.cc dds/thread_id_cache.cc
+  DEPS tag::common tag::idl tag::run_summary spdlog::spdlog ${CMAKE_DL_LIBS})

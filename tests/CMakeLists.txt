@@ -84,6 +84,14 @@ tag_cc_test(NAME dds_participant_id_test LABELS integration TIMEOUT 60
   SRCS integration/dds_participant_id_test.cc
   DEPS tag::dds)
 
+tag_cc_test(NAME dds_repair_test LABELS integration TIMEOUT 60
+  SRCS integration/dds_repair_test.cc
+  DEPS tag::dds)
+
+tag_cc_test(NAME thread_id_cache_test LABELS integration TIMEOUT 60
+  SRCS integration/thread_id_cache_test.cc
+  DEPS tag::dds)
+
 # Real processes over real DDS (loopback / shared memory only).
 tag_cc_test(NAME distributed_test LABELS integration TIMEOUT 400 SERIAL
   SRCS integration/distributed_test.cc

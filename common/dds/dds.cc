@@ -21,6 +21,7 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <spdlog/spdlog.h>
 
+#include "common/dds/thread_id_cache.h"
 #include "envelopePubSubTypes.h"
 
 namespace tag::dds {
@@ -297,6 +298,9 @@ DdsContext::~DdsContext() {
 Status DdsContext::Init(int domain, const std::string& profile_file, const std::string& name,
                         double liveliness_lease_s) {
   lease_s_ = liveliness_lease_s;
+  if (!ThreadIdCacheInstalled())
+    spdlog::warn("dds: syscall() is libc's, not thread_id_cache.cc's: each of Fast DDS's lock "
+                 "checks costs a system call");
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   if (profile_file.empty())
     return Status::Error("a Fast DDS profile file is required (deploy/qos/local.xml keeps "
@@ -366,24 +370,49 @@ fdds::Topic* DdsContext::TopicFor(const std::string& name) {
   return t;
 }
 
-std::unique_ptr<EnvelopeWriter> DdsContext::Writer(const std::string& topic, QosKind kind,
-                                                   uint32_t ownership_strength) {
-  auto w = std::make_unique<EnvelopeWriter>();
-  w->publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+fdds::DataWriterQos WriterQos(QosKind kind, double lease_s, uint32_t ownership_strength) {
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
-  ApplyKind(q, kind, lease_s_);
+  ApplyKind(q, kind, lease_s);
   q.ownership_strength().value = ownership_strength;
   if (kind == QosKind::kLiveStream) {
     // AUTOMATIC liveliness was only ever lost with the participant (its 1 s
     // lease), never at the 0.5 s writer lease; asserted by the actor itself,
     // it lapses one lease after the process stops.
     q.liveliness().kind = fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
-    q.liveliness().announcement_period = Duration_t(lease_s_ * 0.3);
+    q.liveliness().announcement_period = Duration_t(lease_s * 0.3);
   }
   // A lost datagram of a lone sample (a slot's observation) is only noticed
   // at the writer's next heartbeat: 3 s by default, 50 ms here.
   q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0.05);
-  w->writer_ = w->publisher_->create_datawriter(TopicFor(topic), q);
+  // After sending a sample, a writer ignores the reader's NACKs of it for
+  // this long (the sample may still be on its way).  With Fast DDS's default,
+  // 0, the timer that ends it was armed, and the event thread woken, by
+  // every sample to every reader; it then fought the writing thread for the
+  // writer's lock: 4 of envsim's 5 context switches a slot.  With 50 ms one
+  // arming covers the samples of 50 ms, and a lost sample is still sent
+  // again within about two heartbeats (tests/integration/dds_repair_test).
+  q.reliable_writer_qos().times.nackSupressionDuration = Duration_t(0.05);
+  return q;
+}
+
+fdds::DataReaderQos ReaderQos(QosKind kind, double lease_s) {
+  fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
+  ApplyKind(q, kind, lease_s);
+  // A latched topic's writer keeps its last sample per key for late joiners,
+  // but its readers keep every sample until taken: with keep-last-1 readers,
+  // another writer's sample on the same key arriving in the same burst (a
+  // stray or hostile publisher; seen in the garbage test) replaced the
+  // learner's command before it was taken, and the run stalled.
+  if (kind == QosKind::kLatched) q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+  return q;
+}
+
+std::unique_ptr<EnvelopeWriter> DdsContext::Writer(const std::string& topic, QosKind kind,
+                                                   uint32_t ownership_strength) {
+  auto w = std::make_unique<EnvelopeWriter>();
+  w->publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  w->writer_ = w->publisher_->create_datawriter(TopicFor(topic),
+                                                WriterQos(kind, lease_s_, ownership_strength));
   if (!w->writer_) return nullptr;
   return w;
 }
@@ -395,17 +424,9 @@ std::unique_ptr<EnvelopeReader> DdsContext::Reader(const std::string& topic, Qos
   r->handler_ = std::move(handler);  // before the listener can see a sample
   r->watch_liveliness_ = kind == QosKind::kLiveStream;
   r->subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
-  ApplyKind(q, kind, lease_s_);
-  // A latched topic's writer keeps its last sample per key for late joiners,
-  // but its readers keep every sample until taken: with keep-last-1 readers,
-  // another writer's sample on the same key arriving in the same burst (a
-  // stray or hostile publisher; seen in the garbage test) replaced the
-  // learner's command before it was taken, and the run stalled.
-  if (kind == QosKind::kLatched) q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
   r->listener_ = std::make_unique<EnvelopeReader::Listener>(r.get());
-  r->reader_ = r->subscriber_->create_datareader(TopicFor(topic), q, r->listener_.get(),
-                                                  fdds::StatusMask::all());
+  r->reader_ = r->subscriber_->create_datareader(TopicFor(topic), ReaderQos(kind, lease_s_),
+                                                  r->listener_.get(), fdds::StatusMask::all());
   if (!r->reader_) return nullptr;
   reader_drops_.emplace_back(topic, r->drops_);
   return r;

@@ -42,6 +42,8 @@ class Subscriber;
 class Topic;
 class DataWriter;
 class DataReader;
+class DataWriterQos;
+class DataReaderQos;
 }  // namespace eprosima::fastdds::dds
 
 namespace tag::dds {
@@ -66,6 +68,12 @@ enum class QosKind {
   kSnapshot,   // best effort, volatile, keep-last-1 (the live view): never blocks or
                // queues for a slow reader, a lost sample is simply superseded
 };
+
+// The QoS of DdsContext::Writer and Reader for `kind` (`lease_s`: the
+// liveliness lease of kLiveStream).
+eprosima::fastdds::dds::DataWriterQos WriterQos(QosKind kind, double lease_s,
+                                                uint32_t ownership_strength = 0);
+eprosima::fastdds::dds::DataReaderQos ReaderQos(QosKind kind, double lease_s);
 
 // A received envelope: its key, the writer it came from, and the payload.
 struct Sample {
