@@ -18,8 +18,8 @@ weights from the file.
 Every process runs on this machine with deploy/qos/local.xml (loopback UDP
 only; --profile deploy/qos/local_shm.xml adds shared memory) on a DDS domain
 of its own. The actors run with SCHED_BATCH by default (the actor's
---scheduling), actor k on the k-th CPU this launcher may use (--actor-cpus;
-envsim and the learner are left to the kernel). Logs go to
+--scheduling), placed by the kernel like envsim and the learner
+(--actor-cpus spread pins actor k to the k-th CPU this launcher may use). Logs go to
 <run-dir>/logs/<process>.log, and the learner's progress is printed live. On
 Ctrl-C or SIGTERM every started process gets SIGTERM (the learner writes a
 final checkpoint), then SIGKILL after a grace period; leftover shared-memory

@@ -40,7 +40,7 @@ def parse_args():
     p.add_argument("--bin-dir", default=tp.DEFAULT_BUILD)
     p.add_argument("--actor-scheduling", default="batch,normal",
                    help="comma-separated variants: batch, normal")
-    p.add_argument("--actor-cpus", default="spread",
+    p.add_argument("--actor-cpus", default="none",
                    help="comma-separated variants: spread, none (run_local.py --actor-cpus)")
     p.add_argument("--out-dir", help="keep the run folders here (default: a temporary folder)")
     a = p.parse_args()

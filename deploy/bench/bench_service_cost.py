@@ -18,6 +18,8 @@ all alike, all seed 1, urban, at the build's defaults:
                   process woken by the observations instead of four)
   service-shm     deploy/run_local.py --profile deploy/qos/local_shm.xml:
                   shared memory beside loopback UDP
+  service-spread  deploy/run_local.py --actor-cpus spread: actor k pinned to
+                  CPU k mod 2 (the default until 2026-12-22)
 With --old-bin-dir, every variant also runs on that build's binaries
 ("service @old"), interleaved with the others: old and new binaries compared
 in the same rounds on the same machine, each also against its own build's
@@ -47,7 +49,8 @@ from tagtools.tables import markdown_table  # noqa: E402
 KIND_OF = {"tag_learn": "learner", "learner": "learner", "envsim_node": "envsim", "actor": "actors"}
 KINDS = ("learner", "envsim", "actors")
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
-VARIANTS = ("inprocess", "service", "service-2x", "service-1actor", "service-shm")
+VARIANTS = ("inprocess", "service", "service-2x", "service-1actor", "service-shm",
+            "service-spread")
 SLOTS_PER_EPISODE = 200  # deploy/configs/urban.yaml's episode.slots, which both trainers use
 
 
@@ -94,6 +97,8 @@ def run_variant(variant, b, args, run_dir):
             cmd += ["--actors-per-process", "4"]
         if variant == "service-shm":
             cmd += ["--profile", tp.QOS_LOCAL_SHM]
+        if variant == "service-spread":
+            cmd += ["--actor-cpus", "spread"]
     last = {}
     with open(run_dir + ".log", "w") as log:
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)

@@ -85,9 +85,11 @@ def parse_args(argv=None, description=None):
     p.add_argument("--max-policy-lag", type=int, default=2)
     p.add_argument("--actor-scheduling", choices=["batch", "normal"], default="batch",
                    help="Linux scheduling policy of the actors (see the actor's --scheduling)")
-    p.add_argument("--actor-cpus", choices=["spread", "none"], default="spread",
-                   help="spread: actor k runs on the k-th CPU this launcher may use (modulo "
-                        "their number; the actor's --cpu); none: the kernel places them")
+    p.add_argument("--actor-cpus", choices=["spread", "none"], default="none",
+                   help="none: the kernel places the actors; spread: actor k runs on the "
+                        "k-th CPU this launcher may use (modulo their number; the actor's "
+                        "--cpu), slower since the critic's epochs overlap the rollout "
+                        "(docs/benchmarks.md)")
     p.add_argument("--policy", help="evaluate this trained policy (a policy.tagw) over the "
                    "service: envsim and the actors, no learner")
     p.add_argument("--policy-arch", choices=["mlp", "attention"],

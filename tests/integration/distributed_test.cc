@@ -245,7 +245,7 @@ TEST_F(DistributedTest, ShortTrainingRunCompletesAndTheWeightsVersionRises) {
   int refused = 0;
   const std::vector<int> cpus = AllowedCpus(&refused);
   ASSERT_FALSE(cpus.empty());
-  // Spread as the local deployment runs them (run_local.py --actor-cpus spread).
+  // Pinned as run_local.py --actor-cpus spread pins them (the actor's --cpu).
   for (int k = 0; k < 4; ++k) StartActor(k, {"--cpu", std::to_string(cpus[k % cpus.size()])});
   ASSERT_EQ(procs_.Wait("learner", 120), 0) << Slurp(dir_ / "learner.log");
   EXPECT_EQ(procs_.Wait("envsim", 10), 0) << "envsim did not shut down with the learner";
