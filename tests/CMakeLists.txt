@@ -140,7 +140,7 @@ add_test(NAME bench_round_trip_smoke
           --episodes 16 --envs 16 --bin-dir ${PROJECT_BINARY_DIR}
           --profile ${PROJECT_SOURCE_DIR}/deploy/qos/local.xml)
 set_tests_properties(bench_round_trip_smoke PROPERTIES LABELS integration TIMEOUT 300
-  PASS_REGULAR_EXPRESSION "batch/spread \\| 199 \\|.*normal/spread \\| 199 \\|")
+  PASS_REGULAR_EXPRESSION "batch/none \\| 199 \\|.*normal/none \\| 199 \\|")
 
 # The fault-injection suite: random SIGKILL/SIGTERM of actors, envsim and
 # learner, each restarted; the run must complete intact (deploy/soak/fault_soak.py;

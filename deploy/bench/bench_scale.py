@@ -4,7 +4,7 @@ obs -> action round trip and episodes per second, from real runs of
 deploy/run_local.py (learner, envsim, actors over DDS on loopback).
 
     deploy/bench/bench_scale.py [--bin-dir build] [--episodes 4] [--envs 2]
-                          [--sizes 4:140:1,16:140:1,64:10000:16]
+                          [--sizes 4:140:1,16:140:1,64:10000:16] [--actor-cpus none|spread]
 
 A size is UAVS:USERS:UAVS_PER_ACTOR_PROCESS. Each run trains --episodes
 episodes; episodes/s is over the whole run after start-up (the learner's
@@ -32,6 +32,8 @@ def main():
     p.add_argument("--episodes", type=int, default=4)
     p.add_argument("--envs", type=int, default=2)
     p.add_argument("--sizes", default="4:140:1,16:140:1,64:10000:16")
+    p.add_argument("--actor-cpus", choices=["none", "spread"], default="none",
+                   help="run_local.py --actor-cpus")
     args = p.parse_args()
     sizes = []
     for s in args.sizes.split(","):
@@ -47,7 +49,8 @@ def main():
             cmd = [sys.executable, tp.RUN_LOCAL, "--bin-dir", args.bin_dir,
                    "--episodes", str(args.episodes), "--envs", str(args.envs), "--agents", str(k),
                    "--set", f"uav.count={k}", "--set", f"users.count={m}",
-                   "--actors-per-process", str(per), "--run-dir", run, "--checkpoint-every", "1000"]
+                   "--actors-per-process", str(per), "--run-dir", run, "--checkpoint-every", "1000",
+                   "--actor-cpus", args.actor_cpus]
             res = subprocess.run(cmd, capture_output=True, text=True)
             if res.returncode != 0:
                 print(res.stdout[-3000:], res.stderr[-3000:], file=sys.stderr)
