@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <atomic>
 #include <chrono>
 #include <memory>
@@ -93,14 +94,18 @@ class DdsRepairTest : public ::testing::Test {
     reader_ = receiver_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT)
                   ->create_datareader(in, ReaderQos(QosKind::kStream, 0.5));
     ASSERT_TRUE(writer_ && reader_);
+    // Both ends: a reader drops samples of a writer it has not discovered yet.
     const auto until = Clock::now() + std::chrono::seconds(10);
-    fdds::PublicationMatchedStatus matched;
+    fdds::PublicationMatchedStatus publication;
+    fdds::SubscriptionMatchedStatus subscription;
     while (Clock::now() < until) {
-      writer_->get_publication_matched_status(matched);
-      if (matched.current_count > 0) break;
+      writer_->get_publication_matched_status(publication);
+      reader_->get_subscription_matched_status(subscription);
+      if (publication.current_count > 0 && subscription.current_count > 0) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
-    ASSERT_GT(matched.current_count, 0);
+    ASSERT_GT(publication.current_count, 0);
+    ASSERT_GT(subscription.current_count, 0);
   }
   void TearDown() override {
     for (auto* p : {sender_, receiver_}) {
@@ -136,7 +141,7 @@ TEST_F(DdsRepairTest, ALostSampleArrivesWithinTheActionDeadline) {
   tag::wire::Envelope e;
   e.seq(100);
   ASSERT_TRUE(writer_->write(&e));
-  EXPECT_EQ(TakeWithin(std::chrono::milliseconds(100)), 100u);
+  ASSERT_EQ(TakeWithin(std::chrono::seconds(2)), 100u);
   ASSERT_EQ(dropped_.load(), 0);
 
   Clock::duration slowest{};
@@ -149,9 +154,9 @@ TEST_F(DdsRepairTest, ALostSampleArrivesWithinTheActionDeadline) {
     slowest = std::max(slowest, Clock::now() - sent);
     ASSERT_EQ(dropped_.load(), static_cast<int>(seq)) << "the first transmission went through";
   }
-  EXPECT_LT(slowest, kActionDeadline)
-      << "slowest repair "
-      << std::chrono::duration_cast<std::chrono::milliseconds>(slowest).count() << " ms";
+  const auto slowest_ms = std::chrono::duration_cast<std::chrono::milliseconds>(slowest).count();
+  std::printf("slowest of 5 repairs: %lld ms\n", static_cast<long long>(slowest_ms));  // NOLINT
+  EXPECT_LT(slowest, kActionDeadline) << "slowest repair " << slowest_ms << " ms";
 }
 
 }  // namespace
