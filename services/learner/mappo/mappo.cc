@@ -315,15 +315,17 @@ MinibatchStats MappoLearner::CriticStep(const Rollout& r, const int64_t* rows, i
 namespace {
 // Every epoch's minibatches of the drawn sample orders, in order: `step` on
 // each, what the last epoch's give summed into `sum`.
-void RunEpochs(const std::vector<std::vector<int64_t>>& orders, int minibatch,
-               const std::function<MinibatchStats(const int64_t* rows, int len)>& step,
-               MinibatchStats* sum, int* minibatches) {
+void RunEpochs(
+    const std::vector<std::vector<int64_t>>& orders, int minibatch,
+    const std::function<MinibatchStats(const int64_t* rows, int len, bool last_epoch)>& step,
+    MinibatchStats* sum, int* minibatches) {
   for (size_t epoch = 0; epoch < orders.size(); ++epoch) {
     const std::vector<int64_t>& order = orders[epoch];
+    const bool last_epoch = epoch + 1 == orders.size();
     for (size_t b = 0; b < order.size(); b += minibatch) {
       const int len = static_cast<int>(std::min<int64_t>(minibatch, order.size() - b));
-      const MinibatchStats m = step(order.data() + b, len);
-      if (epoch + 1 < orders.size()) continue;
+      const MinibatchStats m = step(order.data() + b, len, last_epoch);
+      if (!last_epoch) continue;
       sum->Add(m);
       ++*minibatches;
     }
@@ -338,7 +340,7 @@ void MappoLearner::RunCriticEpochs() {
   const uint8_t* perm = draws_.critic_perms.data();
   RunEpochs(
       draws_.order, cfg_.minibatch,
-      [&](const int64_t* rows, int len) {
+      [&](const int64_t* rows, int len, bool /*last_epoch*/) {
         const MinibatchStats m = CriticStep(r, rows, len, with_perms ? perm : nullptr);
         if (with_perms) perm += static_cast<size_t>(len) * slots_;
         return m;
@@ -429,15 +431,18 @@ void MinibatchStats::Add(const MinibatchStats& o) {
 }
 
 MinibatchStats MappoLearner::TorchStep(const UpdateBatch& batch, const int64_t* rows, int len,
-                                       bool last_epoch) {
+                                       bool last_epoch, const int** swap, const uint8_t** perm) {
   const bool tag = cfg_.critic == "tag";
   const TorchBatch& t = *batch.torch;
   const torch::Tensor idx =
       torch::from_blob(const_cast<int64_t*>(rows), {len}, torch::kInt64).clone();
   // Actor: PPO-clip with an entropy bonus.
   torch::Tensor obs = t.obs.index_select(0, idx);
-  if (cfg_.ros_actor)  // index_select copied: shuffle the minibatch's own rows
-    ShuffleNeighbourSlots(obs.data_ptr<float>(), len, batch.rollout.obs_dim, rng_);
+  if (cfg_.ros_actor) {  // index_select copied: the minibatch's own rows, DrawUpdate's picks
+    const int od = batch.rollout.obs_dim;
+    for (int j = 0; j < len; ++j)
+      ApplyNeighbourSwaps(obs.data_ptr<float>() + static_cast<size_t>(j) * od, od, swap);
+  }
   const torch::Tensor lp_all = actor_->LogProbs(obs);
   const torch::Tensor new_lp =
       lp_all.gather(1, t.actions.index_select(0, idx).unsqueeze(1)).squeeze(1);
@@ -448,17 +453,14 @@ MinibatchStats MappoLearner::TorchStep(const UpdateBatch& batch, const int64_t* 
   const torch::Tensor actor_loss = policy_loss - batch.entropy_coef * entropy;
 
   // Critic: Huber loss on the normalised return, ROS on the neighbours.
-  torch::Tensor perm;
-  if (cfg_.ros && tag) {
-    perm_buf_.resize(static_cast<size_t>(len) * slots_);
-    for (int64_t s = 0; s < len; ++s) {
-      int64_t* p = perm_buf_.data() + s * slots_;
-      std::iota(p, p + slots_, 0);
-      std::shuffle(p, p + slots_, rng_);
-    }
-    perm = torch::from_blob(perm_buf_.data(), {len, slots_}, torch::kInt64);
+  torch::Tensor slot_order;
+  if (cfg_.ros && tag) {  // DrawUpdate's permutations, as the indices Forward takes
+    const size_t n = static_cast<size_t>(len) * slots_;
+    perm_buf_.assign(*perm, *perm + n);
+    *perm += n;
+    slot_order = torch::from_blob(perm_buf_.data(), {len, slots_}, torch::kInt64);
   }
-  const torch::Tensor v = critic_->Forward(t.critic.Index(idx), perm);
+  const torch::Tensor v = critic_->Forward(t.critic.Index(idx), slot_order);
   const torch::Tensor value_loss = ValueLoss(v, t.targets.index_select(0, idx), cfg_.huber_delta);
   // One backward pass for both losses: their graphs share nothing, so
   // each network gets exactly its own gradient.
@@ -540,11 +542,12 @@ UpdateStats MappoLearner::BeginUpdate(const Rollout& r, double progress) {
     const int* swap = draws_.actor_swaps.data();
     RunEpochs(
         draws_.order, cfg_.minibatch,
-        [&](const int64_t* rows, int len) {
+        [&](const int64_t* rows, int len, bool /*last_epoch*/) {
           return ActorStep(r, rows, len, adv, st.entropy_coef, &swap);
         },
         &sum, &st.minibatches);
   } else {
+    DrawUpdate(r, std::move(live), &draws_);
     TorchBatch t;
     t.obs = FromVector(r.obs.data(), n, r.obs_dim);
     t.actions = torch::from_blob(const_cast<int64_t*>(r.actions.data()), {n}, torch::kInt64);
@@ -553,17 +556,14 @@ UpdateStats MappoLearner::BeginUpdate(const Rollout& r, double progress) {
     t.targets = FromVector(target.data(), n, 1).squeeze(1);
     t.critic = Inputs(r, 0, n);
     const UpdateBatch batch{r, adv, target, st.entropy_coef, &t};
-    for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
-      std::shuffle(live.begin(), live.end(), rng_);
-      const bool last_epoch = epoch + 1 == cfg_.epochs;
-      for (size_t b = 0; b < live.size(); b += cfg_.minibatch) {
-        const int len = static_cast<int>(std::min<int64_t>(cfg_.minibatch, live.size() - b));
-        const MinibatchStats m = TorchStep(batch, live.data() + b, len, last_epoch);
-        if (!last_epoch) continue;
-        sum.Add(m);
-        ++st.minibatches;
-      }
-    }
+    const int* swap = draws_.actor_swaps.data();
+    const uint8_t* perm = draws_.critic_perms.data();
+    RunEpochs(
+        draws_.order, cfg_.minibatch,
+        [&](const int64_t* rows, int len, bool last_epoch) {
+          return TorchStep(batch, rows, len, last_epoch, &swap, &perm);
+        },
+        &sum, &st.minibatches);
     if (st.minibatches) {
       st.value_loss = sum.value_loss / st.minibatches;
       if (cfg_.critic == "tag") {

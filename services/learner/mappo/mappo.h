@@ -166,8 +166,8 @@ class MappoLearner {
   // Entropy coefficient and learning rates at `progress`.
   void ApplySchedules(double progress, UpdateStats* st);
 
-  // The two engines behind one signature: one optimiser step of actor and
-  // critic on minibatch `rows`, the minibatch's statistics on the last epoch.
+  // The LibTorch engine's step: one optimiser step of actor and critic on
+  // minibatch `rows`, the minibatch's statistics on the last epoch.
   struct TorchBatch {  // the rollout as tensors (the LibTorch engine)
     torch::Tensor obs, actions, old_log_probs, advantages, targets;
     CriticInput critic;
@@ -179,9 +179,10 @@ class MappoLearner {
     double entropy_coef;
     const TorchBatch* torch;           // the LibTorch engine only
   };
+  // `*swap` and `*perm` are where the minibatch's draws of DrawUpdate begin.
   MinibatchStats TorchStep(const UpdateBatch& batch, const int64_t* rows, int len,
-                           bool last_epoch);
-  std::vector<int64_t> perm_buf_;  // TorchStep's ROS permutations, reused
+                           bool last_epoch, const int** swap, const uint8_t** perm);
+  std::vector<int64_t> perm_buf_;  // TorchStep's ROS permutations as int64, reused
 
   CriticInput Inputs(const Rollout& r, int row_begin, int rows) const;
 
@@ -193,10 +194,10 @@ class MappoLearner {
   uint64_t policy_version_ = 0;
   int slots_ = 0;
   mutable std::mt19937_64 rng_;
-  // The eigen engine, its actor and critic epochs apart.  The random draws
-  // of an update, made first in the order of the fused loop of the libtorch
-  // engine (per epoch the shuffle of the samples; per minibatch the actor's
-  // ROS swaps, then the critic's ROS permutations).
+  // The random draws of an update, made first, for either engine (per epoch
+  // the shuffle of the samples; per minibatch the actor's ROS swaps, then the
+  // critic's ROS permutations): the eigen engine runs the actor's and the
+  // critic's epochs apart, the libtorch engine both in one loop.
   struct Draws {
     std::vector<std::vector<int64_t>> order;  // per epoch: the samples, shuffled
     std::vector<int> actor_swaps;             // ros_actor: Fisher-Yates picks, in order

@@ -339,11 +339,12 @@ TEST(EigenBackpropTest, BeginUpdateGivesThePolicyAndFinishUpdateTheCritic) {
   }
 }
 
-// The eigen engine makes the random draws of an update (the epochs'
-// shuffles, the actor's and the critic's ROS) up front, the libtorch engine
-// as it goes: the same draws in the same order, so the two engines end an
-// update with the same weights up to rounding.  The control: libtorch
-// without the actor's ROS (fewer draws, the rest shifted) ends far away.
+// Both engines take the random draws of an update (the epochs' shuffles,
+// the actor's and the critic's ROS) from MappoLearner::DrawUpdate, the eigen
+// engine in two loops, the libtorch engine in one: each minibatch must get
+// its own draws, so the two end an update with the same weights up to
+// rounding.  The control: libtorch without the actor's ROS (fewer draws,
+// the rest shifted) ends far away.
 TEST(EigenBackpropTest, TheEnginesMakeTheSameDraws) {
   Rollout r = RandomRollout("tag", 20, 2, 4, 10);
   for (size_t i = 0; i < r.obs.size(); i += r.obs_dim)  // 3 neighbours present: ROS has work
