@@ -388,9 +388,9 @@ fdds::DataWriterQos WriterQos(QosKind kind, double lease_s, uint32_t ownership_s
   // this long (the sample may still be on its way).  With Fast DDS's default,
   // 0, the timer that ends it was armed, and the event thread woken, by
   // every sample to every reader; it then fought the writing thread for the
-  // writer's lock: 4 of envsim's 5 context switches a slot.  With 50 ms one
-  // arming covers the samples of 50 ms, and a lost sample is still sent
-  // again within about two heartbeats (tests/integration/dds_repair_test).
+  // writer's lock: envsim made 17.8 context switches a slot, 4.2 since.
+  // With 50 ms one arming covers the samples of 50 ms, and a lost sample is
+  // still sent again within about two heartbeats (dds_repair_test).
   q.reliable_writer_qos().times.nackSupressionDuration = Duration_t(0.05);
   return q;
 }
