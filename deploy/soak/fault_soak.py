@@ -15,8 +15,12 @@ supervisor restarts what died, and the soak only what SIGTERM stopped
 cleanly (exit 0 is "done" to the supervisor).  The long soak of
 docs/operations.md:
 
-    deploy/soak/fault_soak.py --kills 100 --episodes 3000 --envs 2 --set episode.slots=100 \
-        --signals kill,term,stop --supervised --seed 1 [--profile deploy/qos/local_shm.xml]
+    deploy/soak/fault_soak.py --kills 100 --episodes 12000 --envs 2 --set episode.slots=100 \
+        --min-gap 0.5 --max-gap 1.5 --signals kill,term,stop --supervised --seed 1 \
+        [--profile deploy/qos/local_shm.xml]
+
+(12000 episodes: the run must outlast the kills' gaps; at 3000 it now ends
+before the last of them.)
 
 For each kind of process and signal it reports the time to recover: from
 the signal to the first moment the run has recorded more episodes than it
