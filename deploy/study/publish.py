@@ -107,8 +107,8 @@ def main():
     if a.every < 1:
         p.error("--every must be at least 1")
 
-    def reference_trained():
-        methods = trained_methods(a.study, a.scenario)
+    def reference_trained(study):
+        methods = trained_methods(study)
         if a.reference in methods:
             return True
         where = f"{a.study}" + (f" (scenario {a.scenario})" if a.scenario else "")
@@ -117,7 +117,7 @@ def main():
         return False
 
     if a.scenario is None:
-        if not reference_trained():
+        if not reference_trained(a.study):
             return 2
         return publish(a.study, a.dest, a.every, a.reference)
     with tempfile.TemporaryDirectory(prefix="tag_publish_") as tmp:
@@ -126,7 +126,7 @@ def main():
             print(f"publish: error: {a.study} has no evaluation run of scenario "
                   f"'{a.scenario}'", file=sys.stderr)
             return 2
-        if not reference_trained():
+        if not reference_trained(view):  # the view holds the scenario's runs alone
             return 2
         print(f"publish: {a.scenario}: {linked} runs of {a.study}")
         os.environ[SCENARIO_VIEW_ENV] = f"{a.scenario}:{a.study}"  # the reports' provenance
@@ -139,17 +139,15 @@ def main():
         return publish(view, a.dest, a.every, a.reference)
 
 
-def trained_methods(study, scenario=None):
-    """The methods with a training run in `study` (of `scenario`, if given)."""
+def trained_methods(study):
+    """The methods with a training run in `study`."""
     train = os.path.join(study, "train")
     methods = set()
     for name in os.listdir(train) if os.path.isdir(train) else []:
         try:
-            method, run_scenario, _ = parse_run_name(name)
+            methods.add(parse_run_name(name)[0])
         except ValueError:
             continue
-        if scenario is None or run_scenario.split("@")[0] == scenario:
-            methods.add(method)
     return methods
 
 

@@ -214,6 +214,14 @@ class RunnerTest(unittest.TestCase):
         self.assertIn("--reference qmix: no training run of it in", none.stderr)
         self.assertIn("(scenario rural); trained: kmeans, tag-mappo", none.stderr)
         self.assertFalse(os.path.exists(os.path.join(self.tmp, "x")))
+        # A method trained in urban alone is no reference for rural.
+        os.makedirs(os.path.join(study, "train", "mlp-mappo-urban-s1"))
+        none = subprocess.run([PY, PUBLISH, study, os.path.join(self.tmp, "x"), "--scenario",
+                               "rural", "--reference", "mlp-mappo"], capture_output=True, text=True)
+        self.assertEqual(none.returncode, 2, none.stderr)
+        self.assertIn("--reference mlp-mappo: no training run of it in", none.stderr)
+        self.assertIn("(scenario rural); trained: kmeans, tag-mappo", none.stderr)
+        self.assertFalse(os.path.exists(os.path.join(self.tmp, "x")))
 
     def test_runs_skips_complete_runs_and_refuses_conflicting_settings(self):
         plan = write_plan(self.tmp, ["tag-mappo", "qmix", "kmeans"])

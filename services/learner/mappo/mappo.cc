@@ -112,31 +112,31 @@ void DrawNeighbourSwaps(const float* obs, int obs_dim, std::mt19937_64& rng,
     picks->push_back(std::uniform_int_distribution<int>(0, s)(rng));
 }
 
-void ApplyNeighbourSwaps(float* obs, int obs_dim, const int** next) {
+void ApplyNeighbourSwaps(float* obs, int n, int obs_dim, const int** next) {
   using A = PolicyArch;
-  float* first = obs + A::kNeighbourOffset;
   float tmp[A::kNeighbourSize];
-  // Fisher-Yates over the present slots, 7 floats at a time.
-  for (int s = PresentNeighbourSlots(obs, obs_dim) - 1; s > 0; --s) {
-    const int r = *(*next)++;
-    if (r == s) continue;
-    float* a = first + s * A::kNeighbourSize;
-    float* b = first + r * A::kNeighbourSize;
-    std::copy_n(a, A::kNeighbourSize, tmp);
-    std::copy_n(b, A::kNeighbourSize, a);
-    std::copy_n(tmp, A::kNeighbourSize, b);
+  for (int j = 0; j < n; ++j) {
+    float* row = obs + static_cast<size_t>(j) * obs_dim;
+    float* first = row + A::kNeighbourOffset;
+    // Fisher-Yates over the present slots, 7 floats at a time.
+    for (int s = PresentNeighbourSlots(row, obs_dim) - 1; s > 0; --s) {
+      const int r = *(*next)++;
+      if (r == s) continue;
+      float* a = first + s * A::kNeighbourSize;
+      float* b = first + r * A::kNeighbourSize;
+      std::copy_n(a, A::kNeighbourSize, tmp);
+      std::copy_n(b, A::kNeighbourSize, a);
+      std::copy_n(tmp, A::kNeighbourSize, b);
+    }
   }
 }
 
 void ShuffleNeighbourSlots(float* obs, int n, int obs_dim, std::mt19937_64& rng) {
-  std::vector<int> picks;
-  for (int j = 0; j < n; ++j) {
-    float* row = obs + static_cast<size_t>(j) * obs_dim;
-    picks.clear();
-    DrawNeighbourSwaps(row, obs_dim, rng, &picks);
-    const int* next = picks.data();
-    ApplyNeighbourSwaps(row, obs_dim, &next);
-  }
+  std::vector<int> picks;  // a row's shuffle keeps its present count: draw all, then apply
+  for (int j = 0; j < n; ++j)
+    DrawNeighbourSwaps(obs + static_cast<size_t>(j) * obs_dim, obs_dim, rng, &picks);
+  const int* next = picks.data();
+  ApplyNeighbourSwaps(obs, n, obs_dim, &next);
 }
 
 MappoLearner::MappoLearner(const PpoConfig& cfg, int obs_dim, int num_actions, int ego_dim,
@@ -253,8 +253,7 @@ MinibatchStats MappoLearner::ActorStep(const Rollout& r, const int64_t* rows, in
     mb_adv_[i] = adv[s];
   }
   if (cfg_.ros_actor)  // ShuffleNeighbourSlots with the picks DrawUpdate made
-    for (int j = 0; j < len; ++j)
-      ApplyNeighbourSwaps(mb_obs_.data() + static_cast<size_t>(j) * od, od, swap);
+    ApplyNeighbourSwaps(mb_obs_.data(), len, od, swap);
   actor_opt_->ZeroGrad();
   const PolicyArch& arch = actor_->arch();
   const ActorLossStats a =
@@ -438,11 +437,8 @@ MinibatchStats MappoLearner::TorchStep(const UpdateBatch& batch, const int64_t* 
       torch::from_blob(const_cast<int64_t*>(rows), {len}, torch::kInt64).clone();
   // Actor: PPO-clip with an entropy bonus.
   torch::Tensor obs = t.obs.index_select(0, idx);
-  if (cfg_.ros_actor) {  // index_select copied: the minibatch's own rows, DrawUpdate's picks
-    const int od = batch.rollout.obs_dim;
-    for (int j = 0; j < len; ++j)
-      ApplyNeighbourSwaps(obs.data_ptr<float>() + static_cast<size_t>(j) * od, od, swap);
-  }
+  if (cfg_.ros_actor)  // index_select copied: the minibatch's own rows, DrawUpdate's picks
+    ApplyNeighbourSwaps(obs.data_ptr<float>(), len, batch.rollout.obs_dim, swap);
   const torch::Tensor lp_all = actor_->LogProbs(obs);
   const torch::Tensor new_lp =
       lp_all.gather(1, t.actions.index_select(0, idx).unsqueeze(1)).squeeze(1);
@@ -525,8 +521,8 @@ UpdateStats MappoLearner::BeginUpdate(const Rollout& r, double progress) {
   // The engine: the hand-written passes (eigen) or LibTorch autograd
   // (nets/eigen_backprop.h; both give the same gradients).
   MinibatchStats sum;
+  DrawUpdate(r, std::move(live), &draws_);
   if (cfg_.engine == "eigen") {
-    DrawUpdate(r, std::move(live), &draws_);
     CriticJob& c = critic_job_;
     c.rollout = &r;
     c.target = std::move(target);
@@ -547,7 +543,6 @@ UpdateStats MappoLearner::BeginUpdate(const Rollout& r, double progress) {
         },
         &sum, &st.minibatches);
   } else {
-    DrawUpdate(r, std::move(live), &draws_);
     TorchBatch t;
     t.obs = FromVector(r.obs.data(), n, r.obs_dim);
     t.actions = torch::from_blob(const_cast<int64_t*>(r.actions.data()), {n}, torch::kInt64);

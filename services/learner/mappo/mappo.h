@@ -76,11 +76,11 @@ std::vector<uint8_t> AfterFailureSlots(int T, int E, int K, const std::vector<ui
 // first, PolicyArch's layout) of `n` observations in place.
 void ShuffleNeighbourSlots(float* obs, int n, int obs_dim, std::mt19937_64& rng);
 // The same in two steps: the Fisher-Yates picks of one observation's
-// shuffle appended to `picks`, then a shuffle done with them (`*next`, the
-// first pick, moves past those used).
+// shuffle appended to `picks`, then the shuffles of `n` observations done
+// with them (`*next`, the first pick, moves past those used).
 void DrawNeighbourSwaps(const float* obs, int obs_dim, std::mt19937_64& rng,
                         std::vector<int>* picks);
-void ApplyNeighbourSwaps(float* obs, int obs_dim, const int** next);
+void ApplyNeighbourSwaps(float* obs, int n, int obs_dim, const int** next);
 
 // Running mean and variance (Chan et al. parallel update).
 struct RunningMeanStd {

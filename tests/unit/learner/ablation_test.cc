@@ -134,6 +134,25 @@ TEST(ActorRosTest, ShufflesOnlyThePresentSlotsAndKeepsEachSlotWhole) {
   EXPECT_LT(swapped, 64);
 }
 
+// n observations at once are shuffled as each alone, draw for draw (both
+// engines' ROS of the actor goes through ApplyNeighbourSwaps over minibatch
+// rows).  The control: some row past the first does change.
+TEST(ActorRosTest, SeveralObservationsAreShuffledAsEachAlone) {
+  constexpr int kRows = 6;
+  std::vector<float> o(static_cast<size_t>(kRows) * kObs, -1.0f);
+  for (int j = 0; j < kRows; ++j)  // three present slots, contents of their own
+    for (int s = 0; s < 3; ++s)
+      for (int i = 0; i < 7; ++i)
+        o[j * kObs + 7 + 7 * s + i] = i == 6 ? 1.0f : 100.0f * j + 10.0f * (s + 1) + i;
+  std::vector<float> together = o, alone = o;
+  std::mt19937_64 rng_together(5), rng_alone(5);
+  ShuffleNeighbourSlots(together.data(), kRows, kObs, rng_together);
+  for (int j = 0; j < kRows; ++j)
+    ShuffleNeighbourSlots(alone.data() + j * kObs, 1, kObs, rng_alone);
+  EXPECT_EQ(together, alone);
+  EXPECT_FALSE(std::equal(alone.begin() + kObs, alone.end(), o.begin() + kObs));
+}
+
 TEST(TagCriticOptionsTest, WithoutTheEgoSkipTheEgoActsOnlyThroughAttention) {
   torch::manual_seed(14);
   CriticInput in;
