@@ -168,7 +168,7 @@ def load_plan(name_or_path):
                     raise ValueError(f"evaluation fleet '{fleet}': {config!r} is not a file of the "
                                      "repository (e.g. deploy/configs/fleets/k12.yaml)")
             if "tune" in plan:
-                plan["tune"] = tuning.tune_settings(plan["tune"], LEARNED)
+                plan["tune"] = tuning.tune_settings(plan["tune"], LEARNED + tuple(arms))
         except ValueError as e:
             raise PlanError(f"{path}: {e}")
     return plan

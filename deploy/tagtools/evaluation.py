@@ -13,6 +13,13 @@ The protocol (a plan's `evaluation:` settings, these defaults):
   failures     none: no failure; one: one random UAV fails at a random slot in
                the middle half of the episode ([50, 150] of 200 slots) in every
                episode (failure.mode=random, probability 1)
+  failure_set  [] or simulator settings (key=value) added to the runs with
+               failures after the plan's own, so that plans trained with other
+               failure shares are flown on the same failures (the attribution
+               study: [failure.share=0.5, failure.staggered=true])
+  trace_failures  false, or true: the runs with failures keep their trace.csv
+               (per slot: coverage, Jain's index, alive UAVs...), the source of
+               the per-slot resilience data (deploy/study/attribution.py)
   points       all (every evaluation point) or final (the end of training)
   fleets       {} or {name: config}: the final policies flown zero-shot at
                other fleets as well (a simulator YAML of the repository, e.g.
@@ -33,7 +40,8 @@ from tagtools.methods import BASELINES, LEARNED, MAPPO, PHASES
 from tagtools.runs import parse_run_name, read_rows
 
 DEFAULTS = {"episodes": 4, "slots": 200, "seed_offset": 100000, "phases": list(PHASES),
-            "failures": ["none", "one"], "points": "all", "snapshots": 10, "fleets": {}}
+            "failures": ["none", "one"], "points": "all", "snapshots": 10, "fleets": {},
+            "failure_set": [], "trace_failures": False}
 FLEET_MARK = "@"  # <scenario>@<fleet>: a scenario flown at another fleet (zero-shot)
 CANNOT_FLY = "cannot fly (weights sized for the training fleet)"
 KEYS = set(DEFAULTS)
@@ -91,6 +99,12 @@ def settings(plan_value):
     bad = [f for f in ev["failures"] if f not in FAILURES]
     if bad or not ev["failures"]:
         raise ValueError(f"evaluation failures {bad or '[]'} not among {list(FAILURES)}")
+    if not isinstance(ev["failure_set"], list) or not all(
+            isinstance(x, str) and re.fullmatch(r"[a-z_]+\.[a-z_]+=\S+", x) for x in ev["failure_set"]):
+        raise ValueError("evaluation failure_set must be a list of simulator settings key=value, "
+                         "e.g. [failure.share=0.5, failure.staggered=true]")
+    if not isinstance(ev["trace_failures"], bool):
+        raise ValueError("evaluation trace_failures must be true or false")
     if ev["points"] not in ("all", "final"):
         raise ValueError("evaluation points must be 'all' or 'final'")
     if not isinstance(ev["fleets"], dict) or not all(
@@ -125,9 +139,13 @@ def runs_of_one_policy(ev, envsim, scenario_sets, seed, method, policy=None, pol
             name = f"ep{trained}-{phase}-{failure}"
             # The evaluation's episode length after the plan's settings: a
             # plan's own episode.slots must not cut its evaluation episodes.
-            cmd = [envsim, "run", "--quiet", "--no-trace", "--episodes", str(ev["episodes"]),
+            trace = failure != "none" and ev.get("trace_failures", False)
+            cmd = [envsim, "run", "--quiet"] + ([] if trace else ["--no-trace"]) + [
+                   "--episodes", str(ev["episodes"]),
                    "--seed", str(seed + ev["seed_offset"]), "--phase", phase] + scenario_sets + \
                 ["--set", f"episode.slots={ev['slots']}"] + failure_settings(failure, ev["slots"])
+            if failure != "none":
+                cmd += sum((["--set", x] for x in ev.get("failure_set", [])), [])
             if policy:
                 cmd += ["--policy", policy, "--method", method]
                 if policy_arch != "mlp":

@@ -15,7 +15,9 @@ both failure settings (and the tuning seeds): the reward is what training
 maximises, and averaging the phases keeps a setting that only fits the
 phase trained last from winning.
 
-The two MAPPO variants share one search space; QMIX has its own.  Table II
+The two MAPPO variants share one search space, and so does an arm of the
+plan (a MAPPO method with fixed settings of its own, its critic's variant
+say: they follow the searched ones on the command line); QMIX has its own.  Table II
 (the defaults) and the `quick` plan's settings are enqueued as the first
 trials of the MAPPO searches (then a plan's enqueue_mappo points), QMIX's
 defaults first in its own.
@@ -101,24 +103,28 @@ class Trainer:
         self.plan, self.root, self.bin_dir, self.method = plan, root, bin_dir, method
         self.tune = plan["tune"]
         self.ev = plan["evaluation"]
+        arm = plan.get("arms", {}).get(method)
+        # An arm trains its method with its own settings after the searched ones.
+        self.base = arm["method"] if arm else method
+        self.fixed = list(arm["ppo"]) if arm else []
 
     def folder(self, trial_number, seed):
         return os.path.join(self.root, "trials", self.method, f"trial{trial_number:03d}",
                             run_name(self.method, self.tune["scenario"], seed))
 
     def settings(self, trial):
-        if self.method == "qmix":
+        if self.base == "qmix":
             return qmix_space(trial)
         return mappo_space(trial, self.plan["envs"], fleet_size(self.plan.get("config"), self.plan["set"]))
 
     def train_command(self, folder, seed, settings, stop_at):
-        flag = "--qmix" if self.method == "qmix" else "--ppo"
+        flag = "--qmix" if self.base == "qmix" else "--ppo"
         cmd = [os.path.join(self.bin_dir, "services", "learner", "tag_learn"), "train",
-               "--method", self.method, "--scenario", self.tune["scenario"],
+               "--method", self.base, "--scenario", self.tune["scenario"],
                "--episodes", str(self.tune["episodes"]), "--stop-at", str(stop_at),
                "--envs", str(self.plan["envs"]), "--seed", str(seed), "--run-dir", folder,
                "--snapshots", "0", "--quiet"]
-        return cmd + simulator_flags(self.plan) + sum(([flag, s] for s in settings), [])
+        return cmd + simulator_flags(self.plan) + sum(([flag, s] for s in settings + self.fixed), [])
 
     def train_all_seeds(self, trial_number, settings, stop_at, log):
         """Trains the trial's run of every tuning seed up to `stop_at`, the
@@ -141,7 +147,7 @@ class Trainer:
         sets = ["--scenario", self.tune["scenario"]] + simulator_flags(self.plan)
         rewards, coverages = [], []
         for name, cmd in evaluation.runs_of_one_policy(
-                self.ev, envsim, sets, seed, self.method, os.path.join(folder, "policy.tagw"),
+                self.ev, envsim, sets, seed, self.base, os.path.join(folder, "policy.tagw"),
                 trained=trained):
             out = os.path.join(folder, "evaluation", name)
             subprocess.run(cmd + ["--run-dir", out], check=True, stdout=log, stderr=subprocess.STDOUT)

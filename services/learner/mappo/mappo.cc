@@ -47,6 +47,46 @@ void RunningMeanStd::Update(const std::vector<float>& x) {
 
 double RunningMeanStd::std() const { return std::sqrt(std::max(var, 1e-8)); }
 
+void FeatureNorm::Update(const float* x, int n, const uint8_t* use) {
+  const int d = dim();
+  std::vector<double> m(d, 0.0), v2(d, 0.0);
+  int used = 0;
+  for (int i = 0; i < n; ++i) {
+    if (use && !use[i]) continue;
+    ++used;
+    const float* row = x + static_cast<size_t>(i) * d;
+    for (int j = 0; j < d; ++j) m[j] += row[j];
+  }
+  if (used == 0) return;
+  for (double& v : m) v /= used;
+  for (int i = 0; i < n; ++i) {
+    if (use && !use[i]) continue;
+    const float* row = x + static_cast<size_t>(i) * d;
+    for (int j = 0; j < d; ++j) v2[j] += (row[j] - m[j]) * (row[j] - m[j]);
+  }
+  const double nb = used, total = count + nb;
+  for (int j = 0; j < d; ++j) {
+    const double delta = m[j] - mean[j];
+    mean[j] += delta * nb / total;
+    var[j] = (var[j] * count + v2[j] + delta * delta * count * nb / total) / total;
+  }
+  count = total;
+}
+
+void FeatureNorm::Apply(const float* x, int n, float* out) const {
+  const int d = dim();
+  std::vector<float> shift(d), inv(d);
+  for (int j = 0; j < d; ++j) {
+    shift[j] = static_cast<float>(mean[j]);
+    inv[j] = static_cast<float>(1.0 / std::sqrt(var[j] + 1e-8));
+  }
+  for (int i = 0; i < n; ++i) {
+    const float* row = x + static_cast<size_t>(i) * d;
+    float* o = out + static_cast<size_t>(i) * d;
+    for (int j = 0; j < d; ++j) o[j] = std::clamp((row[j] - shift[j]) * inv[j], -10.0f, 10.0f);
+  }
+}
+
 double ExplainedVariance(const std::vector<float>& x, const std::vector<float>& y,
                          const std::vector<int64_t>& idx) {
   if (idx.size() < 2) return NAN;
@@ -153,9 +193,11 @@ MappoLearner::MappoLearner(const PpoConfig& cfg, int obs_dim, int num_actions, i
     o.hidden = cfg.critic_hidden;
     o.attn_dim = std::max(8, cfg.critic_hidden / 2);
     o.ego_skip = cfg.ego_skip;
+    o.mean_pool = cfg.critic_pool == "mean";
     critic_ = std::make_shared<TagCriticImpl>(o);
   } else {
     critic_ = std::make_shared<MlpCriticImpl>(flat_dim, cfg.critic_hidden);
+    if (cfg.critic_input_norm) input_norm_ = FeatureNorm(flat_dim);
   }
   actor_opt_ = std::make_unique<FlatAdam>(actor_->parameters(), cfg.actor_lr);
   critic_opt_ = std::make_unique<FlatAdam>(critic_->parameters(), cfg.critic_lr);
@@ -172,15 +214,23 @@ CriticInput MappoLearner::Inputs(const Rollout& r, int begin, int rows) const {
     in.mask = FromVector(r.mask.data() + static_cast<size_t>(begin) * r.slots, rows, r.slots);
   } else {
     in.flat =
-        FromVector(r.flat.data() + static_cast<size_t>(begin) * r.flat_dim, rows, r.flat_dim);
+        FromVector(FlatRows(r) + static_cast<size_t>(begin) * r.flat_dim, rows, r.flat_dim);
   }
   return in;
+}
+
+const float* MappoLearner::FlatRows(const Rollout& r) const {
+  return cfg_.critic_input_norm ? norm_flat_.data() : r.flat.data();
 }
 
 std::vector<float> MappoLearner::Values(const Rollout& r) {
   AwaitCritic();
   torch::NoGradGuard no_grad;
   const int rows = (r.T + 1) * r.E * r.K;
+  if (cfg_.critic_input_norm) {
+    norm_flat_.resize(r.flat.size());
+    input_norm_.Apply(r.flat.data(), rows, norm_flat_.data());
+  }
   torch::Tensor v = critic_->Forward(Inputs(r, 0, rows), torch::Tensor());
   if (cfg_.value_norm) v = v * value_norm_.std() + value_norm_.mean;
   v = v.contiguous();
@@ -190,6 +240,7 @@ std::vector<float> MappoLearner::Values(const Rollout& r) {
 double MappoLearner::FitCriticStep(const Rollout& r, const std::vector<float>& returns,
                                    const int64_t* rows, int len) {
   AwaitCritic();
+  TORCH_CHECK(!cfg_.critic_input_norm, "the critic test does not normalise the critic's inputs");
   const int n = (r.T + 1) * r.E * r.K;
   std::vector<float> target(len);
   for (int i = 0; i < len; ++i)
@@ -295,7 +346,7 @@ MinibatchStats MappoLearner::CriticStep(const Rollout& r, const int64_t* rows, i
     const int fd = r.flat_dim;
     mb_flat_.resize(static_cast<size_t>(len) * fd);
     for (int i = 0; i < len; ++i)
-      std::copy_n(r.flat.data() + rows[i] * fd, fd, mb_flat_.data() + static_cast<size_t>(i) * fd);
+      std::copy_n(FlatRows(r) + rows[i] * fd, fd, mb_flat_.data() + static_cast<size_t>(i) * fd);
   }
   critic_opt_->ZeroGrad();
   const CriticLossStats c =
@@ -507,6 +558,10 @@ UpdateStats MappoLearner::BeginUpdate(const Rollout& r, double progress) {
   AwaitCritic();  // the last update's, if its caller did not finish it
   UpdateStats st;
   const int n = r.T * r.E * r.K;
+  // The input statistics take this rollout in first (its alive rows, the
+  // bootstrap row included), so its values and its update see the same scale.
+  if (cfg_.critic_input_norm)
+    input_norm_.Update(r.flat.data(), (r.T + 1) * r.E * r.K, r.alive.data());
   const std::vector<float> values = Values(r);
   std::vector<float> adv(n), ret(n), target;
   ComputeGae(r.T, r.E, r.K, r.rewards.data(), values.data(), r.alive.data(),
@@ -601,6 +656,13 @@ void MappoLearner::Save(const std::string& path, const std::string& extra_key,
   ar.write("value_norm", torch::tensor({value_norm_.mean, value_norm_.var, value_norm_.count},
                                        torch::kFloat64));
   ar.write("critic_kind", c10::IValue(cfg_.critic));
+  ar.write("critic_variant", c10::IValue(CriticVariant(cfg_)));
+  if (cfg_.critic_input_norm) {
+    std::vector<double> norm = input_norm_.mean;
+    norm.insert(norm.end(), input_norm_.var.begin(), input_norm_.var.end());
+    norm.push_back(input_norm_.count);
+    ar.write("critic_input_norm", torch::tensor(norm, torch::kFloat64));
+  }
   ar.write("actor_arch", c10::IValue(actor_->arch().Name()));
   WriteVersionAndRng(ar, policy_version_, rng_, extra_key, extra_value);
   SaveArchiveAtomically(ar, path);
@@ -614,6 +676,13 @@ std::string MappoLearner::Load(const std::string& path, const std::string& extra
   ar.read("critic_kind", kind);
   TORCH_CHECK(kind.toStringRef() == cfg_.critic, "checkpoint ", path, " holds a '",
               kind.toStringRef(), "' critic, not '", cfg_.critic, "'");
+  c10::IValue variant;
+  // Absent before the critic variants: the default one.
+  const std::string held = ar.try_read("critic_variant", variant)
+                               ? variant.toStringRef()
+                               : CriticVariant(PpoConfig{.critic = cfg_.critic});
+  TORCH_CHECK(held == CriticVariant(cfg_), "checkpoint ", path, " holds a critic '", held,
+              "', not '", CriticVariant(cfg_), "'");
   c10::IValue actor_arch;
   if (ar.try_read("actor_arch", actor_arch))  // absent before the attention actor: an MLP
     TORCH_CHECK(actor_arch.toStringRef() == actor_->arch().Name(), "checkpoint ", path,
@@ -629,6 +698,17 @@ std::string MappoLearner::Load(const std::string& path, const std::string& extra
   value_norm_.mean = vn[0].item<double>();
   value_norm_.var = vn[1].item<double>();
   value_norm_.count = vn[2].item<double>();
+  if (cfg_.critic_input_norm) {
+    torch::Tensor norm;
+    ar.read("critic_input_norm", norm);
+    const int d = input_norm_.dim();
+    TORCH_CHECK(norm.numel() == 2 * d + 1, "checkpoint ", path, ": critic_input_norm holds ",
+                norm.numel(), " numbers, not ", 2 * d + 1);
+    const double* p = norm.data_ptr<double>();
+    input_norm_.mean.assign(p, p + d);
+    input_norm_.var.assign(p + d, p + 2 * d);
+    input_norm_.count = p[2 * d];
+  }
   return ReadVersionAndRng(ar, &policy_version_, &rng_, extra_key);
 }
 

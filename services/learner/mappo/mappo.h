@@ -89,6 +89,20 @@ struct RunningMeanStd {
   double std() const;
 };
 
+// Running per-feature mean and variance of `dim`-wide rows (the same
+// parallel update), and the rows normalised by them: (x - mean) / std,
+// clipped to [-10, 10] as in common PPO input normalisation (a feature
+// that has been constant so far has std 1e-4, not 0).
+struct FeatureNorm {
+  std::vector<double> mean, var;
+  double count = 1e-4;
+  explicit FeatureNorm(int dim = 0) : mean(dim, 0.0), var(dim, 1.0) {}
+  int dim() const { return static_cast<int>(mean.size()); }
+  // Rows i of `x` [n x dim] with use[i] != 0 (all if `use` is null).
+  void Update(const float* x, int n, const uint8_t* use);
+  void Apply(const float* x, int n, float* out) const;
+};
+
 // PPO-clip surrogate loss -mean(min(rho A, clip(rho, 1 - eps, 1 + eps) A)),
 // rho = exp(new_log_prob - old_log_prob).
 torch::Tensor PpoClipLoss(const torch::Tensor& new_log_prob, const torch::Tensor& old_log_prob,
@@ -185,12 +199,17 @@ class MappoLearner {
   std::vector<int64_t> perm_buf_;  // TorchStep's ROS permutations as int64, reused
 
   CriticInput Inputs(const Rollout& r, int row_begin, int rows) const;
+  // The MLP critic's input rows of `r`: r.flat, or with critic_input_norm
+  // its copy normalised by Values(r) with the statistics of then.
+  const float* FlatRows(const Rollout& r) const;
 
   PpoConfig cfg_;
   ActorNet actor_{nullptr};
   std::shared_ptr<CriticImpl> critic_;
   std::unique_ptr<FlatAdam> actor_opt_, critic_opt_;
   RunningMeanStd value_norm_;
+  FeatureNorm input_norm_;         // critic_input_norm: of the MLP critic's inputs
+  std::vector<float> norm_flat_;   // the last Values' rollout, normalised
   uint64_t policy_version_ = 0;
   int slots_ = 0;
   mutable std::mt19937_64 rng_;

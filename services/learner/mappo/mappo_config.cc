@@ -27,6 +27,13 @@ ConfigSchema PpoConfigSchema(PpoConfig& c) {
   s.AddBool("ego_skip", &c.ego_skip, "TA-GAT fusion keeps the ego skip W_self h_k");
   s.AddEnum("critic_neighbours", &c.critic_neighbours, {"all", "in_range"},
             "TA-GAT attends to every active node, or to those within R_comm");
+  s.AddEnum("critic_pool", &c.critic_pool, {"attention", "mean"},
+            "TA-GAT pools the neighbour embeddings by attention, or by their mean (no W_Q, W_K)");
+  s.AddEnum("critic_state", &c.critic_state, {"global", "agent_specific"},
+            "MLP critic input: every agent in index order, or the agent's own first and the "
+            "others relative to it");
+  s.AddBool("critic_input_norm", &c.critic_input_norm,
+            "MLP critic: normalise its inputs by running per-feature mean and std");
   s.AddInt("actor_hidden", &c.actor_hidden, 4, 4096, "actor hidden width");
   s.AddInt("critic_hidden", &c.critic_hidden, 4, 4096, "critic hidden width (both critics)");
   s.AddEnum("engine", &c.engine, {"eigen", "libtorch"},
@@ -35,6 +42,14 @@ ConfigSchema PpoConfigSchema(PpoConfig& c) {
   s.AddInt("update_threads", &c.update_threads, 1, 2,
            "eigen engine: threads of the update (2: actor and critic at once; same results)");
   return s;
+}
+
+std::string CriticVariant(const PpoConfig& cfg) {
+  std::string v = cfg.critic;
+  if (cfg.critic == "tag" && cfg.critic_pool != "attention") v += " pool=" + cfg.critic_pool;
+  if (cfg.critic == "mlp" && cfg.critic_state != "global") v += " state=" + cfg.critic_state;
+  if (cfg.critic == "mlp" && cfg.critic_input_norm) v += " input_norm";
+  return v;
 }
 
 std::string PpoConfigYaml(const PpoConfig& cfg) {

@@ -31,6 +31,14 @@ struct PpoConfig {
   std::string actor = "mlp";       // mlp (the paper's architecture section) or attention
   bool ego_skip = true;            // TA-GAT fusion [W_self h_k || c]; false: c alone (ablation)
   std::string critic_neighbours = "all";  // all active nodes (V(t)\{k}) or in_range (R_comm)
+  // The attribution study's critic variants (docs/results/attribution-*):
+  // TA-GAT pooling its neighbours by attention or by their plain mean (the
+  // same encoders and widths, no W_Q / W_K); the MLP critic's input in the
+  // global order or the agent-specific one (mappo/rollout.h), and whether
+  // it is normalised by running per-feature statistics before the critic.
+  std::string critic_pool = "attention";  // attention or mean (TA-GAT)
+  std::string critic_state = "global";    // global or agent_specific (MLP critic)
+  bool critic_input_norm = false;         // MLP critic: running mean/std of its inputs
   int actor_hidden = 64;
   int critic_hidden = 64;          // both critics; the paper gives no width
   // eigen: the MLP actor's and both critics' losses by hand (nets/eigen_backprop.h),
@@ -44,6 +52,10 @@ struct PpoConfig {
 };
 
 ConfigSchema PpoConfigSchema(PpoConfig& cfg);
+
+// The critic with its variant settings, as checkpoints record it:
+// "tag", "tag pool=mean", "mlp", "mlp state=agent_specific input_norm", ...
+std::string CriticVariant(const PpoConfig& cfg);
 
 // The resolved MAPPO settings as a YAML `ppo:` section (for config.yaml).
 std::string PpoConfigYaml(const PpoConfig& cfg);

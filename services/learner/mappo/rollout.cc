@@ -22,8 +22,8 @@ void Rollout::Resize(int t, int e, int k) {
 }
 
 RolloutBuilder::RolloutBuilder(const std::string& critic, int T, int E, int K, int obs_dim,
-                               int state_dim, bool in_range)
-    : tag_(critic == "tag"), in_range_(in_range), state_dim_(state_dim) {
+                               int state_dim, CriticView view)
+    : tag_(critic == "tag"), view_(view), state_dim_(state_dim) {
   r_.obs_dim = obs_dim;
   if (tag_) {
     r_.ego_dim = EgoDim(K, obs_dim, state_dim);
@@ -68,11 +68,21 @@ void RolloutBuilder::AddRow(int t, int env_offset, const envsim::StepRecord& rec
         float* mask = &r.mask[i * r.slots];
         for (int s = 0; s < K; ++s)
           mask[s] = rec.mask[src * K + s] *
-                    (in_range_ ? nb[s * nd + envsim::CriticGraphLayout::kInRange] : 1.0f);
+                    (view_.in_range ? nb[s * nd + envsim::CriticGraphLayout::kInRange] : 1.0f);
       } else {
         float* f = &r.flat[i * r.flat_dim];
-        std::copy_n(env_obs, K * od, f);
-        std::copy_n(state, sd, f + K * od);
+        if (view_.agent_specific) {
+          constexpr int kPer = envsim::GlobalStateLayout::kPerUav;
+          for (int j = 0; j < K; ++j) {  // agent (k + j) mod K in place j
+            const int other = (k + j) % K;
+            std::copy_n(env_obs + other * od, od, f + j * od);
+            std::copy_n(state + other * kPer, kPer, f + K * od + j * kPer);
+          }
+          std::copy(state + K * kPer, state + sd, f + K * od + K * kPer);
+        } else {
+          std::copy_n(env_obs, K * od, f);
+          std::copy_n(state, sd, f + K * od);
+        }
         std::fill_n(f + K * od + sd, K, 0.0f);
         f[K * od + sd + k] = 1.0f;
       }

@@ -13,6 +13,11 @@
 //    within R_comm (the paper's ego graph drawing).
 //  - MLP critic input: [every agent's obs (K * obs_dim, zeros for the failed),
 //    the flat global state (zero-padded for failed UAVs), one-hot agent id].
+//    With `agent_specific` (the agent-specific global state of Yu et al.'s
+//    MAPPO) the same numbers in an order relative to agent k: the obs of
+//    agents k, k+1, ..., k-1 (mod K), the state's per-UAV blocks in that
+//    order, then the rest of the state and the one-hot id as before, so
+//    that a weight of the first layer always reads the same role.
 #ifndef SERVICES_LEARNER_MAPPO_ROLLOUT_H_
 #define SERVICES_LEARNER_MAPPO_ROLLOUT_H_
 
@@ -46,12 +51,17 @@ inline int FlatDim(int num_agents, int obs_dim, int state_dim) {
   return num_agents * obs_dim + state_dim + num_agents;
 }
 
+// How the critic's inputs are laid out beyond the critic's kind.
+struct CriticView {
+  bool in_range = false;        // TA-GAT: the mask keeps only the neighbours within R_comm
+  bool agent_specific = false;  // MLP: the flat input in the agent's own order (above)
+};
+
 class RolloutBuilder {
  public:
-  // `critic`: "tag" or "mlp"; E is the total over all envsims.  `in_range`:
-  // the TA-GAT mask keeps only the neighbours within R_comm.
+  // `critic`: "tag" or "mlp"; E is the total over all envsims.
   RolloutBuilder(const std::string& critic, int T, int E, int K, int obs_dim, int state_dim,
-                 bool in_range = false);
+                 CriticView view = {});
 
   // Starts a new rollout (keeps the buffers).
   void Reset();
@@ -61,7 +71,8 @@ class RolloutBuilder {
   Rollout& rollout() { return r_; }
 
  private:
-  bool tag_, in_range_;
+  bool tag_;
+  CriticView view_;
   int state_dim_;
   Rollout r_;
 };

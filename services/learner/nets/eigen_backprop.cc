@@ -365,7 +365,7 @@ CriticLossStats TagCriticHuberBackward(const TagCriticParams& p, const float* eg
                                        BackpropWorkspace* ws) {
   const int B = rows, S = slots, D = p.ego_enc.out, d = p.w_q.out;
   const size_t BS = static_cast<size_t>(B) * S, BD = static_cast<size_t>(B) * D;
-  const float scale = 1.0f / std::sqrt(static_cast<float>(d));
+  const float scale = d > 0 ? 1.0f / std::sqrt(static_cast<float>(d)) : 0.0f;
   // The module computes k_j = W_k h_j and v_j = W_v h_j + b_v for every slot.
   // By associativity the same values come from per-sample products:
   //   q . k_j = (W_k^T q) . h_j = u . h_j
@@ -378,30 +378,42 @@ CriticLossStats TagCriticHuberBackward(const TagCriticParams& p, const float* eg
   float* h_j = Grow(ws->h_j, BS * D);
   DenseForward(p.neigh_enc, neighbours, static_cast<int>(BS), h_j);
   Relu(h_j, BS * D);
-  float* q = Grow(ws->q, static_cast<size_t>(B) * d);
-  DenseForward(p.w_q, h_k, B, q);
-  float* u = Grow(ws->u, BD);  // u = q W_k: [B x d] [d x D]
-  Gemm(false, false, B, D, d, q, p.w_k.weight, 0.0f, u);
+  // With mean_pool the weights are the mask over the number present (no
+  // query or key: W_Q and W_K are absent, d is 0).
+  const bool mean = p.mean_pool;
+  float* q = mean ? nullptr : Grow(ws->q, static_cast<size_t>(B) * d);
+  float* u = mean ? nullptr : Grow(ws->u, BD);  // u = q W_k: [B x d] [d x D]
+  if (!mean) {
+    DenseForward(p.w_q, h_k, B, q);
+    Gemm(false, false, B, D, d, q, p.w_k.weight, 0.0f, u);
+  }
   float* alpha = Grow(ws->alpha, BS);
   float* hbar = Grow(ws->hbar, BD);
   CriticLossStats st;
   for (int b = 0; b < B; ++b) {
     float* e = alpha + static_cast<size_t>(b) * S;
     const ConstMapMat H(h_j + static_cast<size_t>(b) * S * D, S, D);
-    VecMap(e, S).noalias() = H * ConstVecMap(u + static_cast<size_t>(b) * D, D);
-    float m = -INFINITY;
-    for (int s = 0; s < S; ++s) {
-      // A large negative rather than -inf keeps an all-masked row finite.
-      e[s] = mask[static_cast<size_t>(b) * S + s] <= 0.5f ? -1e9f : e[s] * scale;
-      m = std::max(m, e[s]);
+    if (mean) {
+      int n = 0;
+      for (int s = 0; s < S; ++s) n += mask[static_cast<size_t>(b) * S + s] > 0.5f;
+      for (int s = 0; s < S; ++s)
+        e[s] = mask[static_cast<size_t>(b) * S + s] > 0.5f ? 1.0f / static_cast<float>(n) : 0.0f;
+    } else {
+      VecMap(e, S).noalias() = H * ConstVecMap(u + static_cast<size_t>(b) * D, D);
+      float m = -INFINITY;
+      for (int s = 0; s < S; ++s) {
+        // A large negative rather than -inf keeps an all-masked row finite.
+        e[s] = mask[static_cast<size_t>(b) * S + s] <= 0.5f ? -1e9f : e[s] * scale;
+        m = std::max(m, e[s]);
+      }
+      float sum = 0;
+      for (int s = 0; s < S; ++s) sum += (e[s] = std::exp(e[s] - m));
+      for (int s = 0; s < S; ++s) e[s] /= sum;
     }
-    float sum = 0;
-    for (int s = 0; s < S; ++s) sum += (e[s] = std::exp(e[s] - m));
     double ent = 0;
     int present = 0;
     for (int s = 0; s < S; ++s) {
-      e[s] /= sum;
-      ent -= e[s] * std::log(std::max(e[s], 1e-12f));
+      if (e[s] > 0) ent -= e[s] * std::log(std::max(e[s], 1e-12f));
       present += mask[static_cast<size_t>(b) * S + s] > 0.5f;
     }
     st.attention_entropy += ent;
@@ -445,11 +457,22 @@ CriticLossStats TagCriticHuberBackward(const TagCriticParams& p, const float* eg
   else std::fill(dh_k, dh_k + BD, 0.0f);
   float* dhbar = Grow(ws->dhbar, BD);
   DenseBackward(p.w_v, hbar, dc, B, dhbar);
+  float* dh_j = Grow(ws->dh_j, BS * D);
+  if (mean) {  // fixed weights: dh_j_s = alpha_s dhbar, and nothing to a score
+    for (int b = 0; b < B; ++b)
+      MapMat(dh_j + static_cast<size_t>(b) * S * D, S, D).noalias() =
+          ConstVecMap(alpha + static_cast<size_t>(b) * S, S) *
+          ConstVecMap(dhbar + static_cast<size_t>(b) * D, D).transpose();
+    ReluBackward(h_k, dh_k, BD);
+    ReluBackward(h_j, dh_j, BS * D);
+    DenseBackward(p.ego_enc, ego, dh_k, B, nullptr);
+    DenseBackward(p.neigh_enc, neighbours, dh_j, static_cast<int>(BS), nullptr);
+    return st;
+  }
   // dalpha_s = dc . v_s = dhbar . h_j_s + dc . b_v; then the softmax's
   // backward (a masked score was filled: no gradient), times 1 / sqrt(d).
   float* de = Grow(ws->de, BS);
   float* du = Grow(ws->du, BD);
-  float* dh_j = Grow(ws->dh_j, BS * D);
   for (int b = 0; b < B; ++b) {
     const ConstMapMat H(h_j + static_cast<size_t>(b) * S * D, S, D);
     const ConstVecMap dhbar_b(dhbar + static_cast<size_t>(b) * D, D);

@@ -65,6 +65,7 @@ ActorLossStats AttentionActorPpoBackward(const std::vector<DenseParams>& layers,
 struct TagCriticParams {
   DenseParams ego_enc, neigh_enc, w_q, w_k, w_v, w_self, head1, head2;
   bool ego_skip = true;
+  bool mean_pool = false;  // the mean of the present neighbours; w_q and w_k unused
 };
 
 struct CriticLossStats {

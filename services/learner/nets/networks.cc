@@ -121,13 +121,16 @@ TagCriticParams TagCriticImpl::Params() const {
   TagCriticParams p;
   p.ego_enc = DenseOf(ego_enc_);
   p.neigh_enc = DenseOf(neigh_enc_);
-  p.w_q = DenseOf(w_q_);
-  p.w_k = DenseOf(w_k_);
+  if (!o_.mean_pool) {
+    p.w_q = DenseOf(w_q_);
+    p.w_k = DenseOf(w_k_);
+  }
   p.w_v = DenseOf(w_v_);
   if (o_.ego_skip) p.w_self = DenseOf(w_self_);
   p.head1 = DenseOf(head1_);
   p.head2 = DenseOf(head2_);
   p.ego_skip = o_.ego_skip;
+  p.mean_pool = o_.mean_pool;
   return p;
 }
 
@@ -149,10 +152,12 @@ TagCriticImpl::TagCriticImpl(const TagCriticOptions& o) : o_(o) {
   neigh_enc_ = register_module("neigh_enc", torch::nn::Linear(o.neighbour_dim, o.hidden));
   // W_Q and W_K are plain matrices, as in the paper: a key bias would shift
   // every score of an ego equally, which the softmax cancels (no gradient).
-  w_q_ = register_module(
-      "w_q", torch::nn::Linear(torch::nn::LinearOptions(o.hidden, o.attn_dim).bias(false)));
-  w_k_ = register_module(
-      "w_k", torch::nn::Linear(torch::nn::LinearOptions(o.hidden, o.attn_dim).bias(false)));
+  if (!o.mean_pool) {
+    w_q_ = register_module(
+        "w_q", torch::nn::Linear(torch::nn::LinearOptions(o.hidden, o.attn_dim).bias(false)));
+    w_k_ = register_module(
+        "w_k", torch::nn::Linear(torch::nn::LinearOptions(o.hidden, o.attn_dim).bias(false)));
+  }
   w_v_ = register_module("w_v", torch::nn::Linear(o.hidden, o.hidden));
   if (o.ego_skip) w_self_ = register_module("w_self", torch::nn::Linear(o.hidden, o.hidden));
   head1_ = register_module("head1",
@@ -175,6 +180,24 @@ torch::Tensor TagCriticImpl::Forward(const CriticInput& in, const torch::Tensor&
   }
   const torch::Tensor h_k = torch::relu(ego_enc_->forward(in.ego));      // [B, D]
   const torch::Tensor h_j = torch::relu(neigh_enc_->forward(neighbours)); // [B, S, D]
+  torch::Tensor c;                                                        // [B, D]
+  if (o_.mean_pool) {
+    // W_V (mean of the present h_j) + b_V; the eigen engine's form too.
+    const torch::Tensor present = (mask > 0.5).to(torch::kFloat32);
+    const torch::Tensor alpha = present / present.sum(-1, true).clamp_min(1.0);
+    last_attention_ = alpha.detach();
+    last_mask_ = mask;
+    c = w_v_->forward((alpha.unsqueeze(-1) * h_j).sum(1));
+  } else {
+    c = Attend(h_k, h_j, mask);
+  }
+  const torch::Tensor fused = o_.ego_skip ? torch::cat({w_self_->forward(h_k), c}, -1) : c;
+  const torch::Tensor g = torch::relu(head1_->forward(fused));
+  return head2_->forward(g).squeeze(-1);
+}
+
+torch::Tensor TagCriticImpl::Attend(const torch::Tensor& h_k, const torch::Tensor& h_j,
+                                    const torch::Tensor& mask) {
   const torch::Tensor q = w_q_->forward(h_k);                             // [B, d]
   const torch::Tensor k = w_k_->forward(h_j);                             // [B, S, d]
   // q . k_j as multiply-and-sum: a batched matmul of [S, d] x [d, 1] blocks
@@ -187,10 +210,7 @@ torch::Tensor TagCriticImpl::Forward(const CriticInput& in, const torch::Tensor&
   const torch::Tensor alpha = torch::softmax(e, -1);
   last_attention_ = alpha.detach();
   last_mask_ = mask;
-  const torch::Tensor c = (alpha.unsqueeze(-1) * w_v_->forward(h_j)).sum(1);  // [B, D]
-  const torch::Tensor fused = o_.ego_skip ? torch::cat({w_self_->forward(h_k), c}, -1) : c;
-  const torch::Tensor g = torch::relu(head1_->forward(fused));
-  return head2_->forward(g).squeeze(-1);
+  return (alpha.unsqueeze(-1) * w_v_->forward(h_j)).sum(1);              // [B, D]
 }
 
 MlpCriticImpl::MlpCriticImpl(int flat_dim, int hidden) {

@@ -11,7 +11,10 @@
 // masked to the present neighbours (topology mask) and softmax-normalised,
 // gives c_neigh = sum_j alpha_kj W_V h_j; the dual-path fusion with the ego
 // skip connection is g_k = MLP_head([W_self h_k || c_neigh]) -> V_k
-// (`ego_skip` false: MLP_head(c_neigh), the ablation).
+// (`ego_skip` false: MLP_head(c_neigh), the ablation).  `mean_pool`: the
+// attention replaced by the plain mean over the present neighbours,
+// c_neigh = W_V (sum_j m_j h_j / sum_j m_j) + b_V, with no W_Q and W_K
+// (the attribution study's tag-mappo-mean; no neighbour present: b_V).
 // Random Observation Shuffling permutes the neighbour slots (and their mask)
 // per sample while the ego stays fixed.
 //
@@ -78,6 +81,7 @@ struct TagCriticOptions {
   int hidden = 64;      // D, width of h
   int attn_dim = 32;    // d_attn of queries and keys
   bool ego_skip = true; // fuse [W_self h_k || c_neigh]; false: c_neigh alone
+  bool mean_pool = false;  // the mean of the present neighbours instead of attention
 };
 
 class TagCriticImpl : public CriticImpl {
@@ -85,12 +89,16 @@ class TagCriticImpl : public CriticImpl {
   explicit TagCriticImpl(const TagCriticOptions& o);
   torch::Tensor Forward(const CriticInput& in, const torch::Tensor& perm) override;
   TagCriticParams Params() const;  // for eigen_backprop.h
-  // Attention weights alpha [B, S] of the last Forward (tests, diagnostics).
+  // Attention weights alpha [B, S] of the last Forward (tests, diagnostics;
+  // with mean_pool the mask over the number present).
   const torch::Tensor& last_attention() const { return last_attention_; }
   // The topology mask [B, S] of the last Forward, after ROS.
   const torch::Tensor& last_mask() const { return last_mask_; }
 
  private:
+  // The attention's c_neigh [B, D] (scaled dot-product, masked softmax).
+  torch::Tensor Attend(const torch::Tensor& h_k, const torch::Tensor& h_j, const torch::Tensor& mask);
+
   TagCriticOptions o_;
   torch::nn::Linear ego_enc_{nullptr}, neigh_enc_{nullptr};
   torch::nn::Linear w_q_{nullptr}, w_k_{nullptr}, w_v_{nullptr}, w_self_{nullptr};

@@ -30,6 +30,24 @@ StatusOr<std::string> CriticForMethod(const std::string& method) {
   return Status::Error("unknown method '" + method + "' (expected tag-mappo or mlp-mappo)");
 }
 
+Status CheckCriticSettings(const PpoConfig& ppo) {
+  // A setting of the other critic would be silently ignored: refuse it.
+  const bool tag = ppo.critic == "tag";
+  if (!tag && ppo.critic_pool != "attention")
+    return Status::Error("ppo.critic_pool=" + ppo.critic_pool +
+                         " is a setting of the TA-GAT critic (tag-mappo), not of mlp-mappo");
+  if (!tag && ppo.critic_neighbours != "all")
+    return Status::Error("ppo.critic_neighbours=" + ppo.critic_neighbours +
+                         " is a setting of the TA-GAT critic (tag-mappo), not of mlp-mappo");
+  if (tag && ppo.critic_state != "global")
+    return Status::Error("ppo.critic_state=" + ppo.critic_state +
+                         " is a setting of the MLP critic (mlp-mappo), not of tag-mappo");
+  if (tag && ppo.critic_input_norm)
+    return Status::Error(
+        "ppo.critic_input_norm=true is a setting of the MLP critic (mlp-mappo), not of tag-mappo");
+  return Status::Ok();
+}
+
 struct TrainingSession::Impl {
   SessionOptions opt;
   PpoConfig ppo;
@@ -52,6 +70,7 @@ StatusOr<std::unique_ptr<TrainingSession>> TrainingSession::Open(const SessionOp
   if (!critic.ok()) return critic.status();
   if (opt.num_envs < 1) return Status::Error("num_envs must be at least 1");
   ppo.critic = *critic;
+  if (Status v = CheckCriticSettings(ppo); !v.ok()) return v;
   UseOneThread();
 
   std::unique_ptr<TrainingSession> s(new TrainingSession);
@@ -66,7 +85,8 @@ StatusOr<std::unique_ptr<TrainingSession>> TrainingSession::Open(const SessionOp
       envsim::CriticGraphLayout::Slots(K), envsim::CriticGraphLayout::kNeighbourDim,
       FlatDim(K, spec.obs_dim, spec.state_dim), opt.seed);
   m.builder.emplace(ppo.critic, spec.episode_slots, opt.num_envs, K, spec.obs_dim, spec.state_dim,
-                    ppo.critic_neighbours == "in_range");
+                    CriticView{.in_range = ppo.critic_neighbours == "in_range",
+                               .agent_specific = ppo.critic_state == "agent_specific"});
   Status st = m.book.Open(
       opt, PpoConfigYaml(ppo), [&](const std::string& path) { return m.learner->Load(path, "trainer"); },
       "update,episodes_done,policy_version,policy_loss,value_loss,entropy,approx_kl,"

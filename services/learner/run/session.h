@@ -105,6 +105,9 @@ StatusOr<std::unique_ptr<LearnerSession>> OpenSession(const SessionOptions& opt,
 // "tag" for tag-mappo, "mlp" for mlp-mappo, error otherwise.
 StatusOr<std::string> CriticForMethod(const std::string& method);
 
+// Refuses a setting of the other critic than ppo.critic's (it would be ignored).
+Status CheckCriticSettings(const PpoConfig& ppo);
+
 class TrainingSession : public LearnerSession {
  public:
   static StatusOr<std::unique_ptr<TrainingSession>> Open(const SessionOptions& opt,

@@ -221,7 +221,7 @@ TEST(CriticNeighboursTest, InRangeNarrowsTheMaskToTheRangeFlag) {
   rec.neighbours[0 * nd + envsim::CriticGraphLayout::kInRange] = 1.0f;
   rec.neighbours[1 * nd + envsim::CriticGraphLayout::kInRange] = 0.0f;
   for (bool in_range : {false, true}) {
-    RolloutBuilder builder("tag", 1, 1, 2, od, sd, in_range);
+    RolloutBuilder builder("tag", 1, 1, 2, od, sd, CriticView{.in_range = in_range});
     builder.AddRow(0, 0, rec);
     const Rollout& r = builder.rollout();
     EXPECT_EQ(r.mask[0], 1.0f);
