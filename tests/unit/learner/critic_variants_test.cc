@@ -249,6 +249,12 @@ TEST(CriticInputNormTest, ACheckpointKeepsTheStatisticsAndNamesTheVariant) {
   MappoLearner b(MlpAs(true), 40, 11, 0, 0, 0, fd, 8);
   b.Load((dir / "a.pt").string());
   EXPECT_EQ(a.Values(scaled), b.Values(scaled));
+  // And they go on alike: the statistics' count weighs the next rollout.
+  Rollout next = FlatRollout(fd, 41);
+  for (float& x : next.flat) x = 5.0f * x - 2.0f;
+  a.Update(next, 0.5);
+  b.Update(next, 0.5);
+  EXPECT_EQ(a.Values(next), b.Values(next));
 
   PpoConfig plain;
   plain.critic = "mlp";
