@@ -7,19 +7,23 @@ results folders alone:
     PART = docs/results/<plan>-<date>/<part>[:<scenario>]   (default: every scenario in it)
 
 Each PART is a folder publish.py filled (evaluation.csv.gz, plan.yaml). Per
-regime, at the end of training, greedy, both failure settings averaged, as
-in evaluate.py: the paired difference TAG-MAPPO - MLP-MAPPO per phase in
-coverage (over the seeds both have, 95 % Student-t interval, bold when the
-interval clears 0), and P(TAG-MAPPO > MLP-MAPPO) over the regime's six tasks
-(phase x failure) in coverage and in reward with its stratified-bootstrap
-interval. The probability of improvement compares runs within a task only,
-so it needs no normalisation. And how even the TA-GAT critic's attention
-is at the end of training, the mechanism the paper argues through: its
-entropy over the nodes present divided by ln of their number (1: uniform,
-every neighbour weighed alike), over the stored updates of the last 20 %
-in the part's data/tag-mappo-<scenario>-s<seed>.updates.csv.gz, mean over
-seeds ("-" where the part holds no such data). The figure shows the coverage
-differences.
+regime, at the end of training, greedy: the difference TAG-MAPPO -
+MLP-MAPPO in coverage over all six tasks (phase x failure), over the tasks
+without and with a failure, and per phase (both failure settings
+averaged), each paired over training seeds with its 95 % interval from a
+bootstrap over seeds (a seed's tasks kept together) and the p of the exact
+sign-flip test over seeds (tagtools/seed_stats.py);
+P(TAG-MAPPO > MLP-MAPPO) over seed pairs of the six tasks' mean coverage,
+with its bootstrap over seeds. The tests are corrected for their number:
+the all-task differences, one per regime, by Holm (bold when the adjusted p
+is below 0.05); the per-phase differences, three per regime, by
+Benjamini-Hochberg (bold when q < 0.05). And how even the TA-GAT critic's
+attention is at the end of training, the mechanism the paper argues
+through: its entropy over the nodes present divided by ln of their number
+(1: uniform, every neighbour weighed alike), over the stored updates of
+the last 20 % in the part's data/tag-mappo-<scenario>-s<seed>.updates.csv.gz,
+mean over seeds ("-" where the part holds no such data). The figure shows
+the per-phase coverage differences.
 """
 import argparse
 import glob
@@ -34,7 +38,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from tagtools import evaluation  # noqa: E402
 from tagtools.fleets import fleet_size  # noqa: E402
 from tagtools.runs import read_csv_gz  # noqa: E402
-from tagtools.stats import TAIL_SHARE, paired_difference, probability_of_improvement_interval  # noqa: E402
+from tagtools import seed_stats  # noqa: E402
+from tagtools.stats import TAIL_SHARE  # noqa: E402
 from tagtools.tables import markdown_table  # noqa: E402
 
 REFERENCE, OTHER = "tag-mappo", "mlp-mappo"
@@ -56,14 +61,15 @@ def regime_of(plan):
     return fleet_size(plan.get("config"), plan.get("set") or []), failures, weight
 
 
-def task_matrix(final, method, scenario):
-    """[seeds, tasks] of one method over the scenario's phase x failure tasks
-    (seeds all tasks have), the tasks in evaluate.py's order so that the
-    bootstrap draws, and so the intervals, are its own."""
-    tasks = sorted((p, f) for p in evaluation.PHASES for f in evaluation.FAILURES)
+def task_means(final, method, scenario, tasks):
+    """{seed: mean over `tasks` (phase, failure)} of one method, over the
+    seeds every one of those tasks has."""
     per = [final.get((method, scenario, p, f), {}) for p, f in tasks]
-    seeds = sorted(set.intersection(*(set(d) for d in per)))
-    return np.array([[d[s] for d in per] for s in seeds], dtype=float)
+    seeds = set.intersection(*(set(d) for d in per)) if per else set()
+    return {s: float(np.mean([d[s] for d in per])) for s in seeds}
+
+
+ALL_TASKS = [(p, f) for p in evaluation.PHASES for f in evaluation.FAILURES]
 
 
 def attention_evenness(part, scenario):
@@ -110,53 +116,73 @@ def regime_rows(part, scenario_wanted):
         scenarios = [scenario_wanted]
     out = []
     for scenario in scenarios:
-        phases = {}
-        for phase in evaluation.PHASES:
-            phases[phase] = paired_difference(
-                evaluation.phase_by_seed(cover, REFERENCE, scenario, phase),
-                evaluation.phase_by_seed(cover, OTHER, scenario, phase))
-        p_cov = probability_of_improvement_interval(task_matrix(cover, REFERENCE, scenario),
-                                                    task_matrix(cover, OTHER, scenario))
-        p_rew = probability_of_improvement_interval(task_matrix(reward, REFERENCE, scenario),
-                                                    task_matrix(reward, OTHER, scenario))
+        def diff(tasks):
+            return seed_stats.paired(task_means(cover, REFERENCE, scenario, tasks),
+                                     task_means(cover, OTHER, scenario, tasks))
+        phases = {phase: diff([(phase, f) for f in evaluation.FAILURES])
+                  for phase in evaluation.PHASES}
+        by_failure = {f: diff([(p, f) for p in evaluation.PHASES]) for f in evaluation.FAILURES}
+        p_cov = seed_stats.probability_of_improvement(
+            task_means(cover, REFERENCE, scenario, ALL_TASKS),
+            task_means(cover, OTHER, scenario, ALL_TASKS))
         out.append({"part": part, "scenario": scenario, "uavs": uavs, "failures": failures,
                     "handoff_weight": weight, "episodes": plan.get("episodes"),
-                    "seeds": min(n for _, _, n in phases.values()), "phases": phases,
-                    "p_coverage": p_cov, "p_reward": p_rew,
-                    "attention": attention_evenness(part, scenario)})
+                    "all": diff(ALL_TASKS), "by_failure": by_failure, "phases": phases,
+                    "p_coverage": p_cov, "attention": attention_evenness(part, scenario)})
     return out
 
 
-def difference_text(mean, half, n):
-    if n < 2:
-        return f"{mean:+.3f} (n={n})"
-    text = f"{mean:+.3f} [{mean - half:+.3f}, {mean + half:+.3f}]"
-    return f"**{text}**" if mean - half > 0 or mean + half < 0 else text
+def difference_text(d, adjusted=None):
+    """mean [95 % interval] of a Bootstrap, bold when the corrected p (or q)
+    is below 0.05, which is then shown."""
+    lo, hi = d.interval()
+    text = f"{d.mean:+.3f} [{lo:+.3f}, {hi:+.3f}]"
+    if adjusted is None:
+        return text
+    text += f" ({adjusted:.2g})"
+    return f"**{text}**" if adjusted < 0.05 else text
+
+
+def correct(regimes):
+    """Holm over the all-task tests, Benjamini-Hochberg over the per-phase
+    ones; returns the adjusted p per regime and {(regime, phase): q}."""
+    holm = seed_stats.holm([g["all"].p for g in regimes])
+    keys = [(i, p) for i in range(len(regimes)) for p in evaluation.PHASES]
+    bh = seed_stats.benjamini_hochberg([regimes[i]["phases"][p].p for i, p in keys])
+    return holm, dict(zip(keys, bh))
 
 
 def report(regimes, root, command):
     header = ["K_U", "failures", "λ_ho", "scenario", "episodes", "seeds",
-              "Δ coverage standard", "Δ coverage merging", "Δ coverage evacuation",
-              "P(TAG > MLP) coverage", "P(TAG > MLP) reward", "TA-GAT attention H / ln n",
-              "folder"]
+              "Δ coverage, all tasks (Holm p)", "Δ without failure", "Δ with failure",
+              "Δ standard (BH q)", "Δ merging (BH q)", "Δ evacuation (BH q)",
+              "P(TAG > MLP) over seeds", "TA-GAT attention H / ln n", "folder"]
+    holm, bh = correct(regimes)
     table = []
-    for g in regimes:
+    for i, g in enumerate(regimes):
         cells = [str(g["uavs"]), g["failures"], f"{g['handoff_weight']:.3g}", g["scenario"],
-                 str(g["episodes"]), str(g["seeds"])]
-        cells += [difference_text(*g["phases"][p]) for p in evaluation.PHASES]
+                 str(g["episodes"]), str(g["all"].n), difference_text(g["all"], holm[i]),
+                 difference_text(g["by_failure"]["none"]), difference_text(g["by_failure"]["one"])]
+        cells += [difference_text(g["phases"][p], bh[(i, p)]) for p in evaluation.PHASES]
         cells += ["{:.2f} [{:.2f}, {:.2f}]".format(*g["p_coverage"]),
-                  "{:.2f} [{:.2f}, {:.2f}]".format(*g["p_reward"]),
                   "{:.2f} (n={})".format(*g["attention"]) if g["attention"] else "-"]
         name = "/".join(os.path.normpath(g["part"]).split(os.sep)[-2:])  # <plan>-<date>/<part>
         cells.append(f"[{name}]({os.path.relpath(g['part'], root)}/README.md)")
         table.append(cells)
+    n = len(regimes)
     return ["# Where the topology-aware critic wins: TAG-MAPPO against MLP-MAPPO by regime", "",
             "Generated from the committed results folders' `evaluation.csv.gz` and "
             "`plan.yaml` by", "", "```", command, "```", "", "Greedy evaluation apart from training, at the "
-            "end of training; Δ = TAG-MAPPO − MLP-MAPPO coverage per phase, both failure "
-            "settings averaged, paired over seeds with its 95 % Student-t interval (**bold**: "
-            "clear of 0); P over the six tasks (phase × failure) with its 95 % "
-            "stratified-bootstrap interval; TA-GAT attention H / ln n: the critic's attention "
+            "end of training; Δ = TAG-MAPPO − MLP-MAPPO coverage, paired over training seeds, "
+            f"with its 95 % interval from {seed_stats.REPS} bootstrap resamples of the seeds (a "
+            "seed's tasks kept together) and the p of the exact sign-flip test over seeds (with n "
+            "seeds it is at least 2 / 2^n: 0.0625 for 5): over all six tasks (phase × failure), over the three "
+            "tasks without a failure and the three with one, and per phase (both failure "
+            f"settings averaged). Corrected for the number of tests: the all-task column's {n} "
+            "tests by Holm (the adjusted p in brackets, **bold** below 0.05), the per-phase "
+            f"columns' {3 * n} by Benjamini-Hochberg (q in brackets, **bold** below 0.05). "
+            "P(TAG > MLP): over pairs of seeds of the six tasks' mean coverage, with its "
+            "bootstrap over seeds. TA-GAT attention H / ln n: the critic's attention "
             "entropy over the n nodes present divided by its largest value, ln n (1: every "
             "node weighed alike), over TAG-MAPPO's stored updates of the last 20 % of "
             "training, mean over seeds.", ""] + \
@@ -172,16 +198,17 @@ def figure(regimes, path):
     markers = {"standard": "o", "merging": "s", "evacuation": "^"}
     for i, g in enumerate(regimes):
         for phase in evaluation.PHASES:
-            mean, half, n = g["phases"][phase]
-            ax.errorbar(mean, i + offsets[phase], xerr=half if n > 1 else None,
+            d = g["phases"][phase]
+            lo, hi = d.interval()
+            ax.errorbar(d.mean, i + offsets[phase], xerr=[[d.mean - lo], [hi - d.mean]],
                         fmt=markers[phase], color=f"C{evaluation.PHASES.index(phase)}",
                         label=phase if i == 0 else None, capsize=2, ms=4)
     ax.axvline(0, color="grey", lw=0.8)
     ax.set_yticks(range(len(regimes)))
     ax.set_yticklabels([f"K_U={g['uavs']}, {g['failures'].split(',')[0]}, {g['scenario']} "
-                        f"(n={g['seeds']})" for g in regimes], fontsize=8)
+                        f"(n={g['all'].n})" for g in regimes], fontsize=8)
     ax.invert_yaxis()
-    ax.set_xlabel("coverage, TAG-MAPPO − MLP-MAPPO (greedy, end of training, 95 % CI)")
+    ax.set_xlabel("coverage, TAG-MAPPO − MLP-MAPPO (greedy, end of training, 95 % seed bootstrap)")
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -202,6 +229,8 @@ def main():
                 if not os.path.isfile(os.path.join(part, needed)):
                     raise ValueError(f"{part}: no {needed} (not a results folder of publish.py)")
             regimes += regime_rows(part, scenario or None)
+        if not regimes:
+            raise ValueError("no regime to report")
     except (ValueError, OSError, yaml.YAMLError) as e:
         print(f"regimes: error: {e}", file=sys.stderr)
         return 2

@@ -18,9 +18,18 @@
   step_k {step_count, metric lists} with absolute_metrics the last step's;
 - regimes.py on a results folder made here: MLP-MAPPO covers 0.5 in every
   task and seed, TAG-MAPPO 0.6/0.7/0.8 (seeds 1-3) in standard, 0.6 in
-  merging, 0.45 in evacuation: differences 0.2 +- t(0.975, 2) 0.1 / sqrt 3
-  = 0.248 (not clear of 0), +0.100 and -0.050 with no spread (clear), P =
-  (1 + 1 + 1 + 1 + 0 + 0) / 6 = 0.67; an earlier point, a zero-shot fleet
+  merging, 0.45 in evacuation; MLP-MAPPO 0.5 without a failure and 0.44
+  with one. Without a failure the seeds' differences are 0.05, 0.0833,
+  0.1167; a bootstrap mean of 3 seeds is the smallest (all three draws seed
+  1) with probability 1/27 > 2.5 %, so the 95 % interval is [smallest,
+  largest]: +0.083 [+0.050, +0.117]; with a failure 0.06 more: +0.143
+  [+0.110, +0.177]; over all tasks +0.113 [+0.080, +0.147]. Every seed's
+  difference has one sign, so of the 8 sign flips only the observed and
+  its mirror reach its size: p = 0.25 (one regime: Holm changes nothing),
+  not bold. Against MLP-MAPPO's 0.47 over both settings: standard +0.230
+  [+0.130, +0.330]; merging +0.130 and evacuation -0.020 with no spread;
+  each p 0.25, and their q by Benjamini-Hochberg over 3 tests: 0.25. P over seed pairs: every TAG-MAPPO seed above every MLP-MAPPO
+  seed, 1.00 [1.00, 1.00]; an earlier point, a zero-shot fleet
   and a baseline in the file change nothing; PART:urban leaves out the
   file's other scenario, a missing one is named, and so is the line of a
   value that is no number; the attention column: over the last 20 % of
@@ -46,6 +55,7 @@ sys.path.insert(0, os.path.join(os.path.abspath(sys.argv[1]), "deploy", "study")
 import evaluate  # noqa: E402
 import publish  # noqa: E402
 from tagtools import evaluation  # noqa: E402
+from tagtools import seed_stats  # noqa: E402
 from tagtools.stats import (_resampled, iqm, iqm_interval, probability_of_improvement)  # noqa: E402
 
 
@@ -72,6 +82,73 @@ class StatsTest(unittest.TestCase):
             self.assertTrue(set(r[:, 0]) <= {1.0, 2.0, 3.0})
         value, lo, hi = iqm_interval(np.full((4, 3), 2.0), reps=50)
         self.assertEqual((value, lo, hi), (2.0, 2.0, 2.0))
+
+
+class SeedStatsTest(unittest.TestCase):
+    """The attribution study's tests (tagtools/seed_stats.py) by hand."""
+
+    def test_holm_by_hand(self):
+        # p 0.01, 0.04, 0.03, 0.005 sorted: 0.005 x 4 = 0.02, 0.01 x 3 = 0.03,
+        # 0.03 x 2 = 0.06, 0.04 x 1 = 0.04 -> 0.06 (never below the one before).
+        self.assertEqual([round(x, 6) for x in seed_stats.holm([0.01, 0.04, 0.03, 0.005])],
+                         [0.03, 0.06, 0.06, 0.02])
+
+    def test_benjamini_hochberg_by_hand(self):
+        # sorted 0.005 x 4/1 = 0.02, 0.01 x 4/2 = 0.02, 0.03 x 4/3 = 0.04,
+        # 0.04 x 4/4 = 0.04; each the least of itself and those above it.
+        self.assertEqual([round(x, 6) for x in seed_stats.benjamini_hochberg([0.01, 0.04, 0.03, 0.005])],
+                         [0.02, 0.04, 0.04, 0.02])
+
+    def test_benjamini_hochberg_keeps_the_order(self):
+        # 0.01 x 3/1 = 0.03 is above 0.011 x 3/2 = 0.0165: it takes 0.0165.
+        self.assertEqual([round(x, 6) for x in seed_stats.benjamini_hochberg([0.01, 0.011, 0.04])],
+                         [0.0165, 0.0165, 0.04])
+
+    def test_the_paired_bootstrap_resamples_seeds_together(self):
+        # a - b = 1, 2, 3 on seeds 1-3 (seed 4 only in a: left out).  The
+        # resampled means lie in [1, 3]; each end has probability 1/27 > 2.5 %.
+        # Of the 8 sign flips only +++ and --- reach |mean| 2: p = 2 / 8.
+        d = seed_stats.paired({1: 11, 2: 12, 3: 13, 4: 99}, {1: 10, 2: 10, 3: 10})
+        self.assertEqual(d.n, 3)
+        self.assertAlmostEqual(d.mean, 2.0)
+        self.assertEqual(d.interval(), (1.0, 3.0))
+        self.assertEqual(d.p, 0.25)
+        # Paired: a seed's two values move together.  a = b + 1 on every seed
+        # gives exactly 1 in every resample (resampled apart, they would not).
+        self.assertEqual(seed_stats.paired({1: 11, 2: 12, 3: 13}, {1: 10, 2: 11, 3: 12}).interval(),
+                         (1.0, 1.0))
+        # Differences -1, +1: the flips give means -1, 0, 0, +1; |mean| >= 0 always.
+        self.assertEqual(seed_stats.paired({1: 0, 2: 2}, {1: 1, 2: 1}).p, 1.0)
+        # 5 seeds of one sign: 2 / 32, the least 5 seeds can give.
+        self.assertEqual(seed_stats.paired({s: 1.0 + s for s in range(5)}, {s: 0.0 for s in range(5)}).p,
+                         0.0625)
+
+    def test_an_independent_difference_resamples_each_side(self):
+        # x = {1, 1}, y = {0, 0, 0}: every resample gives 1.  Of the C(5, 2) = 10
+        # splits of the pool {1, 1, 0, 0, 0} only the observed one puts both
+        # ones on x's side (|difference| 1; the others give 1/2 - 1/3 or -2/3... ):
+        # splits: {1,1}: 1 - 0 = 1; {1,0} (6 of them): 0.5 - 1/3 = 0.167;
+        # {0,0} (3): 0 - 2/3 = -0.667.  Only 1 of 10 reaches 1: p = 0.1.
+        d = seed_stats.independent({1: 1.0, 2: 1.0}, {5: 0.0, 6: 0.0, 7: 0.0})
+        self.assertEqual((d.mean, d.interval()), (1.0, (1.0, 1.0)))
+        self.assertAlmostEqual(d.p, 0.1)
+        # Two arms' paired differences: {1: 0.5, 2: 0.5} against {3: 0, 4: 0}.
+        arm1 = seed_stats.differences({1: 1.0, 2: 1.5}, {1: 0.5, 2: 1.0})
+        self.assertEqual(arm1, {1: 0.5, 2: 0.5})
+        dd = seed_stats.independent(arm1, {3: 0.0, 4: 0.0})
+        self.assertEqual((dd.mean, dd.interval()), (0.5, (0.5, 0.5)))
+        # C(4, 2) = 6 splits; |difference| 0.5 for the observed and its mirror: 2 / 6.
+        self.assertAlmostEqual(dd.p, 1 / 3)
+
+    def test_the_verdict_rule(self):
+        self.assertEqual(seed_stats.verdict(0.1, 0.01, (0.05, 0.15)), "supported")
+        self.assertEqual(seed_stats.verdict(-0.1, 0.01, (-0.15, -0.05)), "contradicted")
+        self.assertEqual(seed_stats.verdict(0.01, 0.3, (-0.02, 0.029)), "no effect that matters")
+        self.assertEqual(seed_stats.verdict(0.01, 0.3, (-0.02, 0.031)), "inconclusive")
+
+    def test_probability_of_improvement_over_seed_pairs(self):
+        # X = {2, 3}, Y = {1, 3}: (2,1) 1, (2,3) 0, (3,1) 1, (3,3) 1/2 -> 0.625.
+        self.assertEqual(seed_stats.probability_of_improvement({1: 2, 2: 3}, {1: 1, 2: 3})[0], 0.625)
 
 
 class ScoreTest(unittest.TestCase):
@@ -154,15 +231,16 @@ class RegimesTest(unittest.TestCase):
                "evacuation": {1: 0.45, 2: 0.45, 3: 0.45}}
         rows = []
 
-        def add(method, scenario, seed, trained, phase, coverage):
+        def add(method, scenario, seed, trained, phase, coverage, with_failure=None):
             for failure in ("none", "one"):
+                c = with_failure if failure == "one" and with_failure is not None else coverage
                 for episode in (0, 1):
                     rows.append([method, scenario, seed, trained, phase, failure, episode,
-                                 100 * coverage, coverage, 0.5, 10, 1e4])
+                                 100 * c, c, 0.5, 10, 1e4])
         for phase, by_seed in tag.items():
             for seed, coverage in by_seed.items():
                 add("tag-mappo", "urban", seed, 2000, phase, coverage)
-                add("mlp-mappo", "urban", seed, 2000, phase, 0.5)
+                add("mlp-mappo", "urban", seed, 2000, phase, 0.5, with_failure=0.44)
                 add("tag-mappo", "urban", seed, 1000, phase, 0.0)  # an earlier point
                 add("mlp-mappo", "urban@k12", seed, 2000, phase, 0.9)  # another fleet
                 add("kmeans", "urban", seed, 0, phase, 0.99)
@@ -209,15 +287,17 @@ class RegimesTest(unittest.TestCase):
         self.assertEqual(len(rows), 1, lines)
         cells = [c.strip() for c in rows[0].strip("|").split("|")]
         self.assertEqual(cells[:6], ["8", "50%, staggered", "0.0294", "urban", "2000", "3"])
-        self.assertEqual(cells[6], "+0.200 [-0.048, +0.448]")
-        self.assertEqual(cells[7], "**+0.100 [+0.100, +0.100]**")
-        self.assertEqual(cells[8], "**-0.050 [-0.050, -0.050]**")
-        self.assertEqual(cells[9], "0.67 [0.67, 0.67]")
-        self.assertEqual(cells[10], "0.67 [0.67, 0.67]")
-        self.assertEqual(cells[11], "0.75 (n=2)")  # (0.5 + 1) / 2
+        self.assertEqual(cells[6], "+0.113 [+0.080, +0.147] (0.25)")
+        self.assertEqual(cells[7], "+0.083 [+0.050, +0.117]")  # without a failure
+        self.assertEqual(cells[8], "+0.143 [+0.110, +0.177]")  # with one
+        self.assertEqual(cells[9], "+0.230 [+0.130, +0.330] (0.25)")
+        self.assertEqual(cells[10], "+0.130 [+0.130, +0.130] (0.25)")
+        self.assertEqual(cells[11], "-0.020 [-0.020, -0.020] (0.25)")
+        self.assertEqual(cells[12], "1.00 [1.00, 1.00]")
+        self.assertEqual(cells[13], "0.75 (n=2)")  # (0.5 + 1) / 2
         done, lines = self.run_regimes(self.part + ":rural")
         rural = [c.strip() for c in [x for x in lines if x.startswith("| 8 ")][0].strip("|").split("|")]
-        self.assertEqual(rural[11], "-")  # no data of the scenario
+        self.assertEqual(rural[13], "-")  # no data of the scenario
 
     def test_a_value_that_is_no_number_is_named_by_line(self):
         path = os.path.join(self.part, "evaluation.csv.gz")
