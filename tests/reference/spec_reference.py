@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """Independent reference of `envsim evaluate`, written from
-../shared/spec/system-model.md in the spec's own terms (powers in dBm, path
+docs/model.md ("Channel" to "Reward", and "One slot, deterministic") in
+the model's own terms (powers in dBm, path
 losses in dB), with numpy.  Used by tests to check the C++ simulator.
 
     spec_reference.py SNAPSHOT.json      -> prints the spec's output keys as JSON

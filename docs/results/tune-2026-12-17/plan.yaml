@@ -1,4 +1,4 @@
-# The hyperparameter search of the tuned comparison (issue 22), run with
+# The hyperparameter search of the tuned comparison, run with
 #   /usr/bin/python3 deploy/study/experiments.py tune tune
 # Every learning method gets the same budget: `trials` trials, each trained
 # on the schedule of 1440 episodes (the paper's three phases at the same

@@ -1,5 +1,4 @@
-# A brief search at K_U = 16 (issue 23: "re-tune briefly where the fleet size
-# changes what works"), on the task of beyond-k16-f25-ho: 16 UAVs and 476 users
+# A brief search at K_U = 16, on the task of beyond-k16-f25-ho: 16 UAVs and 476 users
 # (deploy/configs/fleets/k16.yaml), 25 % of the fleet failing staggered in half
 # the episodes, the handoff weight scaled to the paper's users (0.1 x 140 / 476).
 # As the tune plan (deploy/tagtools/tuning.py): the same budget for TAG-MAPPO

@@ -1,5 +1,4 @@
-# A brief search at K_U = 8 (issue 23: "re-tune briefly where the fleet size
-# changes what works"), on the task of beyond-k8-f25: 8 UAVs and 252 users
+# A brief search at K_U = 8, on the task of beyond-k8-f25: 8 UAVs and 252 users
 # (deploy/configs/fleets/k8.yaml), 25 % of the fleet failing staggered in half
 # the episodes, the spec's handoff weight.  As tune-k16 (deploy/tagtools/tuning.py):
 # the same budget for TAG-MAPPO and MLP-MAPPO, successive halving from 320

@@ -1,4 +1,4 @@
-# The tuned comparison of issue 22: every learning method with the settings
+# The tuned comparison: every learning method with the settings
 # its own search found on equal budgets (plan `tune`, search of 68b5907:
 # docs/results/tune-2026-12-17/), 10 fresh seeds (the search's were 101 and
 # 102), the paper's schedule, greedy evaluation apart from training at 10

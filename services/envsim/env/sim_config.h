@@ -1,5 +1,5 @@
-// SimConfig: every parameter of ../shared/spec/system-model.md, with the
-// spec's defaults.  `ScenarioPreset("suburban")` gives a scenario's defaults;
+// SimConfig: every parameter of the system model (docs/model.md), with its
+// defaults.  `ScenarioPreset("suburban")` gives a scenario's defaults;
 // `LoadSimConfig(file, overrides)` reads a YAML file whose optional
 // `scenario:` key selects the preset that the file's other keys then override.
 //

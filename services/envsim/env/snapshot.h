@@ -1,5 +1,5 @@
 // Snapshot evaluation: one deterministic slot from a JSON description
-// (../shared/spec/system-model.md, section `envsim evaluate`).  Shadowing is
+// (docs/model.md, "One slot, deterministic: envsim evaluate").  Shadowing is
 // off and nothing is random; K_U and M are those of the snapshot.
 //
 //   {"scenario": "urban",

@@ -4,7 +4,7 @@
 // the UAV link is Al-Hourani et al., "Optimal LAP altitude for maximum
 // coverage", IEEE WCL 2014 (elevation-dependent LoS probability, mean excess
 // loss on top of free space), with a flat-top directional antenna pointing
-// straight down.  Formulas and defaults: ../shared/spec/system-model.md.
+// straight down.  Formulas and defaults: docs/model.md, "Channel".
 //
 // Node index 0 is the GBS, 1..K_U the UAVs (the spec's numbering).  Powers are
 // computed in linear milliwatts; PL = P_tx + G - P_rx holds in dB.

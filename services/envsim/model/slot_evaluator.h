@@ -2,7 +2,7 @@
 //
 // Given the received powers rx(m, k) of ChannelModel, the active set V(t)
 // (the GBS and the alive UAVs: a failed UAV neither serves nor interferes) and
-// the UAVs' speeds, it computes, as ../shared/spec/system-model.md says:
+// the UAVs' speeds, it computes, as docs/model.md says:
 // Max-RSSI association (ties to the lowest node index), SINR in linear mW with
 // every other active node interfering, rate R_m = B / N_k log2(1 + SINR),
 // R_sum, coverage, R_min, Jain's index, handoffs against the previous

@@ -6,7 +6,7 @@
 // uniform (rural): Gauss-Markov velocities (Liang & Haas, INFOCOM 1999) with a
 // per-user mean velocity.  Phases `merging` / `evacuation` send the centres
 // (rural: the mean velocities) straight toward / away from the map centre.
-// Parameters and details: ../shared/spec/system-model.md.
+// Parameters and details: docs/model.md, "Users and mobility".
 #ifndef SERVICES_ENVSIM_MODEL_USER_MOBILITY_H_
 #define SERVICES_ENVSIM_MODEL_USER_MOBILITY_H_
 

@@ -1,4 +1,4 @@
-// Run records: the files every run writes (../shared/spec/outputs.md).
+// Run records: the files every run writes (docs/outputs.md).
 //
 // EpisodeAccumulator sums one environment's slots into a metrics.csv row;
 // RunFolder creates runs/<name>/ with config.yaml, metrics.csv, trace.csv,

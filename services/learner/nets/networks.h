@@ -32,7 +32,7 @@
 namespace tag::learn {
 
 // One compute thread for LibTorch and for OpenBLAS: fastest at these sizes
-// (shared/notes/dependencies.md), and OpenBLAS's idle workers otherwise spin.
+// (measured on 2-core machines), and OpenBLAS's idle workers otherwise spin.
 // Also keeps freed tensor memory in the heap (see the .cc).
 void UseOneThread();
 
