@@ -240,6 +240,13 @@ add_test(NAME study_plans
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(study_plans PROPERTIES LABELS system TIMEOUT 120)
 
+# The repository stands alone: nothing refers outside it, every relative
+# link of its pages resolves (and its #anchor names a heading), no page
+# names an issue by number.
+add_test(NAME docs_stand_alone
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/docs_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs_stand_alone PROPERTIES LABELS system TIMEOUT 60)
+
 add_test(NAME study_stats
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/study_stats_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(study_stats PROPERTIES LABELS system TIMEOUT 60)

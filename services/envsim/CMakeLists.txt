@@ -11,7 +11,7 @@
 #
 # envsim_core (model/, env/, run/): the simulator as a pure library (Eigen,
 # yaml-cpp, nlohmann-json and common, incl. the Eigen policy): no DDS, no
-# protobuf, no LibTorch, no threads (CTest library_layering checks it).  The
+# protobuf, no LibTorch (CTest library_layering checks these three).  The
 # DDS node wraps it in a thin main.
 tag_cc_library(NAME envsim_core
   HDRS env/sim_config.h env/network_env.h env/vector_env.h env/step_record.h env/snapshot.h

@@ -4,7 +4,7 @@
 // (services/learner/mappo/rollout.h), so both paths train on identical data.
 //
 // Layout (E environments, K agents): obs[(e*K + k)*obs_dim], global_state
-// [e*state_dim], neighbours[((e*K + k)*K + s)*10], mask[(e*K + k)*K + s],
+// [e*state_dim], neighbours[((e*K + k)*K + s)*11] (kNeighbourDim), mask[(e*K + k)*K + s],
 // alive[e*K + k] (the UAV is up at this slot), acted[e*K + k] (its action came
 // from the policy: alive, and not late in a distributed run), actions/log_probs[e*K + k],
 // rewards[e] (the shared reward of the slot just stepped).
