@@ -32,7 +32,8 @@ from tagtools.stats import mean_and_ci, smooth  # noqa: E402
 from tagtools.study import open_study  # noqa: E402
 
 COLORS = {"tag-mappo": "#d62728", "mlp-mappo": "#1f77b4", "qmix": "#2ca02c",
-          "kmeans": "#ff7f0e", "hover": "#7f7f7f", "random": "#9467bd"}
+          "kmeans": "#ff7f0e", "greedy": "#000000", "hover": "#7f7f7f",
+          "random": "#9467bd"}
 TRAINING_FIGURES = [
     ("reward", "training_reward.png", "episode reward", 1.0),
     ("coverage", "training_coverage.png", "coverage", 1.0),

@@ -220,11 +220,119 @@ void KMeansController::Act(const UavNetworkEnv& env, std::vector<int>& actions) 
   }
 }
 
+double GreedyCoverageController::Score(const SlotMetrics& m, const SlotDetail& d,
+                                       double rate_threshold_bps) {
+  const double toward = (d.rate_bps / rate_threshold_bps).min(1.0).mean();
+  return m.coverage + 0.01 * toward;
+}
+
+void GreedyCoverageController::Reset(const UavNetworkEnv& env, uint64_t, int64_t) {
+  const SimConfig& cfg = env.config();
+  side_m_ = cfg.area.size_m;
+  altitude_m_ = cfg.uav.start_altitude_m;
+  if (!channel_) {
+    channel_ = std::make_unique<ChannelModel>(cfg);
+    evaluator_ = std::make_unique<SlotEvaluator>(cfg);
+    const int points = grid_side_ * grid_side_;
+    candidates_.x_m.resize(1 + points);
+    candidates_.y_m.resize(1 + points);
+    candidates_.z_m.resize(1 + points);
+    candidates_.x_m[0] = cfg.gbs.x_m;
+    candidates_.y_m[0] = cfg.gbs.y_m;
+    candidates_.z_m[0] = cfg.gbs.height_m;
+    for (int c = 0; c < points; ++c) {
+      const Eigen::Vector3d p = PointPosition(c);
+      candidates_.x_m[1 + c] = p.x();
+      candidates_.y_m[1 + c] = p.y();
+      candidates_.z_m[1 + c] = p.z();
+    }
+  }
+  point_.assign(env.spec().num_agents, -1);
+  alive_then_.clear();
+  slots_since_plan_ = 0;
+}
+
+Eigen::Vector3d GreedyCoverageController::PointPosition(int point) const {
+  // Cell centres of the grid over the area, at the take-off altitude.
+  return {(point % grid_side_ + 0.5) * side_m_ / grid_side_,
+          (point / grid_side_ + 0.5) * side_m_ / grid_side_, altitude_m_};
+}
+
+void GreedyCoverageController::Replan(const UavNetworkEnv& env) {
+  const SimConfig& cfg = env.config();
+  const int n = env.spec().num_agents, points = grid_side_ * grid_side_;
+  const UserPositions& users = env.users();
+  const Eigen::ArrayXd no_shadow = Eigen::ArrayXd::Ones(users.size());
+  channel_->ReceivedPowerMw(candidates_, users, no_shadow, rx_all_mw_);
+  std::vector<bool> active(n + 1, false);
+  active[0] = true;
+  for (int k = 0; k < n; ++k) active[k + 1] = env.UavAlive(k);
+  rx_mw_.resize(users.size(), n + 1);
+  rx_mw_.col(0) = rx_all_mw_.col(0);
+  for (int k = 0; k < n; ++k) {
+    if (!env.UavAlive(k)) {
+      rx_mw_.col(k + 1).setZero();  // inactive: masked by the evaluator anyway
+      continue;
+    }
+    if (point_[k] < 0) {  // the first plan: the grid point nearest the UAV
+      double best = std::numeric_limits<double>::infinity();
+      for (int c = 0; c < points; ++c) {
+        const double d = (PointPosition(c).head<2>() - env.uavs()[k].pos_m.head<2>()).squaredNorm();
+        if (d < best) {
+          best = d;
+          point_[k] = c;
+        }
+      }
+    }
+    rx_mw_.col(k + 1) = rx_all_mw_.col(1 + point_[k]);
+  }
+  const std::vector<double> speeds(n, 0.0);  // power does not enter the score
+  const std::vector<int> no_previous;        // nor do handoffs
+  const double threshold = cfg.reward.rate_threshold_bps;
+  double current = Score(evaluator_->Evaluate(rx_mw_, active, speeds, no_previous, detail_),
+                         detail_, threshold);
+  for (int pass = 0; pass < 2; ++pass)
+    for (int k = 0; k < n; ++k) {
+      if (!env.UavAlive(k)) continue;
+      int best = point_[k];
+      for (int c = 0; c < points; ++c) {
+        if (c == point_[k]) continue;
+        rx_mw_.col(k + 1) = rx_all_mw_.col(1 + c);
+        const double score =
+            Score(evaluator_->Evaluate(rx_mw_, active, speeds, no_previous, detail_), detail_,
+                  threshold);
+        if (score > current) {  // strictly better: a UAV keeps its point on a tie
+          current = score;
+          best = c;
+        }
+      }
+      point_[k] = best;
+      rx_mw_.col(k + 1) = rx_all_mw_.col(1 + best);
+    }
+}
+
+void GreedyCoverageController::Act(const UavNetworkEnv& env, std::vector<int>& actions) {
+  const int n = env.spec().num_agents;
+  std::vector<bool> alive(n);
+  for (int k = 0; k < n; ++k) alive[k] = env.UavAlive(k);
+  if (alive != alive_then_ || slots_since_plan_ >= replan_every_) {
+    Replan(env);
+    alive_then_ = alive;
+    slots_since_plan_ = 0;
+  }
+  ++slots_since_plan_;
+  actions.assign(n, kHoverAction);
+  for (int k = 0; k < n; ++k)
+    if (alive[k]) actions[k] = ActionToward(env.kinematics(), env.uavs()[k], PointPosition(point_[k]));
+}
+
 StatusOr<std::unique_ptr<Controller>> MakeController(const std::string& name) {
   if (name == "kmeans") return std::unique_ptr<Controller>(new KMeansController());
   if (name == "hover") return std::unique_ptr<Controller>(new HoverController());
   if (name == "random") return std::unique_ptr<Controller>(new RandomController());
-  return Status::Error("unknown controller '" + name + "' (expected kmeans, hover or random)");
+  if (name == "greedy") return std::unique_ptr<Controller>(new GreedyCoverageController());
+  return Status::Error("unknown controller '" + name +
+                       "' (expected kmeans, greedy, hover or random)");
 }
 
 StatusOr<PolicyWeights> ReadPolicyFile(const std::string& path, const EnvSpec& spec,

@@ -21,6 +21,8 @@
 #include "common/status.h"
 #include "services/envsim/model/random.h"
 #include "services/envsim/env/network_env.h"
+#include "services/envsim/model/channel_model.h"
+#include "services/envsim/model/slot_evaluator.h"
 
 namespace tag::envsim {
 
@@ -77,6 +79,49 @@ class KMeansController : public Controller {
   std::vector<int> label_;   // per user
 };
 
+// A greedy coverage planner, which models what K-Means ignores: the load a
+// node shares, the interference between nodes and the antennas' footprints.
+// Every `replan_every` slots, and whenever the alive fleet changes, it
+// places each alive UAV on a point of a grid_side x grid_side grid over the
+// area (cell centres, at the take-off altitude) by coordinate ascent: two
+// passes over the alive UAVs in index order, each moved to the grid point
+// that maximises the slot's coverage with the others where they are placed,
+// evaluated with the model's own association, SINR and rates at the users'
+// current positions (mean path loss: no shadowing), ties broken by the
+// users' rates toward R_th (each user's min(R_m / R_th, 1), weighted 0.01).
+// A UAV starts from its last point (from the point nearest it the first
+// time) and moves only for a better score.  Then each flies the action
+// toward its point, as K-Means flies toward its centroid.  No randomness.
+// (The attribution study's strong non-learning baseline.)
+class GreedyCoverageController : public Controller {
+ public:
+  explicit GreedyCoverageController(int grid_side = 12, int replan_every = 5)
+      : grid_side_(grid_side), replan_every_(replan_every) {}
+  std::string name() const override { return "greedy"; }
+  void Reset(const UavNetworkEnv& env, uint64_t run_seed, int64_t episode) override;
+  void Act(const UavNetworkEnv& env, std::vector<int>& actions) override;
+
+  // The score of an evaluated slot: coverage + 0.01 x mean(min(R_m / R_th, 1)).
+  static double Score(const SlotMetrics& m, const SlotDetail& d, double rate_threshold_bps);
+  // Each agent's grid point (-1: none) and the points' positions (x, y, z).
+  const std::vector<int>& point_of_agent() const { return point_; }
+  Eigen::Vector3d PointPosition(int point) const;
+
+ private:
+  void Replan(const UavNetworkEnv& env);
+
+  int grid_side_, replan_every_;
+  double side_m_ = 0, altitude_m_ = 0;  // the area's side and the take-off altitude
+  std::unique_ptr<ChannelModel> channel_;
+  std::unique_ptr<SlotEvaluator> evaluator_;
+  NodePositions candidates_;      // the GBS, then grid point c at column 1 + c
+  Eigen::ArrayXXd rx_all_mw_, rx_mw_;
+  SlotDetail detail_;
+  std::vector<int> point_;        // per agent
+  std::vector<bool> alive_then_;  // the alive fleet at the last plan
+  int slots_since_plan_ = 0;
+};
+
 // A trained policy (TAG-MAPPO, MLP-MAPPO or QMIX weights) run on each alive
 // agent's local observation, chosen by ChooseAction (common/action_choice.h)
 // as an actor process chooses: greedy (the most probable action, or for QMIX
@@ -101,7 +146,7 @@ class PolicyController : public Controller {
   std::vector<float> obs_, log_probs_;
 };
 
-// `kmeans`, `hover` or `random`.
+// `kmeans`, `greedy`, `hover` or `random`.
 StatusOr<std::unique_ptr<Controller>> MakeController(const std::string& name);
 
 // Reads a policy file (a PolicyBlob, e.g. <run>/policy.tagw) for `spec`'s

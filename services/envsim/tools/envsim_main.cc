@@ -42,8 +42,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember(ScenarioNames()));
   run->add_option("--config", config_path, "YAML config (its keys override the preset)");
   run->add_option("--set", overrides, "override a config key: key=value (repeatable)");
-  run->add_option("--controller", opt.controller, "kmeans, hover or random")
-      ->check(CLI::IsMember({"kmeans", "hover", "random"}));
+  run->add_option("--controller", opt.controller, "kmeans, greedy, hover or random")
+      ->check(CLI::IsMember({"kmeans", "greedy", "hover", "random"}));
   std::string policy_path;
   int policy_hidden = 64;
   std::string policy_arch = "mlp";

@@ -5,14 +5,15 @@
 namespace tag::envsim {
 namespace {
 
-double MeanCoverage(const std::string& name, const SimConfig& cfg, int episodes) {
+double MeanCoverage(const std::string& name, const SimConfig& cfg, int episodes,
+                    MobilityPhase phase = MobilityPhase::kStandard) {
   auto c = std::move(MakeController(name).value());
   UavNetworkEnv env(cfg);
   std::vector<int> actions;
   double cov = 0;
   int slots = 0;
   for (int e = 0; e < episodes; ++e) {
-    env.Reset(500 + e);
+    env.Reset(500 + e, phase);
     c->Reset(env, 0, e);
     while (!env.IsDone()) {
       c->Act(env, actions);
@@ -60,6 +61,52 @@ TEST(ControllersTest, KMeansReclustersIntoOneGroupFewerAfterAFailure) {
     env.Step(actions);
   }
   EXPECT_EQ(env.AliveCount(), 3);
+}
+
+// The greedy planner does not fail where K-Means does: in the merging
+// phase every group heads for the map's centre, where the GBS is, and
+// K-Means stacks the UAVs over the merged crowd, each interfering with the
+// others; the planner scores the interference and spreads them.  In the
+// standard phase it covers far more than hovering at the base.
+TEST(ControllersTest, GreedyCoversMoreThanKMeansInMergingAndFarMoreThanHover) {
+  SimConfig cfg = *ScenarioPreset("urban");
+  cfg.episode.slots = 100;
+  EXPECT_GT(MeanCoverage("greedy", cfg, 2, MobilityPhase::kMerging),
+            MeanCoverage("kmeans", cfg, 2, MobilityPhase::kMerging));
+  EXPECT_GT(MeanCoverage("greedy", cfg, 2), MeanCoverage("hover", cfg, 2) + 0.3);
+}
+
+TEST(ControllersTest, GreedyScoreIsCoverageAndAHundredthTowardTheThreshold) {
+  // Coverage 0.5; rates 0.5 and 2 Mbit/s against R_th 1 Mbit/s: min(., 1)
+  // gives 0.5 and 1, their mean 0.75, so 0.5 + 0.01 x 0.75 = 0.5075.
+  SlotMetrics m;
+  m.coverage = 0.5;
+  SlotDetail d;
+  d.rate_bps.resize(2);
+  d.rate_bps << 0.5e6, 2e6;
+  EXPECT_DOUBLE_EQ(GreedyCoverageController::Score(m, d, 1e6), 0.5075);
+}
+
+TEST(ControllersTest, GreedyPointsAreTheGridsCellCentresAtTakeOffAltitude) {
+  // 12 x 12 cells of 1000 / 12 m over the urban area: point 22 is column
+  // 10, row 1, centred at (10.5, 1.5) x 83.33 m = (875, 125), at 100 m.
+  const SimConfig cfg = *ScenarioPreset("urban");
+  UavNetworkEnv env(cfg);
+  env.Reset(1);
+  GreedyCoverageController g;
+  g.Reset(env, 0, 0);
+  const Eigen::Vector3d p = g.PointPosition(22);
+  EXPECT_NEAR(p.x(), 875.0, 1e-9);
+  EXPECT_NEAR(p.y(), 125.0, 1e-9);
+  EXPECT_NEAR(p.z(), 100.0, 1e-9);
+  // After a slot every alive UAV has a point, and flies toward it.
+  std::vector<int> actions;
+  g.Act(env, actions);
+  for (int k = 0; k < 4; ++k) {
+    ASSERT_GE(g.point_of_agent()[k], 0);
+    EXPECT_EQ(actions[k], ActionToward(env.kinematics(), env.uavs()[k],
+                                       g.PointPosition(g.point_of_agent()[k])));
+  }
 }
 
 TEST(ControllersTest, MatchingMinimisesTotalDistance) {
