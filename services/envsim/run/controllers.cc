@@ -1,6 +1,7 @@
 #include "services/envsim/run/controllers.h"
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <limits>
 #include <numeric>
@@ -231,6 +232,7 @@ void GreedyCoverageController::Reset(const UavNetworkEnv& env, uint64_t, int64_t
   side_m_ = cfg.area.size_m;
   altitude_m_ = cfg.uav.start_altitude_m;
   if (!channel_) {
+    grid_side_ = std::max(1, static_cast<int>(std::lround(side_m_ / cell_m_)));
     channel_ = std::make_unique<ChannelModel>(cfg);
     evaluator_ = std::make_unique<SlotEvaluator>(cfg);
     const int points = grid_side_ * grid_side_;

@@ -82,8 +82,9 @@ class KMeansController : public Controller {
 // A greedy coverage planner, which models what K-Means ignores: the load a
 // node shares, the interference between nodes and the antennas' footprints.
 // Every `replan_every` slots, and whenever the alive fleet changes, it
-// places each alive UAV on a point of a grid_side x grid_side grid over the
-// area (cell centres, at the take-off altitude) by coordinate ascent: two
+// places each alive UAV on a point of a grid over the area (the centres of
+// square cells about `cell_m` wide, 12 x 12 over the paper's 1000 m, 22 x 22
+// over 1844 m at 16 UAVs; at the take-off altitude) by coordinate ascent: two
 // passes over the alive UAVs in index order, each moved to the grid point
 // that maximises the slot's coverage with the others where they are placed,
 // evaluated with the model's own association, SINR and rates at the users'
@@ -95,8 +96,8 @@ class KMeansController : public Controller {
 // (The attribution study's strong non-learning baseline.)
 class GreedyCoverageController : public Controller {
  public:
-  explicit GreedyCoverageController(int grid_side = 12, int replan_every = 5)
-      : grid_side_(grid_side), replan_every_(replan_every) {}
+  explicit GreedyCoverageController(double cell_m = 1000.0 / 12, int replan_every = 5)
+      : cell_m_(cell_m), replan_every_(replan_every) {}
   std::string name() const override { return "greedy"; }
   void Reset(const UavNetworkEnv& env, uint64_t run_seed, int64_t episode) override;
   void Act(const UavNetworkEnv& env, std::vector<int>& actions) override;
@@ -110,7 +111,8 @@ class GreedyCoverageController : public Controller {
  private:
   void Replan(const UavNetworkEnv& env);
 
-  int grid_side_, replan_every_;
+  double cell_m_;
+  int grid_side_ = 0, replan_every_;
   double side_m_ = 0, altitude_m_ = 0;  // the area's side and the take-off altitude
   std::unique_ptr<ChannelModel> channel_;
   std::unique_ptr<SlotEvaluator> evaluator_;
