@@ -247,6 +247,14 @@ add_test(NAME docs_stand_alone
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/docs_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(docs_stand_alone PROPERTIES LABELS system TIMEOUT 60)
 
+# The attribution study's steps on a tiny plan trained here: collect takes
+# finished runs only and their exact rows and slot windows, report reads
+# them back, select-plan takes the two best trials at the last rung.
+add_test(NAME attribution_pipeline
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/attribution_test.py
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(attribution_pipeline PROPERTIES LABELS system TIMEOUT 300)
+
 add_test(NAME study_stats
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/study_stats_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(study_stats PROPERTIES LABELS system TIMEOUT 60)
