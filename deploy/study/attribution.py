@@ -2,8 +2,9 @@
 """The attribution study's own steps (docs/results/attribution-2026-12-25/PROTOCOL.md).
 
     attribution.py select-plan TUNE_ROOT --tune-plan P --out PLAN.yaml
-        the selection plan: for each learner of the tune plan, the two best
-        trials that reached the search's last rung, as arms <learner>-t<N>
+        the selection plan: for each learner of the tune plan, its search's
+        two best trials (ranked by the highest rung reached, then the value
+        there), as arms <learner>-t<N>
     attribution.py collect PLAN --runs-root R --out DIR
         each finished training run of PLAN (its training and every one of
         its evaluation runs complete) and each built-in controller's
@@ -49,31 +50,35 @@ FAMILY_ALPHA = 0.05
 
 # ---------------------------------------------------------------- select-plan
 
-def best_trials(tune_root, learner, last_rung, count=2):
-    """The `count` trials of the learner's search with the best value at the
-    last rung, best first: [(number, value, settings)]."""
+def best_trials(tune_root, learner, count=2):
+    """The `count` best trials of the learner's search, ranked by the highest
+    rung each reached, then by its value there (a trial that reached the
+    last rung before one pruned earlier): [(number, rung, value, settings)]."""
     import optuna
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.load_study(study_name=learner,
                               storage=f"sqlite:///{os.path.join(tune_root, 'optuna.db')}")
-    reached = [(t.number, t.intermediate_values[last_rung], t.user_attrs["settings"])
-               for t in study.trials if last_rung in t.intermediate_values]
-    return sorted(reached, key=lambda x: -x[1])[:count]
+    ranked = []
+    for t in study.trials:
+        if not t.intermediate_values or "settings" not in t.user_attrs:
+            continue
+        rung = max(t.intermediate_values)
+        ranked.append((t.number, rung, t.intermediate_values[rung], t.user_attrs["settings"]))
+    return sorted(ranked, key=lambda x: (-x[1], -x[2]))[:count]
 
 
 def cmd_select_plan(a):
     tune_plan = experiments.load_plan(a.tune_plan)
-    last = tune_plan["tune"]["episodes"]
     arms, lines = {}, []
     for learner in tune_plan["tune"]["methods"]:
         fixed = tune_plan["arms"].get(learner, {}).get("ppo", [])
         base = experiments.base_method(tune_plan, learner)
-        for number, value, settings in best_trials(a.tune_root, learner, last):
+        for number, rung, value, settings in best_trials(a.tune_root, learner):
             name = f"{learner}-t{number}"
             arms[name] = {"method": base, "ppo": list(settings) + list(fixed),
                           "description": f"{learner}, trial {number} of its search "
-                                         f"(objective {value:.1f} at {last} episodes)"}
-            lines.append(f"#   {name}: objective {value:.1f}")
+                                         f"(objective {value:.1f} at {rung} episodes)"}
+            lines.append(f"#   {name}: objective {value:.1f} at {rung} episodes")
     plan = {"name": os.path.splitext(os.path.basename(a.out))[0],
             "description": "the attribution study's selection at K_U = 16: each learner's two "
                            "best trials, 5000 episodes on the selection seeds, the tuning task",

@@ -16,9 +16,10 @@ plan trained here, checked against the run folders themselves:
   coverage over the last point's evaluation episodes, computed here from
   the metrics.csv files; its recovery column follows the protocol's rule on
   a hand-made window;
-- select-plan takes, of each learner's search, the two best trials among
-  those that reached the last rung (a better trial pruned earlier is not
-  one), as arms with the trial's settings and the learner's own.
+- select-plan takes, of each learner's search, the two best trials ranked
+  by the highest rung reached, then by the value there (a better value
+  pruned at the first rung comes after those that reached the last), as
+  arms with the trial's settings and the learner's own.
 """
 import csv
 import gzip
@@ -168,8 +169,12 @@ class AttributionTest(unittest.TestCase):
         for learner in ("tag-mappo", "mlp-mappo", "tag-mappo-mean", "mlp-mappo-as",
                         "mlp-mappo-as-narrow"):
             study = optuna.create_study(study_name=learner, storage=storage, direction="maximize")
-            # trial: (value at 320, value at 960 or None: pruned)
-            for i, (v320, v960) in enumerate([(10, 50), (99, None), (20, 70), (30, 60)]):
+            # trial: (value at 320, value at 960 or None: pruned).  For
+            # tag-mappo-mean one trial alone reaches 960: the second is the
+            # best of those pruned at 320.
+            trials = ([(10, 50), (99, None), (20, None)] if learner == "tag-mappo-mean"
+                      else [(10, 50), (99, None), (20, 70), (30, 60)])
+            for i, (v320, v960) in enumerate(trials):
                 t = study.ask()
                 t.set_user_attr("settings", [f"actor_lr=0.00{i + 1}"])
                 t.report(v320, 320)
@@ -186,7 +191,11 @@ class AttributionTest(unittest.TestCase):
         self.assertEqual(plan["methods"][:2], ["tag-mappo-t2", "tag-mappo-t3"])  # 70, 60; not 99
         self.assertEqual(plan["arms"]["mlp-mappo-as-t2"]["ppo"],
                          ["actor_lr=0.003", "critic_state=agent_specific", "critic_input_norm=true"])
-        self.assertEqual(plan["arms"]["tag-mappo-mean-t3"]["method"], "tag-mappo")
+        self.assertEqual([m for m in plan["methods"] if m.startswith("tag-mappo-mean-")],
+                         ["tag-mappo-mean-t0", "tag-mappo-mean-t1"])
+        self.assertEqual(plan["arms"]["tag-mappo-mean-t1"]["ppo"],
+                         ["actor_lr=0.002", "critic_pool=mean"])
+        self.assertEqual(plan["arms"]["tag-mappo-mean-t1"]["method"], "tag-mappo")
         self.assertEqual(plan["seeds"], [201, 202])
 
 
