@@ -255,6 +255,14 @@ add_test(NAME attribution_pipeline
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(attribution_pipeline PROPERTIES LABELS system TIMEOUT 300)
 
+# What the README and the docs show works as written: every named command
+# answers --help, the main job trains 16 episodes, every documented --set
+# and --ppo is taken, every key of docs/model.md exists.
+add_test(NAME doc_commands
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/doc_commands_test.py
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(doc_commands PROPERTIES LABELS system TIMEOUT 300 RUN_SERIAL TRUE)
+
 add_test(NAME study_stats
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/study_stats_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(study_stats PROPERTIES LABELS system TIMEOUT 60)

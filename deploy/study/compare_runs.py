@@ -30,10 +30,15 @@ def table(path, ignore):
 
 
 def main():
-    if len(sys.argv) != 3:
-        print(__doc__, file=sys.stderr)
-        return 2
-    a, b = sys.argv[1:]
+    import argparse
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("run_a", metavar="RUN_A")
+    p.add_argument("run_b", metavar="RUN_B")
+    args = p.parse_args()
+    a, b = args.run_a, args.run_b
+    for folder in (a, b):
+        if not os.path.isdir(folder):
+            p.error(f"{folder}: not a run folder")
     evaluation = not os.path.exists(os.path.join(a, "train.csv"))
     ignore = TIMINGS | ({"policy_version"} if evaluation else set())
     same = True
