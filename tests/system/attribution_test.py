@@ -187,7 +187,8 @@ class AttributionTest(unittest.TestCase):
         done = script("select-plan", tune_root, "--tune-plan", tune_plan, "--out", out)
         self.assertEqual(done.returncode, 0, done.stderr)
         import yaml
-        plan = yaml.safe_load(open(out))
+        with open(out) as f:
+            plan = yaml.safe_load(f)
         self.assertEqual(plan["methods"][:2], ["tag-mappo-t2", "tag-mappo-t3"])  # 70, 60; not 99
         self.assertEqual(plan["arms"]["mlp-mappo-as-t2"]["ppo"],
                          ["actor_lr=0.003", "critic_state=agent_specific", "critic_input_norm=true"])
@@ -197,6 +198,40 @@ class AttributionTest(unittest.TestCase):
                          ["actor_lr=0.002", "critic_pool=mean"])
         self.assertEqual(plan["arms"]["tag-mappo-mean-t1"]["method"], "tag-mappo")
         self.assertEqual(plan["seeds"], [201, 202])
+
+        # final-plans: each learner's candidate of the higher mean final
+        # coverage over both selection seeds, from collected files made here.
+        sel = os.path.join(self.tmp, "select-part")
+        os.makedirs(os.path.join(sel, "runs"))
+        coverage = {"tag-mappo-t2": (0.5, 0.7), "tag-mappo-t3": (0.65, 0.6),  # 0.6 against 0.625
+                    "tag-mappo-mean-t0": (0.4, 0.4), "tag-mappo-mean-t1": (0.41, 0.41)}
+        for arm in plan["methods"]:
+            for seed, cov in zip((201, 202), coverage.get(arm, (0.3, 0.3))):
+                attribution.write_csv_gz(
+                    os.path.join(sel, "runs", f"{arm}-urban-s{seed}.evaluation.csv.gz"),
+                    attribution.EVAL_COLUMNS,
+                    [[arm, "urban", seed, 5000, "standard", "none", 0, 1, cov, 0.5, 3, 1e5],
+                     [arm, "urban", seed, 4000, "standard", "none", 0, 1, 0.0, 0.5, 3, 1e5]])
+        plans = os.path.join(self.tmp, "plans")
+        os.makedirs(plans)
+        done = script("final-plans", sel, "--select-plan", out, "--tune-plan", tune_plan,
+                      "--out-dir", plans)
+        self.assertEqual(done.returncode, 0, done.stderr)
+        import experiments
+        f50 = experiments.load_plan(os.path.join(plans, "attribution-k16-f50.yaml"))
+        f0 = experiments.load_plan(os.path.join(plans, "attribution-k16-f0.yaml"))
+        self.assertEqual(f50["method_ppo"]["tag-mappo"], ["actor_lr=0.004"])  # t3: 0.625
+        self.assertEqual(f50["arms"]["tag-mappo-mean"]["ppo"], ["actor_lr=0.002", "critic_pool=mean"])
+        self.assertEqual(f50["arms"]["tag-mappo-frozen-critic"]["ppo"], ["actor_lr=0.004", "critic_lr=0"])
+        self.assertNotIn("tag-mappo-frozen-critic", f0["methods"])
+        self.assertIn("failure.mode=none", f0["set"])
+        self.assertEqual(f50["seeds"], list(range(1001, 1011)))
+        # A candidate short of a selection seed: no pick, said so.
+        os.remove(os.path.join(sel, "runs", "tag-mappo-t2-urban-s202.evaluation.csv.gz"))
+        done = script("final-plans", sel, "--select-plan", out, "--tune-plan", tune_plan,
+                      "--out-dir", plans)
+        self.assertEqual(done.returncode, 2)
+        self.assertIn("candidate tag-mappo-t2 has seeds [201], not [201, 202]", done.stderr)
 
 
 if __name__ == "__main__":
