@@ -59,7 +59,7 @@ from tagtools.runs import episodes_recorded, run_name  # noqa: E402
 ROOT = tp.ROOT
 PLAN_KEYS = {"name", "description", "methods", "scenarios", "seeds", "episodes", "envs",
              "checkpoint_every", "set", "ppo", "qmix", "resilience", "arms", "evaluation", "tune",
-             "method_ppo", "config"}
+             "method_ppo", "config", "preset"}
 ARM_KEYS = {"method", "ppo", "description"}
 RESILIENCE_KEYS = {"methods", "runs", "slots", "fail_slot", "phase", "seed_offset", "user_slots",
                    "variants"}
@@ -86,6 +86,11 @@ def load_plan(name_or_path):
     if unknown:
         raise PlanError(f"{path}: unknown key(s) {sorted(unknown)}; known: {sorted(PLAN_KEYS)}")
     plan.setdefault("name", os.path.splitext(os.path.basename(path))[0])
+    # The learners' settings preset under the plan's own (deploy/configs/learner/presets.yaml).
+    plan.setdefault("preset", "tuned")
+    if plan["preset"] not in tp.learner_presets():
+        raise PlanError(f"{path}: preset {plan['preset']!r} is not one of "
+                        f"{sorted(tp.learner_presets())} (deploy/configs/learner/presets.yaml)")
     plan.setdefault("envs", 8)
     plan.setdefault("checkpoint_every", 10)
     for key in ("set", "ppo", "qmix"):
@@ -259,12 +264,13 @@ def build_runs(plan, root, bin_dir, mode):
                     opts = plan["qmix"] if method == "qmix" else ppo_settings(plan, name)
                     flag = "--qmix" if method == "qmix" else "--ppo"
                     cmd = [sys.executable, tp.RUN_LOCAL,
-                           "--method", method, "--envs", str(plan["envs"]),
+                           "--method", method, "--preset", plan["preset"], "--envs", str(plan["envs"]),
                            "--checkpoint-every", str(plan["checkpoint_every"]),
                            "--bin-dir", bin_dir] + common + sum(([flag, o] for o in opts), [])
                     resumable = True
                 else:
-                    cmd = [learn, "train", "--method", method, "--envs", str(plan["envs"]),
+                    cmd = [learn, "train", "--method", method, "--preset", plan["preset"],
+                           "--envs", str(plan["envs"]),
                            "--checkpoint-every", str(plan["checkpoint_every"]), "--quiet"] + common
                     if "evaluation" in plan:
                         cmd += ["--snapshots", str(plan["evaluation"]["snapshots"])]

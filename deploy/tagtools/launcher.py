@@ -77,6 +77,9 @@ def parse_args(argv=None, description=None):
                    help="envsim asks for an actor's replacement after N slots in a row "
                         "unanswered with its liveliness asserted (default 20; 0: never)")
     p.add_argument("--set", action="append", default=[], help="simulator override key=value")
+    p.add_argument("--preset", default="tuned",
+                   help="the learner's settings: tuned (the default) or table2 (the paper's "
+                        "Table II); deploy/configs/learner/presets.yaml")
     p.add_argument("--ppo", action="append", default=[], help="MAPPO override key=value")
     p.add_argument("--qmix", action="append", default=[], help="QMIX override key=value")
     p.add_argument("--checkpoint-every", type=int, default=10)
@@ -307,7 +310,7 @@ class Launcher:
         # leaving, would write one file twice).
         summary = self.summary_path(f"{name}-{self.learner_strength}" if standby else name)
         return self.start(name, [tp.binary(a.bin_dir, "learner"), "--summary", summary,
-                                 "--method", a.method,
+                                 "--method", a.method, "--preset", a.preset,
                                  "--episodes", str(a.episodes), "--seed", str(a.seed),
                                  "--run-dir", self.run_dir, "--envsims", str(a.envsims),
                                  "--envs", str(a.envs), "--checkpoint-every",

@@ -35,3 +35,14 @@ def binary(bin_dir, name):
 def relative_binary(name):
     """`name`'s path inside any build folder, for messages."""
     return os.path.join(*BINARIES[name])
+
+
+PRESETS = os.path.join(ROOT, "deploy", "configs", "learner", "presets.yaml")
+
+
+def learner_presets():
+    """{preset: {method: {key: value}}} of deploy/configs/learner/presets.yaml,
+    the file the learner compiles in."""
+    import yaml
+    with open(PRESETS) as f:
+        return yaml.safe_load(f)

@@ -120,7 +120,8 @@ class Trainer:
     def train_command(self, folder, seed, settings, stop_at):
         flag = "--qmix" if self.base == "qmix" else "--ppo"
         cmd = [os.path.join(self.bin_dir, "services", "learner", "tag_learn"), "train",
-               "--method", self.base, "--scenario", self.tune["scenario"],
+               "--method", self.base, "--preset", self.plan.get("preset", "tuned"),
+               "--scenario", self.tune["scenario"],
                "--episodes", str(self.tune["episodes"]), "--stop-at", str(stop_at),
                "--envs", str(self.plan["envs"]), "--seed", str(seed), "--run-dir", folder,
                "--snapshots", "0", "--quiet"]

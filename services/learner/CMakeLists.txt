@@ -21,10 +21,16 @@ target_compile_options(tag_learn PUBLIC ${TORCH_CXX_FLAGS})
 
 # tools/: the two front ends, `tag_learn` (in-process) and `learner` (the
 # DDS service), and the training flags they share.
+# deploy/configs/learner/presets.yaml is compiled in (the study plans read
+# the same file), re-embedded whenever it changes.
+set(TAG_PRESETS_FILE ${PROJECT_SOURCE_DIR}/deploy/configs/learner/presets.yaml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${TAG_PRESETS_FILE})
+file(READ ${TAG_PRESETS_FILE} TAG_PRESETS_YAML)
+configure_file(tools/presets_yaml.cc.in ${CMAKE_CURRENT_BINARY_DIR}/presets_yaml.cc @ONLY)
 tag_cc_library(NAME training_flags
   HDRS tools/training_flags.h
-  SRCS tools/training_flags.cc
-  DEPS tag::learn CLI11::CLI11)
+  SRCS tools/training_flags.cc ${CMAKE_CURRENT_BINARY_DIR}/presets_yaml.cc
+  DEPS tag::learn CLI11::CLI11 yaml-cpp)
 tag_cc_binary(NAME learn_cli OUTPUT_NAME tag_learn SRCS tools/learn_main.cc
   DEPS tag::learn tag::training_flags)
 

@@ -20,6 +20,9 @@ episodes: 5000
 envs: 8
 checkpoint_every: 10
 set: []
+# The paper's Table II under the settings below (the built-in defaults
+# these runs were made with; the learner's default is now the tuned preset).
+preset: table2
 ppo: []
 qmix: []
 resilience:

@@ -22,6 +22,9 @@ checkpoint_every: 10
 set:
   - phase.merging_from_episode=320
   - phase.evacuation_from_episode=660
+# The paper's Table II under the settings below (the built-in defaults
+# these runs were made with; the learner's default is now the tuned preset).
+preset: table2
 ppo:
   - actor_lr=1e-3
   - entropy_start=0.01

@@ -1,5 +1,7 @@
 // PpoConfig: the MAPPO hyperparameters (defaults: the paper's Table II), in a
-// header without LibTorch so commands can parse and validate them.
+// header without LibTorch so commands can parse and validate them.  The
+// commands apply a preset over these first (services/learner/tools/
+// training_flags.h; deploy/configs/learner/presets.yaml): tuned by default.
 #ifndef SERVICES_LEARNER_MAPPO_MAPPO_CONFIG_H_
 #define SERVICES_LEARNER_MAPPO_MAPPO_CONFIG_H_
 
