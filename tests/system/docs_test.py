@@ -33,8 +33,7 @@ def tracked(*patterns):
 
 def anchor(heading):
     """GitHub's anchor of a Markdown heading's text."""
-    text = re.sub(r"[`*_]", "", heading.strip().lower())
-    text = re.sub(r"[^\w\- ]", "", text)
+    text = re.sub(r"[^\w\- ]", "", heading.strip().lower())  # \w keeps the underscores
     return text.replace(" ", "-")
 
 
@@ -101,9 +100,10 @@ class CheckerTest(unittest.TestCase):
         with tempfile.TemporaryDirectory() as tmp:
             os.makedirs(os.path.join(tmp, "docs"))
             with open(os.path.join(tmp, "docs", "a.md"), "w") as f:
-                f.write("# A page\n\n## The `envsim` command\n")
+                f.write("# A page\n\n## The `envsim` command\n\n## Training: `tag_learn train`\n")
             page = os.path.join(tmp, "README.md")
             text = ("[ok](docs/a.md) [ok too](docs/a.md#the-envsim-command) [web](https://x.org/y) "
+                    "[underscore](docs/a.md#training-tag_learn-train) "
                     "[here](#top) [gone](docs/b.md) [no anchor](docs/a.md#nowhere)\n"
                     "```\n[example](not/checked.md)\n```\n")
             self.assertEqual(bad_links(page, text),
