@@ -21,6 +21,7 @@ tag_cc_library(NAME policy
   SRCS policy.cc action_choice.cc
   DEPS tag::common Eigen3::Eigen)
 
+if(NOT TAG_PYTHON_ONLY)  # what only the services need: message checks, summaries, DDS
 # The receivers' checks of the wire contract's messages (no DDS).
 tag_cc_library(NAME wire_checks
   HDRS wire_checks.h
@@ -40,3 +41,4 @@ tag_cc_library(NAME dds
   HDRS dds/dds.h dds/topics.h dds/thread_id_cache.h
   SRCS dds/dds.cc dds/thread_id_cache.cc
   DEPS tag::common tag::idl tag::run_summary spdlog::spdlog ${CMAKE_DL_LIBS})
+endif()

@@ -264,6 +264,13 @@ add_test(NAME doc_commands
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(doc_commands PROPERTIES LABELS system TIMEOUT 300 RUN_SERIAL TRUE)
 
+# pip install . and a wheel, offline, into throwaway venvs; tagenv imported
+# and an episode run from outside the source tree (a venv without it: the
+# control).
+add_test(NAME tagenv_pip_install
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/tagenv_install_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(tagenv_pip_install PROPERTIES LABELS system TIMEOUT 900)
+
 add_test(NAME study_stats
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/study_stats_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(study_stats PROPERTIES LABELS system TIMEOUT 60)

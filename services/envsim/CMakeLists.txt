@@ -24,7 +24,9 @@ tag_cc_library(NAME envsim_core
        model/user_mobility.cc model/uav_kinematics.cc model/random.cc
   DEPS tag::common tag::policy Eigen3::Eigen nlohmann_json::nlohmann_json)
 
-tag_cc_binary(NAME envsim SRCS tools/envsim_main.cc DEPS tag::envsim_core CLI11::CLI11)
+if(NOT TAG_PYTHON_ONLY)
+  tag_cc_binary(NAME envsim SRCS tools/envsim_main.cc DEPS tag::envsim_core CLI11::CLI11)
+endif()
 
 # The channel kernel alone is built with -ffast-math so GCC vectorises its
 # exp/asin/log through glibc's libmvec (see model/channel_kernel.h).  Its
@@ -44,6 +46,7 @@ set_source_files_properties(model/random.cc PROPERTIES
 
 # node/: the envsim's wire codecs (the rollout step, which envsim and the
 # learner share, and the live view's fleet frame) and the DDS node.
+if(NOT TAG_PYTHON_ONLY)
 tag_cc_library(NAME rollout_codec
   HDRS node/rollout_codec.h node/fleet_frame.h
   SRCS node/rollout_codec.cc node/fleet_frame.cc
@@ -58,4 +61,6 @@ tag_cc_binary(NAME envsim_node_cli OUTPUT_NAME envsim_node SRCS tools/envsim_nod
 
 # python/: tagenv, the simulator as a PettingZoo ParallelEnv and a batched
 # vector env (pybind11).
+endif()
+
 add_subdirectory(python)
