@@ -16,12 +16,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-TagCriticImpl MeanCritic(bool ego_skip, bool mean_pool) {
+TagCriticImpl MeanCritic(bool ego_skip, bool mean_pool, int ego_dim = 6, int hidden = 16) {
   TagCriticOptions o;
-  o.ego_dim = 6;
+  o.ego_dim = ego_dim;
   o.neighbour_dim = 11;
-  o.hidden = 16;
-  o.attn_dim = 8;
+  o.hidden = hidden;
+  o.attn_dim = hidden / 2;
   o.ego_skip = ego_skip;
   o.mean_pool = mean_pool;
   return TagCriticImpl(o);
@@ -87,14 +87,7 @@ TEST(MeanPoolTest, TheEigenPassMatchesAutograd) {
   for (bool ego_skip : {true, false}) {
     torch::manual_seed(ego_skip ? 21 : 22);
     const int B = 29, S = 4;
-    TagCriticOptions o;
-    o.ego_dim = 23;
-    o.neighbour_dim = 11;
-    o.hidden = 64;
-    o.attn_dim = 32;
-    o.ego_skip = ego_skip;
-    o.mean_pool = true;
-    TagCriticImpl critic(o);
+    TagCriticImpl critic = MeanCritic(ego_skip, true, 23, 64);
     CriticInput in;
     in.ego = torch::randn({B, 23});
     in.neighbours = torch::randn({B, S, 11});
