@@ -21,16 +21,16 @@ BUILD_PACKAGES=(
   libtorch-dev libopenblas0-pthread
   libgtest-dev libgmock-dev libbenchmark-dev libboost-dev
   python3 python3-dev pybind11-dev python3-numpy python3-scipy python3-matplotlib python3-yaml python3-optuna python3-sklearn
-  python3-venv python3-pip python3-setuptools python3-wheel python3-build
 )
 # ... what only the tests add: fuzzers (clang), namespaces, DDS Security
 # certificates, the live view's client and browser, containers (podman with
-# runc, a debootstrapped base image) ...
+# runc, a debootstrapped base image), tagenv's pip install and wheel ...
 TEST_PACKAGES=(
   clang libclang-rt-14-dev
   iproute2 procps openssl
   python3-torch python3-websockets chromium chromium-driver python3-selenium
   podman runc debootstrap
+  python3-venv python3-pip python3-setuptools python3-wheel python3-build
 )
 # ... and what the services need at run time, without compilers (the
 # container image's final stage: deploy/containers/Dockerfile).

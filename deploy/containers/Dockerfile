@@ -20,6 +20,8 @@ COPY cmake cmake
 COPY idl idl
 COPY common common
 COPY services services
+# The learner's settings presets, compiled into the learner.
+COPY deploy/configs/learner deploy/configs/learner
 # ccache's files survive between builds of the image (BuildKit and podman).
 RUN --mount=type=cache,target=/root/.cache/ccache bash deploy/setup.sh services
 
