@@ -51,17 +51,43 @@ BatchedEnv::~BatchedEnv() {
   for (std::thread& t : workers_) t.join();
 }
 
-void BatchedEnv::Reset() {
+namespace {
+// Holds `flag` for one call, if no other call holds it.
+class OneCall {
+ public:
+  explicit OneCall(std::atomic<bool>& flag) : flag_(flag) {
+    bool expected = false;
+    held_ = flag_.compare_exchange_strong(expected, true);
+  }
+  ~OneCall() {
+    if (held_) flag_ = false;
+  }
+  bool held() const { return held_; }
+
+ private:
+  std::atomic<bool>& flag_;
+  bool held_ = false;
+};
+}  // namespace
+
+bool BatchedEnv::Reset(std::string* error) {
+  const OneCall call(in_call_);
+  if (!call.held()) {
+    *error = kBusyError;
+    return false;
+  }
   batch_ = 0;
   StartBatch();
   batch_ended_ = false;
+  return true;
 }
 
 void BatchedEnv::StartBatch() {
   const int64_t first = batch_ * num_envs();
-  const MobilityPhase phase = phase_ ? *phase_ : PhaseForEpisode(first, schedule_);
   for (int i = 0; i < num_envs(); ++i) {
     episode_[i] = first + i;
+    // Each episode in its own phase: at a schedule boundary a batch mixes two.
+    const MobilityPhase phase = phase_ ? *phase_ : PhaseForEpisode(first + i, schedule_);
     envs_[i].Reset(EpisodeSeed(seed_, static_cast<uint64_t>(first + i)), phase);
     acc_[i] = EpisodeAccumulator();
     WriteOutputs(i);
@@ -71,7 +97,13 @@ void BatchedEnv::StartBatch() {
   }
 }
 
-bool BatchedEnv::Step(const int32_t* actions, std::string* error) {
+bool BatchedEnv::Step(const int32_t* actions, std::string* error, bool* busy) {
+  const OneCall call(in_call_);
+  if (busy) *busy = !call.held();
+  if (!call.held()) {
+    *error = kBusyError;
+    return false;
+  }
   const int k_u = spec().num_agents;
   for (int i = 0; i < num_envs(); ++i)
     for (int k = 0; k < k_u; ++k) {

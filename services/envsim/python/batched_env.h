@@ -19,6 +19,7 @@
 #ifndef SERVICES_ENVSIM_PYTHON_BATCHED_ENV_H_
 #define SERVICES_ENVSIM_PYTHON_BATCHED_ENV_H_
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
@@ -40,8 +41,8 @@ const char* BatchMetricName(int metric);  // "coverage", "energy_efficiency_bps_
 
 class BatchedEnv {
  public:
-  // `phase` empty: each batch in the phase of its first episode under
-  // cfg.phase (the paper's schedule); otherwise that phase throughout.
+  // `phase` empty: each episode in its own phase under cfg.phase (the
+  // paper's schedule), as `envsim run` plays it; otherwise that phase throughout.
   BatchedEnv(const SimConfig& cfg, int num_envs, uint64_t seed, int num_threads,
              std::optional<MobilityPhase> phase);
   ~BatchedEnv();
@@ -52,12 +53,20 @@ class BatchedEnv {
   const EnvSpec& spec() const { return envs_.front().spec(); }
   int num_threads() const { return static_cast<int>(workers_.size()) + 1; }
 
-  // Starts batch 0 (episodes 0 .. N - 1) again.
-  void Reset();
+  // An env serves one caller at a time: a Step or Reset that finds another
+  // one running (from another thread) does nothing and says so.
+  static constexpr const char* kBusyError =
+      "another step() or reset() of this env is running in another thread: an env serves one "
+      "thread at a time (give each thread an env of its own)";
+
+  // Starts batch 0 (episodes 0 .. N - 1) again; false (`error` kBusyError)
+  // if another call is running.
+  bool Reset(std::string* error);
   // One slot of every environment; `actions` holds N * K_U actions, env-major,
   // each checked first (an error names the env, the agent and the value).
-  // Returns false, with `error` set, without stepping anything on bad input.
-  bool Step(const int32_t* actions, std::string* error);
+  // Returns false, with `error` set, without stepping anything on bad input,
+  // or when another call is running (`*busy` set).
+  bool Step(const int32_t* actions, std::string* error, bool* busy = nullptr);
 
   // Arrays of the last Step (or Reset), row-major.
   const std::vector<float>& observations() const { return obs_; }    // N x K x obs_dim
@@ -82,6 +91,7 @@ class BatchedEnv {
   void WriteOutputs(int i);
   void WorkerLoop(int block);
 
+  std::atomic<bool> in_call_{false};  // a Step or Reset is running
   std::vector<UavNetworkEnv> envs_;
   std::vector<EpisodeAccumulator> acc_;
   uint64_t seed_;

@@ -8,6 +8,7 @@
 #include <pybind11/stl.h>
 
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -282,7 +283,12 @@ PYBIND11_MODULE(_core, m) {
            }),
            py::arg("config"), py::arg("num_envs"), py::arg("seed"), py::arg("num_threads") = 1,
            py::arg("phase") = "schedule")
-      .def("reset", &BatchedEnv::Reset)
+      .def("reset",
+           [](BatchedEnv& b) {
+             std::string error;
+             if (!b.Reset(&error)) throw std::runtime_error(error);
+           },
+           "back to batch 0; RuntimeError if another call of this env is running")
       .def("step",
            [](BatchedEnv& b, const py::array_t<int32_t, py::array::c_style | py::array::forcecast>& a) {
              const int n = b.num_envs(), k_u = b.spec().num_agents;
@@ -290,11 +296,12 @@ PYBIND11_MODULE(_core, m) {
                throw py::value_error("actions must be an [" + std::to_string(n) + ", " + std::to_string(k_u) +
                                      "] integer array");
              std::string error;
-             bool ok;
+             bool ok, busy = false;
              {
                py::gil_scoped_release release;
-               ok = b.Step(a.data(), &error);
+               ok = b.Step(a.data(), &error, &busy);
              }
+             if (busy) throw std::runtime_error(error);
              if (!ok) throw py::value_error(error);
              return BatchArrays(b);
            }, py::arg("actions"),

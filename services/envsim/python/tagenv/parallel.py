@@ -19,6 +19,8 @@ on to the next episode of the same run; episode n of run S is the episode
 `envsim run --seed S` records as episode n (EpisodeSeed(S, n)), in the phase
 the paper's schedule gives episode n unless `phase` is fixed.
 """
+import threading
+
 import numpy as np
 
 from . import _core
@@ -73,6 +75,51 @@ def settings_list(settings):
     return out
 
 
+BUSY = ("another step() or reset() of this env is running in another thread: an env serves one "
+        "thread at a time (give each thread an env of its own)")
+
+
+class OneCall:
+    """Holds an env for one step() or reset(); a second concurrent call is a
+    RuntimeError naming the cause, never a hang or mixed-up data."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+
+    def __enter__(self):
+        if not self._lock.acquire(blocking=False):
+            raise RuntimeError(BUSY)
+        return self
+
+    def __exit__(self, *exc):
+        self._lock.release()
+        return False
+
+
+def check_seed(seed):
+    """The run seed of reset(seed=...): None or a non-negative integer below
+    2**63 (not a bool, not a float), else a ValueError naming it."""
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+        raise ValueError(f"seed must be a non-negative integer, not {seed!r}")
+    if not 0 <= int(seed) < 2**63:
+        raise ValueError(f"seed must be a non-negative integer below 2**63, not {int(seed)}")
+    return int(seed)
+
+
+def check_options(options, known):
+    """reset's options: None or a dict of known keys, else a ValueError naming them."""
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise ValueError(f"options must be a dict, not {type(options).__name__}")
+    unknown = sorted(set(options) - set(known))
+    if unknown:
+        raise ValueError(f"unknown reset option(s) {unknown}; known: {sorted(known) or 'none'}")
+    return options
+
+
 def _action_value(agent, value):
     """The action as an int, or a ValueError naming the agent and the value."""
     if isinstance(value, np.ndarray) and value.shape == ():
@@ -102,6 +149,7 @@ class TagParallelEnv(_Base):
                              "never returns; use tagenv.vector_env, whose alive masks show a UAV back")
         self.phase = phase
         self._core = _core.Env(self.config)
+        self._one_call = OneCall()
         k = self.config.num_agents
         self.possible_agents = [f"uav_{i}" for i in range(k)]
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
@@ -127,18 +175,26 @@ class TagParallelEnv(_Base):
         return self._core
 
     def reset(self, seed=None, options=None):
-        options = options or {}
+        with self._one_call:
+            return self._reset(seed, options)
+
+    def _reset(self, seed, options):
+        # Every input checked before anything changes: a refused call leaves the env as it was.
+        seed = check_seed(seed)
+        options = check_options(options, ("phase",))
+        phase = options.get("phase", self.phase)
+        if phase != "schedule" and phase not in _core.phases:
+            raise ValueError(f"phase {phase!r}: one of schedule, {', '.join(_core.phases)}")
         if seed is not None:
-            self.run_seed, self.episode = int(seed), 0
+            run_seed, episode = seed, 0
         elif self.run_seed is None:
-            self.run_seed, self.episode = int(np.random.SeedSequence().entropy % 2**63), 0
+            run_seed, episode = int(np.random.SeedSequence().entropy % 2**63), 0
         else:
-            self.episode += 1
-        phase = options.get("phase", self.phase) if isinstance(options, dict) else self.phase
+            run_seed, episode = self.run_seed, self.episode + 1
         if phase == "schedule":
-            phase = _core.phase_for_episode(self.episode, self.config)
-        self.current_phase = phase
-        self._core.reset(_core.episode_seed(self.run_seed, self.episode), phase)
+            phase = _core.phase_for_episode(episode, self.config)
+        self._core.reset(_core.episode_seed(run_seed, episode), phase)
+        self.run_seed, self.episode, self.current_phase = run_seed, episode, phase
         alive = self._core.alive()
         self.agents = [a for a in self.possible_agents if alive[self._index[a]]]
         obs = self._core.observations()
@@ -147,6 +203,10 @@ class TagParallelEnv(_Base):
         return observations, infos
 
     def step(self, actions):
+        with self._one_call:
+            return self._step(actions)
+
+    def _step(self, actions):
         if not self.agents:
             raise ValueError("step() after the episode ended (every UAV terminated or truncated): "
                              "call reset()")

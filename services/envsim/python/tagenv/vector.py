@@ -10,19 +10,21 @@ to the episode's end, or until it comes back when failure.recover_after_slots
 is set); truncated bool [N] (the episode reached T slots);
 info["state"] float32 [N, state_dim], info["alive"] bool [N, K],
 info["metrics"] float64 [N, len(metric_names)] (columns: tagenv.metric_names),
-info["episode"] int64 [N] (the episode each env runs).
+info["episode"] int64 [N] (the episode each env runs).  One env serves one
+thread at a time: a step() or reset() while another runs is a RuntimeError.
 
 Same-step reset: all episodes last T slots, so the batch ends together; the
 step that ends it returns the next batch's first observations, truncated all
 true, and info["final_observation"], info["final_state"] and
 info["episode_metrics"] (the ended episodes' metrics.csv rows).  Batch b runs
-episodes b*N .. b*N+N-1 of run `seed`, env i episode b*N+i, exactly the
-episodes `envsim run --seed` records, whatever num_threads.
+episodes b*N .. b*N+N-1 of run `seed`, env i episode b*N+i, each in its own
+phase of the schedule: exactly the episodes `envsim run --seed` records,
+whatever num_threads.
 """
 import numpy as np
 
 from . import _core
-from .parallel import settings_list
+from .parallel import OneCall, check_options, check_seed, settings_list
 from .spaces import Box, Discrete, observation_bounds
 
 
@@ -38,6 +40,7 @@ class TagVectorEnv:
         self.seed = int(seed)
         self.phase = phase
         self._batch = _core.BatchedEnv(self.config, self.num_envs, self.seed, int(num_threads), phase)
+        self._one_call = OneCall()
         self.num_agents = self.config.num_agents
         self.obs_dim = self.config.obs_dim
         self.state_dim = self.config.state_dim
@@ -58,18 +61,39 @@ class TagVectorEnv:
 
     def reset(self, seed=None, options=None):
         """Back to batch 0 of run `seed` (default: the seed given at construction)."""
-        if seed is not None and int(seed) != self.seed:
-            threads = self._batch.num_threads
-            self.seed = int(seed)
-            self._batch = _core.BatchedEnv(self.config, self.num_envs, self.seed, threads, self.phase)
-        self._batch.reset()
-        obs, _, info = self._split(self._batch.arrays())
-        return obs, info
+        with self._one_call:
+            seed = check_seed(seed)  # checked before anything changes
+            check_options(options, ())
+            if seed is not None and seed != self.seed:
+                threads = self._batch.num_threads
+                batch = _core.BatchedEnv(self.config, self.num_envs, seed, threads, self.phase)
+                self._batch, self.seed = batch, seed
+            self._batch.reset()
+            obs, _, info = self._split(self._batch.arrays())
+            return obs, info
 
     def step(self, actions):
+        with self._one_call:
+            return self._step(self._checked(actions))
+
+    def _checked(self, actions):
+        """[N, K] int32 actions, or a ValueError naming what is wrong: an
+        integer array of that shape, every value in 0..10 before any cast
+        (2**32 + 3 is no action 3)."""
         actions = np.asarray(actions)
         if actions.dtype.kind not in "iu":
             raise ValueError(f"actions must be integers, not {actions.dtype}")
+        want = (self.num_envs, self.num_agents)
+        if actions.shape != want:
+            raise ValueError(f"actions must be an {list(want)} integer array, not shape {list(actions.shape)}")
+        bad = np.argwhere((actions < 0) | (actions >= _core.num_actions))
+        if len(bad):
+            i, k = bad[0]
+            raise ValueError(f"actions[{i}, {k}] = {actions[i, k]} is not an action "
+                             f"(0..{_core.num_actions - 1})")
+        return actions.astype(np.int32)
+
+    def _step(self, actions):
         obs, rewards, info = self._split(self._batch.step(actions))
         ended = self._batch.batch_ended
         if ended:
