@@ -196,6 +196,12 @@ add_test(NAME tagenv_api
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/tagenv_api_test.py)
 set_tests_properties(tagenv_api PROPERTIES LABELS unit TIMEOUT 300
   ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python)
+# tagenv under misuse: concurrent calls refused by name, bad input refused
+# with nothing changed, each episode of a batch in its own phase.
+add_test(NAME tagenv_misuse
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/tagenv_misuse_test.py)
+set_tests_properties(tagenv_misuse PROPERTIES LABELS unit TIMEOUT 300
+  ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python)
 add_test(NAME tagenv_matches_envsim
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/tagenv_parity_test.py
           $<TARGET_FILE:envsim> $<TARGET_FILE:learn_cli>)
