@@ -86,9 +86,12 @@ class TagVectorEnv:
         want = (self.num_envs, self.num_agents)
         if actions.shape != want:
             raise ValueError(f"actions must be an {list(want)} integer array, not shape {list(actions.shape)}")
-        bad = np.argwhere((actions < 0) | (actions >= _core.num_actions))
-        if len(bad):
-            i, k = bad[0]
+        if actions.dtype == np.int32:
+            return actions  # the C++ batch checks each value of its own dtype, naming the first bad one
+        # Another integer dtype would wrap in the cast to int32: its values are checked
+        # first, in one pass (as unsigned, a negative value is beyond every action).
+        if (actions.astype(np.uint64, copy=False) >= _core.num_actions).any():
+            i, k = np.argwhere((actions < 0) | (actions >= _core.num_actions))[0]
             raise ValueError(f"actions[{i}, {k}] = {actions[i, k]} is not an action "
                              f"(0..{_core.num_actions - 1})")
         return actions.astype(np.int32)
