@@ -74,7 +74,14 @@ def best_trials(tune_root, learner, count=2):
 def cmd_select_plan(a):
     tune_plan = experiments.load_plan(a.tune_plan)
     arms, lines = {}, []
-    for learner in tune_plan["tune"]["methods"]:
+    learners = tune_plan["tune"]["methods"]
+    if a.learners:
+        wanted = [x.strip() for x in a.learners.split(",") if x.strip()]
+        bad = [x for x in wanted if x not in learners]
+        if bad or not wanted:
+            raise ValueError(f"--learners {bad or a.learners!r}: the tune plan's are {learners}")
+        learners = wanted
+    for learner in learners:
         fixed = tune_plan["arms"].get(learner, {}).get("ppo", [])
         base = experiments.base_method(tune_plan, learner)
         for number, rung, value, settings in best_trials(a.tune_root, learner):
@@ -478,6 +485,8 @@ def main():
     s.add_argument("tune_root")
     s.add_argument("--tune-plan", required=True)
     s.add_argument("--out", required=True)
+    s.add_argument("--learners", help="only these learners (comma-separated; default: the tune "
+                                      "plan's): a search not finished yet is left out")
     c = sub.add_parser("collect")
     c.add_argument("plan")
     c.add_argument("--runs-root", required=True)
