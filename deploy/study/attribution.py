@@ -245,17 +245,17 @@ def collect_run(plan, root, name, scenario, seed, out):
         for r in read_rows(os.path.join(folder, "metrics.csv")):
             rows.append([name, scenario, seed, trained, phase, failure, r["episode"]] +
                         [r[m] for m in evaluation.METRICS])
-        if failure != "none" and trained == last:
+        if failure != "none" and trained == last and ev.get("trace_failures"):
             trace = os.path.join(folder, "trace.csv")
             if not os.path.isfile(trace):
-                raise ValueError(f"{trace}: missing (the plan's evaluation needs "
-                                 "trace_failures: true)")
+                raise ValueError(f"{trace}: missing, though the plan's evaluation keeps traces")
             slots += first_failure_windows(read_rows(trace), phase)
     os.makedirs(os.path.join(out, "runs"), exist_ok=True)
     written = []
-    slots_path = os.path.join(out, "runs", f"{run}.slots.csv.gz")
-    write_csv_gz(slots_path, SLOT_COLUMNS, slots)
-    written.append(slots_path)
+    if ev.get("trace_failures"):  # the per-slot windows (a selection plan keeps none)
+        slots_path = os.path.join(out, "runs", f"{run}.slots.csv.gz")
+        write_csv_gz(slots_path, SLOT_COLUMNS, slots)
+        written.append(slots_path)
     if learned:
         os.makedirs(os.path.join(out, "data"), exist_ok=True)
         written += compact.compact_run(train, run, os.path.join(out, "data"), 50)
