@@ -158,6 +158,15 @@ class RefusedInputTest(unittest.TestCase):
         self.assertEqual((p.run_seed, p.episode), (3, 1))
 
 
+class SpacesTest(unittest.TestCase):
+    def test_the_parallel_env_has_pettingzoos_space_dicts(self):
+        p = tagenv.parallel_env(settings=SHORT)
+        self.assertEqual(sorted(p.observation_spaces), sorted(p.possible_agents))
+        for a in p.possible_agents:
+            self.assertIs(p.observation_spaces[a], p.observation_space(a))
+            self.assertIs(p.action_spaces[a], p.action_space(a))
+
+
 class PhasePerEpisodeTest(unittest.TestCase):
     def test_a_batch_across_a_schedule_boundary_plays_each_episode_in_its_phase(self):
         settings = {"episode.slots": 20, "phase.merging_from_episode": 4,

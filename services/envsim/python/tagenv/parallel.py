@@ -170,6 +170,16 @@ class TagParallelEnv(_Base):
         return self._action_spaces[agent]
 
     @property
+    def observation_spaces(self):
+        """{agent: its observation space} (PettingZoo's attribute), the same objects."""
+        return dict(self._observation_spaces)
+
+    @property
+    def action_spaces(self):
+        """{agent: its action space} (PettingZoo's attribute), the same objects."""
+        return dict(self._action_spaces)
+
+    @property
     def core(self):
         """The C++ environment (tagenv._core.Env): for the built-in controllers."""
         return self._core
