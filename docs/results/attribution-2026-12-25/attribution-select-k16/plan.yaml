@@ -8,6 +8,8 @@
 #   tag-mappo-mean-t2: objective 169.8 at 320 episodes
 #   mlp-mappo-as-t2: objective 133.6 at 960 episodes
 #   mlp-mappo-as-t10: objective 104.8 at 960 episodes
+#   mlp-mappo-as-narrow-t2: objective 218.8 at 960 episodes
+#   mlp-mappo-as-narrow-t10: objective 217.3 at 960 episodes
 #   /usr/bin/python3 deploy/study/experiments.py run attribution-select-k16 --jobs 2
 name: attribution-select-k16
 description: 'the attribution study''s selection at K_U = 16: each learner''s two best trials, 5000 episodes
@@ -21,6 +23,8 @@ methods:
 - tag-mappo-mean-t2
 - mlp-mappo-as-t2
 - mlp-mappo-as-t10
+- mlp-mappo-as-narrow-t2
+- mlp-mappo-as-narrow-t10
 scenarios:
 - urban
 seeds:
@@ -145,6 +149,38 @@ arms:
     - critic_state=agent_specific
     - critic_input_norm=true
     description: mlp-mappo-as, trial 10 of its search (objective 104.8 at 960 episodes)
+  mlp-mappo-as-narrow-t2:
+    method: mlp-mappo
+    ppo:
+    - actor_lr=0.000680983
+    - critic_lr=0.000903398
+    - anneal_lr=true
+    - entropy_start=0.0335077
+    - entropy_end=0.00918792
+    - epochs=8
+    - minibatch=1024
+    - gae_lambda=0.82372
+    - huber_delta=3.2617
+    - critic_state=agent_specific
+    - critic_input_norm=true
+    - critic_hidden=20
+    description: mlp-mappo-as-narrow, trial 2 of its search (objective 218.8 at 960 episodes)
+  mlp-mappo-as-narrow-t10:
+    method: mlp-mappo
+    ppo:
+    - actor_lr=0.000554948
+    - critic_lr=0.00241913
+    - anneal_lr=true
+    - entropy_start=0.0308375
+    - entropy_end=0.0308375
+    - epochs=6
+    - minibatch=1348
+    - gae_lambda=0.762541
+    - huber_delta=5.10105
+    - critic_state=agent_specific
+    - critic_input_norm=true
+    - critic_hidden=20
+    description: mlp-mappo-as-narrow, trial 10 of its search (objective 217.3 at 960 episodes)
 resilience:
   methods: []
 evaluation:
