@@ -363,31 +363,23 @@ def family_tests(parts):
             d = pair(ev, a, b)
             if d:
                 tests.append((f"{cid}-{arm}", f"{a} − {b} ({what}), {arm}", d))
-    diffs = {arm: seed_stats.differences(by_seed(parts[p][0], "tag-mappo"),
-                                          by_seed(parts[p][0], "mlp-mappo"))
-             for arm, p in ARMS.items() if p in parts and
-             len(set(by_seed(parts[p][0], "tag-mappo")) & set(by_seed(parts[p][0], "mlp-mappo"))) >= 2}
-    if "f50" in diffs and "f0" in diffs:
+    def tag_minus_mlp(ev, **kw):
+        """{seed: tag-mappo - mlp-mappo} of a part, or None with fewer than 2 common seeds."""
+        x, y = by_seed(ev, "tag-mappo", **kw), by_seed(ev, "mlp-mappo", **kw)
+        return seed_stats.differences(x, y) if len(set(x) & set(y)) >= 2 else None
+
+    diffs = {arm: tag_minus_mlp(parts[p][0]) for arm, p in ARMS.items() if p in parts}
+    if diffs.get("f50") and diffs.get("f0"):
         tests.append(("F1", "(tag-mappo − mlp-mappo) at f50 − at f0",
                       seed_stats.independent(diffs["f50"], diffs["f0"])))
-    if ARMS["f50"] in parts:
+    if diffs.get("f50"):
         ev = parts[ARMS["f50"]][0]
-        with_f = seed_stats.differences(by_seed(ev, "tag-mappo", failure="one"),
-                                        by_seed(ev, "mlp-mappo", failure="one")) \
-            if len(set(by_seed(ev, "tag-mappo")) & set(by_seed(ev, "mlp-mappo"))) >= 2 else {}
-        without = seed_stats.differences(by_seed(ev, "tag-mappo", failure="none"),
-                                         by_seed(ev, "mlp-mappo", failure="none")) if with_f else {}
-        if with_f:
-            tests.append(("F2", "at f50, (tag-mappo − mlp-mappo) with failures − without",
-                          seed_stats.paired(with_f, without)))
-    size_diff = {}
-    for k, p in SIZES.items():
-        if p in parts:
-            ev = parts[p][0]
-            if len(set(by_seed(ev, "tag-mappo")) & set(by_seed(ev, "mlp-mappo"))) >= 2:
-                size_diff[k] = seed_stats.differences(by_seed(ev, "tag-mappo"), by_seed(ev, "mlp-mappo"))
+        tests.append(("F2", "at f50, (tag-mappo − mlp-mappo) with failures − without",
+                      seed_stats.paired(tag_minus_mlp(ev, failure="one"),
+                                        tag_minus_mlp(ev, failure="none"))))
+    size_diff = {k: tag_minus_mlp(parts[p][0]) for k, p in SIZES.items() if p in parts}
     for sid, k in (("S1", 16), ("S2", 8)):
-        if k in size_diff and 4 in size_diff:
+        if size_diff.get(k) and size_diff.get(4):
             tests.append((sid, f"(tag-mappo − mlp-mappo) at K_U = {k} − at 4, f50",
                           seed_stats.independent(size_diff[k], size_diff[4])))
     return tests
