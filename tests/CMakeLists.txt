@@ -89,9 +89,17 @@ tag_cc_test(NAME dds_repair_test LABELS integration TIMEOUT 60
   SRCS integration/dds_repair_test.cc
   DEPS tag::dds)
 
-tag_cc_test(NAME thread_id_cache_test LABELS integration TIMEOUT 60
+tag_cc_test(NAME thread_id_cache_test LABELS integration TIMEOUT 120
   SRCS integration/thread_id_cache_test.cc
   DEPS tag::dds)
+add_executable(thread_id_cache_first_calls integration/thread_id_cache_first_calls.cc)
+target_link_libraries(thread_id_cache_first_calls PRIVATE tag::dds Threads::Threads ${CMAKE_DL_LIBS})
+set_target_properties(thread_id_cache_first_calls PROPERTIES ENABLE_EXPORTS ON)
+add_library(thread_id_cache_slow_ctor MODULE integration/thread_id_cache_slow_ctor.cc)
+add_dependencies(thread_id_cache_test thread_id_cache_first_calls thread_id_cache_slow_ctor)
+target_compile_definitions(thread_id_cache_test PRIVATE
+  THREAD_ID_CACHE_FIRST_CALLS="$<TARGET_FILE:thread_id_cache_first_calls>"
+  THREAD_ID_CACHE_SLOW_CTOR="$<TARGET_FILE:thread_id_cache_slow_ctor>")
 
 # Real processes over real DDS (loopback / shared memory only).
 tag_cc_test(NAME distributed_test LABELS integration TIMEOUT 400 SERIAL

@@ -2,12 +2,17 @@
 // every other system call passed on with its arguments, a forked child's id
 // its own, and Fast DDS's lock checks answered by it.  The test that starts
 // Fast DDS comes last: the counts before it are this file's calls alone.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
 #include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <fstream>
+#include <sstream>
 #include <set>
 #include <string>
 #include <thread>
@@ -55,6 +60,67 @@ TEST(ThreadIdCacheTest, PassesOtherCallsOnWithTheirArguments) {
   EXPECT_EQ(errno, EBADF);
   close(fds[1]);
   EXPECT_EQ(ThreadIdCacheHits(), before);
+}
+
+TEST(ThreadIdCacheTest, FoundLibcsSyscallAtLoad) { EXPECT_TRUE(ThreadIdCacheFoundLibc()); }
+
+// What the cache does in a static link, where there is no libc syscall():
+// the call itself, with libc's convention for errors.
+TEST(ThreadIdCacheTest, MakesACallItselfAsLibcWould) {
+  EXPECT_EQ(internal::RawSyscall(SYS_getpid, 0, 0, 0, 0, 0, 0), getpid());
+  int fds[2];
+  ASSERT_EQ(pipe(fds), 0);
+  const std::string sent = "raw";
+  EXPECT_EQ(internal::RawSyscall(SYS_write, fds[1], reinterpret_cast<long>(sent.data()),  // NOLINT
+                                 static_cast<long>(sent.size()), 0, 0, 0),                // NOLINT
+            3);
+  char got[8] = {};
+  EXPECT_EQ(read(fds[0], got, sizeof(got)), 3);
+  EXPECT_EQ(std::string(got), sent);
+  close(fds[0]);
+  errno = 0;
+  EXPECT_EQ(internal::RawSyscall(SYS_close, fds[0], 0, 0, 0, 0, 0), -1);
+  EXPECT_EQ(errno, EBADF);
+  close(fds[1]);
+}
+
+// Fresh processes whose 128 threads make their first system calls at once,
+// futex waits among them, while another thread holds the dynamic loader's
+// lock in dlopen(): each must finish, every thread done before the loader
+// lets go (no system call waits for it) and every SYS_gettid answered from
+// the cache (bounded here at 20 s a run).
+TEST(ThreadIdCacheTest, ManyThreadsFirstCallsDuringADlopenFinish) {
+  const std::string child = THREAD_ID_CACHE_FIRST_CALLS;
+  const std::string library = THREAD_ID_CACHE_SLOW_CTOR;
+  const std::string log = ::testing::TempDir() + "first_calls_" + std::to_string(getpid()) + ".log";
+  for (int run = 0; run < 10; ++run) {
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    std::string threads = "128";
+    char* argv[] = {const_cast<char*>(child.c_str()), threads.data(), const_cast<char*>(library.c_str()),
+                    nullptr};
+    pid_t pid = 0;
+    ASSERT_EQ(posix_spawn(&pid, argv[0], &fa, nullptr, argv, environ), 0) << "cannot start " << child;
+    posix_spawn_file_actions_destroy(&fa);
+    int status = 0;
+    const auto until = Clock::now() + std::chrono::seconds(20);
+    pid_t done = 0;
+    while ((done = waitpid(pid, &status, WNOHANG)) == 0 && Clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    if (done == 0) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      FAIL() << "run " << run << ": the threads' first calls hung";
+    }
+    ASSERT_TRUE(WIFEXITED(status)) << "run " << run << ": killed by signal " << WTERMSIG(status);
+    ASSERT_EQ(WEXITSTATUS(status), 0) << "run " << run;
+    std::ifstream in(log);
+    std::stringstream text;
+    text << in.rdbuf();
+    ASSERT_EQ(text.str(), "finished 128 during the constructor yes answers 128\n") << "run " << run;
+  }
+  std::remove(log.c_str());
 }
 
 TEST(ThreadIdCacheTest, AForkedChildGetsItsOwnId) {
