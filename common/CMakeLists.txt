@@ -8,11 +8,20 @@
 #   action_choice     greedy / sampled / epsilon-greedy choice: one rule for all
 #   wire_checks       the receivers' checks of the wire contract's messages
 #   run_summary       the summary.json each service writes at exit
+#   rollout/          the contract between simulator and learner: the shapes
+#                     (EnvSpec and the state and graph layouts), the step
+#                     record, the episode row, and their wire codec
 #   dds/              Fast DDS helpers, for the service nodes only
 tag_cc_library(NAME common
   HDRS status.h config_schema.h signals.h quantile.h agent_interface.h phases.h seeds.h
   SRCS config_schema.cc phases.cc seeds.cc
   DEPS yaml-cpp)
+
+# The rollout contract between simulator and learner (no DDS, no protobuf).
+tag_cc_library(NAME rollout
+  HDRS rollout/env_spec.h rollout/step_record.h rollout/episode_row.h
+  SRCS rollout/step_record.cc
+  DEPS tag::common)
 
 # The actor policy as UAVs run it (Eigen, no LibTorch), its weight blob, and
 # how an agent chooses its action from it.
@@ -27,6 +36,13 @@ tag_cc_library(NAME wire_checks
   HDRS wire_checks.h
   SRCS wire_checks.cc
   DEPS tag::common tag::messages)
+
+# The rollout contract on the wire: StepRecord <-> RolloutStep, EpisodeRow
+# <-> EpisodeMetrics (idl/messages.proto).
+tag_cc_library(NAME rollout_codec
+  HDRS rollout/rollout_codec.h
+  SRCS rollout/rollout_codec.cc
+  DEPS tag::rollout tag::messages tag::wire_checks)
 
 # The summary.json a service writes at exit (nlohmann-json).
 tag_cc_library(NAME run_summary

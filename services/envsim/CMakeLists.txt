@@ -5,8 +5,7 @@
 #           VectorEnv, observations and global state, slot snapshots
 #   run/    running whole episodes: the built-in controllers (K-Means, hover,
 #           random, a trained policy), the baseline runner, run folders
-#   node/   the DDS service: EnvSimNode and its wire codecs (rollout steps,
-#           the live view's fleet frame)
+#   node/   the DDS service: EnvSimNode and the live view's fleet frame
 #   tools/  the two mains: `envsim` (no DDS) and `envsim_node`
 #
 # envsim_core (model/, env/, run/): the simulator as a pure library (Eigen,
@@ -14,15 +13,15 @@
 # protobuf, no LibTorch (CTest library_layering checks these three).  The
 # DDS node wraps it in a thin main.
 tag_cc_library(NAME envsim_core
-  HDRS env/sim_config.h env/network_env.h env/vector_env.h env/step_record.h env/snapshot.h
+  HDRS env/sim_config.h env/network_env.h env/vector_env.h env/capture_state.h env/snapshot.h
        run/controllers.h run/run_record.h run/baseline_runner.h
        model/channel_model.h model/channel_kernel.h model/propulsion_model.h model/slot_evaluator.h
        model/user_mobility.h model/uav_kinematics.h model/random.h model/vector_clones.h
-  SRCS env/sim_config.cc env/network_env.cc env/vector_env.cc env/step_record.cc env/snapshot.cc
+  SRCS env/sim_config.cc env/network_env.cc env/vector_env.cc env/capture_state.cc env/snapshot.cc
        run/controllers.cc run/run_record.cc run/baseline_runner.cc
        model/channel_model.cc model/channel_kernel.cc model/propulsion_model.cc model/slot_evaluator.cc
        model/user_mobility.cc model/uav_kinematics.cc model/random.cc
-  DEPS tag::common tag::policy Eigen3::Eigen nlohmann_json::nlohmann_json)
+  DEPS tag::common tag::rollout tag::policy Eigen3::Eigen nlohmann_json::nlohmann_json)
 
 if(NOT TAG_PYTHON_ONLY)
   tag_cc_binary(NAME envsim SRCS tools/envsim_main.cc DEPS tag::envsim_core CLI11::CLI11)
@@ -44,18 +43,19 @@ endif()
 set_source_files_properties(model/random.cc PROPERTIES
   COMPILE_OPTIONS "-O3;-mprefer-vector-width=512")
 
-# node/: the envsim's wire codecs (the rollout step, which envsim and the
-# learner share, and the live view's fleet frame) and the DDS node.
+# node/: the live view's wire codec (the fleet frame) and the DDS node; the
+# rollout step's codec, which envsim and the learner share, is
+# common/rollout's.
 if(NOT TAG_PYTHON_ONLY)
-tag_cc_library(NAME rollout_codec
-  HDRS node/rollout_codec.h node/fleet_frame.h
-  SRCS node/rollout_codec.cc node/fleet_frame.cc
+tag_cc_library(NAME fleet_frame
+  HDRS node/fleet_frame.h
+  SRCS node/fleet_frame.cc
   DEPS tag::envsim_core tag::messages tag::wire_checks)
 
 tag_cc_library(NAME envsim_node
   HDRS node/envsim_node.h node/slot_deadline.h
   SRCS node/envsim_node.cc
-  DEPS tag::envsim_core tag::rollout_codec tag::dds tag::wire_checks)
+  DEPS tag::envsim_core tag::fleet_frame tag::rollout_codec tag::dds tag::wire_checks)
 tag_cc_binary(NAME envsim_node_cli OUTPUT_NAME envsim_node SRCS tools/envsim_node_main.cc
   DEPS tag::envsim_node CLI11::CLI11)
 

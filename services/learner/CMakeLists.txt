@@ -1,23 +1,31 @@
-# learn: the learning core (LibTorch, no DDS), in rooms:
+# learn_core: the learning core (LibTorch, no DDS, nothing of the
+# simulator: it reads the rollout contract, common/rollout), in rooms:
 #   nets/   the LibTorch pieces both algorithms use: the actor and critic
 #           networks, FlatAdam, checkpoint parts; and the hand-written
 #           forward/backward of MAPPO's default networks (eigen_backprop)
 #   mappo/  the MAPPO update: GAE, the rollout it consumes, its settings
-#   qmix/   the QMIX baseline: mixer, replay, learner, its session
-#   run/    a training run: the sessions' interface and the MAPPO session,
-#           the run folder's bookkeeping, checkpoint files, the in-process trainer
+#   qmix/   the QMIX baseline: mixer, replay, learner
 # <torch/torch.h> is included only through nets/networks.h.
-tag_cc_library(NAME learn
+tag_cc_library(NAME learn_core
   HDRS nets/networks.h nets/flat_adam.h nets/checkpoint_archive.h nets/eigen_backprop.h
        mappo/gae.h mappo/mappo_config.h mappo/rollout.h mappo/mappo.h mappo/worker_lane.h
-       qmix/qmix_config.h qmix/qmix.h qmix/qmix_session.h
-       run/checkpoint_files.h run/run_book.h run/session.h run/trainer.h run/critic_test.h
+       qmix/qmix_config.h qmix/qmix.h
   SRCS nets/networks.cc nets/flat_adam.cc nets/eigen_backprop.cc
        mappo/gae.cc mappo/mappo_config.cc mappo/rollout.cc mappo/mappo.cc
-       qmix/qmix_config.cc qmix/qmix.cc qmix/qmix_session.cc
-       run/checkpoint_files.cc run/run_book.cc run/session.cc run/trainer.cc run/critic_test.cc
-  DEPS tag::common tag::policy tag::envsim_core Eigen3::Eigen ${CMAKE_DL_LIBS} ${TORCH_LIBRARIES})
-target_compile_options(tag_learn PUBLIC ${TORCH_CXX_FLAGS})
+       qmix/qmix_config.cc qmix/qmix.cc
+  DEPS tag::common tag::rollout tag::policy Eigen3::Eigen ${CMAKE_DL_LIBS} ${TORCH_LIBRARIES})
+target_compile_options(tag_learn_core PUBLIC ${TORCH_CXX_FLAGS})
+
+# learn: a training run on the core.  run/: the sessions' interface, the
+# MAPPO and QMIX sessions, the run folder's bookkeeping, checkpoint files,
+# the in-process trainer and the critic test (these two run the simulator
+# in-process, so this room still links envsim_core).
+tag_cc_library(NAME learn
+  HDRS run/checkpoint_files.h run/run_book.h run/session.h run/qmix_session.h run/trainer.h
+       run/critic_test.h
+  SRCS run/checkpoint_files.cc run/run_book.cc run/session.cc run/qmix_session.cc run/trainer.cc
+       run/critic_test.cc
+  DEPS tag::learn_core tag::envsim_core)
 
 # tools/: the two front ends, `tag_learn` (in-process) and `learner` (the
 # DDS service), and the training flags they share.

@@ -19,7 +19,7 @@ namespace tag::learn {
 namespace {
 
 constexpr int kObs = 40, kState = 133, kEgo = kObs + kState + 4, kSlots = 4,
-              kNd = envsim::CriticGraphLayout::kNeighbourDim, kFlat = 4 * kObs + kState + 4;
+              kNd = rollout::CriticGraphLayout::kNeighbourDim, kFlat = 4 * kObs + kState + 4;
 
 void BM_ActorStep(benchmark::State& state) {
   UseOneThread();
@@ -141,8 +141,8 @@ void BM_QmixTrain(benchmark::State& state) {
   cfg.warmup_episodes = 1;
   const int T = 200, E = 8, K = 4, state_dim = 133;
   QmixLearner learner(cfg, K, kObs, 11, state_dim, T, 1);
-  envsim::StepRecord rec;
-  envsim::SizeStepRecord(rec, E, K, kObs, state_dim);
+  rollout::StepRecord rec;
+  rollout::SizeStepRecord(rec, E, K, kObs, state_dim);
   rec.obs.assign(rec.obs.size(), 0.1f);
   rec.global_state.assign(rec.global_state.size(), 0.2f);
   rec.rewards.assign(E, 1.0f);

@@ -16,10 +16,10 @@
 
 #include "common/phases.h"
 #include "common/policy.h"
+#include "common/rollout/rollout_codec.h"
 #include "common/wire_checks.h"
 #include "messages.pb.h"
 #include "services/envsim/env/network_env.h"
-#include "services/envsim/node/rollout_codec.h"
 #include "services/monitor/fleet_json.h"
 
 namespace {
@@ -49,11 +49,11 @@ void Rollout(const uint8_t* p, int n) {
   tag::msg::RolloutStep step;
   if (!step.ParseFromArray(p, n)) return;
   if (!tag::wire::CheckRolloutStep(step, kEnvs, kAgents, kObsDim, kStateDim,
-                                   tag::envsim::CriticGraphLayout::kNeighbourDim)
+                                   tag::rollout::CriticGraphLayout::kNeighbourDim)
            .ok())
     return;
-  tag::envsim::StepRecord rec;
-  tag::envsim::FillStep(step, &rec);
+  tag::rollout::StepRecord rec;
+  tag::rollout::FillStep(step, &rec);
   const size_t agents = static_cast<size_t>(kEnvs) * kAgents;
   Require(rec.obs.size() == agents * kObsDim && rec.global_state.size() == kEnvs * size_t(kStateDim));
   Require(rec.alive.size() == agents && rec.acted.size() == agents);
@@ -62,7 +62,7 @@ void Rollout(const uint8_t* p, int n) {
   for (int a : rec.actions) Require(a >= 0 && a < kActions);
   for (float v : rec.obs) Require(std::isfinite(v));
   for (float v : rec.rewards) Require(std::isfinite(v));
-  for (const auto& m : step.episodes()) (void)tag::envsim::DecodeEpisode(m);
+  for (const auto& m : step.episodes()) (void)tag::rollout::DecodeEpisode(m);
 }
 
 void Observations(const uint8_t* p, int n) {

@@ -1,15 +1,25 @@
 #!/usr/bin/python3
-"""The layering rule, checked on the build's own dependency graph: the pure
-libraries reach no DDS and no LibTorch, however indirectly.
+"""The layering rules, checked twice: on the build's own dependency graph
+(the pure libraries reach no DDS and no LibTorch, the learning core none of
+the simulator, however indirectly) and on every #include of every source
+file under common/ and services/ (which room may include which).
 
     layering_test.py SOURCE_DIR [WORK_DIR]
 
-CMake's --graphviz writes the target graph of a fresh configuration (in
-WORK_DIR, tests and benchmarks off); every library of RULES must not reach
-(transitively, through any of its dependencies) a target whose name matches
-one of its forbidden patterns. The service nodes must reach DDS and the
-learning core LibTorch (REQUIRED): the positive control that the graph shows
-such a dependency at all.
+Links: CMake's --graphviz writes the target graph of a fresh configuration
+(in WORK_DIR, tests and benchmarks off); every library of RULES must not
+reach (transitively, through any of its dependencies) a target whose name
+matches one of its forbidden patterns. The service nodes must reach DDS and
+the learning core LibTorch (REQUIRED): the positive control that the graph
+shows such a dependency at all.
+
+Includes: a file's room is its folder (common/rollout, services/envsim/model,
+...); ROOMS says which other rooms each may include (its own always, and
+common/ everywhere).  COMPOSITIONS are the files that run the simulator
+in-process and so include both sides by design; DEBT lists, file by file
+with its reason, the includes that break a rule today, so that a new one
+fails the test and a fixed one must leave the list (a listed include that
+is gone fails too).
 """
 import os
 import re
@@ -28,7 +38,9 @@ RULES = {
     "tag_run_summary": DDS + TORCH + PROTOBUF,
     "tag_envsim_core": DDS + TORCH + PROTOBUF,
     "tag_wire_checks": DDS + TORCH,
-    "tag_rollout_codec": DDS + TORCH,
+    "tag_rollout_codec": DDS + TORCH + [r"^tag_envsim", r"^tag_learn"],
+    "tag_rollout": DDS + TORCH + PROTOBUF + [r"^tag_envsim", r"^tag_learn"],
+    "tag_learn_core": DDS + [r"^tag_envsim", r"^tag_idl$"],  # (Debian's LibTorch links protobuf itself)
     "tag_learn": DDS,
     "tag_training_flags": DDS,
     "tag_monitor_core": DDS + TORCH,
@@ -39,7 +51,86 @@ RULES = {
     "tag_actor": TORCH + [r"^tag_envsim_core$"],
 }
 REQUIRED = {"tag_envsim_node": DDS[0], "tag_learner_node": DDS[0], "tag_actor": DDS[0],
-            "tag_learn": TORCH[0], "tagenv_core": r"^tag_envsim_core$"}
+            "tag_learn_core": TORCH[0], "tag_learn": r"^tag_envsim_core$",
+            "tagenv_core": r"^tag_envsim_core$"}
+
+ENVSIM = ["services/envsim/model", "services/envsim/env", "services/envsim/run"]
+LEARNING_CORE = ["services/learner/nets", "services/learner/mappo", "services/learner/qmix"]
+# room -> the other rooms it may include (besides itself and common/'s pure rooms).
+ROOMS = {
+    "common": [],
+    "common/rollout": [],
+    "common/dds": [],
+    "services/envsim/model": [],
+    "services/envsim/env": ["services/envsim/model"],
+    "services/envsim/run": ["services/envsim/model", "services/envsim/env"],
+    "services/envsim/node": ENVSIM + ["common/dds"],
+    "services/envsim/tools": ENVSIM + ["services/envsim/node", "common/dds"],
+    "services/envsim/python": ENVSIM,
+    "services/learner/nets": [],
+    "services/learner/mappo": ["services/learner/nets"],
+    "services/learner/qmix": ["services/learner/nets", "services/learner/mappo"],
+    "services/learner/run": LEARNING_CORE,
+    "services/learner/node": LEARNING_CORE + ["services/learner/run", "common/dds"],
+    "services/learner/tools": LEARNING_CORE + ["services/learner/run", "services/learner/node",
+                                               "common/dds"],
+    "services/actor": ["common/dds"],
+    "services/monitor": ["common/dds"],
+}
+# Files that run the simulator in-process: they may include envsim's rooms too.
+COMPOSITIONS = {
+    "services/learner/run/trainer.h": ENVSIM, "services/learner/run/trainer.cc": ENVSIM,
+    "services/learner/run/critic_test.h": ENVSIM, "services/learner/run/critic_test.cc": ENVSIM,
+    "services/learner/tools/learn_main.cc": ENVSIM,
+}
+SCENARIO_DEBT = "the scenario file is read by envsim's parser (SimConfig): to common/ with the models' own parameters"
+# (file, included header) -> why it is still there.
+DEBT = {
+    ("services/learner/node/learner_node.h", "services/envsim/env/sim_config.h"): SCENARIO_DEBT,
+    ("services/learner/tools/training_flags.h", "services/envsim/env/sim_config.h"): SCENARIO_DEBT,
+    ("services/learner/run/run_book.h", "services/envsim/run/run_record.h"):
+        "metrics.csv is written by envsim's RunFolder, beside the simulator's trace.csv",
+    **{(f"services/envsim/model/{m}.h", "services/envsim/env/sim_config.h"):
+       "the model reads its parameters from the scenario config, not a struct of its own"
+       for m in ("channel_model", "propulsion_model", "slot_evaluator", "uav_kinematics",
+                 "user_mobility")},
+}
+PURE_COMMON = ["common", "common/rollout"]  # what every room may include
+
+
+def room_of(path):
+    parts = path.split("/")
+    depth = 2 if parts[0] == "common" else 3
+    return "/".join(parts[:depth]) if len(parts) > depth else "/".join(parts[:depth - 1])
+
+
+def include_violations(source):
+    """(violations, debts seen): every quoted include against ROOMS."""
+    bad, seen = [], set()
+    for top in ("common", "services"):
+        for folder, _, names in os.walk(os.path.join(source, top)):
+            for name in sorted(names):
+                if not name.endswith((".h", ".cc", ".cc.in")):
+                    continue
+                path = os.path.relpath(os.path.join(folder, name), source)
+                room = room_of(path)
+                if room not in ROOMS:
+                    bad.append(f"{path}: room {room} has no rule in ROOMS")
+                    continue
+                allowed = set(ROOMS[room]) | set(PURE_COMMON) | {room}
+                allowed |= set(COMPOSITIONS.get(path, ()))
+                text = open(os.path.join(source, path), errors="replace").read()
+                for header in re.findall(r'^\s*#\s*include\s+"([^"]+/[^"]+)"', text, re.M):
+                    if not header.startswith(("common/", "services/")):
+                        continue  # generated headers (messages.pb.h) and the like
+                    if room_of(header) in allowed:
+                        continue
+                    if (path, header) in DEBT:
+                        seen.add((path, header))
+                        continue
+                    bad.append(f"{path} includes {header}: {room} may include "
+                               f"{', '.join(sorted(allowed))}")
+    return bad, seen
 
 
 def graph(source, work):
@@ -100,7 +191,20 @@ def main():
             failed += 1
         else:
             print(f"ok   {lib} reaches {pattern} (positive control)")
-    print(f"{len(RULES) + len(REQUIRED) - failed} passed, {failed} failed")
+    violations, seen = include_violations(source)
+    stale = sorted(set(DEBT) - seen)
+    for v in violations:
+        print(f"FAIL include: {v}")
+    for path, header in stale:
+        print(f"FAIL include: {path} no longer includes {header}: take it off DEBT")
+    includes_ok = not violations and not stale
+    print(f"{'ok  ' if includes_ok else 'FAIL'} includes: {len(ROOMS)} rooms, "
+          f"{len(violations)} includes against the rules, {len(seen)} listed as debt:")
+    for (path, header), why in sorted(DEBT.items()):
+        print(f"       {path} -> {header}: {why}")
+    checks = len(RULES) + len(REQUIRED) + 1
+    failed += 0 if includes_ok else 1
+    print(f"{checks - failed} passed, {failed} failed")
     return 1 if failed else 0
 
 

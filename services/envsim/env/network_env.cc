@@ -21,11 +21,7 @@ UavNetworkEnv::UavNetworkEnv(const SimConfig& cfg)
       evaluator_(cfg),
       kinematics_(cfg),
       mobility_(cfg.users, cfg.uav.count, cfg.area.size_m, cfg.episode.slot_s) {
-  spec_.num_agents = cfg.uav.count;
-  spec_.num_users = cfg.users.count;
-  spec_.obs_dim = ObservationLayout::Size(cfg.uav.count);
-  spec_.state_dim = GlobalStateLayout::Size(cfg.uav.count);
-  spec_.episode_slots = cfg.episode.slots;
+  spec_ = rollout::MakeEnvSpec(cfg.uav.count, cfg.users.count, cfg.episode.slots);
   const int k_count = cfg.uav.count + 1;
   nodes_.x_m.resize(k_count);
   nodes_.y_m.resize(k_count);
@@ -309,7 +305,7 @@ void UavNetworkEnv::GlobalState(float* out) const {
   for (int k = 0; k < n; ++k) {
     const UavState& u = uavs_[k];
     if (!u.alive) continue;  // zero padding
-    float* f = out + k * GlobalStateLayout::kPerUav;
+    float* f = out + k * rollout::GlobalStateLayout::kPerUav;
     f[0] = u.pos_m.x() / size;
     f[1] = u.pos_m.y() / size;
     f[2] = corridor > 0 ? (u.pos_m.z() - cfg_.uav.min_altitude_m) / corridor : 0;
@@ -317,12 +313,12 @@ void UavNetworkEnv::GlobalState(float* out) const {
     f[6] = u.alive ? 1.0f : 0.0f;
     f[7] = static_cast<float>(detail_.load[k + 1]) / m_count;
   }
-  out[GlobalStateLayout::kPerUav * n] = static_cast<float>(detail_.load[0]) / m_count;
-  UserGrid(out + GlobalStateLayout::kPerUav * n + 1);
+  out[rollout::GlobalStateLayout::kPerUav * n] = static_cast<float>(detail_.load[0]) / m_count;
+  UserGrid(out + rollout::GlobalStateLayout::kPerUav * n + 1);
 }
 
 void UavNetworkEnv::UserGrid(float* grid) const {
-  const int side = GlobalStateLayout::kGridSide;
+  const int side = rollout::GlobalStateLayout::kGridSide;
   const double size = cfg_.area.size_m;
   const int m_count = spec_.num_users;
   std::fill(grid, grid + side * side, 0.0f);
@@ -336,7 +332,7 @@ void UavNetworkEnv::UserGrid(float* grid) const {
 
 void UavNetworkEnv::CriticNeighbours(int agent, float* neighbours, float* mask) const {
   const int n = spec_.num_agents;
-  const int nd = CriticGraphLayout::kNeighbourDim;
+  const int nd = rollout::CriticGraphLayout::kNeighbourDim;
   std::fill(neighbours, neighbours + n * nd, 0.0f);
   std::fill(mask, mask + n, 0.0f);
   const UavState& me = uavs_[agent];
@@ -355,7 +351,7 @@ void UavNetworkEnv::CriticNeighbours(int agent, float* neighbours, float* mask) 
       f[8] = (served_sum_x_m_[node] / load - me.pos_m.x()) / kObsDistanceScale_m;
       f[9] = (served_sum_y_m_[node] / load - me.pos_m.y()) / kObsDistanceScale_m;
     }
-    f[CriticGraphLayout::kInRange] = in_range ? 1.0f : 0.0f;
+    f[rollout::CriticGraphLayout::kInRange] = in_range ? 1.0f : 0.0f;
   };
   fill(neighbours, Eigen::Vector3d(cfg_.gbs.x_m, cfg_.gbs.y_m, cfg_.gbs.height_m),
        Eigen::Vector3d::Zero(), 0, true, true);

@@ -20,51 +20,19 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/rollout/env_spec.h"
+#include "services/envsim/env/sim_config.h"
 #include "services/envsim/model/channel_model.h"
 #include "services/envsim/model/random.h"
 #include "services/envsim/model/slot_evaluator.h"
 #include "services/envsim/model/uav_kinematics.h"
 #include "services/envsim/model/user_mobility.h"
-#include "services/envsim/env/sim_config.h"
 
 namespace tag::envsim {
 
-// Shapes of what the environment gives and takes.
-struct EnvSpec {
-  int num_agents = 0;     // K_U
-  int num_users = 0;      // M
-  int num_actions = kNumActions;
-  int obs_dim = 0;        // local observation, see ObservationLayout
-  int state_dim = 0;      // flat global state, see GlobalState
-  int episode_slots = 0;  // T
-};
-
-// The local observation's layout: ObservationLayout (common/agent_interface.h).
-
-// Global state layout: per UAV [x/L, y/L, (z - H_min)/(H_max - H_min),
-// v/V_max (3), alive, load share] (8 each; all zeros for a failed UAV: the
-// zero padding of an MLP critic), the GBS load share (1), then a 10 x 10 grid
-// of user counts / M over the area (100), row-major in y.
-struct GlobalStateLayout {
-  static constexpr int kPerUav = 8;
-  static constexpr int kGridSide = 10;
-  static int Size(int num_agents) { return kPerUav * num_agents + 1 + kGridSide * kGridSide; }
-};
-
-// Neighbour slots of agent k's ego-centric graph for a graph critic (paper
-// section V-B): K_U slots, the GBS first (always present), then the other
-// UAVs by index, each [dp / 1000 (3), v / V_max (3), load share, is_gbs,
-// served-centroid offset from the ego / 1000 (2), within R_comm of the ego
-// (1; the GBS reaches every UAV)]; the mask is 1 where the slot is an active
-// node (the GBS, or an alive UAV, at any distance: the learner may narrow it
-// to the in-range ones).  Absent slots are all zeros; a failed ego has an
-// all-zero mask.  The ego's own features (its observation and the global
-// state) are the learner's to assemble (services/learner/mappo/rollout.h).
-struct CriticGraphLayout {
-  static constexpr int kNeighbourDim = 11;
-  static constexpr int kInRange = 10;  // feature index of the R_comm flag
-  static int Slots(int num_agents) { return num_agents; }
-};
+// rollout::EnvSpec, rollout::GlobalStateLayout and rollout::CriticGraphLayout: the rollout contract's
+// shapes (common/rollout/env_spec.h); the local observation's layout:
+// ObservationLayout (common/agent_interface.h).
 
 struct StepResult {
   SlotMetrics metrics;
@@ -78,7 +46,7 @@ class UavNetworkEnv {
  public:
   explicit UavNetworkEnv(const SimConfig& cfg);
 
-  const EnvSpec& spec() const { return spec_; }
+  const rollout::EnvSpec& spec() const { return spec_; }
   const SimConfig& config() const { return cfg_; }
 
   // Starts an episode; draws users, UAV take-off points, shadowing and the
@@ -109,7 +77,7 @@ class UavNetworkEnv {
   void Observations(float* out) const;
   // Flat global state for centralised critics (state_dim floats).
   void GlobalState(float* out) const;
-  // Agent k's neighbour slots and mask (CriticGraphLayout): slots x 10 and
+  // Agent k's neighbour slots and mask (rollout::CriticGraphLayout): slots x 10 and
   // slots floats.
   void CriticNeighbours(int agent, float* neighbours, float* mask) const;
 
@@ -136,14 +104,14 @@ class UavNetworkEnv {
 
  private:
   void Associate(bool count_handoffs);
-  // The 10 x 10 grid of user counts / M over the area (GlobalStateLayout).
+  // The 10 x 10 grid of user counts / M over the area (rollout::GlobalStateLayout).
   void UserGrid(float* out) const;
   void GroundUnusedUavs(uint64_t seed);  // uav.active_min
   void PlanFailure();
   void ApplyDueFailure();  // and the recoveries due
 
   SimConfig cfg_;
-  EnvSpec spec_;
+  rollout::EnvSpec spec_;
   ChannelModel channel_;
   SlotEvaluator evaluator_;
   UavKinematics kinematics_;

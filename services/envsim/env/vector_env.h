@@ -21,7 +21,7 @@ class VectorEnv {
   VectorEnv(const SimConfig& cfg, int num_envs, uint64_t run_seed);
 
   int size() const { return static_cast<int>(envs_.size()); }
-  const EnvSpec& spec() const { return envs_.front().spec(); }
+  const rollout::EnvSpec& spec() const { return envs_.front().spec(); }
   uint64_t run_seed() const { return run_seed_; }
   UavNetworkEnv& env(int i) { return envs_[i]; }
   const UavNetworkEnv& env(int i) const { return envs_[i]; }

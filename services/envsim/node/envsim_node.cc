@@ -10,11 +10,12 @@
 
 #include "common/dds/topics.h"
 #include "common/quantile.h"
+#include "common/rollout/rollout_codec.h"
 #include "common/wire_checks.h"
 #include "messages.pb.h"
-#include "services/envsim/run/baseline_runner.h"
-#include "services/envsim/node/rollout_codec.h"
+#include "services/envsim/env/capture_state.h"
 #include "services/envsim/node/slot_deadline.h"
+#include "services/envsim/run/baseline_runner.h"
 
 namespace tag::envsim {
 
@@ -87,7 +88,7 @@ Status EnvSimNode::Configure(const EnvSimOptions& opt) {
   return Status::Ok();
 }
 
-void EnvSimNode::DrainLiveliness(StepRecord* rec) {
+void EnvSimNode::DrainLiveliness(rollout::StepRecord* rec) {
   for (int k = 0; k < static_cast<int>(alive_readers_.size()); ++k) {
     for (const dds::LivelinessEvent& ev : alive_readers_[k]->TakeLiveliness()) {
       if (ev.alive) {  // its first assertion (or the first after a lapse)
@@ -110,7 +111,7 @@ void EnvSimNode::DrainLiveliness(StepRecord* rec) {
   }
 }
 
-void EnvSimNode::FailAgent(int k, StepRecord* rec) {
+void EnvSimNode::FailAgent(int k, rollout::StepRecord* rec) {
   present_[k] = false;
   venv_->FailUav(k);  // in every environment at once
   if (!rec) return;
@@ -140,7 +141,7 @@ bool EnvSimNode::DecodeActions(const dds::Sample& sample, msg::Actions* a) {
 
 int EnvSimNode::AcceptActions(const dds::Sample& sample, uint64_t iteration, int t,
                               uint64_t min_version, const std::vector<bool>& waiting,
-                              StepRecord* rec, uint64_t* policy_version) {
+                              rollout::StepRecord* rec, uint64_t* policy_version) {
   const int E = venv_->size(), K = venv_->spec().num_agents;
   msg::Actions a;
   if (!DecodeActions(sample, &a)) return -1;
@@ -301,7 +302,7 @@ void EnvSimNode::ReplaceWedgedActors(int t) {
   }
 }
 
-int EnvSimNode::PublishObservations(const IterationRequest& req, int t, const StepRecord& rec,
+int EnvSimNode::PublishObservations(const IterationRequest& req, int t, const rollout::StepRecord& rec,
                                     SlotExchange* x) {
   const int E = venv_->size(), K = venv_->spec().num_agents, obs_dim = venv_->spec().obs_dim;
   std::fill(x->waiting.begin(), x->waiting.end(), false);
@@ -342,7 +343,7 @@ int EnvSimNode::PublishObservations(const IterationRequest& req, int t, const St
 
 uint64_t EnvSimNode::CollectActions(const IterationRequest& req, int t, int outstanding,
                                     Clock::time_point published, SlotExchange* x,
-                                    StepRecord* rec) {
+                                    rollout::StepRecord* rec) {
   const int K = venv_->spec().num_agents;
   uint64_t oldest_version = UINT64_MAX;
   SlotDeadline deadline(
@@ -400,7 +401,7 @@ void EnvSimNode::RecordRoundTrip(int agent, uint64_t policy_version, double roun
 }
 
 int EnvSimNode::HoverLateAgents(const IterationRequest& req, int t,
-                                const std::vector<bool>& waiting, StepRecord* rec) {
+                                const std::vector<bool>& waiting, rollout::StepRecord* rec) {
   const int E = venv_->size(), K = venv_->spec().num_agents;
   int late = 0;
   for (int k = 0; k < K; ++k) {
@@ -429,7 +430,7 @@ int EnvSimNode::HoverLateAgents(const IterationRequest& req, int t,
   return late;
 }
 
-Status EnvSimNode::StepEnvironments(const IterationRequest& req, StepRecord* rec,
+Status EnvSimNode::StepEnvironments(const IterationRequest& req, rollout::StepRecord* rec,
                                     std::vector<EpisodeAccumulator>* acc) {
   const int E = venv_->size(), K = venv_->spec().num_agents;
   actions_.assign(rec->actions.begin(), rec->actions.begin() + E * K);
@@ -451,7 +452,7 @@ Status EnvSimNode::StepEnvironments(const IterationRequest& req, StepRecord* rec
   return Status::Ok();
 }
 
-void EnvSimNode::EncodeRolloutStep(const IterationRequest& req, int t, const StepRecord& rec,
+void EnvSimNode::EncodeRolloutStep(const IterationRequest& req, int t, const rollout::StepRecord& rec,
                                    uint64_t policy_version, bool final, msg::RolloutStep* out) {
   out->Clear();
   out->set_envsim_id(opt_.envsim_id);
@@ -459,7 +460,7 @@ void EnvSimNode::EncodeRolloutStep(const IterationRequest& req, int t, const Ste
   out->set_slot(t);
   out->set_policy_version(policy_version);
   out->set_learner_instance(req.learner_instance);
-  EncodeStep(rec, final, out);
+  rollout::EncodeStep(rec, final, out);
 }
 
 StatusOr<EnvSimNode::IterationResult> EnvSimNode::RunIteration(const IterationRequest& req) {
@@ -468,7 +469,7 @@ StatusOr<EnvSimNode::IterationResult> EnvSimNode::RunIteration(const IterationRe
   IterationResult result;
   std::vector<EpisodeAccumulator> acc(E);
   int64_t missed_this_episode = 0;
-  StepRecord rec;
+  rollout::StepRecord rec;
   SlotExchange x;
   x.sent.resize(K);
   x.waiting.assign(K, false);
@@ -510,10 +511,10 @@ StatusOr<EnvSimNode::IterationResult> EnvSimNode::RunIteration(const IterationRe
   CaptureState(*venv_, rec);
   EncodeRolloutStep(req, T, rec, req.min_policy_version, /*final=*/true, &step_msg);
   for (int e = 0; e < E; ++e) {
-    EpisodeRow row = acc[e].Finish();
+    rollout::EpisodeRow row = acc[e].Finish();
     row.episode = req.base_episode + e;
     row.phase = PhaseName(req.phase);
-    EncodeEpisode(row, missed_this_episode, step_msg.add_episodes());
+    rollout::EncodeEpisode(row, missed_this_episode, step_msg.add_episodes());
     result.episodes.push_back(row);
   }
   if (req.training) rollout_writer_->Write(opt_.envsim_id, step_msg);
@@ -572,7 +573,7 @@ Status EnvSimNode::Evaluate() {
     if (!it.ok()) return it.status();
     if (stop_) break;  // a cut-off iteration is not recorded
     const uint64_t oldest = it->oldest_policy_version;
-    for (EpisodeRow& row : it->episodes) {
+    for (rollout::EpisodeRow& row : it->episodes) {
       if (done >= ev.episodes) break;  // the last iteration may run past N
       row.method = ev.method;
       row.scenario = opt_.sim.scenario;

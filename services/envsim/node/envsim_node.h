@@ -32,13 +32,13 @@
 
 #include "common/dds/dds.h"
 #include "common/phases.h"
+#include "common/rollout/step_record.h"
 #include "common/status.h"
+#include "messages.pb.h"
+#include "services/envsim/env/sim_config.h"
+#include "services/envsim/env/vector_env.h"
 #include "services/envsim/node/fleet_frame.h"
 #include "services/envsim/run/run_record.h"
-#include "services/envsim/env/sim_config.h"
-#include "services/envsim/env/step_record.h"
-#include "services/envsim/env/vector_env.h"
-#include "messages.pb.h"
 
 namespace tag::envsim {
 
@@ -145,7 +145,7 @@ class EnvSimNode {
     bool training = false;            // the final step (bootstrap + metrics) goes to the learner
   };
   struct IterationResult {
-    std::vector<EpisodeRow> episodes;              // one per environment
+    std::vector<rollout::EpisodeRow> episodes;              // one per environment
     uint64_t oldest_policy_version = UINT64_MAX;   // the oldest weights that acted (none: max)
     bool superseded = false;  // cut off: another learner start commands now (next_command_)
   };
@@ -179,12 +179,12 @@ class EnvSimNode {
   void WriteObservations(int k, const msg::Observations& obs);
   bool AwaitNewActor(int k, int t, const std::vector<uint64_t>& old_writers, double hold_s);
   // Returns how many agents' answers are awaited.
-  int PublishObservations(const IterationRequest& req, int t, const StepRecord& rec,
+  int PublishObservations(const IterationRequest& req, int t, const rollout::StepRecord& rec,
                           SlotExchange* x);
   // Waits for the answers until the slot's deadline (re-sending now and then);
   // returns the oldest policy version that acted (UINT64_MAX: none).
   uint64_t CollectActions(const IterationRequest& req, int t, int outstanding,
-                          Clock::time_point published, SlotExchange* x, StepRecord* rec);
+                          Clock::time_point published, SlotExchange* x, rollout::StepRecord* rec);
   void RecordRoundTrip(int agent, uint64_t policy_version, double round_trip_us);
   // Agents still awaited hover and give no sample; returns how many. One
   // whose actor this process has no writer of (never heard since it started,
@@ -192,15 +192,15 @@ class EnvSimNode {
   // no live actor to be late (a restarted envsim does not know the UAVs that
   // failed before it).
   int HoverLateAgents(const IterationRequest& req, int t, const std::vector<bool>& waiting,
-                      StepRecord* rec);
-  Status StepEnvironments(const IterationRequest& req, StepRecord* rec,
+                      rollout::StepRecord* rec);
+  Status StepEnvironments(const IterationRequest& req, rollout::StepRecord* rec,
                           std::vector<EpisodeAccumulator>* acc);
-  void EncodeRolloutStep(const IterationRequest& req, int t, const StepRecord& rec,
+  void EncodeRolloutStep(const IterationRequest& req, int t, const rollout::StepRecord& rec,
                          uint64_t policy_version, bool final, msg::RolloutStep* out);
   Status Evaluate();
   // Fails every present agent whose actor lost its liveliness (an alive
   // writer seen asserting, not forgotten for a replacement), also in `rec`.
-  void DrainLiveliness(StepRecord* rec);
+  void DrainLiveliness(rollout::StepRecord* rec);
   // The next learner command: the one held back by a superseded iteration,
   // else one taken from the control topic within `wait`.
   std::optional<msg::Control> NextCommand(std::chrono::milliseconds wait);
@@ -213,7 +213,7 @@ class EnvSimNode {
   bool HeldCommandSupersedes(uint64_t instance) const;  // without taking anything
   // Agent k has no live actor: its UAV fails in every environment, and in
   // this slot's record (`rec`, if given) too.
-  void FailAgent(int k, StepRecord* rec);
+  void FailAgent(int k, rollout::StepRecord* rec);
   bool HasKnownWriter(int k) const;
   // Decodes and checks one actions sample (a malformed one is counted bad and
   // dropped) and maps its writer to its agent; false if it is not valid.
@@ -223,7 +223,7 @@ class EnvSimNode {
   // a malformed one is counted bad, another slot's or agent's stale: -1.
   // Any valid sample marks its agent present (a restarted actor).
   int AcceptActions(const dds::Sample& sample, uint64_t iteration, int t, uint64_t min_version,
-                    const std::vector<bool>& waiting, StepRecord* rec, uint64_t* policy_version);
+                    const std::vector<bool>& waiting, rollout::StepRecord* rec, uint64_t* policy_version);
 
   EnvSimOptions opt_;
   std::unique_ptr<VectorEnv> venv_;

@@ -24,7 +24,7 @@ BatchedEnv::BatchedEnv(const SimConfig& cfg, int num_envs, uint64_t seed, int nu
       env_actions_(num_envs) {
   envs_.reserve(num_envs);
   for (int i = 0; i < num_envs; ++i) envs_.emplace_back(cfg);
-  const EnvSpec& s = spec();
+  const rollout::EnvSpec& s = spec();
   obs_.assign(static_cast<size_t>(num_envs) * s.num_agents * s.obs_dim, 0.0f);
   state_.assign(static_cast<size_t>(num_envs) * s.state_dim, 0.0f);
   final_obs_ = obs_;
@@ -136,7 +136,7 @@ bool BatchedEnv::Step(const int32_t* actions, std::string* error, bool* busy) {
     final_alive_ = alive_;
     finished_.clear();
     for (int i = 0; i < num_envs(); ++i) {
-      EpisodeRow row = acc_[i].Finish();
+      rollout::EpisodeRow row = acc_[i].Finish();
       row.episode = episode_[i];
       row.seed = seed_;
       finished_.push_back(row);
@@ -176,7 +176,7 @@ void BatchedEnv::StepRange(int begin, int end) {
 }
 
 void BatchedEnv::WriteOutputs(int i) {
-  const EnvSpec& s = spec();
+  const rollout::EnvSpec& s = spec();
   envs_[i].Observations(obs_.data() + static_cast<size_t>(i) * s.num_agents * s.obs_dim);
   envs_[i].GlobalState(state_.data() + static_cast<size_t>(i) * s.state_dim);
   for (int k = 0; k < s.num_agents; ++k)

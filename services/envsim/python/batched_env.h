@@ -50,7 +50,7 @@ class BatchedEnv {
   BatchedEnv& operator=(const BatchedEnv&) = delete;
 
   int num_envs() const { return static_cast<int>(envs_.size()); }
-  const EnvSpec& spec() const { return envs_.front().spec(); }
+  const rollout::EnvSpec& spec() const { return envs_.front().spec(); }
   int num_threads() const { return static_cast<int>(workers_.size()) + 1; }
 
   // An env serves one caller at a time: a Step or Reset that finds another
@@ -83,7 +83,7 @@ class BatchedEnv {
   const std::vector<float>& final_observations() const { return final_obs_; }
   const std::vector<float>& final_states() const { return final_state_; }
   const std::vector<uint8_t>& final_alive() const { return final_alive_; }
-  const std::vector<EpisodeRow>& finished_episodes() const { return finished_; }
+  const std::vector<rollout::EpisodeRow>& finished_episodes() const { return finished_; }
 
  private:
   void StartBatch();
@@ -106,7 +106,7 @@ class BatchedEnv {
   std::vector<double> reward_, metrics_;
   std::vector<uint8_t> alive_, final_alive_;
   std::vector<int64_t> episode_;
-  std::vector<EpisodeRow> finished_;
+  std::vector<rollout::EpisodeRow> finished_;
 
   // The pool: worker w steps block w + 1, the caller block 0.
   std::vector<std::thread> workers_;

@@ -58,7 +58,7 @@ py::dict MetricsDict(const SlotMetrics& m) {
 }
 
 // A metrics.csv row's metric columns (run/run_record.h).
-py::dict EpisodeDict(const EpisodeRow& r) {
+py::dict EpisodeDict(const rollout::EpisodeRow& r) {
   py::dict d;
   d["episode"] = r.episode;
   d["reward"] = r.reward;
@@ -141,7 +141,7 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("area_size_m", [](const SimConfig& c) { return c.area.size_m; })
       .def_property_readonly("max_altitude_m", [](const SimConfig& c) { return c.uav.max_altitude_m; })
       .def_property_readonly("obs_dim", [](const SimConfig& c) { return ObservationLayout::Size(c.uav.count); })
-      .def_property_readonly("state_dim", [](const SimConfig& c) { return GlobalStateLayout::Size(c.uav.count); })
+      .def_property_readonly("state_dim", [](const SimConfig& c) { return rollout::GlobalStateLayout::Size(c.uav.count); })
       .def("yaml", &SimConfigToYaml, "the configuration as config.yaml holds it");
 
   m.def("load_config",
@@ -188,7 +188,7 @@ PYBIND11_MODULE(_core, m) {
            py::arg("actions"), "one slot; returns the slot's metrics")
       .def("observations",
            [](const Env& e) {
-             const EnvSpec& s = e.env.spec();
+             const rollout::EnvSpec& s = e.env.spec();
              py::array_t<float> out({s.num_agents, s.obs_dim});
              e.env.Observations(out.mutable_data());
              return out;
@@ -232,7 +232,7 @@ PYBIND11_MODULE(_core, m) {
 
   py::class_<ActorPolicy>(m, "Policy", "A trained policy file (policy.tagw), as an actor runs it")
       .def(py::init([](const std::string& path, const SimConfig& cfg, const std::string& arch, int hidden) {
-             EnvSpec spec;
+             rollout::EnvSpec spec;
              spec.num_agents = cfg.uav.count;
              spec.obs_dim = ObservationLayout::Size(cfg.uav.count);
              return ActorPolicy(ValueOrRaise(ReadPolicyFile(path, spec, arch, hidden)));
@@ -322,7 +322,7 @@ PYBIND11_MODULE(_core, m) {
       })
       .def("finished_episodes", [](const BatchedEnv& b) {
         py::list out;
-        for (const EpisodeRow& r : b.finished_episodes()) out.append(EpisodeDict(r));
+        for (const rollout::EpisodeRow& r : b.finished_episodes()) out.append(EpisodeDict(r));
         return out;
       });
 }

@@ -47,7 +47,7 @@ Status RunBaseline(const SimConfig& cfg, const BaselineRunOptions& opt, RunFolde
         if (Status s = run.AppendUsers(ep, r.slot, env); !s.ok()) return s;
       if (on_slot) on_slot(ep, r, env);
     }
-    EpisodeRow row = acc.Finish();
+    rollout::EpisodeRow row = acc.Finish();
     row.episode = ep;
     row.method = method;
     row.scenario = cfg.scenario;

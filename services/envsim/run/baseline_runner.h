@@ -11,9 +11,9 @@
 #include <string>
 
 #include "common/status.h"
+#include "services/envsim/env/sim_config.h"
 #include "services/envsim/run/controllers.h"
 #include "services/envsim/run/run_record.h"
-#include "services/envsim/env/sim_config.h"
 
 namespace tag::envsim {
 
@@ -32,7 +32,7 @@ struct BaselineRunOptions {
 
 // Called after every slot (for live printing); may be empty.
 using SlotCallback = std::function<void(int64_t episode, const StepResult&, const UavNetworkEnv&)>;
-using EpisodeCallback = std::function<void(const EpisodeRow&)>;
+using EpisodeCallback = std::function<void(const rollout::EpisodeRow&)>;
 
 Status RunBaseline(const SimConfig& cfg, const BaselineRunOptions& opt, RunFolder& run,
                    const SlotCallback& on_slot, const EpisodeCallback& on_episode);

@@ -337,7 +337,7 @@ StatusOr<std::unique_ptr<Controller>> MakeController(const std::string& name) {
                        "' (expected kmeans, greedy, hover or random)");
 }
 
-StatusOr<PolicyWeights> ReadPolicyFile(const std::string& path, const EnvSpec& spec,
+StatusOr<PolicyWeights> ReadPolicyFile(const std::string& path, const rollout::EnvSpec& spec,
                                        const std::string& arch_kind, int hidden) {
   StatusOr<PolicyArch> arch = PolicyArch::OfKind(arch_kind, spec.obs_dim, spec.num_actions, hidden);
   if (!arch.ok()) return arch.status();

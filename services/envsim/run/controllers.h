@@ -19,9 +19,9 @@
 #include "common/action_choice.h"
 #include "common/policy.h"
 #include "common/status.h"
-#include "services/envsim/model/random.h"
 #include "services/envsim/env/network_env.h"
 #include "services/envsim/model/channel_model.h"
+#include "services/envsim/model/random.h"
 #include "services/envsim/model/slot_evaluator.h"
 
 namespace tag::envsim {
@@ -154,7 +154,7 @@ StatusOr<std::unique_ptr<Controller>> MakeController(const std::string& name);
 // Reads a policy file (a PolicyBlob, e.g. <run>/policy.tagw) for `spec`'s
 // observation and action sizes, the architecture `arch_kind` (mlp or
 // attention) and the given hidden width.
-StatusOr<PolicyWeights> ReadPolicyFile(const std::string& path, const EnvSpec& spec,
+StatusOr<PolicyWeights> ReadPolicyFile(const std::string& path, const rollout::EnvSpec& spec,
                                        const std::string& arch_kind,
                                        int hidden = 64);
 

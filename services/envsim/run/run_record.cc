@@ -24,8 +24,8 @@ void EpisodeAccumulator::Add(const StepResult& r) {
   alive_end_ = r.metrics.alive_uavs;
 }
 
-EpisodeRow EpisodeAccumulator::Finish() const {
-  EpisodeRow row;
+rollout::EpisodeRow EpisodeAccumulator::Finish() const {
+  rollout::EpisodeRow row;
   const double n = slots_ > 0 ? slots_ : 1;
   row.reward = reward_;
   row.coverage = coverage_ / n;
@@ -101,7 +101,7 @@ std::string Plain(double v) {
 }
 }  // namespace
 
-Status RunFolder::AppendEpisode(const EpisodeRow& r) {
+Status RunFolder::AppendEpisode(const rollout::EpisodeRow& r) {
   metrics_ << r.episode << ',' << r.method << ',' << r.scenario << ',' << r.phase << ','
            << r.seed << ',' << Plain(r.reward) << ',' << Plain(r.coverage) << ','
            << Plain(r.jain) << ',' << r.handoffs << ',' << Plain(r.energy_efficiency_bps_per_w)

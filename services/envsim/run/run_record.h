@@ -12,31 +12,17 @@
 #include <string>
 #include <vector>
 
+#include "common/rollout/episode_row.h"
 #include "common/status.h"
 #include "services/envsim/env/network_env.h"
 
 namespace tag::envsim {
 
-struct EpisodeRow {
-  int64_t episode = 0;
-  std::string method, scenario, phase;
-  uint64_t seed = 0;
-  double reward = 0, coverage = 0, jain = 0;
-  int64_t handoffs = 0;
-  double energy_efficiency_bps_per_w = 0, sum_rate_bps = 0, min_rate_bps = 0;
-  int alive_uavs_end = 0;
-  int64_t policy_version = 0;
-  double wall_time_s = 0;
-  int slots = 0;
-  int64_t separations = 0;
-  double uav_distance_m = 0;  // distance flown in the episode, mean over UAVs
-};
-
 class EpisodeAccumulator {
  public:
   void Add(const StepResult& r);
   // Means over the slots added; totals for reward and handoffs.
-  EpisodeRow Finish() const;
+  rollout::EpisodeRow Finish() const;
   int slots() const { return slots_; }
 
  private:
@@ -55,7 +41,7 @@ class RunFolder {
 
   const std::string& dir() const { return dir_; }
   Status WriteConfig(const std::string& yaml) const;  // config.yaml, atomically
-  Status AppendEpisode(const EpisodeRow& row);
+  Status AppendEpisode(const rollout::EpisodeRow& row);
   // Drops metrics.csv rows of episode >= `from` (a resumed run redoes them),
   // rewriting the file atomically.
   Status TruncateEpisodesFrom(int64_t from);

@@ -8,8 +8,8 @@
 #include <filesystem>
 #include <iostream>
 
-#include "services/envsim/run/baseline_runner.h"
 #include "services/envsim/env/snapshot.h"
+#include "services/envsim/run/baseline_runner.h"
 
 using namespace tag::envsim;
 using tag::Status;
@@ -127,7 +127,7 @@ int main(int argc, char** argv) {
                 m.min_rate_bps / 1e6, m.handoffs, m.energy_efficiency_bps_per_w / 1e6,
                 m.alive_uavs, m.reward);
   };
-  auto on_episode = [&](const EpisodeRow& row) {
+  auto on_episode = [&](const tag::rollout::EpisodeRow& row) {
     std::printf(
         "episode %lld (%s): reward %.2f coverage %.3f jain %.3f handoffs %lld EE %.3f Mbit/J "
         "sum %.1f Mbit/s min %.3f Mbit/s alive_end %d\n",

@@ -27,8 +27,8 @@ RolloutBuilder::RolloutBuilder(const std::string& critic, int T, int E, int K, i
   r_.obs_dim = obs_dim;
   if (tag_) {
     r_.ego_dim = EgoDim(K, obs_dim, state_dim);
-    r_.slots = envsim::CriticGraphLayout::Slots(K);
-    r_.neighbour_dim = envsim::CriticGraphLayout::kNeighbourDim;
+    r_.slots = rollout::CriticGraphLayout::Slots(K);
+    r_.neighbour_dim = rollout::CriticGraphLayout::kNeighbourDim;
   } else {
     r_.flat_dim = FlatDim(K, obs_dim, state_dim);
   }
@@ -37,7 +37,7 @@ RolloutBuilder::RolloutBuilder(const std::string& critic, int T, int E, int K, i
 
 void RolloutBuilder::Reset() { r_.Resize(r_.T, r_.E, r_.K); }
 
-void RolloutBuilder::AddRow(int t, int env_offset, const envsim::StepRecord& rec) {
+void RolloutBuilder::AddRow(int t, int env_offset, const rollout::StepRecord& rec) {
   Rollout& r = r_;
   const int K = r.K, od = r.obs_dim, sd = state_dim_, nd = r.neighbour_dim;
   for (int e = 0; e < rec.num_envs; ++e) {
@@ -68,11 +68,11 @@ void RolloutBuilder::AddRow(int t, int env_offset, const envsim::StepRecord& rec
         float* mask = &r.mask[i * r.slots];
         for (int s = 0; s < K; ++s)
           mask[s] = rec.mask[src * K + s] *
-                    (view_.in_range ? nb[s * nd + envsim::CriticGraphLayout::kInRange] : 1.0f);
+                    (view_.in_range ? nb[s * nd + rollout::CriticGraphLayout::kInRange] : 1.0f);
       } else {
         float* f = &r.flat[i * r.flat_dim];
         if (view_.agent_specific) {
-          constexpr int kPer = envsim::GlobalStateLayout::kPerUav;
+          constexpr int kPer = rollout::GlobalStateLayout::kPerUav;
           for (int j = 0; j < K; ++j) {  // agent (k + j) mod K in place j
             const int other = (k + j) % K;
             std::copy_n(env_obs + other * od, od, f + j * od);

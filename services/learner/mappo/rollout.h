@@ -25,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "services/envsim/env/step_record.h"
+#include "common/rollout/step_record.h"
 
 namespace tag::learn {
 
@@ -67,7 +67,7 @@ class RolloutBuilder {
   void Reset();
   // Row t (0..T) for environments [env_offset, env_offset + rec.num_envs).
   // Rows t < T carry actions, log-probs and rewards; row T is the bootstrap.
-  void AddRow(int t, int env_offset, const envsim::StepRecord& rec);
+  void AddRow(int t, int env_offset, const rollout::StepRecord& rec);
   Rollout& rollout() { return r_; }
 
  private:

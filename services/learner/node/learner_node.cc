@@ -8,10 +8,10 @@
 #include <thread>
 
 #include "common/dds/topics.h"
-#include "common/wire_checks.h"
 #include "common/phases.h"
+#include "common/rollout/rollout_codec.h"
+#include "common/wire_checks.h"
 #include "messages.pb.h"
-#include "services/envsim/node/rollout_codec.h"
 
 namespace tag::learn {
 
@@ -22,7 +22,7 @@ Status LearnerNode::Configure(const LearnerOptions& opt) {
   if (opt.num_envsims < 1 || opt.envs_per_envsim < 1)
     return Status::Error("need at least one envsim with one environment");
   if (Status s = envsim::ValidateSimConfig(opt.sim); !s.ok()) return s;
-  spec_ = envsim::UavNetworkEnv(opt.sim).spec();
+  spec_ = rollout::MakeEnvSpec(opt.sim.uav.count, opt.sim.users.count, opt.sim.episode.slots);
   opt_.session.num_envs = opt.num_envsims * opt.envs_per_envsim;
   Status d = dds_.Init(opt.domain, opt.profile_file,
                        opt.standby ? "tag-learner-standby" : "tag-learner");
@@ -124,7 +124,7 @@ void LearnerNode::PublishProgress(const TrainReport& rep) {
 Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update) {
   const int N = opt_.num_envsims, Ee = opt_.envs_per_envsim, E = N * Ee;
   const int K = spec_.num_agents, T = spec_.episode_slots;
-  envsim::StepRecord rec;
+  rollout::StepRecord rec;
   PublishPolicy();
   // Iteration commands: synchronous runs send each one once the update's
   // policy is out (minimum version = the new weights), the critic still
@@ -151,7 +151,7 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
 
     session_->BeginRollout();
     std::vector<int> rows_seen(N, 0);
-    std::vector<std::vector<envsim::EpisodeRow>> rows(N);
+    std::vector<std::vector<rollout::EpisodeRow>> rows(N);
     int finals = 0;
     uint64_t oldest_version = version;  // async: the oldest weights that acted
     auto last_step = Clock::now(), last_sent = Clock::now();
@@ -190,7 +190,7 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
         if (final && step.episodes_size() != Ee)
           return Status::Error("final rollout step without its episodes");
         return wire::CheckRolloutStep(step, Ee, K, spec_.obs_dim, spec_.state_dim,
-                                      envsim::CriticGraphLayout::kNeighbourDim);
+                                      rollout::CriticGraphLayout::kNeighbourDim);
       };
       if (Status valid = validate(); !valid.ok()) {
         ++dropped_steps_;
@@ -211,7 +211,7 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
         rollout_reader_->DropBadContent("rollout step out of order");
         continue;
       }
-      envsim::FillStep(step, &rec);
+      rollout::FillStep(step, &rec);
       last_step = Clock::now();
       any_step = true;
       if (!final) oldest_version = std::min<uint64_t>(oldest_version, step.policy_version());
@@ -225,7 +225,7 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
       session_->AddRow(static_cast<int>(step.slot()), id * Ee, rec);
       ++rows_seen[id];
       if (final) {
-        for (const auto& m : step.episodes()) rows[id].push_back(envsim::DecodeEpisode(m));
+        for (const auto& m : step.episodes()) rows[id].push_back(rollout::DecodeEpisode(m));
         ++finals;
       }
     }
@@ -235,7 +235,7 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
       send_iteration(iteration + 1, next_first);
       next_sent = true;
     }
-    std::vector<envsim::EpisodeRow> all;
+    std::vector<rollout::EpisodeRow> all;
     for (auto& r : rows) all.insert(all.end(), r.begin(), r.end());
     const double rollout_s = std::chrono::duration<double>(Clock::now() - t0).count();
     StatusOr<TrainReport> rep =

@@ -85,7 +85,7 @@ class LearnerNode {
   void PublishProgress(const TrainReport& rep);  // for the monitor (tag/v1/learner/progress)
 
   LearnerOptions opt_;
-  envsim::EnvSpec spec_;
+  rollout::EnvSpec spec_;
   std::unique_ptr<LearnerSession> session_;
   std::atomic<bool> stop_{false};  // before dds_: its freeze watch may set it until dds_ is gone
   dds::DdsContext dds_;

@@ -58,7 +58,7 @@ void EpisodeReplay::BeginEpisodes(int count) {
   stored_ = std::max(0, std::min(stored_, capacity_ - count));
 }
 
-void EpisodeReplay::AddRow(int t, int first_env, const envsim::StepRecord& rec) {
+void EpisodeReplay::AddRow(int t, int first_env, const rollout::StepRecord& rec) {
   TORCH_CHECK(first_env >= 0 && first_env + rec.num_envs <= static_cast<int>(open_.size()) &&
                   rec.num_agents == K_ &&
                   rec.obs_dim == obs_dim_ && rec.state_dim == state_dim_ && t >= 0 && t <= T_,

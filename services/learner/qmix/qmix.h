@@ -25,7 +25,7 @@
 #include <string>
 
 #include "common/policy.h"
-#include "services/envsim/env/step_record.h"
+#include "common/rollout/step_record.h"
 #include "services/learner/nets/flat_adam.h"
 #include "services/learner/nets/networks.h"
 #include "services/learner/qmix/qmix_config.h"
@@ -71,7 +71,7 @@ class EpisodeReplay {
   // first_env + rec.num_envs - 1 (an envsim's share): observations, state
   // and alive flags; for t < T also the actions taken and the slot's reward.
   // The episodes count once every one of them has its row T.
-  void AddRow(int t, int first_env, const envsim::StepRecord& rec);
+  void AddRow(int t, int first_env, const rollout::StepRecord& rec);
   int episodes() const { return stored_; }
   int capacity() const { return capacity_; }
   TransitionBatch Sample(int batch, std::mt19937_64& rng) const;

@@ -5,7 +5,8 @@
 #include <random>
 
 #include "common/action_choice.h"
-#include "services/envsim/env/step_record.h"
+#include "common/rollout/step_record.h"
+#include "services/envsim/env/capture_state.h"
 #include "services/envsim/env/vector_env.h"
 #include "services/envsim/run/controllers.h"
 #include "services/learner/mappo/mappo.h"
@@ -34,7 +35,7 @@ StatusOr<CriticKind> ParseCritic(const std::string& s, int default_hidden) {
 
 // The episodes, as each critic's rollouts (the same slots for every critic).
 struct Collected {
-  envsim::EnvSpec spec;
+  rollout::EnvSpec spec;
   std::vector<std::vector<Rollout>> by_critic;  // [critic][iteration]
 };
 
@@ -42,7 +43,7 @@ Status Collect(const envsim::SimConfig& sim, const CriticTestOptions& opt,
                const std::vector<CriticKind>& kinds, Collected* out) {
   const int E = opt.num_envs;
   envsim::VectorEnv venv(sim, E, opt.seed);
-  const envsim::EnvSpec spec = venv.spec();
+  const rollout::EnvSpec spec = venv.spec();
   out->spec = spec;
   const int K = spec.num_agents, T = spec.episode_slots;
   StatusOr<PolicyWeights> w = envsim::ReadPolicyFile(opt.policy_file, spec, opt.policy_arch);
@@ -52,7 +53,7 @@ Status Collect(const envsim::SimConfig& sim, const CriticTestOptions& opt,
   for (const CriticKind& k : kinds)
     builders.emplace_back(k.critic, T, E, K, spec.obs_dim, spec.state_dim);
   out->by_critic.assign(kinds.size(), {});
-  envsim::StepRecord rec;
+  rollout::StepRecord rec;
   std::vector<int> actions(E * K);
   std::vector<float> log_probs(static_cast<size_t>(E) * K * spec.num_actions);
   std::vector<envsim::StepResult> results;
@@ -176,14 +177,14 @@ StatusOr<std::vector<CriticTestResult>> RunCriticTest(const envsim::SimConfig& s
   std::vector<CriticTestResult> out;
   for (size_t c = 0; c < kinds.size(); ++c) {
     const std::vector<Rollout>& rollouts = data.by_critic[c];
-    const envsim::EnvSpec& spec = data.spec;
+    const rollout::EnvSpec& spec = data.spec;
     const int K = spec.num_agents;
     PpoConfig cfg = ppo;
     cfg.critic = kinds[c].critic;
     cfg.critic_hidden = kinds[c].hidden;
     cfg.engine = "libtorch";
     MappoLearner learner(cfg, spec.obs_dim, spec.num_actions, EgoDim(K, spec.obs_dim, spec.state_dim),
-                         envsim::CriticGraphLayout::Slots(K), envsim::CriticGraphLayout::kNeighbourDim,
+                         rollout::CriticGraphLayout::Slots(K), rollout::CriticGraphLayout::kNeighbourDim,
                          FlatDim(K, spec.obs_dim, spec.state_dim), opt.seed);
     std::vector<std::vector<float>> returns;
     std::vector<std::vector<int64_t>> live;

@@ -101,11 +101,11 @@ double RunBook::Wall() const {
          std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
-Status RunBook::RecordUpdate(std::vector<envsim::EpisodeRow>& rows, uint64_t behaviour_version,
+Status RunBook::RecordUpdate(std::vector<rollout::EpisodeRow>& rows, uint64_t behaviour_version,
                              TrainReport* rep) {
   const int n = static_cast<int>(rows.size());
   for (int e = 0; e < n; ++e) {
-    envsim::EpisodeRow& row = rows[e];
+    rollout::EpisodeRow& row = rows[e];
     row.episode = episodes_done_ + e;
     row.method = method_;
     row.scenario = scenario_;

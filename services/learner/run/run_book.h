@@ -45,7 +45,7 @@ class RunBook {
   // Numbers `rows` from episodes_done, stamps method, scenario, seed,
   // behaviour version and wall time, appends them, adds their mean reward
   // and coverage to `rep`, and counts the update.
-  Status RecordUpdate(std::vector<envsim::EpisodeRow>& rows, uint64_t behaviour_version,
+  Status RecordUpdate(std::vector<rollout::EpisodeRow>& rows, uint64_t behaviour_version,
                       TrainReport* rep);
   // True when the update just recorded must be checkpointed (due, or done).
   bool CheckpointDue() const;

@@ -5,13 +5,13 @@
 #include <sstream>
 
 #include "services/learner/mappo/mappo.h"
-#include "services/learner/qmix/qmix_session.h"
+#include "services/learner/run/qmix_session.h"
 #include "services/learner/run/run_book.h"
 
 namespace tag::learn {
 
 StatusOr<std::unique_ptr<LearnerSession>> OpenSession(const SessionOptions& opt,
-                                                      const envsim::EnvSpec& spec,
+                                                      const rollout::EnvSpec& spec,
                                                       const PpoConfig& ppo,
                                                       const QmixConfig& qmix) {
   if (opt.method == "qmix") {
@@ -64,7 +64,7 @@ TrainingSession::TrainingSession() : impl_(new Impl) {}
 TrainingSession::~TrainingSession() = default;
 
 StatusOr<std::unique_ptr<TrainingSession>> TrainingSession::Open(const SessionOptions& opt,
-                                                                 const envsim::EnvSpec& spec,
+                                                                 const rollout::EnvSpec& spec,
                                                                  PpoConfig ppo) {
   StatusOr<std::string> critic = CriticForMethod(opt.method);
   if (!critic.ok()) return critic.status();
@@ -82,7 +82,7 @@ StatusOr<std::unique_ptr<TrainingSession>> TrainingSession::Open(const SessionOp
     return Status::Error("ppo.actor: " + s.message());
   m.learner = std::make_unique<MappoLearner>(
       ppo, spec.obs_dim, spec.num_actions, EgoDim(K, spec.obs_dim, spec.state_dim),
-      envsim::CriticGraphLayout::Slots(K), envsim::CriticGraphLayout::kNeighbourDim,
+      rollout::CriticGraphLayout::Slots(K), rollout::CriticGraphLayout::kNeighbourDim,
       FlatDim(K, spec.obs_dim, spec.state_dim), opt.seed);
   m.builder.emplace(ppo.critic, spec.episode_slots, opt.num_envs, K, spec.obs_dim, spec.state_dim,
                     CriticView{.in_range = ppo.critic_neighbours == "in_range",
@@ -115,11 +115,11 @@ Status TrainingSession::Checkpoint() {
 
 void TrainingSession::BeginRollout() { impl_->builder->Reset(); }
 
-void TrainingSession::AddRow(int t, int first_env, const envsim::StepRecord& rec) {
+void TrainingSession::AddRow(int t, int first_env, const rollout::StepRecord& rec) {
   impl_->builder->AddRow(t, first_env, rec);
 }
 
-StatusOr<TrainReport> TrainingSession::Update(std::vector<envsim::EpisodeRow> rows,
+StatusOr<TrainReport> TrainingSession::Update(std::vector<rollout::EpisodeRow> rows,
                                               uint64_t behaviour_version, double rollout_s) {
   StatusOr<TrainReport> rep = BeginUpdate(std::move(rows), behaviour_version, rollout_s);
   if (!rep.ok()) return rep;
@@ -127,7 +127,7 @@ StatusOr<TrainReport> TrainingSession::Update(std::vector<envsim::EpisodeRow> ro
   return rep;
 }
 
-StatusOr<TrainReport> TrainingSession::BeginUpdate(std::vector<envsim::EpisodeRow> rows,
+StatusOr<TrainReport> TrainingSession::BeginUpdate(std::vector<rollout::EpisodeRow> rows,
                                                    uint64_t behaviour_version, double rollout_s) {
   Impl& m = *impl_;
   if (m.update_pending) return Status::Error("BeginUpdate before the last update was finished");

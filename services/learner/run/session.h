@@ -15,13 +15,13 @@
 #include <vector>
 
 #include "common/policy.h"
+#include "common/rollout/env_spec.h"
+#include "common/rollout/episode_row.h"
+#include "common/rollout/step_record.h"
 #include "common/status.h"
-#include "services/envsim/env/network_env.h"
-#include "services/envsim/run/run_record.h"
-#include "services/envsim/env/step_record.h"
 #include "services/learner/mappo/mappo_config.h"
-#include "services/learner/qmix/qmix_config.h"
 #include "services/learner/mappo/rollout.h"
+#include "services/learner/qmix/qmix_config.h"
 
 namespace tag::learn {
 
@@ -74,11 +74,11 @@ class LearnerSession {
   // environment (row T: the bootstrap state), `first_env` = the envsim's
   // first environment index.
   virtual void BeginRollout() = 0;
-  virtual void AddRow(int t, int first_env, const envsim::StepRecord& rec) = 0;
+  virtual void AddRow(int t, int first_env, const rollout::StepRecord& rec) = 0;
   // Learns from the rollout; `rows` are its episodes (in environment order;
   // the session numbers them from episodes_done and stamps method, seed,
   // policy_version and wall time).  Checkpoints when due or done.
-  virtual StatusOr<TrainReport> Update(std::vector<envsim::EpisodeRow> rows,
+  virtual StatusOr<TrainReport> Update(std::vector<rollout::EpisodeRow> rows,
                                        uint64_t behaviour_version, double rollout_s) = 0;
   // Update in two halves, for a caller with other work meanwhile (the
   // learner node starts the next rollout): BeginUpdate returns with the new
@@ -87,7 +87,7 @@ class LearnerSession {
   // Between the two only the accessors (episodes_done, update,
   // policy_version, Policy) may be called.  A session with nothing to
   // overlap does it all in BeginUpdate.
-  virtual StatusOr<TrainReport> BeginUpdate(std::vector<envsim::EpisodeRow> rows,
+  virtual StatusOr<TrainReport> BeginUpdate(std::vector<rollout::EpisodeRow> rows,
                                             uint64_t behaviour_version, double rollout_s) {
     return Update(std::move(rows), behaviour_version, rollout_s);
   }
@@ -98,7 +98,7 @@ class LearnerSession {
 
 // A session of opt.method (`ppo` for the MAPPO methods, `qmix` for QMIX).
 StatusOr<std::unique_ptr<LearnerSession>> OpenSession(const SessionOptions& opt,
-                                                      const envsim::EnvSpec& spec,
+                                                      const rollout::EnvSpec& spec,
                                                       const PpoConfig& ppo,
                                                       const QmixConfig& qmix);
 
@@ -111,7 +111,7 @@ Status CheckCriticSettings(const PpoConfig& ppo);
 class TrainingSession : public LearnerSession {
  public:
   static StatusOr<std::unique_ptr<TrainingSession>> Open(const SessionOptions& opt,
-                                                         const envsim::EnvSpec& spec,
+                                                         const rollout::EnvSpec& spec,
                                                          PpoConfig ppo);
   ~TrainingSession() override;
 
@@ -122,11 +122,11 @@ class TrainingSession : public LearnerSession {
   PolicyWeights Policy() const override;
 
   void BeginRollout() override;
-  void AddRow(int t, int first_env, const envsim::StepRecord& rec) override;
-  StatusOr<TrainReport> Update(std::vector<envsim::EpisodeRow> rows, uint64_t behaviour_version,
+  void AddRow(int t, int first_env, const rollout::StepRecord& rec) override;
+  StatusOr<TrainReport> Update(std::vector<rollout::EpisodeRow> rows, uint64_t behaviour_version,
                                double rollout_s) override;
   // The critic's epochs go on between the two (MappoLearner::BeginUpdate).
-  StatusOr<TrainReport> BeginUpdate(std::vector<envsim::EpisodeRow> rows,
+  StatusOr<TrainReport> BeginUpdate(std::vector<rollout::EpisodeRow> rows,
                                     uint64_t behaviour_version, double rollout_s) override;
   Status FinishUpdate(TrainReport* rep) override;
   Status Checkpoint() override;

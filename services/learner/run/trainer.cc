@@ -4,8 +4,10 @@
 #include <sstream>
 
 #include "common/action_choice.h"
-#include "services/envsim/env/step_record.h"
+#include "common/rollout/step_record.h"
+#include "services/envsim/env/capture_state.h"
 #include "services/envsim/env/vector_env.h"
+#include "services/envsim/run/run_record.h"
 
 namespace tag::learn {
 
@@ -27,7 +29,7 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
   if (opt.num_envs < 1) return Status::Error("num_envs must be at least 1");
   const int E = opt.num_envs;
   envsim::VectorEnv venv(sim, E, opt.seed);
-  const envsim::EnvSpec spec = venv.spec();
+  const rollout::EnvSpec spec = venv.spec();
   const int K = spec.num_agents, T = spec.episode_slots, obs_dim = spec.obs_dim;
 
   SessionOptions so;
@@ -48,7 +50,7 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
   LearnerSession& session = **opened;
 
   ActorPolicy policy(session.Policy());
-  envsim::StepRecord rec;
+  rollout::StepRecord rec;
   std::vector<int> actions(E * K);
   std::vector<float> agent_obs(static_cast<size_t>(E) * obs_dim),
       log_probs(static_cast<size_t>(E) * spec.num_actions);
@@ -105,7 +107,7 @@ Status Trainer::Run(const std::function<void(const TrainReport&)>& on_update) {
     const double rollout_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-    std::vector<envsim::EpisodeRow> rows;
+    std::vector<rollout::EpisodeRow> rows;
     for (int e = 0; e < E; ++e) {
       rows.push_back(acc[e].Finish());
       rows.back().phase = PhaseName(phase);

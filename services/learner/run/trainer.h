@@ -16,7 +16,6 @@
 #include <string>
 
 #include "common/status.h"
-#include "services/envsim/run/run_record.h"
 #include "services/envsim/env/sim_config.h"
 #include "services/learner/mappo/mappo_config.h"
 #include "services/learner/qmix/qmix_config.h"

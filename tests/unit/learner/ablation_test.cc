@@ -11,8 +11,8 @@
 
 #include "services/envsim/env/network_env.h"
 #include "services/learner/mappo/mappo.h"
-#include "services/learner/nets/networks.h"
 #include "services/learner/mappo/rollout.h"
+#include "services/learner/nets/networks.h"
 #include "services/learner/run/trainer.h"
 
 namespace tag::learn {
@@ -175,9 +175,9 @@ TEST(TagCriticOptionsTest, WithoutTheEgoSkipTheEgoActsOnlyThroughAttention) {
 }
 
 // One slot's StepRecord of E = 1, K = 2 with agent 1 alive but late.
-envsim::StepRecord LateRecord(int obs_dim, int state_dim) {
-  envsim::StepRecord rec;
-  envsim::SizeStepRecord(rec, 1, 2, obs_dim, state_dim);
+rollout::StepRecord LateRecord(int obs_dim, int state_dim) {
+  rollout::StepRecord rec;
+  rollout::SizeStepRecord(rec, 1, 2, obs_dim, state_dim);
   std::fill(rec.obs.begin(), rec.obs.end(), 0.5f);
   std::fill(rec.global_state.begin(), rec.global_state.end(), 0.25f);
   std::fill(rec.mask.begin(), rec.mask.end(), 1.0f);
@@ -188,7 +188,7 @@ envsim::StepRecord LateRecord(int obs_dim, int state_dim) {
 TEST(LateSampleTest, ALateAgentStaysAliveForTheCriticAndGivesNoLoss) {
   const int od = 5, sd = 7, T = 2;
   RolloutBuilder builder("tag", T, 1, 2, od, sd);
-  const envsim::StepRecord rec = LateRecord(od, sd);
+  const rollout::StepRecord rec = LateRecord(od, sd);
   for (int t = 0; t <= T; ++t) builder.AddRow(t, 0, rec);
   const Rollout& r = builder.rollout();
   // Agent 1 at slot 0: alive (GAE's chain goes on), its ego is its own
@@ -215,11 +215,11 @@ TEST(LateSampleTest, ALateAgentStaysAliveForTheCriticAndGivesNoLoss) {
 
 TEST(CriticNeighboursTest, InRangeNarrowsTheMaskToTheRangeFlag) {
   const int od = 5, sd = 7;
-  envsim::StepRecord rec = LateRecord(od, sd);
-  const int nd = envsim::CriticGraphLayout::kNeighbourDim;
+  rollout::StepRecord rec = LateRecord(od, sd);
+  const int nd = rollout::CriticGraphLayout::kNeighbourDim;
   // Agent 0's slots: the GBS (in range), agent 1 (alive, out of range).
-  rec.neighbours[0 * nd + envsim::CriticGraphLayout::kInRange] = 1.0f;
-  rec.neighbours[1 * nd + envsim::CriticGraphLayout::kInRange] = 0.0f;
+  rec.neighbours[0 * nd + rollout::CriticGraphLayout::kInRange] = 1.0f;
+  rec.neighbours[1 * nd + rollout::CriticGraphLayout::kInRange] = 0.0f;
   for (bool in_range : {false, true}) {
     RolloutBuilder builder("tag", 1, 1, 2, od, sd, CriticView{.in_range = in_range});
     builder.AddRow(0, 0, rec);

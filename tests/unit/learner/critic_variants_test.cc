@@ -123,10 +123,10 @@ TEST(MeanPoolTest, TheEigenPassMatchesAutograd) {
 // GBS load and the 100-cell grid.  Agent k's agent-specific input starts
 // with its own obs and UAV block, then agent k+1's, then k+2's (mod 3).
 TEST(AgentSpecificStateTest, AgentKReadsItselfFirstAndTheOthersInTurn) {
-  const int K = 3, od = 2, sd = envsim::GlobalStateLayout::Size(K);
+  const int K = 3, od = 2, sd = rollout::GlobalStateLayout::Size(K);
   ASSERT_EQ(sd, 3 * 8 + 1 + 100);
-  envsim::StepRecord rec;
-  envsim::SizeStepRecord(rec, 1, K, od, sd);
+  rollout::StepRecord rec;
+  rollout::SizeStepRecord(rec, 1, K, od, sd);
   for (int k = 0; k < K; ++k)
     for (int j = 0; j < od; ++j) rec.obs[k * od + j] = 10.0f * k + j;          // 0 1 | 10 11 | 20 21
   for (int i = 0; i < sd; ++i) rec.global_state[i] = 100.0f + i;             // block k: 100 + 8k ...

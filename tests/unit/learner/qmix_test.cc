@@ -74,9 +74,9 @@ TEST(QmixMixerTest, MaskedAgentGetsNoGradient) {
 }
 
 // A record of `envs` environments whose every value encodes (episode tag, slot).
-envsim::StepRecord Record(int envs, float tag, int t) {
-  envsim::StepRecord rec;
-  envsim::SizeStepRecord(rec, envs, kAgents, kObsDim, kStateDim);
+rollout::StepRecord Record(int envs, float tag, int t) {
+  rollout::StepRecord rec;
+  rollout::SizeStepRecord(rec, envs, kAgents, kObsDim, kStateDim);
   for (int e = 0; e < envs; ++e) {
     const float v = 1000 * (tag + e) + t;
     for (int i = 0; i < kAgents * kObsDim; ++i) rec.obs[e * kAgents * kObsDim + i] = v;
@@ -143,7 +143,7 @@ TEST(QmixLearnerTest, LearnsAnAdditiveBandit) {
   for (int ep = 0; ep < 8; ++ep) {
     learner.replay().BeginEpisodes(1);
     for (int t = 0; t <= T; ++t) {
-      envsim::StepRecord rec = Record(1, 0, t);
+      rollout::StepRecord rec = Record(1, 0, t);
       for (float& x : rec.obs) x = noise(rng);
       for (float& x : rec.global_state) x = noise(rng);
       rec.alive.assign(kAgents, 1);

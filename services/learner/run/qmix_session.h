@@ -5,8 +5,8 @@
 // the networks, optimiser, RNG and the replay buffer (not in the final one:
 // a finished run is never resumed), so a resumed run equals an
 // uninterrupted one.
-#ifndef SERVICES_LEARNER_QMIX_QMIX_SESSION_H_
-#define SERVICES_LEARNER_QMIX_QMIX_SESSION_H_
+#ifndef SERVICES_LEARNER_RUN_QMIX_SESSION_H_
+#define SERVICES_LEARNER_RUN_QMIX_SESSION_H_
 
 #include <memory>
 
@@ -18,7 +18,7 @@ namespace tag::learn {
 class QmixSession : public LearnerSession {
  public:
   static StatusOr<std::unique_ptr<QmixSession>> Open(const SessionOptions& opt,
-                                                     const envsim::EnvSpec& spec,
+                                                     const rollout::EnvSpec& spec,
                                                      const QmixConfig& cfg);
   ~QmixSession() override;
 
@@ -30,8 +30,8 @@ class QmixSession : public LearnerSession {
   double exploration_epsilon() const override;
 
   void BeginRollout() override;
-  void AddRow(int t, int first_env, const envsim::StepRecord& rec) override;
-  StatusOr<TrainReport> Update(std::vector<envsim::EpisodeRow> rows, uint64_t behaviour_version,
+  void AddRow(int t, int first_env, const rollout::StepRecord& rec) override;
+  StatusOr<TrainReport> Update(std::vector<rollout::EpisodeRow> rows, uint64_t behaviour_version,
                                double rollout_s) override;
   Status Checkpoint() override;
 
@@ -44,4 +44,4 @@ class QmixSession : public LearnerSession {
 
 }  // namespace tag::learn
 
-#endif  // SERVICES_LEARNER_QMIX_QMIX_SESSION_H_
+#endif  // SERVICES_LEARNER_RUN_QMIX_SESSION_H_

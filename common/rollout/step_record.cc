@@ -1,6 +1,8 @@
-#include "services/envsim/env/step_record.h"
+#include "common/rollout/step_record.h"
 
-namespace tag::envsim {
+#include <cstddef>
+
+namespace tag::rollout {
 
 void SizeStepRecord(StepRecord& rec, int E, int K, int obs_dim, int state_dim) {
   const int nd = CriticGraphLayout::kNeighbourDim;
@@ -20,21 +22,4 @@ void SizeStepRecord(StepRecord& rec, int E, int K, int obs_dim, int state_dim) {
   rec.rewards.assign(E, 0.0f);
 }
 
-void CaptureState(const VectorEnv& venv, StepRecord& rec) {
-  const EnvSpec& spec = venv.spec();
-  const int E = venv.size(), K = spec.num_agents, nd = CriticGraphLayout::kNeighbourDim;
-  SizeStepRecord(rec, E, K, spec.obs_dim, spec.state_dim);
-  venv.Observations(rec.obs.data());
-  venv.GlobalStates(rec.global_state.data());
-  for (int e = 0; e < E; ++e) {
-    const UavNetworkEnv& env = venv.env(e);
-    for (int k = 0; k < K; ++k) {
-      const size_t i = static_cast<size_t>(e) * K + k;
-      rec.alive[i] = env.UavAlive(k) ? 1 : 0;
-      rec.acted[i] = rec.alive[i];
-      env.CriticNeighbours(k, &rec.neighbours[i * K * nd], &rec.mask[i * K]);
-    }
-  }
-}
-
-}  // namespace tag::envsim
+}  // namespace tag::rollout

@@ -1,21 +1,21 @@
 // RolloutStep <-> StepRecord: the rollout fragment on the wire
 // (idl/messages.proto) and in memory.  A receiver checks a step with
 // wire::CheckRolloutStep (common/wire_checks.h) before it fills a record.
-#ifndef SERVICES_ENVSIM_NODE_ROLLOUT_CODEC_H_
-#define SERVICES_ENVSIM_NODE_ROLLOUT_CODEC_H_
+#ifndef COMMON_ROLLOUT_ROLLOUT_CODEC_H_
+#define COMMON_ROLLOUT_ROLLOUT_CODEC_H_
 
 #include <vector>
 
+#include "common/rollout/episode_row.h"
+#include "common/rollout/step_record.h"
 #include "common/status.h"
-#include "services/envsim/run/run_record.h"
-#include "services/envsim/env/step_record.h"
 
 namespace tag::msg {
 class RolloutStep;
 class EpisodeMetrics;
 }  // namespace tag::msg
 
-namespace tag::envsim {
+namespace tag::rollout {
 
 void EncodeStep(const StepRecord& rec, bool final, msg::RolloutStep* out);
 // Fills `rec` from a step that passed wire::CheckRolloutStep.
@@ -24,6 +24,6 @@ void FillStep(const msg::RolloutStep& in, StepRecord* rec);
 void EncodeEpisode(const EpisodeRow& row, int64_t missed_actions, msg::EpisodeMetrics* out);
 EpisodeRow DecodeEpisode(const msg::EpisodeMetrics& in);
 
-}  // namespace tag::envsim
+}  // namespace tag::rollout
 
-#endif  // SERVICES_ENVSIM_NODE_ROLLOUT_CODEC_H_
+#endif  // COMMON_ROLLOUT_ROLLOUT_CODEC_H_

@@ -1,10 +1,10 @@
-#include "services/envsim/node/rollout_codec.h"
+#include "common/rollout/rollout_codec.h"
 
 #include <cmath>
 
 #include "messages.pb.h"
 
-namespace tag::envsim {
+namespace tag::rollout {
 
 void EncodeStep(const StepRecord& rec, bool final, msg::RolloutStep* out) {
   out->set_final(final);
@@ -92,4 +92,4 @@ EpisodeRow DecodeEpisode(const msg::EpisodeMetrics& in) {
   return r;
 }
 
-}  // namespace tag::envsim
+}  // namespace tag::rollout

@@ -1,9 +1,9 @@
-#include "services/learner/qmix/qmix_session.h"
+#include "services/learner/run/qmix_session.h"
 
 #include <chrono>
 
-#include "services/learner/run/run_book.h"
 #include "services/learner/qmix/qmix.h"
+#include "services/learner/run/run_book.h"
 
 namespace tag::learn {
 
@@ -19,7 +19,7 @@ QmixSession::QmixSession() : impl_(new Impl) {}
 QmixSession::~QmixSession() = default;
 
 StatusOr<std::unique_ptr<QmixSession>> QmixSession::Open(const SessionOptions& opt,
-                                                         const envsim::EnvSpec& spec,
+                                                         const rollout::EnvSpec& spec,
                                                          const QmixConfig& cfg) {
   if (opt.method != "qmix") return Status::Error("a QMIX session runs method qmix only");
   if (opt.num_envs < 1) return Status::Error("num_envs must be at least 1");
@@ -58,7 +58,7 @@ double QmixSession::exploration_epsilon() const {
 
 void QmixSession::BeginRollout() { impl_->learner->replay().BeginEpisodes(impl_->opt.num_envs); }
 
-void QmixSession::AddRow(int t, int first_env, const envsim::StepRecord& rec) {
+void QmixSession::AddRow(int t, int first_env, const rollout::StepRecord& rec) {
   impl_->learner->replay().AddRow(t, first_env, rec);
 }
 
@@ -73,7 +73,7 @@ Status QmixSession::Save(bool with_replay) {
 
 Status QmixSession::Checkpoint() { return Save(/*with_replay=*/true); }
 
-StatusOr<TrainReport> QmixSession::Update(std::vector<envsim::EpisodeRow> rows,
+StatusOr<TrainReport> QmixSession::Update(std::vector<rollout::EpisodeRow> rows,
                                           uint64_t behaviour_version, double rollout_s) {
   Impl& m = *impl_;
   const double epsilon = exploration_epsilon();
