@@ -46,7 +46,6 @@ started.
 """
 import os
 import signal
-import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -65,10 +64,10 @@ def main():
     signal.signal(signal.SIGTERM, on_signal)
     try:
         code = launcher.run()
-    except subprocess.TimeoutExpired:
-        code = 1
     finally:
         launcher.stop_all()
+    for line in launcher.lingering_report():
+        print(line, flush=True)
     missed = launcher.faults_missed()
     if missed and launcher.stop_signal is None:
         print(f"[launcher] error: kill(s) asked for did not happen before the run ended: "

@@ -186,6 +186,13 @@ int EnvelopeWriter::Matched() const {
   return st.current_count;
 }
 
+bool EnvelopeWriter::WaitForAcknowledgments(std::chrono::steady_clock::duration timeout) {
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count();
+  const Duration_t wait(static_cast<int32_t>(ns / 1000000000),
+                              static_cast<uint32_t>(ns % 1000000000));
+  return writer_->wait_for_acknowledgments(wait) == ReturnCode_t::RETCODE_OK;
+}
+
 EnvelopeReader::~EnvelopeReader() {
   if (subscriber_ && reader_) {
     reader_->set_listener(nullptr);

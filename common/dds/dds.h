@@ -106,6 +106,9 @@ class EnvelopeWriter {
   bool WriteRaw(uint32_t key, uint32_t schema_version, const std::string& payload);
   // Number of matched readers.
   int Matched() const;
+  // Waits up to `timeout` until every matched reader has acknowledged every
+  // sample written (reliable topics); false at the timeout.
+  bool WaitForAcknowledgments(std::chrono::steady_clock::duration timeout);
   // Asserts this writer's liveliness (kLiveStream): a process that stops
   // doing so, dead or hung, is reported not alive one lease later.
   void AssertLiveliness();

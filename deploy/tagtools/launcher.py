@@ -20,6 +20,9 @@ from tagtools.methods import LEARNED, PHASES, SCENARIO_ORDER
 from tagtools.runs import run_name
 
 ROOT = tp.ROOT
+# How long after the learner's end an envsim may take to stop (the learner
+# itself waits until the envsims have heard its SHUTDOWN and left).
+ENVSIM_STOP_WAIT_S = 5
 
 
 def config_values(p, path, sets):
@@ -222,6 +225,7 @@ class Launcher:
         self.stopping = False
         self.stop_signal = None  # set by the signal handler; the main loop stops everything
         self.kills = 0
+        self.lingering = []  # envsims still there after the learner's end (run)
         # Scripted kills asked for (K:EPISODE:SLOT) and those envsim announced.
         # A kill with a BACK slot is also a restart asked for, (K, E, BACK).
         self.faults_asked = {tuple(int(x) for x in f.split(":")[:3]) for f in args.kill_actor}
@@ -594,11 +598,22 @@ class Launcher:
             return 128 + self.stop_signal
         code = self.procs[main].returncode
         # The learner told the envsims to shut down; give them a moment.
-        deadline = time.time() + 5
+        # One that is still there is named in the report (lingering) with
+        # the status stop_all leaves it: the run's code stays the learner's.
+        deadline = time.time() + ENVSIM_STOP_WAIT_S
         for name, p in list(self.procs.items()):
-            if name.startswith("envsim"):
-                p.wait(timeout=max(0.1, deadline - time.time())) if p.poll() is None else None
+            if name.startswith("envsim") and name != main:
+                try:
+                    p.wait(timeout=max(0.1, deadline - time.time()))
+                except subprocess.TimeoutExpired:
+                    self.lingering.append(name)
         return code
+
+    def lingering_report(self):
+        """Lines naming each envsim that had not stopped after the learner's
+        end, with the exit status it ended with (after stop_all)."""
+        return [f"[launcher] {name} had not stopped {ENVSIM_STOP_WAIT_S} s after the learner's "
+                f"end: stopped, exit {self.procs[name].returncode}" for name in self.lingering]
 
     def envsim_flags(self):
         """Flags of every envsim, in training and in evaluation."""

@@ -10,6 +10,11 @@ and leave a newest checkpoint that the resumed learner loads ("resumed at
 episode N"), with every episode 0..N-1 in metrics.csv once.  The launcher's
 own rules, on a Launcher object: nothing starts once it is stopping (a
 restart due as a run ends), and --progress-every thins the learner's lines.
+A command the learner sends before an envsim has joined reaches it: the
+launcher run again on a finished run folder, its envsim started only once
+the resumed learner has sent its SHUTDOWN, ends with every process's exit 0
+(before the fix the learner left at once, its latched SHUTDOWN with it, and
+envsim waited for good: the launcher then named it as not stopped).
 """
 import contextlib
 import csv
@@ -101,6 +106,59 @@ class LauncherStopTest(unittest.TestCase):
             episodes = [int(r["episode"]) for r in csv.DictReader(f)]
         self.assertGreater(len(episodes), 0)
         self.assertEqual(episodes, list(range(len(episodes))))
+
+
+class LateEnvsim(Launcher):
+    """A launcher whose envsims start only after the learner's "resumed"
+    line and a second more: the SHUTDOWN of a finished run was sent by then."""
+
+    def __init__(self, args):
+        super().__init__(args)
+        self.resumed = False
+
+    def on_learner_line(self, line):
+        if "learner: resumed at episode" in line:
+            self.resumed = True
+        return super().on_learner_line(line)
+
+    def start(self, name, cmd, on_line=None):
+        if name.startswith("envsim"):
+            deadline = time.time() + 60
+            while not self.resumed and time.time() < deadline:
+                time.sleep(0.05)
+            time.sleep(1.0)
+        return super().start(name, cmd, on_line)
+
+
+class LateJoinerTest(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="tag_late_joiner_")
+        self.domain = os.getpid() % 150 + 60
+
+    def tearDown(self):
+        for pid in domain_processes(self.domain):  # only after the checks
+            os.kill(pid, signal.SIGKILL)
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def test_a_shutdown_sent_before_envsim_joined_reaches_it(self):
+        flags = ["--bin-dir", BUILD, "--episodes", "4", "--envs", "2", "--set", "episode.slots=20",
+                 "--run-dir", os.path.join(self.tmp, "run"), "--domain", str(self.domain)]
+        first = subprocess.run([sys.executable, LAUNCHER] + flags, capture_output=True, text=True,
+                               timeout=180)
+        self.assertEqual(first.returncode, 0, first.stdout + first.stderr)
+        launcher = LateEnvsim(parse_args(flags))
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            try:
+                code = launcher.run()
+            finally:
+                launcher.stop_all()
+        self.assertTrue(launcher.resumed, out.getvalue())  # the control: it did resume, at the end
+        self.assertEqual(code, 0, out.getvalue())
+        self.assertEqual(launcher.lingering, [], out.getvalue())
+        self.assertEqual(launcher.procs["envsim0"].returncode, 0, out.getvalue())
+        with open(os.path.join(launcher.logs, "envsim0.log")) as f:
+            self.assertIn("envsim 0: shutdown by the learner", f.read())
 
 
 class LauncherRulesTest(unittest.TestCase):

@@ -258,15 +258,36 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
                  session_->episodes_done());
     return session_->Checkpoint();
   }
+  SendShutdown(N);
+  return Status::Ok();
+}
+
+// The latched SHUTDOWN lives only as long as this writer: an envsim that has
+// not matched yet (it joins late: a resumed run that had already ended, a
+// slow start, a partition) would never hear it if the learner left at once.
+// So the learner stays, bounded by kShutdownWait, until `envsims` readers
+// have matched and acknowledged it and then left (an envsim leaves on
+// SHUTDOWN), and says once what it did not see.
+void LearnerNode::SendShutdown(int envsims) {
+  constexpr auto kShutdownWait = std::chrono::seconds(30);
   msg::Control c;
   c.set_command(msg::Control::SHUTDOWN);
   c.set_iteration(session_->update());
   control_writer_->Write(0, c);
-  // Give the latched SHUTDOWN time to reach every envsim before we leave.
-  const auto until = Clock::now() + std::chrono::seconds(2);
-  while (Clock::now() < until && control_writer_->Matched() > 0)
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  return Status::Ok();
+  const auto until = Clock::now() + kShutdownWait;
+  while (control_writer_->Matched() < envsims && Clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const int matched = control_writer_->Matched();
+  const bool acked = control_writer_->WaitForAcknowledgments(
+      std::max(Clock::duration::zero(), until - Clock::now()));
+  while (control_writer_->Matched() > 0 && Clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const int left = control_writer_->Matched();
+  if (matched < envsims || !acked || left > 0)
+    spdlog::warn("learner: after {} s, {} of {} envsims had heard the shutdown ({}acknowledged) and {} "
+                 "had not left; leaving anyway",
+                 std::chrono::duration_cast<std::chrono::seconds>(kShutdownWait).count(), matched,
+                 envsims, acked ? "" : "not all ", left);
 }
 
 }  // namespace tag::learn

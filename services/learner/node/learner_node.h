@@ -83,6 +83,8 @@ class LearnerNode {
   Status Activate();
   void PublishPolicy();
   void PublishProgress(const TrainReport& rep);  // for the monitor (tag/v1/learner/progress)
+  // The end of a run: SHUTDOWN, and the wait (bounded) until `envsims` have heard it.
+  void SendShutdown(int envsims);
 
   LearnerOptions opt_;
   rollout::EnvSpec spec_;
