@@ -106,8 +106,8 @@ void BM_Evaluate(benchmark::State& state) {
   const SimConfig cfg = Sized(state.range(0), state.range(1));
   UavNetworkEnv env(cfg);
   env.Reset(1);
-  ChannelModel channel(cfg);
-  SlotEvaluator evaluator(cfg);
+  ChannelModel channel(ChannelParamsOf(cfg));
+  SlotEvaluator evaluator(SlotEvaluatorParamsOf(cfg));
   NodePositions nodes;
   const int k = cfg.uav.count + 1;
   nodes.x_m.resize(k);

@@ -83,17 +83,14 @@ COMPOSITIONS = {
     "services/learner/run/critic_test.h": ENVSIM, "services/learner/run/critic_test.cc": ENVSIM,
     "services/learner/tools/learn_main.cc": ENVSIM,
 }
-SCENARIO_DEBT = "the scenario file is read by envsim's parser (SimConfig): to common/ with the models' own parameters"
+SCENARIO_DEBT = ("the learner reads the scenario file with envsim's parser (SimConfig) for its "
+                 "shapes and phase schedule")
 # (file, included header) -> why it is still there.
 DEBT = {
     ("services/learner/node/learner_node.h", "services/envsim/env/sim_config.h"): SCENARIO_DEBT,
     ("services/learner/tools/training_flags.h", "services/envsim/env/sim_config.h"): SCENARIO_DEBT,
     ("services/learner/run/run_book.h", "services/envsim/run/run_record.h"):
         "metrics.csv is written by envsim's RunFolder, beside the simulator's trace.csv",
-    **{(f"services/envsim/model/{m}.h", "services/envsim/env/sim_config.h"):
-       "the model reads its parameters from the scenario config, not a struct of its own"
-       for m in ("channel_model", "propulsion_model", "slot_evaluator", "uav_kinematics",
-                 "user_mobility")},
 }
 PURE_COMMON = ["common", "common/rollout"]  # what every room may include
 

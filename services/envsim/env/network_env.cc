@@ -17,9 +17,9 @@ constexpr double kObsGridCell_m = 200.0;  // 3 x 3 cells centred on the UAV
 
 UavNetworkEnv::UavNetworkEnv(const SimConfig& cfg)
     : cfg_(cfg),
-      channel_(cfg),
-      evaluator_(cfg),
-      kinematics_(cfg),
+      channel_(ChannelParamsOf(cfg)),
+      evaluator_(SlotEvaluatorParamsOf(cfg)),
+      kinematics_(KinematicsParamsOf(cfg)),
       mobility_(cfg.users, cfg.uav.count, cfg.area.size_m, cfg.episode.slot_s) {
   spec_ = rollout::MakeEnvSpec(cfg.uav.count, cfg.users.count, cfg.episode.slots);
   const int k_count = cfg.uav.count + 1;

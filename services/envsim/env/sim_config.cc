@@ -238,4 +238,42 @@ std::string SimConfigToYaml(const SimConfig& cfg) {
   return SimConfigSchema(copy).ToYaml();
 }
 
+ChannelParams ChannelParamsOf(const SimConfig& cfg) {
+  ChannelParams p;
+  p.channel = cfg.channel;
+  p.gbs_tx_power_dbm = cfg.gbs.tx_power_dbm;
+  p.gbs_antenna_gain_dbi = cfg.gbs.antenna_gain_dbi;
+  p.uav_tx_power_dbm = cfg.uav.tx_power_dbm;
+  p.uav_main_lobe_gain_dbi = cfg.uav.main_lobe_gain_dbi;
+  p.uav_side_lobe_gain_dbi = cfg.uav.side_lobe_gain_dbi;
+  p.uav_half_beamwidth_deg = cfg.uav.half_beamwidth_deg;
+  return p;
+}
+
+SlotEvaluatorParams SlotEvaluatorParamsOf(const SimConfig& cfg) {
+  SlotEvaluatorParams p;
+  p.channel = ChannelParamsOf(cfg);
+  p.uav_comm_power_w = cfg.uav.comm_power_w;
+  p.gbs_power_w = cfg.gbs.power_w;
+  p.reward = cfg.reward;
+  p.propulsion = cfg.propulsion;
+  return p;
+}
+
+KinematicsParams KinematicsParamsOf(const SimConfig& cfg) {
+  KinematicsParams p;
+  p.inertia = cfg.uav.inertia;
+  p.velocity_noise_std_mps = cfg.uav.velocity_noise_std_mps;
+  p.max_speed_mps = cfg.uav.max_speed_mps;
+  p.slot_s = cfg.episode.slot_s;
+  p.area_size_m = cfg.area.size_m;
+  p.min_altitude_m = cfg.uav.min_altitude_m;
+  p.max_altitude_m = cfg.uav.max_altitude_m;
+  p.safety_distance_m = cfg.uav.safety_distance_m;
+  p.slow_speed_mps = cfg.action.slow_speed_mps;
+  p.fast_speed_mps = cfg.action.fast_speed_mps;
+  p.vertical_speed_mps = cfg.action.vertical_speed_mps;
+  return p;
+}
+
 }  // namespace tag::envsim

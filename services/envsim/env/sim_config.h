@@ -15,6 +15,11 @@
 #include "common/config_schema.h"
 #include "common/phases.h"
 #include "common/status.h"
+#include "services/envsim/model/channel_model.h"
+#include "services/envsim/model/propulsion_model.h"
+#include "services/envsim/model/slot_evaluator.h"
+#include "services/envsim/model/uav_kinematics.h"
+#include "services/envsim/model/user_mobility.h"
 
 namespace tag::envsim {
 
@@ -57,60 +62,6 @@ struct ActionConfig {
   double slow_speed_mps = 10.0;      // +-x, +-y slow
   double fast_speed_mps = 30.0;      // +-x, +-y fast
   double vertical_speed_mps = 5.0;   // +-z
-};
-
-struct UserConfig {
-  int count = 140;                    // M
-  std::string distribution = "clustered";  // clustered (RPGM) or uniform (Gauss-Markov)
-  double cluster_margin_m = 100.0;    // cluster centres uniform in [margin, size - margin]^2
-  double cluster_sigma_m = 50.0;      // sigma_c
-  double group_speed_mps = 10.0;      // RPGM centre speed (standard phase)
-  double heading_noise_deg = 15.0;    // RPGM heading perturbation std per slot
-  double offset_walk_std_m = 1.0;     // per-slot random walk of a user's offset
-  double offset_limit_sigmas = 3.0;   // offsets kept within this many sigma_c
-  double gm_memory = 0.8;             // Gauss-Markov alpha
-  double gm_mean_speed_mps = 5.0;     // |v_bar|
-  double gm_noise_std_mps = 2.0;      // eps std per axis
-  double max_speed_mps = 15.0;        // user speed cap
-  double merging_speed_mps = 10.0;    // phase `merging`: toward the map centre
-  double evacuation_speed_mps = 15.0; // phase `evacuation`: away from the map centre
-};
-
-struct ChannelConfig {
-  double carrier_hz = 2.0e9;
-  double light_speed_mps = 3.0e8;
-  double bandwidth_hz = 20.0e6;
-  double noise_psd_dbm_per_hz = -174.0;
-  double noise_figure_db = 7.0;
-  double gbs_ref_distance_m = 1.0;      // d0
-  double gbs_pathloss_exponent = 3.5;   // kappa
-  double gbs_shadowing_std_db = 8.0;    // sigma of chi, drawn once per user per episode
-  double los_a = 12.08;                 // Al-Hourani a
-  double los_b = 0.11;                  // Al-Hourani b
-  double eta_los_db = 1.6;
-  double eta_nlos_db = 23.0;
-};
-
-struct PropulsionConfig {  // Zeng et al. 2019, rotary wing
-  double blade_profile_power_w = 79.8563;  // P0
-  double induced_power_w = 88.6279;        // P_i
-  double tip_speed_mps = 120.0;            // U_tip
-  double induced_velocity_mps = 4.03;      // v0
-  double fuselage_drag_ratio = 0.6;        // d0
-  double air_density_kg_m3 = 1.225;        // rho
-  double rotor_solidity = 0.05;            // s
-  double rotor_disc_area_m2 = 0.503;       // A
-};
-
-struct RewardConfig {
-  double coverage_weight = 3.5;
-  double energy_efficiency_weight = 0.1;
-  double jain_weight = 0.5;
-  double min_rate_weight = 0.5;
-  double handoff_weight = 0.1;             // times the raw handoff count C_ho (spec, revised)
-  bool handoff_per_user = false;           // the first spec's C_ho / M, kept for ablations
-  double rate_threshold_bps = 1.0e6;       // R_th for coverage and Rmin_n
-  double ee_norm_bps_per_w = 2.0e6;        // EE_n = min(E_ee / this, 1)
 };
 
 struct EpisodeConfig {
@@ -181,6 +132,12 @@ StatusOr<SimConfig> LoadSimConfig(const std::string& path,
 Status ValidateSimConfig(const SimConfig& cfg);
 
 std::string SimConfigToYaml(const SimConfig& cfg);
+
+// Each model's parameters, composed from the scenario's sections (the
+// models read nothing else of it).
+ChannelParams ChannelParamsOf(const SimConfig& cfg);
+SlotEvaluatorParams SlotEvaluatorParamsOf(const SimConfig& cfg);
+KinematicsParams KinematicsParamsOf(const SimConfig& cfg);
 
 }  // namespace tag::envsim
 

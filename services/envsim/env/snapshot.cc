@@ -150,8 +150,8 @@ json EvaluateSnapshot(const Snapshot& snap, const SimConfig& cfg) {
     users.y_m[m] = snap.users_m[m][1];
   }
 
-  ChannelModel channel(cfg);
-  SlotEvaluator evaluator(cfg);
+  ChannelModel channel(ChannelParamsOf(cfg));
+  SlotEvaluator evaluator(SlotEvaluatorParamsOf(cfg));
   Eigen::ArrayXXd rx;
   channel.ReceivedPowerMw(nodes, users, Eigen::ArrayXd::Ones(m_count), rx);  // no shadowing
   SlotDetail d;

@@ -11,14 +11,14 @@ namespace {
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 }  // namespace
 
-ChannelModel::ChannelModel(const SimConfig& cfg)
-    : ch_(cfg.channel),
-      gbs_tx_dbm_(cfg.gbs.tx_power_dbm),
-      gbs_gain_dbi_(cfg.gbs.antenna_gain_dbi),
-      uav_tx_dbm_(cfg.uav.tx_power_dbm),
-      main_gain_dbi_(cfg.uav.main_lobe_gain_dbi),
-      side_gain_dbi_(cfg.uav.side_lobe_gain_dbi),
-      half_beamwidth_deg_(cfg.uav.half_beamwidth_deg) {
+ChannelModel::ChannelModel(const ChannelParams& params)
+    : ch_(params.channel),
+      gbs_tx_dbm_(params.gbs_tx_power_dbm),
+      gbs_gain_dbi_(params.gbs_antenna_gain_dbi),
+      uav_tx_dbm_(params.uav_tx_power_dbm),
+      main_gain_dbi_(params.uav_main_lobe_gain_dbi),
+      side_gain_dbi_(params.uav_side_lobe_gain_dbi),
+      half_beamwidth_deg_(params.uav_half_beamwidth_deg) {
   const double four_pi_f_over_c = 4.0 * std::numbers::pi * ch_.carrier_hz / ch_.light_speed_mps;
   gbs_pl_d0_db_ = 20.0 * std::log10(four_pi_f_over_c * ch_.gbs_ref_distance_m);
   fspl_const_db_ = 20.0 * std::log10(four_pi_f_over_c);

@@ -16,9 +16,33 @@
 
 #include <Eigen/Core>
 
-#include "services/envsim/env/sim_config.h"
 
 namespace tag::envsim {
+
+// The channel's parameters: the scenario's `channel:` section.
+struct ChannelConfig {
+  double carrier_hz = 2.0e9;
+  double light_speed_mps = 3.0e8;
+  double bandwidth_hz = 20.0e6;
+  double noise_psd_dbm_per_hz = -174.0;
+  double noise_figure_db = 7.0;
+  double gbs_ref_distance_m = 1.0;      // d0
+  double gbs_pathloss_exponent = 3.5;   // kappa
+  double gbs_shadowing_std_db = 8.0;    // sigma of chi, drawn once per user per episode
+  double los_a = 12.08;                 // Al-Hourani a
+  double los_b = 0.11;                  // Al-Hourani b
+  double eta_los_db = 1.6;
+  double eta_nlos_db = 23.0;
+};
+
+// What the channel model reads: the channel, and the transmitters' powers
+// and antennas (env/sim_config.h composes it from the scenario).
+struct ChannelParams {
+  ChannelConfig channel;
+  double gbs_tx_power_dbm = 0, gbs_antenna_gain_dbi = 0;
+  double uav_tx_power_dbm = 0, uav_main_lobe_gain_dbi = 0, uav_side_lobe_gain_dbi = 0;
+  double uav_half_beamwidth_deg = 0;  // Theta_B
+};
 
 // The serving nodes of one slot: index 0 the GBS, 1..K_U the UAVs.
 struct NodePositions {
@@ -34,7 +58,7 @@ struct UserPositions {
 
 class ChannelModel {
  public:
-  explicit ChannelModel(const SimConfig& cfg);
+  explicit ChannelModel(const ChannelParams& params);
 
   // GBS-to-user path loss (dB) at 3D distance d_m, without shadowing.
   double GbsPathLossDb(double distance_m) const;

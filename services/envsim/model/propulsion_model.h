@@ -7,9 +7,20 @@
 #ifndef SERVICES_ENVSIM_MODEL_PROPULSION_MODEL_H_
 #define SERVICES_ENVSIM_MODEL_PROPULSION_MODEL_H_
 
-#include "services/envsim/env/sim_config.h"
 
 namespace tag::envsim {
+
+// The rotary-wing power model's parameters: the scenario's `propulsion:` section.
+struct PropulsionConfig {  // Zeng et al. 2019, rotary wing
+  double blade_profile_power_w = 79.8563;  // P0
+  double induced_power_w = 88.6279;        // P_i
+  double tip_speed_mps = 120.0;            // U_tip
+  double induced_velocity_mps = 4.03;      // v0
+  double fuselage_drag_ratio = 0.6;        // d0
+  double air_density_kg_m3 = 1.225;        // rho
+  double rotor_solidity = 0.05;            // s
+  double rotor_disc_area_m2 = 0.503;       // A
+};
 
 class PropulsionModel {
  public:

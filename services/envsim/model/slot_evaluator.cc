@@ -9,13 +9,13 @@
 
 namespace tag::envsim {
 
-SlotEvaluator::SlotEvaluator(const SimConfig& cfg)
-    : noise_mw_(ChannelModel(cfg).NoisePowerMw()),
-      bandwidth_hz_(cfg.channel.bandwidth_hz),
-      uav_comm_power_w_(cfg.uav.comm_power_w),
-      gbs_power_w_(cfg.gbs.power_w),
-      reward_(cfg.reward),
-      propulsion_(cfg.propulsion) {}
+SlotEvaluator::SlotEvaluator(const SlotEvaluatorParams& params)
+    : noise_mw_(ChannelModel(params.channel).NoisePowerMw()),
+      bandwidth_hz_(params.channel.channel.bandwidth_hz),
+      uav_comm_power_w_(params.uav_comm_power_w),
+      gbs_power_w_(params.gbs_power_w),
+      reward_(params.reward),
+      propulsion_(params.propulsion) {}
 
 double SlotEvaluator::Reward(const SlotMetrics& m, int user_count) const {
   const double ee_n = std::min(m.energy_efficiency_bps_per_w / reward_.ee_norm_bps_per_w, 1.0);

@@ -13,10 +13,31 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "services/envsim/model/channel_model.h"
 #include "services/envsim/model/propulsion_model.h"
-#include "services/envsim/env/sim_config.h"
 
 namespace tag::envsim {
+
+// The reward's weights and norms: the scenario's `reward:` section.
+struct RewardConfig {
+  double coverage_weight = 3.5;
+  double energy_efficiency_weight = 0.1;
+  double jain_weight = 0.5;
+  double min_rate_weight = 0.5;
+  double handoff_weight = 0.1;             // times the raw handoff count C_ho (spec, revised)
+  bool handoff_per_user = false;           // the first spec's C_ho / M, kept for ablations
+  double rate_threshold_bps = 1.0e6;       // R_th for coverage and Rmin_n
+  double ee_norm_bps_per_w = 2.0e6;        // EE_n = min(E_ee / this, 1)
+};
+
+// What the slot evaluator reads (env/sim_config.h composes it).
+struct SlotEvaluatorParams {
+  ChannelParams channel;  // the band and the receiver's noise
+  double uav_comm_power_w = 0;  // P_comm
+  double gbs_power_w = 0;       // P_GBS
+  RewardConfig reward;
+  PropulsionConfig propulsion;
+};
 
 // The metrics of one slot (units in the names).
 struct SlotMetrics {
@@ -44,7 +65,7 @@ struct SlotDetail {
 
 class SlotEvaluator {
  public:
-  explicit SlotEvaluator(const SimConfig& cfg);
+  explicit SlotEvaluator(const SlotEvaluatorParams& params);
 
   // `active[k]` for k = 0..K_U (active[0], the GBS, must be true);
   // `uav_speed_mps[k-1]` is UAV k's 3D speed; `prev_serving` is empty in an

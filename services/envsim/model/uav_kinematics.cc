@@ -4,17 +4,16 @@
 
 namespace tag::envsim {
 
-UavKinematics::UavKinematics(const SimConfig& cfg)
-    : inertia_(cfg.uav.inertia),
-      noise_std_(cfg.uav.velocity_noise_std_mps),
-      v_max_(cfg.uav.max_speed_mps),
-      slot_s_(cfg.episode.slot_s),
-      size_m_(cfg.area.size_m),
-      z_min_(cfg.uav.min_altitude_m),
-      z_max_(cfg.uav.max_altitude_m),
-      d_safe_(cfg.uav.safety_distance_m) {
-  const double s = cfg.action.slow_speed_mps, f = cfg.action.fast_speed_mps,
-               z = cfg.action.vertical_speed_mps;
+UavKinematics::UavKinematics(const KinematicsParams& params)
+    : inertia_(params.inertia),
+      noise_std_(params.velocity_noise_std_mps),
+      v_max_(params.max_speed_mps),
+      slot_s_(params.slot_s),
+      size_m_(params.area_size_m),
+      z_min_(params.min_altitude_m),
+      z_max_(params.max_altitude_m),
+      d_safe_(params.safety_distance_m) {
+  const double s = params.slow_speed_mps, f = params.fast_speed_mps, z = params.vertical_speed_mps;
   targets_ = {Eigen::Vector3d(0, 0, 0),  Eigen::Vector3d(s, 0, 0),  Eigen::Vector3d(-s, 0, 0),
               Eigen::Vector3d(0, s, 0),  Eigen::Vector3d(0, -s, 0), Eigen::Vector3d(f, 0, 0),
               Eigen::Vector3d(-f, 0, 0), Eigen::Vector3d(0, f, 0),  Eigen::Vector3d(0, -f, 0),

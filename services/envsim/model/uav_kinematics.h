@@ -17,9 +17,21 @@
 
 #include "common/agent_interface.h"
 #include "services/envsim/model/random.h"
-#include "services/envsim/env/sim_config.h"
 
 namespace tag::envsim {
+
+// What the kinematics read (env/sim_config.h composes it from the
+// scenario's uav, action, episode and area sections).
+struct KinematicsParams {
+  double inertia = 0;                  // beta
+  double velocity_noise_std_mps = 0;
+  double max_speed_mps = 0;            // V_max
+  double slot_s = 0;                   // dt
+  double area_size_m = 0;
+  double min_altitude_m = 0, max_altitude_m = 0;  // H_min, H_max
+  double safety_distance_m = 0;        // d_safe
+  double slow_speed_mps = 0, fast_speed_mps = 0, vertical_speed_mps = 0;  // the actions
+};
 
 struct UavState {
   Eigen::Vector3d pos_m = Eigen::Vector3d::Zero();
@@ -29,7 +41,7 @@ struct UavState {
 
 class UavKinematics {
  public:
-  UavKinematics(const SimConfig& cfg);
+  explicit UavKinematics(const KinematicsParams& params);
 
   // Target velocity (m/s) of action `a` in [0, kNumActions).
   const Eigen::Vector3d& TargetVelocity(int a) const { return targets_[a]; }

@@ -17,9 +17,26 @@
 #include "common/phases.h"
 #include "services/envsim/model/channel_model.h"
 #include "services/envsim/model/random.h"
-#include "services/envsim/env/sim_config.h"
 
 namespace tag::envsim {
+
+// The users' parameters: the scenario's `users:` section.
+struct UserConfig {
+  int count = 140;                    // M
+  std::string distribution = "clustered";  // clustered (RPGM) or uniform (Gauss-Markov)
+  double cluster_margin_m = 100.0;    // cluster centres uniform in [margin, size - margin]^2
+  double cluster_sigma_m = 50.0;      // sigma_c
+  double group_speed_mps = 10.0;      // RPGM centre speed (standard phase)
+  double heading_noise_deg = 15.0;    // RPGM heading perturbation std per slot
+  double offset_walk_std_m = 1.0;     // per-slot random walk of a user's offset
+  double offset_limit_sigmas = 3.0;   // offsets kept within this many sigma_c
+  double gm_memory = 0.8;             // Gauss-Markov alpha
+  double gm_mean_speed_mps = 5.0;     // |v_bar|
+  double gm_noise_std_mps = 2.0;      // eps std per axis
+  double max_speed_mps = 15.0;        // user speed cap
+  double merging_speed_mps = 10.0;    // phase `merging`: toward the map centre
+  double evacuation_speed_mps = 15.0; // phase `evacuation`: away from the map centre
+};
 
 // The phases and their schedule: common/phases.h.
 

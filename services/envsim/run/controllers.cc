@@ -233,8 +233,8 @@ void GreedyCoverageController::Reset(const UavNetworkEnv& env, uint64_t, int64_t
   altitude_m_ = cfg.uav.start_altitude_m;
   if (!channel_) {
     grid_side_ = std::max(1, static_cast<int>(std::lround(side_m_ / cell_m_)));
-    channel_ = std::make_unique<ChannelModel>(cfg);
-    evaluator_ = std::make_unique<SlotEvaluator>(cfg);
+    channel_ = std::make_unique<ChannelModel>(ChannelParamsOf(cfg));
+    evaluator_ = std::make_unique<SlotEvaluator>(SlotEvaluatorParamsOf(cfg));
     const int points = grid_side_ * grid_side_;
     candidates_.x_m.resize(1 + points);
     candidates_.y_m.resize(1 + points);

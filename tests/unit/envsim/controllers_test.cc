@@ -117,7 +117,7 @@ TEST(ControllersTest, MatchingMinimisesTotalDistance) {
 
 TEST(ControllersTest, ActionTowardPicksTheClosestMove) {
   const SimConfig cfg = *ScenarioPreset("urban");
-  UavKinematics kin(cfg);
+  UavKinematics kin(KinematicsParamsOf(cfg));
   UavState u;
   u.pos_m = {500, 500, 100};
   EXPECT_EQ(ActionToward(kin, u, {800, 500, 100}), 5);   // +x fast

@@ -1,4 +1,5 @@
 #include "services/envsim/model/uav_kinematics.h"
+#include "services/envsim/env/sim_config.h"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +13,7 @@ SimConfig NoNoise() {
 }
 
 TEST(KinematicsTest, InertiaTowardTheTarget) {
-  UavKinematics kin(NoNoise());
+  UavKinematics kin(KinematicsParamsOf(NoNoise()));
   std::vector<UavState> u(1);
   u[0].pos_m = {500, 500, 100};
   Rng rng(1);
@@ -26,7 +27,7 @@ TEST(KinematicsTest, InertiaTowardTheTarget) {
 TEST(KinematicsTest, SpeedIsClippedToVmax) {
   SimConfig cfg = NoNoise();
   cfg.uav.velocity_noise_std_mps = 0.0;
-  UavKinematics kin(cfg);
+  UavKinematics kin(KinematicsParamsOf(cfg));
   std::vector<UavState> u(1);
   u[0].pos_m = {500, 500, 100};
   u[0].vel_mps = {30, 30, 0};
@@ -36,7 +37,7 @@ TEST(KinematicsTest, SpeedIsClippedToVmax) {
 }
 
 TEST(KinematicsTest, CorridorAndAreaClampZeroTheVelocity) {
-  UavKinematics kin(NoNoise());
+  UavKinematics kin(KinematicsParamsOf(NoNoise()));
   std::vector<UavState> u(1);
   u[0].pos_m = {999, 500, 119};
   u[0].vel_mps = {20, 0, 5};
@@ -49,7 +50,7 @@ TEST(KinematicsTest, CorridorAndAreaClampZeroTheVelocity) {
 }
 
 TEST(KinematicsTest, ClosePairsArePushedApartToTheSafetyDistance) {
-  UavKinematics kin(NoNoise());
+  UavKinematics kin(KinematicsParamsOf(NoNoise()));
   std::vector<UavState> u(3);
   u[0].pos_m = {500, 500, 100};
   u[1].pos_m = {504, 500, 100};
@@ -65,7 +66,7 @@ TEST(KinematicsTest, ClosePairsArePushedApartToTheSafetyDistance) {
 }
 
 TEST(KinematicsTest, FailedUavsDoNotMove) {
-  UavKinematics kin(*ScenarioPreset("urban"));
+  UavKinematics kin(KinematicsParamsOf(*ScenarioPreset("urban")));
   std::vector<UavState> u(1);
   u[0].pos_m = {500, 500, 100};
   u[0].alive = false;

@@ -1,4 +1,5 @@
 #include "services/envsim/model/propulsion_model.h"
+#include "services/envsim/env/sim_config.h"
 
 #include <gtest/gtest.h>
 

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "services/envsim/model/channel_model.h"
+#include "services/envsim/env/sim_config.h"
 
 namespace tag::envsim {
 namespace {
@@ -12,8 +13,8 @@ namespace {
 class SlotEvaluatorTest : public ::testing::Test {
  protected:
   SimConfig cfg_ = *ScenarioPreset("urban");
-  SlotEvaluator eval_{cfg_};
-  double noise_ = ChannelModel(cfg_).NoisePowerMw();
+  SlotEvaluator eval_{SlotEvaluatorParamsOf(cfg_)};
+  double noise_ = ChannelModel(ChannelParamsOf(cfg_)).NoisePowerMw();
   SlotDetail d_;
 };
 
@@ -102,7 +103,7 @@ TEST(SlotEvaluatorOption, HandoffPerUserDividesTheCountByM) {
   SimConfig cfg = *ScenarioPreset("urban");
   cfg.reward.handoff_per_user = true;
   // 1.75 + 0.05 + 0.4 + 0.5 - 0.1 * 14 / 140 = 2.69
-  EXPECT_NEAR(SlotEvaluator(cfg).Reward(RewardExample(), 140), 2.69, 1e-12);
+  EXPECT_NEAR(SlotEvaluator(SlotEvaluatorParamsOf(cfg)).Reward(RewardExample(), 140), 2.69, 1e-12);
 }
 
 }  // namespace
