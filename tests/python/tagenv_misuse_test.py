@@ -14,6 +14,10 @@ data, and a refused call changes nothing.
   shape, -1), a bad seed (-1, 1.5, True), unknown or non-dict options and a
   bad phase are refused by name, and the env is exactly as before the call
   (its arrays, seed, episode, phase, agents).
+- An episode in which every UAV fails ends the same in both APIs: the
+  parallel env's last step (the last UAV's termination) carries the
+  episode's metrics, those of the vector env's same episode, over all T
+  slots (the GBS serves on after the last failure).
 - The vector env plays each episode in its own phase: at a schedule
   boundary inside a batch (merging from episode 4, 8 envs) its episodes
   equal the parallel env's episodes of the same run, hover throughout.
@@ -186,6 +190,30 @@ class PhasePerEpisodeTest(unittest.TestCase):
             parallel.append(next(iter(infos.values()))["episode_metrics"]["coverage"])
         self.assertEqual(phases, ["standard"] * 4 + ["merging"] * 4)
         self.assertEqual(vector, parallel)
+
+    def test_an_episode_in_which_every_uav_fails_ends_alike_in_both_apis(self):
+        settings = {"episode.slots": 60, "failure.mode": "random", "failure.probability": 1,
+                    "failure.count": 4, "failure.earliest_slot": 10, "failure.latest_slot": 30,
+                    "failure.staggered": True}
+        p = tagenv.parallel_env(settings=settings)
+        p.reset(seed=3)
+        steps, infos = 0, {}
+        while p.agents:
+            *_, infos = p.step({a: 0 for a in p.agents})
+            steps += 1
+        self.assertLessEqual(steps, 31)  # the last UAV failed by slot 30: the control
+        metrics = [i["episode_metrics"] for i in infos.values() if "episode_metrics" in i]
+        self.assertEqual(len(metrics), len(infos))  # every agent of the last step carries them
+        self.assertGreater(len(metrics), 0)
+        self.assertEqual(metrics[0]["slots"], 60)  # the whole episode (episode.slots)
+        self.assertEqual(metrics[0]["alive_uavs_end"], 0)
+        v = tagenv.vector_env(1, settings=settings, seed=3)
+        v.reset()
+        for _ in range(60):
+            *_, info = v.step(np.zeros((1, 4), np.int32))
+        vector = info["episode_metrics"][0]
+        for key in ("reward", "coverage", "jain", "handoffs", "slots", "alive_uavs_end"):
+            self.assertEqual(metrics[0][key], vector[key], key)
 
 
 if __name__ == "__main__":

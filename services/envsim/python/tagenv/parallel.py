@@ -8,7 +8,10 @@
 
 The dead-agent contract: a UAV that fails (a node failure of the paper) is
 terminated in the step whose slot it failed after and leaves `agents`; it
-never comes back within the episode.  Its last observation is all zeros. An
+never comes back within the episode.  Its last observation is all zeros.
+When the last UAV fails, the rest of the episode (the GBS alone) is run at
+once, so that the step which terminates it carries the episode's metrics,
+the same T-slot episode as the vector env's and `envsim run`'s. An
 action for a failed UAV, or for no UAV of the fleet, is a ValueError, as is a
 missing action of a live one.  At the episode's end (T slots) every live UAV
 is truncated.  Rewards are the team reward of the paper, the same for every
@@ -242,6 +245,14 @@ class TagParallelEnv(_Base):
         rewards = {a: reward for a in acting}
         terminations = {a: not bool(alive[self._index[a]]) for a in acting}
         truncations = {a: bool(done and alive[self._index[a]]) for a in acting}
+        if not done and all(terminations.values()):
+            # The last UAV failed: no agent is left to act, but the episode
+            # is the simulator's T slots (the GBS serves on), as `envsim run`
+            # and the vector env record it. Run it out, so its metrics come
+            # with this last step.
+            while not self._core.done:
+                self._core.step(self._actions)
+            done = True
         episode = self._core.episode_metrics() if done else None
         if episode is not None:
             episode.update(episode=self.episode, phase=self.current_phase)
