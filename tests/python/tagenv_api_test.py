@@ -172,6 +172,47 @@ class ParallelContract(unittest.TestCase):
             self.env.step({})
 
 
+class RenderTest(unittest.TestCase):
+    """render_mode="rgb_array": the map drawn as tagenv/render.py says,
+    checked pixel by pixel on a map worked by hand (100 m on 100 px: the
+    pixel of row r, column c is centred on x = c + 0.5, y = 99.5 - r)."""
+
+    def test_a_map_worked_by_hand(self):
+        from tagenv.render import render_map
+        m = {"area_size_m": 100.0, "gbs_xy_m": (50.0, 90.0), "half_beamwidth_deg": 45.0,
+             "uav_xyz_m": np.array([[50.0, 50.0, 10.0], [20.0, 80.0, 10.0]]),
+             "alive": np.array([True, False]),
+             "users_xy_m": np.array([[20.0, 20.0], [80.0, 80.0]]),
+             "serving_node": np.array([1, 0])}
+        img = render_map(m, size_px=100)
+        self.assertEqual((img.shape, img.dtype), ((100, 100, 3), np.uint8))
+        blue, white, black = [31, 119, 180], [255, 255, 255], [0, 0, 0]
+        self.assertEqual(img[50, 50].tolist(), blue)           # UAV 0, alive, at (50, 50)
+        # Its footprint: radius 10 tan(45) = 10 m; tint 255 - (255 - c) / 4.
+        self.assertEqual(img[50, 58].tolist(), [199, 221, 236])  # 8.5 m from it
+        self.assertEqual(img[50, 62].tolist(), white)            # 12.5 m: outside
+        self.assertEqual(img[80, 20].tolist(), blue)             # the user at (20, 20), UAV 0's
+        self.assertEqual(img[20, 80].tolist(), [127, 127, 127])  # the user at (80, 80), the GBS's
+        self.assertEqual(img[10, 50].tolist(), black)            # the GBS at (50, 90)
+        self.assertEqual(img[20, 20].tolist(), black)            # UAV 1, failed: an X at (20, 80)
+        self.assertEqual(img[23, 23].tolist(), black)
+        self.assertEqual(img[20, 25].tolist(), white)            # no footprint for the failed one
+
+    def test_the_env_renders_only_when_asked(self):
+        p = tagenv.parallel_env(render_mode="rgb_array", settings={"episode.slots": 5})
+        p.reset(seed=1)
+        p.step({a: 0 for a in p.agents})
+        img = p.render()
+        self.assertEqual((img.shape, img.dtype), ((400, 400, 3), np.uint8))
+        self.assertEqual(img[200, 200].tolist(), [0, 0, 0])  # the GBS at (500, 500) of 1000 m
+        quiet = tagenv.parallel_env(settings={"episode.slots": 5})
+        quiet.reset(seed=1)
+        with self.assertWarns(UserWarning):
+            self.assertIsNone(quiet.render())
+        with self.assertRaisesRegex(ValueError, "render_mode 'human'"):
+            tagenv.parallel_env(render_mode="human")
+
+
 class VectorContract(unittest.TestCase):
     def actions(self, step, n, k):
         return (np.arange(n * k).reshape(n, k) + step) % 11

@@ -82,6 +82,40 @@ struct Env {
   EpisodeAccumulator acc;
 };
 
+// Where everything is after the last slot (for render()): the GBS and UAV
+// positions (m), who is alive, the users and their serving nodes, the area
+// and the main lobe's half-beamwidth (a UAV's footprint: z tan(theta_B)).
+py::dict MapDict(const Env& e) {
+  const UavNetworkEnv& env = e.env;
+  const SimConfig& cfg = env.config();
+  const int K = env.spec().num_agents;
+  py::array_t<double> uav_xyz_m({K, 3});
+  py::array_t<bool> alive(K);
+  for (int k = 0; k < K; ++k) {
+    for (int i = 0; i < 3; ++i) uav_xyz_m.mutable_at(k, i) = env.uavs()[k].pos_m[i];
+    alive.mutable_at(k) = env.UavAlive(k);
+  }
+  const UserPositions& users = env.users();
+  const int M = users.size();
+  py::array_t<double> users_xy_m({M, 2});
+  py::array_t<int> serving(M);
+  const std::vector<int>& nodes = env.serving_nodes();
+  for (int m = 0; m < M; ++m) {
+    users_xy_m.mutable_at(m, 0) = users.x_m[m];
+    users_xy_m.mutable_at(m, 1) = users.y_m[m];
+    serving.mutable_at(m) = m < static_cast<int>(nodes.size()) ? nodes[m] : -1;  // -1: before any slot
+  }
+  py::dict d;
+  d["area_size_m"] = cfg.area.size_m;
+  d["gbs_xy_m"] = py::make_tuple(cfg.gbs.x_m, cfg.gbs.y_m);
+  d["uav_xyz_m"] = uav_xyz_m;
+  d["alive"] = alive;
+  d["users_xy_m"] = users_xy_m;
+  d["serving_node"] = serving;
+  d["half_beamwidth_deg"] = cfg.uav.half_beamwidth_deg;
+  return d;
+}
+
 std::vector<int> ActionsOrRaise(const py::array_t<int64_t, py::array::c_style | py::array::forcecast>& a,
                                 int k_u) {
   if (a.ndim() != 1 || a.shape(0) != k_u)
@@ -205,6 +239,7 @@ PYBIND11_MODULE(_core, m) {
              for (int k = 0; k < e.env.spec().num_agents; ++k) out.mutable_at(k) = e.env.UavAlive(k);
              return out;
            })
+      .def("map", &MapDict, "where everything is now: for render()")
       .def("episode_metrics", [](const Env& e) { return EpisodeDict(e.acc.Finish()); },
            "the metrics.csv row of the slots so far")
       .def("fail_uav", [](Env& e, int k) {

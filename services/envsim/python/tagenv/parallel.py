@@ -23,10 +23,12 @@ on to the next episode of the same run; episode n of run S is the episode
 the paper's schedule gives episode n unless `phase` is fixed.
 """
 import threading
+import warnings
 
 import numpy as np
 
 from . import _core
+from .render import render_map
 from .spaces import Box, Discrete, observation_bounds
 
 try:
@@ -136,16 +138,16 @@ def _action_value(agent, value):
 
 
 class TagParallelEnv(_Base):
-    metadata = {"name": "tagenv_parallel_v0", "render_modes": [], "is_parallelizable": True}
+    metadata = {"name": "tagenv_parallel_v0", "render_modes": ["rgb_array"], "is_parallelizable": True}
 
     def __init__(self, scenario="urban", config=None, settings=None, phase="schedule",
                  render_mode=None):
-        if render_mode is not None:
-            raise ValueError(f"render_mode {render_mode!r}: tagenv does not render "
-                             "(the live view is services/monitor)")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode {render_mode!r}: None or 'rgb_array' (a picture of the "
+                             "map; the live view is services/monitor)")
         if phase != "schedule" and phase not in _core.phases:
             raise ValueError(f"phase {phase!r}: one of schedule, {', '.join(_core.phases)}")
-        self.render_mode = None
+        self.render_mode = render_mode
         self.config = _core.load_config(scenario or "", config or "", settings_list(settings))
         if self.config.recover_after_slots > 0:
             raise ValueError("failure.recover_after_slots: under PettingZoo's API a terminated agent "
@@ -269,7 +271,14 @@ class TagParallelEnv(_Base):
         return self._core.state()
 
     def render(self):
-        return None
+        """With render_mode="rgb_array": the map now as a [400, 400, 3] uint8
+        array (tagenv/render.py says what it shows); None otherwise."""
+        if self.render_mode is None:
+            warnings.warn("render() of an env made without render_mode: pass "
+                          "render_mode='rgb_array' to parallel_env", stacklevel=2)
+            return None
+        with self._one_call:
+            return render_map(self._core.map())
 
     def close(self):
         pass
