@@ -224,10 +224,11 @@ class VectorContract(unittest.TestCase):
         rewards, finals = [], []
         for s in range(steps):
             obs, rew, term, trunc, info = vec.step(self.actions(s, n, 4))
+            self.assertFalse(term.any())  # an episode never ends early
             out.append((obs, info["state"]))
             rewards.append(rew)
             if trunc.all():
-                finals.append((s, info["episode_metrics"], term, info["final_observation"]))
+                finals.append((s, info["final_info"], info["final_obs"], info))
         return out, np.array(rewards), finals, vec
 
     def test_shapes(self):
@@ -236,6 +237,30 @@ class VectorContract(unittest.TestCase):
         self.assertEqual(out[0][0].dtype, np.float32)
         self.assertEqual(out[0][1].shape, (5, 133))
         self.assertEqual(rewards.shape, (3, 5))
+
+    def test_gymnasiums_spaces_one_env_the_whole_fleet(self):
+        vec = tagenv.vector_env(3, "urban", seed=1)
+        self.assertEqual(vec.single_observation_space.shape, (4, 40))
+        self.assertEqual(vec.single_action_space.nvec.tolist(), [11, 11, 11, 11])
+        self.assertEqual(vec.observation_space.shape, (3, 4, 40))
+        self.assertEqual(vec.action_space.shape, (3, 4))
+        self.assertEqual(vec.action_space.low.tolist(), [[0] * 4] * 3)
+        self.assertEqual(vec.action_space.high.tolist(), [[10] * 4] * 3)
+        self.assertIs(vec.metadata["autoreset_mode"], tagenv.vector.AutoresetMode.SAME_STEP)
+        self.assertEqual(vec.metadata["autoreset_mode"].value, "SameStep")
+        obs, info = vec.reset()
+        self.assertTrue(vec.observation_space.contains(obs))
+        self.assertEqual(sorted(info), ["_alive", "_episode_index", "_metrics", "_state",
+                                        "alive", "episode_index", "metrics", "state"])
+        self.assertEqual(info["episode_index"].tolist(), [0, 1, 2])
+        vec.action_space.seed(4)
+        for _ in range(20):
+            obs, *_ = vec.step(vec.action_space.sample())  # a sample of the batch is a valid action
+            self.assertTrue(vec.observation_space.contains(obs))
+        vec.close()
+        self.assertTrue(vec.closed)
+        with self.assertRaisesRegex(RuntimeError, "closed"):
+            vec.step(np.zeros((3, 4), np.int32))
 
     def test_the_same_numbers_whatever_the_thread_count(self):
         one = self.run_vec(1)
@@ -249,16 +274,27 @@ class VectorContract(unittest.TestCase):
     def test_same_step_reset_into_the_next_episodes(self):
         out, rewards, finals, vec = self.run_vec(2)
         self.assertEqual([f[0] for f in finals], [199, 399])  # steps that end a batch
-        self.assertEqual([r["episode"] for r in finals[0][1]], [0, 1, 2, 3, 4])
-        self.assertEqual([r["episode"] for r in finals[1][1]], [5, 6, 7, 8, 9])
-        # The failed UAV is reported terminated in the ended episodes.
-        np.testing.assert_array_equal(finals[0][2], np.tile([False, False, True, False], (5, 1)))
-        self.assertTrue(np.all(finals[0][3][:, 2] == 0))
+        final_info, final_obs, info = finals[0][1], finals[0][2], finals[0][3]
+        self.assertEqual(final_info["episode_index"].tolist(), [0, 1, 2, 3, 4])
+        self.assertEqual(final_info["episode_metrics"]["episode"].tolist(), [0, 1, 2, 3, 4])
+        self.assertEqual(finals[1][1]["episode_index"].tolist(), [5, 6, 7, 8, 9])
+        # The step's own info is the next batch's first, as reset() gives it.
+        self.assertEqual(info["episode_index"].tolist(), [5, 6, 7, 8, 9])
+        self.assertTrue(info["alive"].all())
+        np.testing.assert_array_equal(info["metrics"], np.zeros((5, len(tagenv.metric_names))))
+        # The failed UAV is not alive in the ended episodes; its last observation is zeros.
+        np.testing.assert_array_equal(final_info["alive"], np.tile([True, True, False, True], (5, 1)))
+        self.assertEqual((final_obs.dtype, final_obs.shape, final_obs[0].shape), (object, (5,), (4, 40)))
+        self.assertTrue(np.all(np.stack(final_obs)[:, 2] == 0))
         self.assertTrue(np.all(np.any(out[200][0][:, 2] != 0, axis=1)))  # new episodes: UAV 2 back
+        for key in ("final_obs", "final_info"):
+            self.assertEqual(info[f"_{key}"].tolist(), [True] * 5)
+        self.assertEqual(final_info["_episode_metrics"].tolist(), [True] * 5)
 
     def test_env_i_runs_the_parallel_envs_episode_i(self):
         out, rewards, finals, vec = self.run_vec(2, n=3, steps=400)
         penv = tagenv.parallel_env("urban", settings=SCHEDULED)
+        names = tagenv.metric_names
         for episode in range(6):
             batch, i = divmod(episode, 3)
             obs, _ = penv.reset(seed=9) if episode == 0 else penv.reset()
@@ -268,8 +304,20 @@ class VectorContract(unittest.TestCase):
                     np.stack([obs.get(f"uav_{k}", np.zeros(40, np.float32)) for k in range(4)]),
                     out[step][0][i])  # after a batch's last step: the next batch's first
                 acts = self.actions(step, 3, 4)[i]
-                obs, rew, *_ = penv.step({a: int(acts[int(a[4:])]) for a in penv.agents})
+                obs, rew, _, _, pinfo = penv.step({a: int(acts[int(a[4:])]) for a in penv.agents})
                 self.assertEqual(rew["uav_0"], rewards[step][i], f"episode {episode} slot {s}")
+            # The ended episode as the parallel env's last step reports it.
+            final_info, final_obs = finals[batch][1], finals[batch][2]
+            last = pinfo["uav_0"]
+            np.testing.assert_array_equal(
+                np.stack([obs.get(f"uav_{k}", np.zeros(40, np.float32)) for k in range(4)]),
+                final_obs[i])
+            self.assertEqual(final_info["metrics"][i].tolist(), [float(last[c]) for c in names])
+            columns = [c for c in final_info["episode_metrics"] if not c.startswith("_")]
+            # Every column but the phase's name (the parallel env's current_phase).
+            self.assertEqual(sorted(columns + ["phase"]), sorted(last["episode_metrics"]))
+            for c in columns:
+                self.assertEqual(final_info["episode_metrics"][c][i], last["episode_metrics"][c], c)
 
     def test_a_recovered_uav_shows_alive_again(self):
         settings = dict(SCHEDULED, **{"failure.recover_after_slots": 30})
@@ -277,8 +325,8 @@ class VectorContract(unittest.TestCase):
         vec.reset()
         down = []
         for s in range(200):
-            _, _, terminated, _, info = vec.step(np.zeros((2, 4), np.int64))
-            down.append(bool(terminated[0, 2]))
+            _, _, _, _, info = vec.step(np.zeros((2, 4), np.int64))
+            down.append(not info["alive"][0, 2])
         # Down for slots 100..129: reported by the steps 99..128.
         self.assertEqual([s for s, d in enumerate(down) if d], list(range(99, 129)))
 

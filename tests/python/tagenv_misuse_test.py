@@ -179,7 +179,7 @@ class PhasePerEpisodeTest(unittest.TestCase):
         v.reset()
         for _ in range(20):
             obs, r, te, tr, info = v.step(np.zeros((8, 4), np.int32))
-        vector = [e["coverage"] for e in info["episode_metrics"]]
+        vector = info["final_info"]["episode_metrics"]["coverage"].tolist()
         p = tagenv.parallel_env(settings=settings)
         phases, parallel = [], []
         for episode in range(8):
@@ -211,9 +211,9 @@ class PhasePerEpisodeTest(unittest.TestCase):
         v.reset()
         for _ in range(60):
             *_, info = v.step(np.zeros((1, 4), np.int32))
-        vector = info["episode_metrics"][0]
+        vector = info["final_info"]["episode_metrics"]
         for key in ("reward", "coverage", "jain", "handoffs", "slots", "alive_uavs_end"):
-            self.assertEqual(metrics[0][key], vector[key], key)
+            self.assertEqual(metrics[0][key], vector[key][0], key)
 
 
 if __name__ == "__main__":

@@ -33,6 +33,7 @@ BatchedEnv::BatchedEnv(const SimConfig& cfg, int num_envs, uint64_t seed, int nu
   metrics_.assign(static_cast<size_t>(num_envs) * kNumBatchMetrics, 0.0);
   alive_.assign(static_cast<size_t>(num_envs) * s.num_agents, 0);
   final_alive_ = alive_;
+  final_metrics_ = metrics_;
   episode_.assign(num_envs, 0);
   for (auto& a : env_actions_) a.assign(s.num_agents, kHoverAction);
   // Contiguous blocks, one per thread; never more threads than environments.
@@ -134,6 +135,7 @@ bool BatchedEnv::Step(const int32_t* actions, std::string* error, bool* busy) {
     final_obs_ = obs_;
     final_state_ = state_;
     final_alive_ = alive_;
+    final_metrics_ = metrics_;
     finished_.clear();
     for (int i = 0; i < num_envs(); ++i) {
       rollout::EpisodeRow row = acc_[i].Finish();
@@ -142,12 +144,11 @@ bool BatchedEnv::Step(const int32_t* actions, std::string* error, bool* busy) {
       finished_.push_back(row);
     }
     ++batch_;
-    // The new batch's first observations replace the final ones; the
-    // rewards and metrics of the slot that ended the batch stay.
-    const std::vector<double> reward = reward_, metrics = metrics_;
+    // The new batch's first observations and metrics replace the final
+    // ones (kept in final_*); the rewards of the slot that ended it stay.
+    const std::vector<double> reward = reward_;
     StartBatch();
     reward_ = reward;
-    metrics_ = metrics;
   }
   return true;
 }

@@ -78,11 +78,14 @@ class BatchedEnv {
   int slot() const { return envs_.front().slot(); }                   // slots done in this batch
   // Whether the last Step ended the batch (and reset it).
   bool batch_ended() const { return batch_ended_; }
-  // When batch_ended(): the ended episodes' last observations and states,
-  // and their metrics.csv rows (EpisodeAccumulator, without method/scenario).
+  // When batch_ended(): the ended episodes' last observations, states,
+  // alive flags and slot metrics, and their metrics.csv rows
+  // (EpisodeAccumulator, without method/scenario); the arrays above are
+  // then the next batch's first, as after Reset.
   const std::vector<float>& final_observations() const { return final_obs_; }
   const std::vector<float>& final_states() const { return final_state_; }
   const std::vector<uint8_t>& final_alive() const { return final_alive_; }
+  const std::vector<double>& final_metrics() const { return final_metrics_; }
   const std::vector<rollout::EpisodeRow>& finished_episodes() const { return finished_; }
 
  private:
@@ -103,7 +106,7 @@ class BatchedEnv {
   const int32_t* actions_ = nullptr;
   std::vector<std::vector<int>> env_actions_;
   std::vector<float> obs_, state_, final_obs_, final_state_;
-  std::vector<double> reward_, metrics_;
+  std::vector<double> reward_, metrics_, final_metrics_;
   std::vector<uint8_t> alive_, final_alive_;
   std::vector<int64_t> episode_;
   std::vector<rollout::EpisodeRow> finished_;

@@ -355,6 +355,9 @@ PYBIND11_MODULE(_core, m) {
       .def("final_alive", [](const BatchedEnv& b) {
         return BoolArray(b.final_alive(), b.num_envs(), b.spec().num_agents);
       })
+      .def("final_metrics", [](const BatchedEnv& b) {
+        return Copy(b.final_metrics().data(), {b.num_envs(), static_cast<int>(kNumBatchMetrics)});
+      })
       .def("finished_episodes", [](const BatchedEnv& b) {
         py::list out;
         for (const rollout::EpisodeRow& r : b.finished_episodes()) out.append(EpisodeDict(r));

@@ -61,8 +61,8 @@ def main():
                                ("reward", torch.from_numpy(reward).float())):
                 buf[key].append(value)
             if truncated.all():
-                final_state = torch.from_numpy(info["final_state"])
-                episodes = info["episode_metrics"]
+                final_state = torch.from_numpy(info["final_info"]["state"])
+                episodes = info["final_info"]["episode_metrics"]  # one array per metrics.csv column
                 break
         b = {key: torch.stack(v) for key, v in buf.items()}  # [T, N, ...]
         t_len = b["reward"].shape[0]
@@ -102,8 +102,8 @@ def main():
                 (policy_loss + 0.5 * value_loss - a.entropy * entropy).backward()
                 nn.utils.clip_grad_norm_(list(actor.parameters()) + list(critic.parameters()), 10.0)
                 optimiser.step()
-        coverage = np.mean([e["coverage"] for e in episodes])
-        print(f"episodes {episodes[0]['episode']}-{episodes[-1]['episode']}: coverage {coverage:.3f}, "
+        coverage = episodes["coverage"].mean()
+        print(f"episodes {episodes['episode'][0]}-{episodes['episode'][-1]}: coverage {coverage:.3f}, "
               f"entropy {entropy.item():.2f}", flush=True)
 
 

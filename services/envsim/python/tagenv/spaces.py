@@ -5,7 +5,7 @@ which needs Gymnasium, where it is installed."""
 import numpy as np
 
 try:
-    from gymnasium.spaces import Box, Discrete  # noqa: F401
+    from gymnasium.spaces import Box, Discrete, MultiDiscrete  # noqa: F401
     GYMNASIUM = True
 except ImportError:
     GYMNASIUM = False
@@ -54,6 +54,8 @@ except ImportError:
         def sample(self, mask=None):
             if mask is not None:
                 raise ValueError("Box.sample takes no mask")
+            if np.issubdtype(self.dtype, np.integer):  # every integer of [low, high], as Gymnasium
+                return self.np_random.integers(self.low, self.high.astype(np.int64) + 1).astype(self.dtype)
             # Uniform where both bounds are finite, as Gymnasium samples them.
             return self.np_random.uniform(self.low, self.high).astype(self.dtype)
 
@@ -96,6 +98,34 @@ except ImportError:
         def __eq__(self, other):
             return isinstance(other, Discrete) and self.n == other.n
 
+    class MultiDiscrete(_Space):
+        """Arrays x of nvec's shape with 0 <= x < nvec element-wise."""
+
+        def __init__(self, nvec, dtype=np.int64, seed=None):
+            self.nvec = np.asarray(nvec, dtype=dtype)
+            super().__init__(self.nvec.shape, dtype, seed)
+            self.start = np.zeros_like(self.nvec)
+
+        def contains(self, x):
+            if not isinstance(x, np.ndarray):
+                try:
+                    x = np.asarray(x)
+                except (ValueError, TypeError):
+                    return False
+            return bool(x.shape == self.shape and x.dtype.kind in "iu"
+                        and np.all(x >= 0) and np.all(x < self.nvec))
+
+        def sample(self, mask=None):
+            if mask is not None:
+                raise ValueError("this MultiDiscrete.sample takes no mask")
+            return self.np_random.integers(self.nvec).astype(self.dtype)
+
+        def __repr__(self):
+            return f"MultiDiscrete({self.nvec})"
+
+        def __eq__(self, other):
+            return isinstance(other, MultiDiscrete) and np.array_equal(self.nvec, other.nvec)
+
 
 def observation_bounds(config):
     """(low, high) of a local observation (spec "Local observation"; layout in
@@ -121,3 +151,20 @@ def observation_bounds(config):
     srv = lay["served"]
     low[srv + 1:srv + 3], high[srv + 1:srv + 3] = -reach, reach  # centroid offset
     return low, high
+
+
+def batch_space(space, n):
+    """The space of n stacked samples of `space`: Gymnasium's batch_space
+    where it is importable, else the same result for the two kinds tagenv
+    batches (a Box tiled along a new first axis; a MultiDiscrete becomes an
+    integer Box of 0..nvec - 1, as Gymnasium makes it)."""
+    if GYMNASIUM:
+        from gymnasium.vector.utils import batch_space as gym_batch_space
+        return gym_batch_space(space, n)
+    if isinstance(space, MultiDiscrete):
+        high = np.tile(space.nvec - 1, (n,) + (1,) * space.nvec.ndim)
+        return Box(np.zeros_like(high), high, dtype=space.dtype)
+    if isinstance(space, Box):
+        reps = (n,) + (1,) * len(space.shape)
+        return Box(np.tile(space.low, reps), np.tile(space.high, reps), dtype=space.dtype)
+    raise TypeError(f"batch_space: {type(space).__name__} is not a space tagenv batches")

@@ -1,35 +1,95 @@
-"""tagenv.vector_env: N environments stepped in C++, in EnvPool's shape.
+"""tagenv.vector_env: N environments stepped in C++, a Gymnasium vector env.
 
     vec = tagenv.vector_env(8, scenario="urban", seed=1, num_threads=2)
     obs, info = vec.reset()                       # obs [N, K, obs_dim]
     obs, reward, terminated, truncated, info = vec.step(actions)   # actions [N, K]
 
-Arrays, never per-agent objects: obs float32 [N, K, obs_dim]; reward float64
-[N] (the team reward); terminated bool [N, K] (the UAV has failed: stays true
-to the episode's end, or until it comes back when failure.recover_after_slots
-is set); truncated bool [N] (the episode reached T slots);
-info["state"] float32 [N, state_dim], info["alive"] bool [N, K],
-info["metrics"] float64 [N, len(metric_names)] (columns: tagenv.metric_names),
-info["episode"] int64 [N] (the episode each env runs).  One env serves one
-thread at a time: a step() or reset() while another runs is a RuntimeError.
+Gymnasium 1.x's VectorEnv API (a `gymnasium.vector.VectorEnv` where
+Gymnasium is importable): one environment is the whole fleet, so
+single_observation_space is a Box (K, obs_dim) and single_action_space a
+MultiDiscrete([11] * K); observation_space and action_space are their
+batches (N, K, obs_dim) and (N, K).  Arrays, never per-agent objects:
+reward float64 [N] (the team reward); terminated bool [N], always false (an
+episode never ends early: with every UAV failed the GBS serves on);
+truncated bool [N] (the episode reached T slots); info["state"] float32
+[N, state_dim], info["alive"] bool [N, K] (a failed UAV is false: stays so
+to the episode's end, or until it comes back when
+failure.recover_after_slots is set), info["metrics"] float64
+[N, len(metric_names)] (this slot's, columns tagenv.metric_names),
+info["episode_index"] int64 [N] (the episode each env runs); each key with
+its Gymnasium mask ("_state", ...).  One env serves one thread at a time: a
+step() or reset() while another runs is a RuntimeError.
 
-Same-step reset: all episodes last T slots, so the batch ends together; the
-step that ends it returns the next batch's first observations, truncated all
-true, and info["final_observation"], info["final_state"] and
-info["episode_metrics"] (the ended episodes' metrics.csv rows).  Batch b runs
-episodes b*N .. b*N+N-1 of run `seed`, env i episode b*N+i, each in its own
-phase of the schedule: exactly the episodes `envsim run --seed` records,
-whatever num_threads.
+Same-step autoreset (metadata["autoreset_mode"] is AutoresetMode.SAME_STEP):
+all episodes last T slots, so the batch ends together; the step that ends it
+returns the next batch's first observations and info, as reset() would, with
+truncated all true, info["final_obs"] (an object array of the N ended
+episodes' last observations [K, obs_dim]) and info["final_info"] (the ended
+episodes' last info: state, alive, metrics, episode_index, and
+episode_metrics, their metrics.csv rows, one array [N] per column), each
+with its mask.  Batch b runs episodes b*N .. b*N+N-1 of run `seed`, env i
+episode b*N+i, each in its own phase of the schedule: exactly the episodes
+`envsim run --seed` records, whatever num_threads.
 """
 import numpy as np
 
 from . import _core
 from .parallel import OneCall, check_options, check_seed, settings_list
-from .spaces import Box, Discrete, observation_bounds
+from .spaces import Box, MultiDiscrete, batch_space, observation_bounds
+
+try:
+    from gymnasium.vector import AutoresetMode, VectorEnv as _Base
+    GYMNASIUM_VECTOR = True
+except ImportError:
+    import enum
+
+    GYMNASIUM_VECTOR = False
+
+    class AutoresetMode(enum.Enum):
+        """Gymnasium's names and values, for a machine without it."""
+        NEXT_STEP = "NextStep"
+        SAME_STEP = "SameStep"
+        DISABLED = "Disabled"
+
+    class _Base:
+        """The attributes gymnasium.vector.VectorEnv gives, for a machine without it."""
+        metadata = {}
+        spec = None
+        render_mode = None
+        closed = False
+
+        def render(self):
+            return None
+
+        def close(self, **kwargs):
+            if not self.closed:
+                self.close_extras(**kwargs)
+            self.closed = True
+
+        def close_extras(self, **kwargs):
+            pass
+
+        @property
+        def unwrapped(self):
+            return self
+
+        def __repr__(self):
+            return f"{self.__class__.__name__}(num_envs={self.num_envs})"
 
 
-class TagVectorEnv:
-    metadata = {"name": "tagenv_vector_v0"}
+def _with_masks(info, n):
+    """Gymnasium's vector info: every key paired with its mask `_key`, here
+    all true (every env has every key)."""
+    out = {}
+    for key, value in info.items():
+        out[key] = _with_masks(value, n) if isinstance(value, dict) else value
+        out[f"_{key}"] = np.ones(n, dtype=bool)
+    return out
+
+
+class TagVectorEnv(_Base):
+    metadata = {"name": "tagenv_vector_v0", "autoreset_mode": AutoresetMode.SAME_STEP,
+                "render_modes": []}
 
     def __init__(self, num_envs, scenario="urban", config=None, settings=None, seed=0,
                  num_threads=1, phase="schedule"):
@@ -46,35 +106,46 @@ class TagVectorEnv:
         self.state_dim = self.config.state_dim
         self.metric_names = list(_core.metric_names)
         low, high = observation_bounds(self.config)
-        self.single_observation_space = Box(low, high, dtype=np.float32)
-        self.single_action_space = Discrete(_core.num_actions)
-        self.state_space = Box(-1.0, 1.0, shape=(self.state_dim,), dtype=np.float32)
+        k = self.num_agents
+        self.single_observation_space = Box(np.tile(low, (k, 1)), np.tile(high, (k, 1)),
+                                            dtype=np.float32)
+        self.single_action_space = MultiDiscrete(np.full(k, _core.num_actions), dtype=np.int64)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.single_state_space = Box(-1.0, 1.0, shape=(self.state_dim,), dtype=np.float32)
 
     @property
     def num_threads(self):
-        return self._batch.num_threads
+        return self._open().num_threads
 
-    @staticmethod
-    def _split(arrays):
+    def _open(self):
+        if self._batch is None:
+            raise RuntimeError("this TagVectorEnv is closed")
+        return self._batch
+
+    def _info(self, arrays):
         obs, rewards, alive, states, metrics, episodes = arrays
-        return obs, rewards, {"state": states, "alive": alive, "metrics": metrics, "episode": episodes}
+        info = {"state": states, "alive": alive, "metrics": metrics, "episode_index": episodes}
+        return obs, rewards, info
 
-    def reset(self, seed=None, options=None):
+    def reset(self, *, seed=None, options=None):
         """Back to batch 0 of run `seed` (default: the seed given at construction)."""
         with self._one_call:
+            batch = self._open()
             seed = check_seed(seed)  # checked before anything changes
             check_options(options, ())
             if seed is not None and seed != self.seed:
-                threads = self._batch.num_threads
-                batch = _core.BatchedEnv(self.config, self.num_envs, seed, threads, self.phase)
+                batch = _core.BatchedEnv(self.config, self.num_envs, seed, batch.num_threads,
+                                         self.phase)
                 self._batch, self.seed = batch, seed
-            self._batch.reset()
-            obs, _, info = self._split(self._batch.arrays())
-            return obs, info
+            batch.reset()
+            obs, _, info = self._info(batch.arrays())
+            return obs, _with_masks(info, self.num_envs)
 
     def step(self, actions):
         with self._one_call:
-            return self._step(self._checked(actions))
+            batch = self._open()
+            return self._step(batch, self._checked(actions))
 
     def _checked(self, actions):
         """[N, K] int32 actions, or a ValueError naming what is wrong: an
@@ -96,19 +167,23 @@ class TagVectorEnv:
                              f"(0..{_core.num_actions - 1})")
         return actions.astype(np.int32)
 
-    def _step(self, actions):
-        obs, rewards, info = self._split(self._batch.step(actions))
-        ended = self._batch.batch_ended
+    def _step(self, batch, actions):
+        obs, rewards, info = self._info(batch.step(actions))
+        n = self.num_envs
+        ended = batch.batch_ended
         if ended:
-            info["final_observation"] = self._batch.final_observations()
-            info["final_state"] = self._batch.final_states()
-            info["episode_metrics"] = self._batch.finished_episodes()
-            terminated = ~self._batch.final_alive()  # who had failed by the ended episodes' end
-        else:
-            terminated = ~info["alive"]
-        return obs, rewards, terminated, np.full(self.num_envs, ended), info
+            rows = batch.finished_episodes()
+            final_info = {"state": batch.final_states(), "alive": batch.final_alive(),
+                          "metrics": batch.final_metrics(),
+                          "episode_index": np.array([r["episode"] for r in rows], dtype=np.int64),
+                          "episode_metrics": {c: np.array([r[c] for r in rows]) for c in rows[0]}}
+            final_obs = np.empty(n, dtype=object)
+            for i, o in enumerate(batch.final_observations()):
+                final_obs[i] = o
+            info["final_obs"], info["final_info"] = final_obs, final_info
+        return (obs, rewards, np.zeros(n, dtype=bool), np.full(n, ended), _with_masks(info, n))
 
-    def close(self):
+    def close_extras(self, **kwargs):
         self._batch = None
 
 
