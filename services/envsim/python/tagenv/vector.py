@@ -79,11 +79,13 @@ except ImportError:
 
 def _with_masks(info, n):
     """Gymnasium's vector info: every key paired with its mask `_key`, here
-    all true (every env has every key)."""
+    all true (every env has every key). The masks are rows of one array
+    (one allocation a step; each row its own memory)."""
+    masks = np.ones((len(info), n), dtype=bool)
     out = {}
-    for key, value in info.items():
+    for row, (key, value) in enumerate(info.items()):
         out[key] = _with_masks(value, n) if isinstance(value, dict) else value
-        out[f"_{key}"] = np.ones(n, dtype=bool)
+        out[f"_{key}"] = masks[row]
     return out
 
 
