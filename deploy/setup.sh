@@ -29,7 +29,7 @@ TEST_PACKAGES=(
   clang libclang-rt-14-dev
   iproute2 procps openssl
   python3-torch python3-websockets chromium chromium-driver python3-selenium
-  podman runc debootstrap
+  podman runc debootstrap catatonit
   python3-venv python3-pip python3-setuptools python3-wheel python3-build
 )
 # ... and what the services need at run time, without compilers (the
@@ -52,6 +52,12 @@ install_packages() {  # package...
   fi
 }
 
+# kubectl (kustomize) checks deploy/kubernetes; Debian's kubernetes-client
+# unless the machine has a kubectl of its own (it would clash with it).
+install_kubectl() {
+  command -v kubectl >/dev/null || install_packages kubernetes-client
+}
+
 build() {  # [cmake --build arguments...]
   if [[ ! -f "$BUILD/build.ninja" ]]; then
     cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release ${TAG_CMAKE_ARGS:-} >/dev/null
@@ -68,7 +74,7 @@ case "$cmd" in
     # One set only: build, test or runtime (the container image's stages).
     case "${1:-}" in
       build) install_packages "${BUILD_PACKAGES[@]}" ;;
-      test) install_packages "${BUILD_PACKAGES[@]}" "${TEST_PACKAGES[@]}" ;;
+      test) install_packages "${BUILD_PACKAGES[@]}" "${TEST_PACKAGES[@]}"; install_kubectl ;;
       runtime) install_packages "${RUNTIME_PACKAGES[@]}" ;;
       *) echo "usage: bash deploy/setup.sh packages build|test|runtime" >&2; exit 2 ;;
     esac ;;
@@ -78,7 +84,7 @@ case "$cmd" in
     TAG_CMAKE_ARGS="-DTAG_BUILD_TESTS=OFF -DTAG_BUILD_BENCHMARKS=OFF" \
       build --target learner envsim_node actor monitor ;;
   test)
-    install_packages "${BUILD_PACKAGES[@]}" "${TEST_PACKAGES[@]}"; build
+    install_packages "${BUILD_PACKAGES[@]}" "${TEST_PACKAGES[@]}"; install_kubectl; build
     cd "$BUILD" && ctest --output-on-failure -j "$JOBS" "$@" ;;
   run)
     install_packages "${BUILD_PACKAGES[@]}"; build

@@ -138,6 +138,13 @@ add_test(NAME containers_podman
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/container_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(containers_podman PROPERTIES LABELS container TIMEOUT 1800 RUN_SERIAL TRUE)
 
+# The Kubernetes manifests (deploy/kubernetes) played by podman kube play:
+# a short run to its end, actor 2's pod deleted mid-run (its UAV fails),
+# the liveness probe's script, everything torn down and checked gone.
+add_test(NAME kubernetes_podman
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/kubernetes_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(kubernetes_podman PROPERTIES LABELS container TIMEOUT 1800 RUN_SERIAL TRUE)
+
 add_test(NAME deploy_files
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/deploy_files_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(deploy_files PROPERTIES LABELS system TIMEOUT 60)

@@ -33,7 +33,7 @@ COPY --from=build /opt/tag/build/services/learner/learner \
                   /opt/tag/build/services/envsim/envsim_node \
                   /opt/tag/build/services/actor/actor \
                   /opt/tag/build/services/monitor/monitor bin/
-COPY deploy/containers/entry.sh deploy/
+COPY deploy/containers/entry.sh deploy/containers/alive.sh deploy/
 COPY deploy/qos/make_profile.py deploy/qos/
 COPY deploy/configs deploy/configs
 COPY services/monitor/web web

@@ -1,19 +1,42 @@
 #!/usr/bin/env bash
 # Container entry point: writes this host's Fast DDS profile from the
 # environment, then runs one role.
-#   TAG_DISCOVERY_SERVER=ADDR:PORT   discovery through a Fast DDS Discovery Server
+#   TAG_DISCOVERY_SERVER=HOST:PORT   discovery through a Fast DDS Discovery Server
+#                                    (HOST an address or a name, e.g. a Kubernetes Service's)
 #   TAG_PEERS=ADDR,ADDR,...          or unicast initial peers
-#   role: learner ARGS | envsim ARGS | actors [K_U] | monitor ARGS | discovery-server ADDR PORT
+#   TAG_ARGS="..."                   more arguments for the role (a Kubernetes ConfigMap's)
+#   role: learner ARGS | envsim ARGS | actors [K_U] | actor K K_U | monitor ARGS
+#         | discovery-server ADDR|pod PORT   (pod: this pod's own address)
 set -euo pipefail
 BIN=/opt/tag/bin
 PROFILE=/tmp/tag_profile.xml
-role=${1:?role: learner, envsim, actors, monitor or discovery-server}
+role=${1:?role: learner, envsim, actors, actor, monitor or discovery-server}
 shift
+# shellcheck disable=SC2206  # TAG_ARGS is split on spaces, as a command line is
+extra=(${TAG_ARGS:-})
+set -- "$@" "${extra[@]}"
+
+# The address of a name, waiting up to 120 s for it: a Service's or a pod's
+# DNS record may come after this container starts.
+resolve() {  # NAME
+  local name=$1 address=""
+  for ((i = 0; i < 240; i++)); do
+    address=$(getent ahostsv4 "$name" | awk 'NR == 1 {print $1}')
+    [[ -n $address ]] && { echo "$address"; return 0; }
+    sleep 0.5
+  done
+  echo "entry.sh: '$name' did not resolve within 120 s" >&2
+  return 1
+}
 if [[ $role == discovery-server ]]; then
-  exec fast-discovery-server -i 0 -l "${1:?address}" -p "${2:?port}"
+  address=${1:?address (or pod)}
+  [[ $address == pod ]] && address=$(hostname -i | awk '{print $1}')
+  exec fast-discovery-server -i 0 -l "$address" -p "${2:?port}"
 fi
 if [[ -n ${TAG_DISCOVERY_SERVER:-} ]]; then
-  /usr/bin/python3 /opt/tag/deploy/qos/make_profile.py --discovery-server "$TAG_DISCOVERY_SERVER" -o "$PROFILE"
+  host=${TAG_DISCOVERY_SERVER%:*} port=${TAG_DISCOVERY_SERVER##*:}
+  [[ $host =~ ^[0-9.]+$ ]] || host=$(resolve "$host")
+  /usr/bin/python3 /opt/tag/deploy/qos/make_profile.py --discovery-server "$host:$port" -o "$PROFILE"
 elif [[ -n ${TAG_PEERS:-} ]]; then
   /usr/bin/python3 /opt/tag/deploy/qos/make_profile.py --peers "$TAG_PEERS" -o "$PROFILE"
 else
@@ -39,6 +62,9 @@ restart_when_frozen() {  # NAME COMMAND...
 case $role in
   learner) restart_when_frozen learner "$BIN/learner" --profile "$PROFILE" "$@" ;;
   envsim) restart_when_frozen envsim "$BIN/envsim_node" --profile "$PROFILE" "$@" ;;
+  # One UAV's actor (a pod of its own on Kubernetes: deleting the pod fails the UAV).
+  actor) restart_when_frozen "actor ${1:?agent}" "$BIN/actor" --agent "$1" --agents "${2:?agents}" \
+           --profile "$PROFILE" ;;
   # The page must be reachable from outside the container: --bind 0.0.0.0
   # and publish the port (-p 127.0.0.1:8765:8765) to keep it on the host.
   monitor) exec "$BIN/monitor" --profile "$PROFILE" --web-dir /opt/tag/web "$@" ;;

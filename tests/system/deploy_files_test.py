@@ -68,6 +68,50 @@ check(compose["services"]["discovery"]["build"]["dockerfile"] == "deploy/contain
                                         compose["services"]["discovery"]["build"]["context"])) == os.path.normpath(SRC),
       "compose: builds the Dockerfile from the repository's root")
 
+# The Kubernetes manifests (played for real by CTest kubernetes_podman).
+kube = os.path.join(SRC, "deploy", "kubernetes")
+docs = [d for f in sorted(os.listdir(kube)) if f.endswith(".yaml")
+        for d in yaml.safe_load_all(open(os.path.join(kube, f))) if d]
+config = next(d for d in docs if d["kind"] == "ConfigMap")
+alive = open(os.path.join(SRC, "deploy", "containers", "alive.sh")).read()
+probed = set(re.findall(r"^\s+([a-z-]+)\) binary=", alive, re.M))
+pods = {}
+for d in docs:
+    if d["kind"] in ("Pod", "Deployment"):
+        spec = d["spec"] if d["kind"] == "Pod" else d["spec"]["template"]["spec"]
+        pods[d["metadata"]["name"]] = spec
+for name, spec in pods.items():
+    (c,) = spec["containers"]
+    role = c["args"][0]
+    check(role in roles, f"kubernetes: {name} runs a known role ({role})")
+    refs = [e["valueFrom"]["configMapKeyRef"] for e in c.get("env", []) if "valueFrom" in e]
+    check(all(r["name"] == config["metadata"]["name"] and r["key"] in config["data"] for r in refs),
+          f"kubernetes: {name} reads only keys of the ConfigMap {config['metadata']['name']}")
+    probe = c.get("livenessProbe", {}).get("exec", {}).get("command", [])
+    check(probe[:1] == ["/opt/tag/deploy/alive.sh"] and probe[1:] == [role] and role in probed,
+          f"kubernetes: {name} has a liveness probe of its role ({probe})")
+    check("requests" in c.get("resources", {}) and "memory" in c["resources"].get("limits", {}),
+          f"kubernetes: {name} has resource requests and a memory limit")
+    check(c["image"] == "localhost/tag-mappo:latest", f"kubernetes: {name} runs the project's image")
+actors = sorted(n for n in pods if n.startswith("actor-"))
+check([pods[n]["containers"][0]["args"] for n in actors] ==
+      [["actor", str(k), str(len(actors))] for k in range(len(actors))],
+      f"kubernetes: actor-k runs UAV k of {len(actors)}, one pod each")
+check(all(pods[n]["restartPolicy"] == "Never" for n in ("learner", "learner-standby")),
+      "kubernetes: no learner restarts in place (its standby takes over)")
+claims = {d["metadata"]["name"] for d in docs if d["kind"] == "PersistentVolumeClaim"}
+check(all(v["persistentVolumeClaim"]["claimName"] in claims
+          for n in ("learner", "learner-standby") for v in pods[n]["volumes"]),
+      "kubernetes: both learners mount the run folder's claim")
+server = config["data"]["discovery_server"].split(":")[0]
+service = next(d for d in docs if d["kind"] == "Service")
+server_labels = next(d for d in docs if d["kind"] == "Deployment")["spec"]["template"]["metadata"]["labels"]
+check(server == service["metadata"]["name"] and service["spec"].get("clusterIP") == "None"
+      and service["spec"]["selector"].items() <= server_labels.items(),
+      "kubernetes: clients find the server by its headless Service's name")
+check(os.access(os.path.join(SRC, "deploy", "containers", "alive.sh"), os.X_OK)
+      and "alive.sh" in docker, "alive.sh is executable and in the image")
+
 with tempfile.TemporaryDirectory() as d:
     for args in (["--peers", "10.231.0.11,10.231.0.12,10.231.0.13"],
                  ["--discovery-server", "10.231.0.10:11811"]):
