@@ -27,7 +27,7 @@ BUILD_PACKAGES=(
 # runc, a debootstrapped base image), tagenv's pip install and wheel ...
 TEST_PACKAGES=(
   clang libclang-rt-14-dev
-  iproute2 procps openssl
+  iproute2 iptables procps openssl
   python3-torch python3-websockets chromium chromium-driver python3-selenium
   podman runc debootstrap catatonit
   python3-venv python3-pip python3-setuptools python3-wheel python3-build

@@ -138,6 +138,13 @@ add_test(NAME containers_podman
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/container_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(containers_podman PROPERTIES LABELS container TIMEOUT 1800 RUN_SERIAL TRUE)
 
+# The network fault injector (deploy/soak/netbed.py): UDP counted between
+# three namespace hosts under cuts (both ways, one way) and loss, each rule
+# gone when healed, every namespace gone at the end.
+add_test(NAME netbed
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/netbed_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(netbed PROPERTIES LABELS system TIMEOUT 300)
+
 # The Kubernetes manifests (deploy/kubernetes) played by podman kube play:
 # a short run to its end, actor 2's pod deleted mid-run (its UAV fails),
 # the liveness probe's script, everything torn down and checked gone.
