@@ -1,0 +1,216 @@
+#!/usr/bin/python3
+"""The service on three hosts under network faults, against the same run
+without them.
+
+    deploy/soak/network_soak.py [--bin-dir build] [--episodes 64] [--envs 8] [--seed 7]
+        [--loss 0.05] [--cut HOST:AT_S:DURATION_S[:oneway]]... [--plan-seed N --faults 20]
+        [--no-clean] [--out DIR] [--set key=value]...
+
+The hosts are network namespaces on one bridge (deploy/soak/netbed.py):
+`learner`, `envsim` and `actors` (the four actor processes), discovery by
+unicast initial peers (deploy/qos/make_profile.py --peers), the learner and
+envsim in synchronous mode. Faults:
+  --loss RATE        that share of every packet between any two hosts
+                     dropped at random, the whole run long;
+  --cut ...          HOST cut off from the others AT_S seconds after the
+                     service starts, for DURATION_S (one-way: HOST's packets
+                     do not reach the others); repeatable;
+  --plan-seed N      a seeded mix of --faults losses and cuts over the run
+                     (netbed.seeded_plan; the span is --span seconds).
+Unless --no-clean, the same run is made first without faults (the
+reference). The summary (printed, and summary.json in --out) lists each
+fault as it happened, then: the run's span and time per episode, envsim's
+counters (missed actions, liveliness failures, round trips p50/p99), the
+UAVs alive at each episode's end where they differ from 4, and how many
+episodes differ from the reference (metrics.csv and train.csv but their
+clock columns; policy.tagw byte for byte). Root only.
+"""
+import argparse
+import csv
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+sys.path.insert(0, os.path.dirname(HERE))
+import netbed  # noqa: E402
+from tagtools import paths as tp  # noqa: E402
+
+CLOCKS = {"wall_time_s", "env_steps_per_s"}
+AGENTS = 4
+
+
+def parse_cut(text):
+    parts = text.split(":")
+    try:
+        if len(parts) not in (3, 4) or (len(parts) == 4 and parts[3] != "oneway"):
+            raise ValueError
+        return netbed.PlannedFault(float(parts[1]), float(parts[2]), "cut", [parts[0]],
+                                   one_way=len(parts) == 4)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--cut {text!r}: HOST:AT_S:DURATION_S[:oneway], "
+                                         "e.g. actors:5:2") from None
+
+
+def rows(path):
+    if not os.path.isfile(path):
+        return []
+    with open(path) as f:
+        return [{k: v for k, v in r.items() if k not in CLOCKS} for r in csv.DictReader(f)]
+
+
+def percentile(values, q):
+    if not values:
+        return None
+    values = sorted(values)
+    return values[min(len(values) - 1, int(q * len(values)))]
+
+
+def one_run(a, work, name, plan=None, loss=None):
+    """Runs the service on a fresh testbed; returns what it measured."""
+    folder = os.path.join(work, name)
+    os.makedirs(folder)
+    bed = netbed.Testbed(["learner", "envsim", "actors"], subnet="10.238.0", tag=f"ns{os.getpid() % 100000}")
+    sim = sum((["--set", s] for s in a.set), [])
+    with bed:
+        profile = os.path.join(folder, "profile.xml")
+        subprocess.run(["/usr/bin/python3", os.path.join(tp.ROOT, "deploy", "qos", "make_profile.py"),
+                        "--peers", ",".join(bed.addresses.values()), "-o", profile], check=True)
+        dds = ["--domain", "7", "--profile", profile]
+        faults = []
+        if loss:
+            for host in bed.hosts:  # on every link: each host drops that share of what reaches it
+                faults.append(bed.loss(host, loss, direction="in"))
+        start = time.monotonic()
+        learner = bed.popen("learner", [tp.binary(a.bin_dir, "learner"), "--run-dir",
+                                        os.path.join(folder, "run"), "--episodes", str(a.episodes),
+                                        "--envs", str(a.envs), "--seed", str(a.seed),
+                                        "--summary", os.path.join(folder, "learner.json")] + sim + dds,
+                            os.path.join(folder, "learner.log"))
+        envsim = bed.popen("envsim", [tp.binary(a.bin_dir, "envsim_node"), "--envs", str(a.envs),
+                                      "--summary", os.path.join(folder, "envsim.json"),
+                                      "--round-trip-log", os.path.join(folder, "round_trips.txt")]
+                           + sim + dds, os.path.join(folder, "envsim.log"))
+        actors = [bed.popen("actors", [tp.binary(a.bin_dir, "actor"), "--agent", str(k), "--agents",
+                                       str(AGENTS)] + dds, os.path.join(folder, f"actor{k}.log"))
+                  for k in range(AGENTS)]
+        sched = netbed.Scheduler(bed, plan).start() if plan else None
+        try:
+            code = learner.wait(a.timeout)
+        except Exception:
+            code = None
+        span = time.monotonic() - start
+        if sched:
+            sched.stop()
+            faults += sched.happened
+        for f in faults:
+            bed.remove(f)
+        for p in [envsim] + actors:
+            if p.poll() is None:
+                p.terminate()
+        for p in [envsim] + actors:
+            try:
+                p.wait(15)
+            except Exception:
+                p.kill()
+        left_rules = {h: bed.fault_rules(h) for h in bed.hosts}
+    out = {"name": name, "learner_exit": code, "span_s": round(span, 2),
+           "faults": [{"fault": f.description, "applied_at_s": f.applied_at_s, "removed_at_s": f.removed_at_s,
+                       "rules": f.rules} for f in faults],
+           "fault_rules_left": {h: r for h, r in left_rules.items() if r},
+           "namespaces_left": bed.leftovers()}
+    for side in ("envsim", "learner"):
+        path = os.path.join(folder, f"{side}.json")
+        out[side] = json.load(open(path)) if os.path.isfile(path) else None
+    trips = [int(x) for x in open(os.path.join(folder, "round_trips.txt")).read().split()] \
+        if os.path.isfile(os.path.join(folder, "round_trips.txt")) else []
+    out["round_trip_ms"] = {"p50": round(percentile(trips, 0.5) / 1000, 2) if trips else None,
+                            "p99": round(percentile(trips, 0.99) / 1000, 2) if trips else None}
+    out["metrics"] = rows(os.path.join(folder, "run", "metrics.csv"))
+    out["train"] = rows(os.path.join(folder, "run", "train.csv"))
+    policy = os.path.join(folder, "run", "policy.tagw")
+    out["policy"] = open(policy, "rb").read() if os.path.isfile(policy) else None
+    return out
+
+
+def report(run, clean):
+    env = run["envsim"] or {}
+    episodes = len(run["metrics"])
+    line = {"run": run["name"], "learner_exit": run["learner_exit"], "episodes": episodes,
+            "span_s": run["span_s"],
+            "ms_per_episode": round(1000 * run["span_s"] / episodes, 1) if episodes else None,
+            "round_trip_ms": run["round_trip_ms"],
+            "missed_actions": env.get("missed_actions"), "slots": env.get("slots"),
+            "liveliness_failures": env.get("liveliness_failures"),
+            "alive_uavs_end_not_4": {r["episode"]: int(r["alive_uavs_end"]) for r in run["metrics"]
+                                     if int(r["alive_uavs_end"]) != AGENTS},
+            "faults": run["faults"],
+            "fault_rules_left": run["fault_rules_left"], "namespaces_left": run["namespaces_left"]}
+    if clean is not None:
+        differ = [i for i, (x, y) in enumerate(zip(run["metrics"], clean["metrics"])) if x != y]
+        differ += list(range(min(len(run["metrics"]), len(clean["metrics"])),
+                             max(len(run["metrics"]), len(clean["metrics"]))))
+        updates = [i for i, (x, y) in enumerate(zip(run["train"], clean["train"])) if x != y]
+        line["episodes_differing_from_clean"] = len(differ)
+        line["first_differing_episode"] = differ[0] if differ else None
+        line["updates_differing_from_clean"] = len(updates) + abs(len(run["train"]) - len(clean["train"]))
+        line["policy_equal_to_clean"] = run["policy"] is not None and run["policy"] == clean["policy"]
+        if clean["span_s"] and run["span_s"]:
+            line["slowdown_vs_clean"] = round(run["span_s"] / clean["span_s"], 2)
+    return line
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--bin-dir", default=tp.DEFAULT_BUILD)
+    p.add_argument("--episodes", type=int, default=64)
+    p.add_argument("--envs", type=int, default=8)
+    p.add_argument("--seed", type=int, default=7)
+    p.add_argument("--set", action="append", default=[], help="simulator key=value, for both sides")
+    p.add_argument("--loss", type=float, help="share of every packet between hosts dropped")
+    p.add_argument("--cut", type=parse_cut, action="append", default=[])
+    p.add_argument("--plan-seed", type=int, help="a seeded mix of faults (with --faults, --span)")
+    p.add_argument("--faults", type=int, default=10)
+    p.add_argument("--span", type=float, default=60.0, help="seconds the seeded plan spreads over")
+    p.add_argument("--no-clean", action="store_true", help="no reference run without faults")
+    p.add_argument("--timeout", type=float, default=1800)
+    p.add_argument("--out", help="keep every log, run folder and summary.json here")
+    a = p.parse_args()
+    if os.geteuid() != 0:
+        sys.exit("network_soak: needs root (ip netns, iptables)")
+    if a.loss is not None and not 0 < a.loss <= 1:
+        p.error(f"--loss {a.loss}: a share in (0, 1]")
+    for c in a.cut:
+        if c.hosts[0] not in ("learner", "envsim", "actors"):
+            p.error(f"--cut {c.hosts[0]}: a host of learner, envsim, actors")
+    if a.out and os.path.exists(a.out) and os.listdir(a.out):
+        sys.exit(f"network_soak: {a.out} is not empty; give a new --out")
+    plan = list(a.cut)
+    if a.plan_seed is not None:
+        plan += netbed.seeded_plan(a.plan_seed, a.span, ["learner", "envsim", "actors"], a.faults)
+    work = a.out or tempfile.mkdtemp(prefix="tag_netsoak.")
+    os.makedirs(work, exist_ok=True)
+    try:
+        clean = None if a.no_clean else one_run(a, work, "clean")
+        faulty = one_run(a, work, "faults", plan=plan, loss=a.loss)
+        lines = ([report(clean, None)] if clean else []) + [report(faulty, clean)]
+        for line in lines:
+            print(json.dumps(line), flush=True)
+        with open(os.path.join(work, "summary.json"), "w") as f:
+            json.dump({"args": {k: v for k, v in vars(a).items() if k != "cut"},
+                       "cuts": [vars(c) for c in a.cut], "plan": [vars(f) for f in plan],
+                       "runs": lines}, f, indent=1)
+        bad = faulty["learner_exit"] != 0 or faulty["fault_rules_left"] or faulty["namespaces_left"]
+        return 1 if bad else 0
+    finally:
+        if not a.out:
+            shutil.rmtree(work, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
