@@ -53,10 +53,14 @@ class Fault:
     rules: dict
     applied_at_s: float = 0.0
     removed_at_s: float | None = None
+    note_at_apply: object = None  # what the scheduler's note() said then
+    note_at_heal: object = None
 
 
 class Testbed:
-    """Hosts (network namespaces) on a bridge; see the module's docstring."""
+    """Hosts (network namespaces) on a bridge; see the module's docstring.
+    Times (a fault's applied_at_s, removed_at_s) are seconds since
+    start_clock() (by default since the Testbed was made)."""
 
     def __init__(self, hosts, subnet="10.236.0", tag=None):
         if len(hosts) != len(set(hosts)) or not hosts:
@@ -70,6 +74,10 @@ class Testbed:
         self._next_id = 1
         self._t0 = time.monotonic()
         self._procs = []
+
+    def start_clock(self):
+        """Times from now on (e.g. from the service's start)."""
+        self._t0 = time.monotonic()
 
     # ------------------------------------------------------------ hosts
     def ns(self, host):
@@ -142,43 +150,60 @@ class Testbed:
     def _others(self, hosts):
         return [h for h in self.hosts if h not in hosts]
 
+    def _restore(self, texts):
+        """Applies {host: iptables-restore text} (--noflush: only these
+        lines), every host at once, each host's lines in one step; raises
+        naming the hosts that refused."""
+        procs = {h: subprocess.Popen(["ip", "netns", "exec", self.ns(h), "iptables-restore", "--noflush"],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, text=True)
+                 for h in texts}
+        errors = []
+        for h, proc in procs.items():
+            out, _ = proc.communicate("*filter\n" + texts[h] + "COMMIT\n")
+            if proc.returncode != 0:
+                errors.append(f"{h}: {out.strip()}")
+        if errors:
+            raise RuntimeError("iptables-restore: " + "; ".join(errors))
+
     def _add(self, kind, description, rules):
         """Installs {receiving host: [match args]} as one chain per host,
-        jumped to from its INPUT for packets that come in on eth0."""
+        jumped to from its INPUT for packets that come in on eth0: one
+        iptables-restore a host, the hosts at once, so a fault starts (and
+        heals) within milliseconds everywhere, not host by host."""
         fid = self._next_id
         self._next_id += 1
         chain = f"TF{fid}"
-        applied = []
+        texts = {h: f":{chain} - [0:0]\n" + "".join(f"-A {chain} {' '.join(m)} -j DROP\n" for m in ms)
+                 + f"-I INPUT 1 -i eth0 -j {chain}\n" for h, ms in rules.items()}
+        started = time.monotonic()
         try:
-            for host, matches in rules.items():
-                ns = self.ns(host)
-                _run("ip", "netns", "exec", ns, "iptables", "-N", chain)
-                applied.append(host)
-                for match in matches:
-                    _run("ip", "netns", "exec", ns, "iptables", "-A", chain, *match, "-j", "DROP")
-                _run("ip", "netns", "exec", ns, "iptables", "-I", "INPUT", "1", "-i", "eth0", "-j", chain)
+            self._restore(texts)
         except BaseException:
-            self._remove_chain(chain, applied)
+            self._remove_chain(chain, list(rules))
             raise
         fault = Fault(fid, kind, description, {h: [" ".join(m) for m in ms] for h, ms in rules.items()},
-                      applied_at_s=round(time.monotonic() - self._t0, 3))
-        fault._chain, fault._hosts = chain, applied  # noqa: SLF001 (private bookkeeping)
+                      applied_at_s=round(started - self._t0, 3))
+        fault._chain, fault._hosts = chain, list(rules)  # noqa: SLF001 (private bookkeeping)
         self.faults[fid] = fault
         return fault
 
     def _remove_chain(self, chain, hosts):
-        for host in hosts:
-            ns = self.ns(host)
-            _run("ip", "netns", "exec", ns, "iptables", "-D", "INPUT", "-i", "eth0", "-j", chain, check=False)
-            _run("ip", "netns", "exec", ns, "iptables", "-F", chain, check=False)
-            _run("ip", "netns", "exec", ns, "iptables", "-X", chain, check=False)
+        texts = {h: f"-D INPUT -i eth0 -j {chain}\n-F {chain}\n-X {chain}\n" for h in hosts}
+        try:
+            self._restore(texts)
+        except RuntimeError:  # a host where it was never installed: remove what is there
+            for h in hosts:
+                for args in (["-D", "INPUT", "-i", "eth0", "-j", chain], ["-F", chain], ["-X", chain]):
+                    _run("ip", "netns", "exec", self.ns(h), "iptables", *args, check=False)
 
     def remove(self, fault):
         """Heals one fault: its chains and jumps go, nothing else."""
         if fault.removed_at_s is not None:
             return
+        started = time.monotonic()
         self._remove_chain(fault._chain, fault._hosts)  # noqa: SLF001
-        fault.removed_at_s = round(time.monotonic() - self._t0, 3)
+        fault.removed_at_s = round(started - self._t0, 3)
 
     def loss(self, host, rate, direction="both", peers=None):
         """Drops `rate` (0 < rate <= 1) of `host`'s packets at random:
@@ -226,6 +251,7 @@ class PlannedFault:
     direction: str = "both"
     others: list = None  # cut: side B (default: the rest)
     one_way: bool = False
+    at_note: int | None = None  # instead of at_s: once the scheduler's note() reaches this
 
 
 def seeded_plan(seed, span_s, hosts, count, kinds=("loss", "cut"), rates=(0.01, 0.05, 0.2),
@@ -254,8 +280,11 @@ class Scheduler:
     healed after its duration; `happened` lists them as they were applied
     (with the testbed's clock). stop() heals what is still in force."""
 
-    def __init__(self, bed, plan):
+    def __init__(self, bed, plan, note=None):
+        """`note()`, if given, is called as each fault is applied and healed;
+        what it returns is kept on the fault (e.g. the episodes written)."""
         self.bed, self.plan = bed, sorted(plan, key=lambda f: f.at_s)
+        self.note = note or (lambda: None)
         self.happened = []
         self.errors = []
         self._stop = threading.Event()
@@ -266,16 +295,24 @@ class Scheduler:
         self._thread.start()
         return self
 
+    def _due(self, planned, now, noted):
+        if planned.at_note is not None:
+            return noted is not None and noted >= planned.at_note
+        return planned.at_s <= now
+
     def _loop(self):
         active = []  # (heal at, fault)
         pending = list(self.plan)
+        watch = any(p.at_note is not None for p in pending)
         while not self._stop.is_set() and (pending or active):
             now = time.monotonic() - self._t0
             for heal_at, fault in [a for a in active if a[0] <= now]:
                 self.bed.remove(fault)
+                fault.note_at_heal = self.note()
                 active.remove((heal_at, fault))
-            while pending and pending[0].at_s <= now:
-                p = pending.pop(0)
+            noted = self.note() if watch and pending else None
+            for p in [p for p in pending if self._due(p, now, noted)]:
+                pending.remove(p)
                 try:
                     if p.kind == "loss":
                         f = self.bed.loss(p.hosts[0], p.rate, p.direction)
@@ -284,6 +321,7 @@ class Scheduler:
                 except (RuntimeError, ValueError) as e:
                     self.errors.append(f"{p}: {e}")
                     continue
+                f.note_at_apply = self.note()
                 self.happened.append(f)
                 active.append((now + p.duration_s, f))
             self._stop.wait(0.01)

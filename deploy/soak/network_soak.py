@@ -3,18 +3,20 @@
 without them.
 
     deploy/soak/network_soak.py [--bin-dir build] [--episodes 64] [--envs 8] [--seed 7]
-        [--loss 0.05] [--cut HOST:AT_S:DURATION_S[:oneway]]... [--plan-seed N --faults 20]
+        [--loss 0.05] [--cut actor2:AT_S:DURATION_S[:oneway]]... [--plan-seed N --faults 20]
         [--no-clean] [--out DIR] [--set key=value]...
 
 The hosts are network namespaces on one bridge (deploy/soak/netbed.py):
-`learner`, `envsim` and `actors` (the four actor processes), discovery by
+`learner`, `envsim` and `actor0` .. `actor3` (one UAV's actor each, as a
+Kubernetes pod is), discovery by
 unicast initial peers (deploy/qos/make_profile.py --peers), the learner and
 envsim in synchronous mode. Faults:
   --loss RATE        that share of every packet between any two hosts
                      dropped at random, the whole run long;
-  --cut ...          HOST cut off from the others AT_S seconds after the
-                     service starts, for DURATION_S (one-way: HOST's packets
-                     do not reach the others); repeatable;
+  --cut ...          HOST cut off from the others AT seconds after the
+                     service starts (or, as eN, once N episodes are written),
+                     for DURATION_S (one-way: HOST's packets do not reach the
+                     others); repeatable;
   --plan-seed N      a seeded mix of --faults losses and cuts over the run
                      (netbed.seeded_plan; the span is --span seconds).
 Unless --no-clean, the same run is made first without faults (the
@@ -29,6 +31,7 @@ import argparse
 import csv
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -43,18 +46,23 @@ from tagtools import paths as tp  # noqa: E402
 
 CLOCKS = {"wall_time_s", "env_steps_per_s"}
 AGENTS = 4
+HOSTS = ["learner", "envsim"] + [f"actor{k}" for k in range(AGENTS)]
 
 
 def parse_cut(text):
+    """HOST:AT:DURATION_S[:oneway]; AT in seconds from the start, or eN: once
+    N episodes are written (a cut that falls in the same iteration on a
+    fast or a loaded machine)."""
     parts = text.split(":")
     try:
         if len(parts) not in (3, 4) or (len(parts) == 4 and parts[3] != "oneway"):
             raise ValueError
-        return netbed.PlannedFault(float(parts[1]), float(parts[2]), "cut", [parts[0]],
-                                   one_way=len(parts) == 4)
+        at_s, at_note = (0.0, int(parts[1][1:])) if parts[1].startswith("e") else (float(parts[1]), None)
+        return netbed.PlannedFault(at_s, float(parts[2]), "cut", [parts[0]], one_way=len(parts) == 4,
+                                   at_note=at_note)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--cut {text!r}: HOST:AT_S:DURATION_S[:oneway], "
-                                         "e.g. actors:5:2") from None
+        raise argparse.ArgumentTypeError(f"--cut {text!r}: HOST:AT:DURATION_S[:oneway], AT seconds or "
+                                         "eN (once N episodes are written), e.g. actor2:e16:2") from None
 
 
 def rows(path):
@@ -75,7 +83,7 @@ def one_run(a, work, name, plan=None, loss=None):
     """Runs the service on a fresh testbed; returns what it measured."""
     folder = os.path.join(work, name)
     os.makedirs(folder)
-    bed = netbed.Testbed(["learner", "envsim", "actors"], subnet="10.238.0", tag=f"ns{os.getpid() % 100000}")
+    bed = netbed.Testbed(HOSTS, subnet="10.238.0", tag=f"ns{os.getpid() % 100000}")
     sim = sum((["--set", s] for s in a.set), [])
     with bed:
         profile = os.path.join(folder, "profile.xml")
@@ -83,6 +91,7 @@ def one_run(a, work, name, plan=None, loss=None):
                         "--peers", ",".join(bed.addresses.values()), "-o", profile], check=True)
         dds = ["--domain", "7", "--profile", profile]
         faults = []
+        bed.start_clock()  # fault times from the service's start
         if loss:
             for host in bed.hosts:  # on every link: each host drops that share of what reaches it
                 faults.append(bed.loss(host, loss, direction="in"))
@@ -92,14 +101,16 @@ def one_run(a, work, name, plan=None, loss=None):
                                         "--envs", str(a.envs), "--seed", str(a.seed),
                                         "--summary", os.path.join(folder, "learner.json")] + sim + dds,
                             os.path.join(folder, "learner.log"))
-        envsim = bed.popen("envsim", [tp.binary(a.bin_dir, "envsim_node"), "--envs", str(a.envs),
+        timeout = ["--action-timeout", str(a.action_timeout)] if a.action_timeout is not None else []
+        envsim = bed.popen("envsim", [tp.binary(a.bin_dir, "envsim_node"), "--envs", str(a.envs)] + timeout + [
                                       "--summary", os.path.join(folder, "envsim.json"),
                                       "--round-trip-log", os.path.join(folder, "round_trips.txt")]
                            + sim + dds, os.path.join(folder, "envsim.log"))
-        actors = [bed.popen("actors", [tp.binary(a.bin_dir, "actor"), "--agent", str(k), "--agents",
+        actors = [bed.popen(f"actor{k}", [tp.binary(a.bin_dir, "actor"), "--agent", str(k), "--agents",
                                        str(AGENTS)] + dds, os.path.join(folder, f"actor{k}.log"))
                   for k in range(AGENTS)]
-        sched = netbed.Scheduler(bed, plan).start() if plan else None
+        metrics_csv = os.path.join(folder, "run", "metrics.csv")
+        sched = netbed.Scheduler(bed, plan, note=lambda: len(rows(metrics_csv))).start() if plan else None
         try:
             code = learner.wait(a.timeout)
         except Exception:
@@ -121,6 +132,7 @@ def one_run(a, work, name, plan=None, loss=None):
         left_rules = {h: bed.fault_rules(h) for h in bed.hosts}
     out = {"name": name, "learner_exit": code, "span_s": round(span, 2),
            "faults": [{"fault": f.description, "applied_at_s": f.applied_at_s, "removed_at_s": f.removed_at_s,
+                       "episodes_at_apply": f.note_at_apply, "episodes_at_heal": f.note_at_heal,
                        "rules": f.rules} for f in faults],
            "fault_rules_left": {h: r for h, r in left_rules.items() if r},
            "namespaces_left": bed.leftovers()}
@@ -131,6 +143,9 @@ def one_run(a, work, name, plan=None, loss=None):
         if os.path.isfile(os.path.join(folder, "round_trips.txt")) else []
     out["round_trip_ms"] = {"p50": round(percentile(trips, 0.5) / 1000, 2) if trips else None,
                             "p99": round(percentile(trips, 0.99) / 1000, 2) if trips else None}
+    log = open(os.path.join(folder, "envsim.log")).read() if os.path.isfile(os.path.join(folder, "envsim.log")) else ""
+    out["lost_liveliness"] = re.findall(r"actor (\d+) lost liveliness", log)
+    out["back"] = re.findall(r"actor (\d+) is back", log)
     out["metrics"] = rows(os.path.join(folder, "run", "metrics.csv"))
     out["train"] = rows(os.path.join(folder, "run", "train.csv"))
     policy = os.path.join(folder, "run", "policy.tagw")
@@ -142,11 +157,13 @@ def report(run, clean):
     env = run["envsim"] or {}
     episodes = len(run["metrics"])
     line = {"run": run["name"], "learner_exit": run["learner_exit"], "episodes": episodes,
+            "episode_numbers_in_order": [int(r["episode"]) for r in run["metrics"]] == list(range(episodes)),
             "span_s": run["span_s"],
             "ms_per_episode": round(1000 * run["span_s"] / episodes, 1) if episodes else None,
             "round_trip_ms": run["round_trip_ms"],
             "missed_actions": env.get("missed_actions"), "slots": env.get("slots"),
             "liveliness_failures": env.get("liveliness_failures"),
+            "lost_liveliness": run["lost_liveliness"], "back": run["back"],
             "alive_uavs_end_not_4": {r["episode"]: int(r["alive_uavs_end"]) for r in run["metrics"]
                                      if int(r["alive_uavs_end"]) != AGENTS},
             "faults": run["faults"],
@@ -178,6 +195,8 @@ def main():
     p.add_argument("--faults", type=int, default=10)
     p.add_argument("--span", type=float, default=60.0, help="seconds the seeded plan spreads over")
     p.add_argument("--no-clean", action="store_true", help="no reference run without faults")
+    p.add_argument("--action-timeout", type=float, metavar="S",
+                   help="envsim's deadline for a slot's actions (default: envsim's, 1 s)")
     p.add_argument("--timeout", type=float, default=1800)
     p.add_argument("--out", help="keep every log, run folder and summary.json here")
     a = p.parse_args()
@@ -186,13 +205,13 @@ def main():
     if a.loss is not None and not 0 < a.loss <= 1:
         p.error(f"--loss {a.loss}: a share in (0, 1]")
     for c in a.cut:
-        if c.hosts[0] not in ("learner", "envsim", "actors"):
-            p.error(f"--cut {c.hosts[0]}: a host of learner, envsim, actors")
+        if c.hosts[0] not in HOSTS:
+            p.error(f"--cut {c.hosts[0]}: one of the hosts {', '.join(HOSTS)}")
     if a.out and os.path.exists(a.out) and os.listdir(a.out):
         sys.exit(f"network_soak: {a.out} is not empty; give a new --out")
     plan = list(a.cut)
     if a.plan_seed is not None:
-        plan += netbed.seeded_plan(a.plan_seed, a.span, ["learner", "envsim", "actors"], a.faults)
+        plan += netbed.seeded_plan(a.plan_seed, a.span, HOSTS, a.faults)
     work = a.out or tempfile.mkdtemp(prefix="tag_netsoak.")
     os.makedirs(work, exist_ok=True)
     try:

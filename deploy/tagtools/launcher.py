@@ -105,7 +105,7 @@ def parse_args(argv=None, description=None):
     p.add_argument("--phase", choices=PHASES, default="standard",
                    help="with --policy: the mobility phase of every episode")
     p.add_argument("--action-timeout", type=float, metavar="S",
-                   help="envsim's deadline for a slot's actions (default 0.25 s); a long one "
+                   help="envsim's deadline for a slot's actions (default 1 s); a long one "
                         "keeps a loaded machine's late actors from hovering")
     p.add_argument("--round-trip-log", action="store_true",
                    help="envsim writes every slot's obs->action round trip (us) to "

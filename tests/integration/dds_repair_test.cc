@@ -1,5 +1,5 @@
-// A sample lost on the wire is sent again within envsim's action deadline
-// (0.25 s), with the writers' and readers' QoS of tag::dds (WriterQos,
+// A sample lost on the wire is sent again within 0.25 s, a quarter of
+// envsim's action deadline (1 s), with the writers' and readers' QoS of tag::dds (WriterQos,
 // ReaderQos): heartbeats every 50 ms, NACKs of a sample ignored for 50 ms
 // after it is sent.  Two participants of this process on loopback UDP, with
 // intraprocess delivery off so every sample crosses the transport; the
@@ -41,7 +41,7 @@ namespace rtps = eprosima::fastdds::rtps;
 using Clock = std::chrono::steady_clock;
 using eprosima::fastrtps::types::ReturnCode_t;
 
-constexpr auto kActionDeadline = std::chrono::milliseconds(250);  // envsim's --action-timeout
+constexpr auto kActionDeadline = std::chrono::milliseconds(250);  // a quarter of envsim's --action-timeout
 
 // The writer id of a DATA submessage (the filter sees the message at the
 // submessage's header): its last byte, the entity kind, has the two top bits

@@ -279,7 +279,7 @@ TEST_F(DistributedTest, SixteenUavsMissNoActionAndHaveAFiniteRoundTrip) {
   const long p50 = std::stol(m[3].str()), p99 = std::stol(m[4].str());
   std::printf("16 UAVs: obs -> action round trip p50 %ld us, p99 %ld us\n", p50, p99);
   EXPECT_GT(p50, 0);  // slots where every answer came (0: none did)
-  EXPECT_LT(p99, 250000);  // within the 0.25 s deadline
+  EXPECT_LT(p99, 250000);  // a quarter of the 1 s deadline
   ASSERT_EQ(Metrics(dir_ / "run").size(), 4u);
 }
 

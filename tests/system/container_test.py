@@ -182,8 +182,8 @@ def check_run(compose):
     if [int(r["episode"]) for r in rows] != list(range(EPISODES)):
         fail(f"metrics.csv episodes {[r['episode'] for r in rows]}, expected 0..{EPISODES - 1}")
     # envsim asks for the kill in episode 2 (2 environments: episodes 2 and 3
-    # run together) at slot 10; it waits at most 0.25 s a slot for the dead
-    # actor, so the 0.5 s lease ends within a few slots, long before slot 40:
+    # run together) at slot 10; the slot waits for the dead actor until its
+    # 0.5 s liveliness lease ends, long before slot 40:
     # both end with 3 UAVs, and every later episode starts without UAV 2,
     # the restarted envsim's too (actor 2 never answers it).
     alive = [int(r["alive_uavs_end"]) for r in rows]

@@ -244,8 +244,8 @@ class SupervisorTest(unittest.TestCase):
         self.assertTrue(0 <= lost < back, log)  # failed, then served again
 
     def test_a_process_frozen_shorter_than_the_lease_is_not_restarted(self):
-        # Each stop outlasts the 0.25 s deadline of a slot's answers: envsim
-        # must not take the answers waiting in the transport for missed.
+        # Each stop outlasts the 0.25 s the deadline of a slot's answers was
+        # once: envsim must not take the answers waiting in the transport for missed.
         code, out, run = self.run_and_kill("envsim-paused", "envsim_node", freeze_s=0.3,
                                            freezes=3, after_episodes=8)
         self.assertEqual(code, 0, out)

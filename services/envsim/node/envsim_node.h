@@ -82,7 +82,14 @@ struct EnvSimOptions {
   int domain = 0;
   std::string profile_file;
   double liveliness_lease_s = 0.5;
-  double action_timeout_s = 0.25;      // a slot's deadline for the actions
+  // A slot's deadline for the actions of live actors. It bounds the wait
+  // for one that stays alive but never answers (a wedged transport); a dead
+  // or cut-off actor is caught first, by its liveliness lease (0.5 s). Above
+  // the lease and the repair of a lost datagram (p99 0.2 s at 5 % loss), so
+  // that a short cut or a lossy network delays a synchronous run but does
+  // not change its numbers (it was 0.25 s: a lost datagram's repair missed
+  // it one slot in about 300 at 5 % loss).
+  double action_timeout_s = 1.0;
   double first_slot_timeout_s = 30.0;  // slot 0: actors may still be loading weights
   std::vector<FaultSpec> faults;
   // An actor whose liveliness is still asserted but that has answered none

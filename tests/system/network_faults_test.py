@@ -1,0 +1,128 @@
+#!/usr/bin/python3
+"""The service under network faults, on six namespace hosts (learner,
+envsim, one per actor: deploy/soak/network_soak.py), each run against the
+same run without faults:
+
+1. 5 % loss on every link, the whole run: the same numbers byte for byte
+   (metrics.csv and train.csv but their clocks, policy.tagw), no slot
+   missed, no UAV failed; only slower.
+2. Two cuts: actor 2's host for 0.3 s (shorter than the 0.5 s liveliness
+   lease), then actor 1's for 2 s (longer). The short one changes nothing:
+   every episode written before the long cut equals the clean run's, no
+   slot missed, actor 2 never lost. The long one fails UAV 1 exactly as a
+   death does (its liveliness lost once, episodes with one UAV fewer than
+   the clean run), and UAV 1 comes back when the cut heals (envsim: "actor
+   1 is back"); from two iterations after the heal on, the UAVs alive at
+   each episode's end are the clean run's again. No episode lost or
+   trained twice in either run.
+
+    network_faults_test.py BUILD_DIR SOURCE_DIR
+"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+BUILD, SRC = (os.path.abspath(x) for x in sys.argv[1:3])
+ENVS = 8
+failures = []
+
+
+def check(cond, what):
+    print(("ok   " if cond else "FAIL ") + what, flush=True)
+    if not cond:
+        failures.append(what)
+
+
+def soak(out, *args):
+    done = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "deploy", "soak", "network_soak.py"),
+                           "--bin-dir", BUILD, "--envs", str(ENVS), "--out", out, *args],
+                          text=True, capture_output=True, timeout=1200)
+    path = os.path.join(out, "summary.json")
+    if not os.path.isfile(path):
+        print(done.stdout, done.stderr)
+        raise SystemExit("network_faults_test: network_soak.py wrote no summary")
+    clean, faults = json.load(open(path))["runs"]
+    return done.returncode, clean, faults
+
+
+def common(name, code, clean, faults, episodes):
+    check(code == 0 and clean["learner_exit"] == 0 and faults["learner_exit"] == 0,
+          f"{name}: both runs finished (learner exit 0)")
+    check(clean["episodes"] == faults["episodes"] == episodes and clean["episode_numbers_in_order"]
+          and faults["episode_numbers_in_order"], f"{name}: {episodes} episodes each, numbered 0..{episodes - 1} once")
+    check(faults["fault_rules_left"] == {} and faults["namespaces_left"] == [],
+          f"{name}: no fault rule and no namespace left")
+
+
+def loss_case(tmp):
+    code, clean, f = soak(os.path.join(tmp, "loss"), "--episodes", "32", "--loss", "0.05")
+    common("5 % loss", code, clean, f, 32)
+    check(len(f["faults"]) == 6 and all("5% loss" in x["fault"] for x in f["faults"]),
+          f"5 % loss: on each of the 6 hosts ({len(f['faults'])} faults)")
+    check(f["episodes_differing_from_clean"] == 0 and f["updates_differing_from_clean"] == 0
+          and f["policy_equal_to_clean"], "5 % loss: metrics, updates and policy equal to the clean run's")
+    check(f["missed_actions"] == 0 and f["liveliness_failures"] == 0 and clean["missed_actions"] == 0,
+          f"5 % loss: no slot missed, no UAV failed (missed {f['missed_actions']}, "
+          f"liveliness failures {f['liveliness_failures']})")
+    print(f"     5 % loss: {f['slowdown_vs_clean']}x the clean run's time, round trip p50 "
+          f"{f['round_trip_ms']['p50']} ms p99 {f['round_trip_ms']['p99']} ms "
+          f"(clean {clean['round_trip_ms']['p50']} / {clean['round_trip_ms']['p99']})", flush=True)
+
+
+def cut_case(tmp):
+    episodes = 64
+    # The short cut once 8 episodes are written (in the second iteration),
+    # the long one at 24 (in the fourth), whatever the machine's speed.
+    code, clean, f = soak(os.path.join(tmp, "cut"), "--episodes", str(episodes),
+                          "--cut", "actor2:e8:0.3", "--cut", "actor1:e24:2")
+    common("cuts", code, clean, f, episodes)
+    short, long_ = f["faults"]
+    check("cut actor2" in short["fault"] and "cut actor1" in long_["fault"]
+          and abs(short["removed_at_s"] - short["applied_at_s"] - 0.3) < 0.1
+          and abs(long_["removed_at_s"] - long_["applied_at_s"] - 2) < 0.1,
+          f"cuts: actor2 for 0.3 s, then actor1 for 2 s, as planned ({short['applied_at_s']}-{short['removed_at_s']}, "
+          f"{long_['applied_at_s']}-{long_['removed_at_s']} s)")
+    before = long_["episodes_at_apply"]
+    check(short["episodes_at_apply"] == 8 and before == 24 and long_["episodes_at_heal"] < episodes - 2 * ENVS,
+          f"cuts: both cuts came during the run, with time to settle after the heal "
+          f"({short['episodes_at_apply']} episodes written at it, {before} at the long one)")
+    check(f["missed_actions"] == 0 and "2" not in f["lost_liveliness"],
+          "cuts: the short cut missed no slot and did not fail UAV 2")
+    first = f["first_differing_episode"]
+    check(first is not None and first >= before,
+          f"cuts: every episode written before the long cut equals the clean run's (first differing: "
+          f"{first}, {before} written before it)")
+    check(f["lost_liveliness"] == ["1"] and f["liveliness_failures"] == 1,
+          f"cuts: the long cut lost actor 1's liveliness once ({f['lost_liveliness']})")
+    check("1" in f["back"], f"cuts: actor 1 came back after the heal ({f['back']})")
+    healed = long_["episodes_at_heal"]
+    fewer = [e for e in range(episodes) if alive(f, e) == alive(clean, e) - 1]
+    check(len(fewer) > 0 and all(e >= before for e in fewer),
+          f"cuts: episodes from the long cut's iteration on end with one UAV fewer ({fewer})")
+    settled = (healed // ENVS + 2) * ENVS
+    later = [e for e in range(settled, episodes) if alive(f, e) != alive(clean, e)]
+    check(settled < episodes and later == [],
+          f"cuts: from episode {settled} (two iterations after the heal at {healed}) the UAVs alive at "
+          f"each end are the clean run's")
+
+
+def alive(run, episode):
+    return int(run["alive_uavs_end_not_4"].get(str(episode), 4))
+
+
+def main():
+    if os.geteuid() != 0:
+        print("network_faults_test: needs root (ip netns, iptables)")
+        return 1
+    with tempfile.TemporaryDirectory(prefix="tag_netfaults.") as tmp:
+        if os.environ.get('ONLY') != 'cut':
+            loss_case(tmp)
+        cut_case(tmp)
+    print(f"{'0' if failures else '1'} passed, {len(failures)} failed")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
