@@ -145,6 +145,14 @@ add_test(NAME netbed
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/netbed_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(netbed PROPERTIES LABELS system TIMEOUT 300)
 
+# The service under network faults on six namespace hosts, against the same
+# run without them: 5 % loss (equal byte for byte), a cut shorter than the
+# liveliness lease (nothing changes), a longer one (the UAV fails, comes back).
+add_test(NAME network_faults
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/network_faults_test.py
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(network_faults PROPERTIES LABELS system TIMEOUT 1500 RUN_SERIAL TRUE)
+
 # The Kubernetes manifests (deploy/kubernetes) played by podman kube play:
 # a short run to its end, actor 2's pod deleted mid-run (its UAV fails),
 # the liveness probe's script, everything torn down and checked gone.

@@ -117,8 +117,7 @@ def main():
         print("network_faults_test: needs root (ip netns, iptables)")
         return 1
     with tempfile.TemporaryDirectory(prefix="tag_netfaults.") as tmp:
-        if os.environ.get('ONLY') != 'cut':
-            loss_case(tmp)
+        loss_case(tmp)
         cut_case(tmp)
     print(f"{'0' if failures else '1'} passed, {len(failures)} failed")
     return 1 if failures else 0
