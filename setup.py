@@ -35,6 +35,9 @@ class CMakeBuild(build_ext):
         if os.path.exists(target):  # never ship a module of an earlier build
             os.remove(target)
         shutil.copyfile(built[0], target)
+        # The learners' presets beside the module (tagenv.learner_settings).
+        shutil.copyfile(os.path.join(build, "python", "tagenv", "presets.yaml"),
+                        os.path.join(os.path.dirname(target), "presets.yaml"))
 
 
 # setuptools' own folders under build/pip (build/ is the CMake build's:

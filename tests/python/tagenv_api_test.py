@@ -172,6 +172,20 @@ class ParallelContract(unittest.TestCase):
             self.env.step({})
 
 
+class PresetsTest(unittest.TestCase):
+    def test_the_learners_presets_are_the_learners_file(self):
+        # Values copied by hand from deploy/configs/learner/presets.yaml.
+        tuned = tagenv.learner_settings("mlp-mappo")
+        self.assertEqual((tuned["actor_lr"], tuned["critic_lr"], tuned["epochs"], tuned["minibatch"]),
+                         (0.000680983, 0.000903398, 8, 712))
+        self.assertEqual(tuned, tagenv.learner_settings("tag-mappo", "tuned"))
+        self.assertEqual(tagenv.learner_settings("tag-mappo", "table2"), {})  # Table II as it is
+        with self.assertRaisesRegex(ValueError, "preset 'bogus': one of tuned, table2"):
+            tagenv.learner_settings("tag-mappo", "bogus")
+        with self.assertRaisesRegex(ValueError, "method 'ppo': one of tag-mappo, mlp-mappo, qmix"):
+            tagenv.learner_settings("ppo")
+
+
 class RenderTest(unittest.TestCase):
     """render_mode="rgb_array": the map drawn as tagenv/render.py says,
     checked pixel by pixel on a map worked by hand (100 m on 100 px: the

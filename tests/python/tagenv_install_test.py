@@ -38,6 +38,7 @@ vec = tagenv.vector_env(2, scenario="urban", seed=1)
 o, info = vec.reset()
 o, r, te, tr, info = vec.step(np.zeros((2, 4), np.int32))
 print("vector", o.shape, r.shape)
+print("preset epochs", tagenv.learner_settings("mlp-mappo")["epochs"])
 """
 
 
@@ -68,6 +69,7 @@ class InstallTest(unittest.TestCase):
         self.assertTrue(lines[0].startswith(os.path.join(venv_dir, "lib")), lines[0])
         self.assertEqual(lines[1], "steps 30 True")
         self.assertEqual(lines[2], "vector (2, 4, 40) (2,)")
+        self.assertEqual(lines[3], "preset epochs 8")  # deploy/configs/learner/presets.yaml, tuned
 
     def test_pip_install_then_a_wheel(self):
         control = venv(os.path.join(self.tmp, "control"))

@@ -30,7 +30,12 @@ foreach(f ${TAGENV_PY})
     DEPENDS ${f})
   list(APPEND TAGENV_PY_OUT ${TAGENV_DIR}/${name})
 endforeach()
-add_custom_target(tagenv ALL DEPENDS tagenv_core ${TAGENV_PY_OUT})
+# The learners' presets, the one file (tagenv.learner_settings reads it).
+set(TAGENV_PRESETS ${PROJECT_SOURCE_DIR}/deploy/configs/learner/presets.yaml)
+add_custom_command(OUTPUT ${TAGENV_DIR}/presets.yaml
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${TAGENV_PRESETS} ${TAGENV_DIR}/presets.yaml
+  DEPENDS ${TAGENV_PRESETS})
+add_custom_target(tagenv ALL DEPENDS tagenv_core ${TAGENV_PY_OUT} ${TAGENV_DIR}/presets.yaml)
 
 # A Python module is a shared object: the static libraries it takes in are
 # built position-independent (the same code: -fPIC changes no arithmetic).

@@ -21,6 +21,10 @@ def mlp(inputs, outputs, hidden=64):
                          nn.Linear(hidden, outputs))
 
 
+TABLE2 = {"actor_lr": 1e-4, "critic_lr": 5e-4, "anneal_lr": True, "entropy_start": 0.1,
+          "entropy_end": 0.01, "epochs": 10, "minibatch": 1024, "gae_lambda": 0.95, "huber_delta": 2.0}
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--scenario", default="urban")
@@ -28,12 +32,13 @@ def main():
     p.add_argument("--envs", type=int, default=8)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--threads", type=int, default=1, help="C++ threads stepping the batch")
-    # The settings the project's tuning found for its C++ MAPPO (docs/study.md).
-    p.add_argument("--lr", type=float, default=7e-4)
-    p.add_argument("--epochs", type=int, default=8)
-    p.add_argument("--minibatches", type=int, default=9)
-    p.add_argument("--entropy", type=float, default=0.01)
+    p.add_argument("--preset", default="tuned",
+                   help="the learners' settings (deploy/configs/learner/presets.yaml): tuned, as every "
+                        "result of the README, or table2, the paper's")
     a = p.parse_args()
+    # MLP-MAPPO's settings: the preset (the file tag_learn and the study plans
+    # read) over the paper's Table II (services/learner/mappo/mappo_config.h).
+    cfg = dict(TABLE2, **tagenv.learner_settings("mlp-mappo", a.preset))
     torch.manual_seed(a.seed)
     torch.set_num_threads(1)
 
@@ -41,13 +46,19 @@ def main():
     n, k, obs_dim, state_dim = vec.num_envs, vec.num_agents, vec.obs_dim, vec.state_dim
     actor = mlp(obs_dim, tagenv.num_actions)
     critic = mlp(state_dim, 1)
-    optimiser = torch.optim.Adam(list(actor.parameters()) + list(critic.parameters()), lr=a.lr)
-    gamma, lam, clip = 0.99, 0.85, 0.2
+    optimiser = torch.optim.Adam([{"params": actor.parameters(), "lr": cfg["actor_lr"]},
+                                  {"params": critic.parameters(), "lr": cfg["critic_lr"]}])
+    gamma, lam, clip = 0.99, cfg["gae_lambda"], 0.2
+    updates = a.episodes // n
     ret_mean, ret_var, ret_count = 0.0, 1.0, 1e-4  # running return statistics: the critic
                                                    # predicts normalised returns (a ValueNorm)
 
     obs, info = vec.reset()
-    for update in range(a.episodes // n):
+    for update in range(updates):
+        done = update / updates  # linear annealing of the entropy weight (and the rates)
+        entropy_coef = cfg["entropy_start"] + (cfg["entropy_end"] - cfg["entropy_start"]) * done
+        for group, lr in zip(optimiser.param_groups, (cfg["actor_lr"], cfg["critic_lr"])):
+            group["lr"] = lr * (1 - done) if cfg["anneal_lr"] else lr
         # Collect one batch of episodes (T slots of N environments).
         buf = {key: [] for key in ("obs", "state", "alive", "action", "logp", "reward")}
         while True:
@@ -88,8 +99,9 @@ def main():
         flat_adv = advantages[:, :, None].expand(-1, -1, k).reshape(-1)
         flat_adv = (flat_adv - flat_adv.mean()) / (flat_adv.std() + 1e-8)
         flat_state, flat_ret = b["state"].reshape(-1, state_dim), norm_returns.reshape(-1)
-        for _ in range(a.epochs):
-            for idx in torch.randperm(t_len * n).chunk(a.minibatches):  # slots of envs
+        minibatches = max(1, round(t_len * n * k / cfg["minibatch"]))  # of about cfg["minibatch"] samples
+        for _ in range(cfg["epochs"]):
+            for idx in torch.randperm(t_len * n).chunk(minibatches):  # slots of envs
                 agent_idx = (idx[:, None] * k + torch.arange(k)).reshape(-1)
                 dist = torch.distributions.Categorical(logits=actor(flat_obs[agent_idx]))
                 ratio = torch.exp(dist.log_prob(flat_action[agent_idx]) - flat_logp[agent_idx])
@@ -97,9 +109,10 @@ def main():
                 surrogate = torch.min(ratio * adv, torch.clamp(ratio, 1 - clip, 1 + clip) * adv)
                 policy_loss = -(surrogate * mask).sum() / mask.sum()
                 entropy = (dist.entropy() * mask).sum() / mask.sum()
-                value_loss = (critic(flat_state[idx]).squeeze(-1) - flat_ret[idx]).pow(2).mean()
+                value_loss = nn.functional.huber_loss(critic(flat_state[idx]).squeeze(-1), flat_ret[idx],
+                                                      delta=cfg["huber_delta"])
                 optimiser.zero_grad()
-                (policy_loss + 0.5 * value_loss - a.entropy * entropy).backward()
+                (policy_loss + 0.5 * value_loss - entropy_coef * entropy).backward()
                 nn.utils.clip_grad_norm_(list(actor.parameters()) + list(critic.parameters()), 10.0)
                 optimiser.step()
         coverage = episodes["coverage"].mean()
