@@ -26,6 +26,9 @@ import time
 
 import yaml
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from podman_tools import failer, podman  # noqa: E402
+
 SOURCE = os.path.abspath(sys.argv[1])
 CONTAINERS = os.path.join(SOURCE, "deploy", "containers")
 IMAGE = "localhost/tag-mappo:latest"
@@ -43,20 +46,7 @@ OVERRIDES = {
     "envsim": ({"--envs": "2"},
                ["--fault", "2:2:10", "--set", "episode.slots=40", "--set", "failure.mode=none"]),
 }
-ENV = dict(os.environ, CONTAINERS_CONF=os.path.join(CONTAINERS, "containers.conf"))
-
-
-def podman(*args, check=True):
-    done = subprocess.run(["podman", *args], env=ENV, text=True,
-                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
-    if check and done.returncode != 0:
-        raise AssertionError(f"podman {' '.join(args)}: exit {done.returncode}\n{done.stdout}")
-    return done
-
-
-def fail(message):
-    print("container_test: FAIL " + message, flush=True)
-    raise SystemExit(1)
+fail = failer("container_test")
 
 
 def with_values(command, values):

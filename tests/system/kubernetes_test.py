@@ -30,6 +30,9 @@ import time
 
 import yaml
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from podman_tools import failer, podman  # noqa: E402
+
 SOURCE = os.path.abspath(sys.argv[1])
 KUBE = os.path.join(SOURCE, "deploy", "kubernetes")
 CONTAINERS = os.path.join(SOURCE, "deploy", "containers")
@@ -46,20 +49,7 @@ TEST_CONFIG = {
     "learner_args": f"--run-dir /runs/ktest --episodes {EPISODES} --envs 2 {SHORT}",
     "envsim_args": f"--envs 2 --fault 2:2:10 {SHORT}",
 }
-ENV = dict(os.environ, CONTAINERS_CONF=os.path.join(CONTAINERS, "containers.conf"))
-
-
-def podman(*args, check=True):
-    done = subprocess.run(["podman", *args], env=ENV, text=True,
-                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
-    if check and done.returncode != 0:
-        raise AssertionError(f"podman {' '.join(args)}: exit {done.returncode}\n{done.stdout}")
-    return done
-
-
-def fail(message):
-    print("kubernetes_test: FAIL " + message, flush=True)
-    raise SystemExit(1)
+fail = failer("kubernetes_test")
 
 
 def manifests():
