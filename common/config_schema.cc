@@ -49,13 +49,16 @@ Status ConfigSchema::CheckField(const Field& f) const {
   return std::visit(
       [&](auto* p) -> Status {
         using T = std::remove_pointer_t<decltype(p)>;
-        if constexpr (std::is_same_v<T, std::string>) {
+        if constexpr (std::is_same_v<T, std::string> || std::is_same_v<T, EnumSlot>) {
+          std::string value;
+          if constexpr (std::is_same_v<T, EnumSlot>) value = p->get();
+          else value = *p;
           for (const auto& a : f.allowed)
-            if (*p == a) return Status::Ok();
+            if (value == a) return Status::Ok();
           std::string list;
           for (const auto& a : f.allowed) list += (list.empty() ? "" : ", ") + a;
-          return Status::Error("config key '" + f.key + "': '" + *p + "' is not one of {" + list +
-                               "}");
+          return Status::Error("config key '" + f.key + "': '" + value + "' is not one of {" +
+                               list + "}");
         } else if constexpr (std::is_same_v<T, bool>) {
           return Status::Ok();
         } else {
@@ -76,12 +79,19 @@ Status ConfigSchema::SetField(const Field& f, const std::string& text) const {
   // The text is already one scalar: wrap it, never re-parse it as a YAML
   // document (a stray escape there threw out of the loader: found by
   // tests/fuzz/config_fuzz).
+  if (EnumSlot* const* slot = std::get_if<EnumSlot*>(&f.ptr)) {
+    if ((*slot)->set(text)) return Status::Ok();
+    std::string list;
+    for (const auto& a : f.allowed) list += (list.empty() ? "" : ", ") + a;
+    return Status::Error("config key '" + f.key + "': '" + text + "' is not one of {" + list +
+                         "}");
+  }
   const YAML::Node node(text);
   try {
     std::visit(
         [&](auto* p) {
           using T = std::remove_pointer_t<decltype(p)>;
-          *p = node.as<T>();
+          if constexpr (!std::is_same_v<T, EnumSlot>) *p = node.as<T>();
         },
         f.ptr);
   } catch (const YAML::Exception&) {
@@ -182,6 +192,8 @@ std::string ValueText(const auto& ptr) {
         std::ostringstream os;
         if constexpr (std::is_same_v<T, bool>) {
           os << (*p ? "true" : "false");
+        } else if constexpr (requires { p->get(); }) {  // an enum (ConfigSchema::EnumSlot)
+          os << p->get();
         } else if constexpr (std::is_same_v<T, double>) {
           // The shortest text that reads back as the same double: 0.1, not
           // 0.10000000000000001.

@@ -14,7 +14,10 @@
 #define COMMON_CONFIG_SCHEMA_H_
 
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -38,6 +41,31 @@ class ConfigSchema {
   void AddBool(std::string key, bool* field, std::string doc);
   void AddEnum(std::string key, std::string* field, std::vector<std::string> allowed,
                std::string doc);
+  // An enum field, read and written by name: `names` pairs each value with
+  // its spelling in YAML, in `--set key=value` and in config.yaml. The code
+  // then compares values, never strings.
+  template <typename E>
+  void AddEnum(std::string key, E* field, std::vector<std::pair<E, std::string>> names,
+               std::string doc) {
+    auto slot = std::make_shared<EnumSlot>();
+    slot->get = [field, names]() -> std::string {
+      for (const auto& [value, name] : names)
+        if (*field == value) return name;
+      return "(a value with no name)";
+    };
+    slot->set = [field, names](const std::string& text) {
+      for (const auto& [value, name] : names)
+        if (name == text) {
+          *field = value;
+          return true;
+        }
+      return false;
+    };
+    std::vector<std::string> allowed;
+    for (const auto& [value, name] : names) allowed.push_back(name);
+    enum_slots_.push_back(slot);
+    fields_.push_back({std::move(key), std::move(doc), slot.get(), 0, 0, std::move(allowed)});
+  }
 
   // Applies every leaf of a YAML mapping; nested mappings give dotted keys.
   Status ApplyYaml(const YAML::Node& root);
@@ -57,10 +85,15 @@ class ConfigSchema {
   bool Has(const std::string& key) const;
 
  private:
+  // An enum field's way to its value by name (AddEnum<E>).
+  struct EnumSlot {
+    std::function<std::string()> get;
+    std::function<bool(const std::string&)> set;  // false: not one of the names
+  };
   struct Field {
     std::string key;
     std::string doc;
-    std::variant<double*, int*, int64_t*, bool*, std::string*> ptr;
+    std::variant<double*, int*, int64_t*, bool*, std::string*, EnumSlot*> ptr;
     double min = 0, max = 0;
     std::vector<std::string> allowed;
   };
@@ -69,6 +102,7 @@ class ConfigSchema {
   Status CheckField(const Field& f) const;
   Status ApplyNode(const YAML::Node& node, const std::string& prefix);
   std::vector<Field> fields_;
+  std::vector<std::shared_ptr<EnumSlot>> enum_slots_;  // what the EnumSlot* fields point at
 };
 
 }  // namespace tag

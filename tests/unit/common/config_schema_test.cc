@@ -22,6 +22,29 @@ ConfigSchema DemoSchema(Demo& d) {
   return s;
 }
 
+enum class Shape { kRound, kSquare };
+
+TEST(ConfigSchemaTest, ATypedEnumIsSetAndPrintedByName) {
+  Shape shape = Shape::kRound;
+  ConfigSchema s;
+  s.AddEnum("shape", &shape, {{Shape::kRound, "round"}, {Shape::kSquare, "square"}}, "a shape");
+  ASSERT_TRUE(s.Override("shape=square").ok());
+  EXPECT_EQ(shape, Shape::kSquare);
+  EXPECT_EQ(s.ToYaml(), "shape: square  # a shape\n");
+  ASSERT_TRUE(s.ApplyYaml(YAML::Load("shape: round")).ok());
+  EXPECT_EQ(shape, Shape::kRound);
+  // A name that is not one of them: the error names the key and the names,
+  // and the field keeps its value.
+  Status st = s.Set("shape", "oval");
+  ASSERT_FALSE(st.ok());
+  EXPECT_EQ(st.message(), "config key 'shape': 'oval' is not one of {round, square}");
+  EXPECT_EQ(shape, Shape::kRound);
+  EXPECT_NE(s.HelpTable().find("| `shape` | round | round / square | a shape |"), std::string::npos)
+      << s.HelpTable();
+  shape = static_cast<Shape>(7);  // set in code to a value with no name
+  EXPECT_FALSE(s.Validate().ok());
+}
+
 TEST(ConfigSchemaTest, AppliesNestedYaml) {
   Demo d;
   ConfigSchema s = DemoSchema(d);
