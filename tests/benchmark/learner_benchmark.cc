@@ -82,17 +82,17 @@ BENCHMARK(BM_MlpCriticStep)->Args({256, 0})->Unit(benchmark::kMicrosecond);
 void PpoUpdate(benchmark::State& state, const std::string& actor) {
   UseOneThread();
   const int e = state.range(0);
-  const std::string kind = state.range(1) ? "tag" : "mlp";
+  const CriticArch kind = state.range(1) ? CriticArch::kTag : CriticArch::kMlp;
   PpoConfig cfg;
   cfg.actor = actor;
   cfg.critic = kind;
   cfg.critic_hidden = state.range(2);
-  cfg.engine = state.range(3) ? "eigen" : "libtorch";
+  cfg.engine = state.range(3) ? UpdateEngine::kEigen : UpdateEngine::kLibTorch;
   cfg.update_threads = state.range(3) == 2 ? 2 : 1;
   MappoLearner learner(cfg, kObs, 11, kEgo, kSlots, kNd, kFlat, 1);
   Rollout r;
   r.obs_dim = kObs;
-  if (kind == "tag") {
+  if (kind == CriticArch::kTag) {
     r.ego_dim = kEgo;
     r.slots = kSlots;
     r.neighbour_dim = kNd;

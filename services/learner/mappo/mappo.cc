@@ -186,14 +186,14 @@ MappoLearner::MappoLearner(const PpoConfig& cfg, int obs_dim, int num_actions, i
   StatusOr<PolicyArch> arch = PolicyArch::OfKind(cfg.actor, obs_dim, num_actions, cfg.actor_hidden);
   TORCH_CHECK(arch.ok(), arch.status().message());
   actor_ = ActorNet(*arch);
-  if (cfg.critic == "tag") {
+  if (cfg.critic == CriticArch::kTag) {
     TagCriticOptions o;
     o.ego_dim = ego_dim;
     o.neighbour_dim = neighbour_dim;
     o.hidden = cfg.critic_hidden;
     o.attn_dim = std::max(8, cfg.critic_hidden / 2);
     o.ego_skip = cfg.ego_skip;
-    o.mean_pool = cfg.critic_pool == "mean";
+    o.mean_pool = cfg.critic_pool == CriticPool::kMean;
     critic_ = std::make_shared<TagCriticImpl>(o);
   } else {
     critic_ = std::make_shared<MlpCriticImpl>(flat_dim, cfg.critic_hidden);
@@ -205,7 +205,7 @@ MappoLearner::MappoLearner(const PpoConfig& cfg, int obs_dim, int num_actions, i
 
 CriticInput MappoLearner::Inputs(const Rollout& r, int begin, int rows) const {
   CriticInput in;
-  if (cfg_.critic == "tag") {
+  if (cfg_.critic == CriticArch::kTag) {
     in.ego = FromVector(r.ego.data() + static_cast<size_t>(begin) * r.ego_dim, rows, r.ego_dim);
     in.neighbours = torch::from_blob(
         const_cast<float*>(r.neighbours.data() +
@@ -261,7 +261,7 @@ double MappoLearner::FitCriticStep(const Rollout& r, const std::vector<float>& r
 
 void MappoLearner::DrawUpdate(const Rollout& r, std::vector<int64_t> live, Draws* d) {
   const int od = r.obs_dim;
-  const bool critic_ros = cfg_.ros && cfg_.critic == "tag";
+  const bool critic_ros = cfg_.ros && cfg_.critic == CriticArch::kTag;
   const int S = slots_;
   TORCH_CHECK(!critic_ros || S <= 256, "ROS keeps a neighbour slot's index in a byte: ", S,
               " slots are more than 256");
@@ -326,7 +326,7 @@ MinibatchStats MappoLearner::CriticStep(const Rollout& r, const int64_t* rows, i
   const std::vector<float>& target = critic_job_.target;
   mb_target_.resize(len);
   for (int i = 0; i < len; ++i) mb_target_[i] = target[rows[i]];
-  const bool tag = cfg_.critic == "tag";
+  const bool tag = cfg_.critic == CriticArch::kTag;
   if (tag) {
     const int ed = r.ego_dim, nd = r.neighbour_dim, S = slots_;
     mb_ego_.resize(static_cast<size_t>(len) * ed);
@@ -482,7 +482,7 @@ void MinibatchStats::Add(const MinibatchStats& o) {
 
 MinibatchStats MappoLearner::TorchStep(const UpdateBatch& batch, const int64_t* rows, int len,
                                        bool last_epoch, const int** swap, const uint8_t** perm) {
-  const bool tag = cfg_.critic == "tag";
+  const bool tag = cfg_.critic == CriticArch::kTag;
   const TorchBatch& t = *batch.torch;
   const torch::Tensor idx =
       torch::from_blob(const_cast<int64_t*>(rows), {len}, torch::kInt64).clone();
@@ -577,7 +577,7 @@ UpdateStats MappoLearner::BeginUpdate(const Rollout& r, double progress) {
   // (nets/eigen_backprop.h; both give the same gradients).
   MinibatchStats sum;
   DrawUpdate(r, std::move(live), &draws_);
-  if (cfg_.engine == "eigen") {
+  if (cfg_.engine == UpdateEngine::kEigen) {
     CriticJob& c = critic_job_;
     c.rollout = &r;
     c.target = std::move(target);
@@ -616,7 +616,7 @@ UpdateStats MappoLearner::BeginUpdate(const Rollout& r, double progress) {
         &sum, &st.minibatches);
     if (st.minibatches) {
       st.value_loss = sum.value_loss / st.minibatches;
-      if (cfg_.critic == "tag") {
+      if (cfg_.critic == CriticArch::kTag) {
         st.attention_entropy = sum.attention_entropy / st.minibatches;
         st.present_neighbours = sum.present_neighbours / st.minibatches;
       }
@@ -638,7 +638,7 @@ void MappoLearner::FinishUpdate(UpdateStats* st) {
   AwaitCritic();
   if (c.minibatches) {
     st->value_loss = c.sum.value_loss / c.minibatches;
-    if (cfg_.critic == "tag") {
+    if (cfg_.critic == CriticArch::kTag) {
       st->attention_entropy = c.sum.attention_entropy / c.minibatches;
       st->present_neighbours = c.sum.present_neighbours / c.minibatches;
     }
@@ -655,7 +655,7 @@ void MappoLearner::Save(const std::string& path, const std::string& extra_key,
   WritePart(ar, "critic_opt", *critic_opt_);
   ar.write("value_norm", torch::tensor({value_norm_.mean, value_norm_.var, value_norm_.count},
                                        torch::kFloat64));
-  ar.write("critic_kind", c10::IValue(cfg_.critic));
+  ar.write("critic_kind", c10::IValue(Name(cfg_.critic)));
   ar.write("critic_variant", c10::IValue(CriticVariant(cfg_)));
   if (cfg_.critic_input_norm) {
     std::vector<double> norm = input_norm_.mean;
@@ -674,8 +674,8 @@ std::string MappoLearner::Load(const std::string& path, const std::string& extra
   ar.load_from(path);
   c10::IValue kind;
   ar.read("critic_kind", kind);
-  TORCH_CHECK(kind.toStringRef() == cfg_.critic, "checkpoint ", path, " holds a '",
-              kind.toStringRef(), "' critic, not '", cfg_.critic, "'");
+  TORCH_CHECK(kind.toStringRef() == Name(cfg_.critic), "checkpoint ", path, " holds a '",
+              kind.toStringRef(), "' critic, not '", Name(cfg_.critic), "'");
   c10::IValue variant;
   // Absent before the critic variants: the default one.
   const std::string held = ar.try_read("critic_variant", variant)

@@ -2,6 +2,46 @@
 
 namespace tag::learn {
 
+const EnumNames<CriticArch>& CriticArchNames() {
+  static const EnumNames<CriticArch> names{{CriticArch::kTag, "tag"}, {CriticArch::kMlp, "mlp"}};
+  return names;
+}
+const EnumNames<CriticNeighbours>& CriticNeighboursNames() {
+  static const EnumNames<CriticNeighbours> names{{CriticNeighbours::kAll, "all"},
+                                                 {CriticNeighbours::kInRange, "in_range"}};
+  return names;
+}
+const EnumNames<CriticPool>& CriticPoolNames() {
+  static const EnumNames<CriticPool> names{{CriticPool::kAttention, "attention"},
+                                           {CriticPool::kMean, "mean"}};
+  return names;
+}
+const EnumNames<CriticState>& CriticStateNames() {
+  static const EnumNames<CriticState> names{{CriticState::kGlobal, "global"},
+                                            {CriticState::kAgentSpecific, "agent_specific"}};
+  return names;
+}
+const EnumNames<UpdateEngine>& UpdateEngineNames() {
+  static const EnumNames<UpdateEngine> names{{UpdateEngine::kEigen, "eigen"},
+                                             {UpdateEngine::kLibTorch, "libtorch"}};
+  return names;
+}
+
+namespace {
+template <typename E>
+std::string NameIn(const EnumNames<E>& names, E v) {
+  for (const auto& [value, name] : names)
+    if (value == v) return name;
+  return "?";
+}
+}  // namespace
+
+std::string Name(CriticArch v) { return NameIn(CriticArchNames(), v); }
+std::string Name(CriticNeighbours v) { return NameIn(CriticNeighboursNames(), v); }
+std::string Name(CriticPool v) { return NameIn(CriticPoolNames(), v); }
+std::string Name(CriticState v) { return NameIn(CriticStateNames(), v); }
+std::string Name(UpdateEngine v) { return NameIn(UpdateEngineNames(), v); }
+
 ConfigSchema PpoConfigSchema(PpoConfig& c) {
   ConfigSchema s;
   s.AddDouble("actor_lr", &c.actor_lr, 0, 1, "actor Adam learning rate");
@@ -25,18 +65,18 @@ ConfigSchema PpoConfigSchema(PpoConfig& c) {
   s.AddEnum("actor", &c.actor, {"mlp", "attention"},
             "mlp: the shared MLP; attention: masked attention pools the neighbour slots");
   s.AddBool("ego_skip", &c.ego_skip, "TA-GAT fusion keeps the ego skip W_self h_k");
-  s.AddEnum("critic_neighbours", &c.critic_neighbours, {"all", "in_range"},
+  s.AddEnum("critic_neighbours", &c.critic_neighbours, CriticNeighboursNames(),
             "TA-GAT attends to every active node, or to those within R_comm");
-  s.AddEnum("critic_pool", &c.critic_pool, {"attention", "mean"},
+  s.AddEnum("critic_pool", &c.critic_pool, CriticPoolNames(),
             "TA-GAT pools the neighbour embeddings by attention, or by their mean (no W_Q, W_K)");
-  s.AddEnum("critic_state", &c.critic_state, {"global", "agent_specific"},
+  s.AddEnum("critic_state", &c.critic_state, CriticStateNames(),
             "MLP critic input: every agent in index order, or the agent's own first and the "
             "others relative to it");
   s.AddBool("critic_input_norm", &c.critic_input_norm,
             "MLP critic: normalise its inputs by running per-feature mean and std");
   s.AddInt("actor_hidden", &c.actor_hidden, 4, 4096, "actor hidden width");
   s.AddInt("critic_hidden", &c.critic_hidden, 4, 4096, "critic hidden width (both critics)");
-  s.AddEnum("engine", &c.engine, {"eigen", "libtorch"},
+  s.AddEnum("engine", &c.engine, UpdateEngineNames(),
             "eigen: hand-written forward/backward of both actors and both critics (same "
             "maths, other float order); libtorch: autograd");
   s.AddInt("update_threads", &c.update_threads, 1, 2,
@@ -45,10 +85,11 @@ ConfigSchema PpoConfigSchema(PpoConfig& c) {
 }
 
 std::string CriticVariant(const PpoConfig& cfg) {
-  std::string v = cfg.critic;
-  if (cfg.critic == "tag" && cfg.critic_pool != "attention") v += " pool=" + cfg.critic_pool;
-  if (cfg.critic == "mlp" && cfg.critic_state != "global") v += " state=" + cfg.critic_state;
-  if (cfg.critic == "mlp" && cfg.critic_input_norm) v += " input_norm";
+  const bool tag = cfg.critic == CriticArch::kTag;
+  std::string v = Name(cfg.critic);
+  if (tag && cfg.critic_pool != CriticPool::kAttention) v += " pool=" + Name(cfg.critic_pool);
+  if (!tag && cfg.critic_state != CriticState::kGlobal) v += " state=" + Name(cfg.critic_state);
+  if (!tag && cfg.critic_input_norm) v += " input_norm";
   return v;
 }
 
@@ -56,7 +97,7 @@ std::string PpoConfigYaml(const PpoConfig& cfg) {
   PpoConfig copy = cfg;  // the schema binds to a mutable struct
   std::string yaml = PpoConfigSchema(copy).ToYamlSection("ppo");
   // The critic follows the method; it is recorded, not settable.
-  return yaml.insert(yaml.find('\n') + 1, "  critic: " + cfg.critic + "  # from the method\n");
+  return yaml.insert(yaml.find('\n') + 1, "  critic: " + Name(cfg.critic) + "  # from the method\n");
 }
 
 }  // namespace tag::learn

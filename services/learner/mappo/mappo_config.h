@@ -6,15 +6,38 @@
 #define SERVICES_LEARNER_MAPPO_MAPPO_CONFIG_H_
 
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "common/config_schema.h"
 
 namespace tag::learn {
 
+// The switches of PpoConfig: values in code, names in YAML, `--ppo key=name`
+// and config.yaml (their tables below; Name() gives a value's).
+enum class CriticArch { kTag, kMlp };                // TA-GAT (TAG-MAPPO) or the MLP critic (MLP-MAPPO)
+enum class CriticNeighbours { kAll, kInRange };      // TA-GAT attends to every active node, or within R_comm
+enum class CriticPool { kAttention, kMean };         // TA-GAT pools its neighbours by attention, or by the mean
+enum class CriticState { kGlobal, kAgentSpecific };  // the MLP critic's input order
+enum class UpdateEngine { kEigen, kLibTorch };       // the update's backward passes
+
+template <typename E>
+using EnumNames = std::vector<std::pair<E, std::string>>;
+const EnumNames<CriticArch>& CriticArchNames();      // tag, mlp
+const EnumNames<CriticNeighbours>& CriticNeighboursNames();  // all, in_range
+const EnumNames<CriticPool>& CriticPoolNames();      // attention, mean
+const EnumNames<CriticState>& CriticStateNames();    // global, agent_specific
+const EnumNames<UpdateEngine>& UpdateEngineNames();  // eigen, libtorch
+std::string Name(CriticArch v);
+std::string Name(CriticNeighbours v);
+std::string Name(CriticPool v);
+std::string Name(CriticState v);
+std::string Name(UpdateEngine v);
+
 struct PpoConfig {
-  // tag (TA-GAT, TAG-MAPPO) or mlp (MLP-MAPPO): set from the method by the
-  // session, not a setting of its own (the two could only contradict).
-  std::string critic = "tag";
+  // Set from the method by the session, not a setting of its own (the two
+  // could only contradict).
+  CriticArch critic = CriticArch::kTag;
   double actor_lr = 1e-4;          // paper Table II
   double critic_lr = 5e-4;
   bool anneal_lr = true;           // linearly to 0 over the run's episodes
@@ -32,21 +55,21 @@ struct PpoConfig {
   bool ros_actor = false;          // ROS of the present neighbour slots of the actor's input
   std::string actor = "mlp";       // mlp (the paper's architecture section) or attention
   bool ego_skip = true;            // TA-GAT fusion [W_self h_k || c]; false: c alone (ablation)
-  std::string critic_neighbours = "all";  // all active nodes (V(t)\{k}) or in_range (R_comm)
+  CriticNeighbours critic_neighbours = CriticNeighbours::kAll;  // V(t)\{k}, or within R_comm
   // The attribution study's critic variants (docs/results/attribution-*):
   // TA-GAT pooling its neighbours by attention or by their plain mean (the
   // same encoders and widths, no W_Q / W_K); the MLP critic's input in the
   // global order or the agent-specific one (mappo/rollout.h), and whether
   // it is normalised by running per-feature statistics before the critic.
-  std::string critic_pool = "attention";  // attention or mean (TA-GAT)
-  std::string critic_state = "global";    // global or agent_specific (MLP critic)
+  CriticPool critic_pool = CriticPool::kAttention;  // TA-GAT
+  CriticState critic_state = CriticState::kGlobal;  // MLP critic
   bool critic_input_norm = false;         // MLP critic: running mean/std of its inputs
   int actor_hidden = 64;
   int critic_hidden = 64;          // both critics; the paper gives no width
   // eigen: the MLP actor's and both critics' losses by hand (nets/eigen_backprop.h),
   // the same maths about 2x faster; libtorch: LibTorch autograd (the attention
   // actor always uses it).
-  std::string engine = "eigen";
+  UpdateEngine engine = UpdateEngine::kEigen;
   // eigen engine: 2 runs the actor's and the critic's passes of a minibatch
   // at once on two threads (results identical to 1; the synchronous service's
   // actors and envsim idle during the update).

@@ -21,9 +21,9 @@ void Rollout::Resize(int t, int e, int k) {
   flat.assign(flat_dim ? n1 * flat_dim : 0, 0.0f);
 }
 
-RolloutBuilder::RolloutBuilder(const std::string& critic, int T, int E, int K, int obs_dim,
-                               int state_dim, CriticView view)
-    : tag_(critic == "tag"), view_(view), state_dim_(state_dim) {
+RolloutBuilder::RolloutBuilder(CriticArch critic, int T, int E, int K, int obs_dim, int state_dim,
+                               CriticView view)
+    : tag_(critic == CriticArch::kTag), view_(view), state_dim_(state_dim) {
   r_.obs_dim = obs_dim;
   if (tag_) {
     r_.ego_dim = EgoDim(K, obs_dim, state_dim);

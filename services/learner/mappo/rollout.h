@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "common/rollout/step_record.h"
+#include "services/learner/mappo/mappo_config.h"
 
 namespace tag::learn {
 
@@ -59,8 +60,8 @@ struct CriticView {
 
 class RolloutBuilder {
  public:
-  // `critic`: "tag" or "mlp"; E is the total over all envsims.
-  RolloutBuilder(const std::string& critic, int T, int E, int K, int obs_dim, int state_dim,
+  // E is the total over all envsims.
+  RolloutBuilder(CriticArch critic, int T, int E, int K, int obs_dim, int state_dim,
                  CriticView view = {});
 
   // Starts a new rollout (keeps the buffers).

@@ -17,16 +17,18 @@ namespace tag::learn {
 namespace {
 
 struct CriticKind {
-  std::string name, critic;  // critic: "tag" or "mlp"
+  std::string name;  // as the command line gave it: tag, mlp, mlp-w<width>
+  CriticArch critic = CriticArch::kTag;
   int hidden = 64;
 };
 
 StatusOr<CriticKind> ParseCritic(const std::string& s, int default_hidden) {
-  if (s == "tag" || s == "mlp") return CriticKind{s, s, default_hidden};
+  if (s == "tag") return CriticKind{s, CriticArch::kTag, default_hidden};
+  if (s == "mlp") return CriticKind{s, CriticArch::kMlp, default_hidden};
   if (s.rfind("mlp-w", 0) == 0) {
     try {
       const int w = std::stoi(s.substr(5));
-      if (w >= 4 && w <= 4096) return CriticKind{s, "mlp", w};
+      if (w >= 4 && w <= 4096) return CriticKind{s, CriticArch::kMlp, w};
     } catch (const std::exception&) {
     }
   }
@@ -182,7 +184,7 @@ StatusOr<std::vector<CriticTestResult>> RunCriticTest(const envsim::SimConfig& s
     PpoConfig cfg = ppo;
     cfg.critic = kinds[c].critic;
     cfg.critic_hidden = kinds[c].hidden;
-    cfg.engine = "libtorch";
+    cfg.engine = UpdateEngine::kLibTorch;
     MappoLearner learner(cfg, spec.obs_dim, spec.num_actions, EgoDim(K, spec.obs_dim, spec.state_dim),
                          rollout::CriticGraphLayout::Slots(K), rollout::CriticGraphLayout::kNeighbourDim,
                          FlatDim(K, spec.obs_dim, spec.state_dim), opt.seed);

@@ -24,23 +24,23 @@ StatusOr<std::unique_ptr<LearnerSession>> OpenSession(const SessionOptions& opt,
   return std::unique_ptr<LearnerSession>(std::move(*s));
 }
 
-StatusOr<std::string> CriticForMethod(const std::string& method) {
-  if (method == "tag-mappo") return std::string("tag");
-  if (method == "mlp-mappo") return std::string("mlp");
+StatusOr<CriticArch> CriticForMethod(const std::string& method) {
+  if (method == "tag-mappo") return CriticArch::kTag;
+  if (method == "mlp-mappo") return CriticArch::kMlp;
   return Status::Error("unknown method '" + method + "' (expected tag-mappo or mlp-mappo)");
 }
 
 Status CheckCriticSettings(const PpoConfig& ppo) {
   // A setting of the other critic would be silently ignored: refuse it.
-  const bool tag = ppo.critic == "tag";
-  if (!tag && ppo.critic_pool != "attention")
-    return Status::Error("ppo.critic_pool=" + ppo.critic_pool +
+  const bool tag = ppo.critic == CriticArch::kTag;
+  if (!tag && ppo.critic_pool != CriticPool::kAttention)
+    return Status::Error("ppo.critic_pool=" + Name(ppo.critic_pool) +
                          " is a setting of the TA-GAT critic (tag-mappo), not of mlp-mappo");
-  if (!tag && ppo.critic_neighbours != "all")
-    return Status::Error("ppo.critic_neighbours=" + ppo.critic_neighbours +
+  if (!tag && ppo.critic_neighbours != CriticNeighbours::kAll)
+    return Status::Error("ppo.critic_neighbours=" + Name(ppo.critic_neighbours) +
                          " is a setting of the TA-GAT critic (tag-mappo), not of mlp-mappo");
-  if (tag && ppo.critic_state != "global")
-    return Status::Error("ppo.critic_state=" + ppo.critic_state +
+  if (tag && ppo.critic_state != CriticState::kGlobal)
+    return Status::Error("ppo.critic_state=" + Name(ppo.critic_state) +
                          " is a setting of the MLP critic (mlp-mappo), not of tag-mappo");
   if (tag && ppo.critic_input_norm)
     return Status::Error(
@@ -66,7 +66,7 @@ TrainingSession::~TrainingSession() = default;
 StatusOr<std::unique_ptr<TrainingSession>> TrainingSession::Open(const SessionOptions& opt,
                                                                  const rollout::EnvSpec& spec,
                                                                  PpoConfig ppo) {
-  StatusOr<std::string> critic = CriticForMethod(opt.method);
+  StatusOr<CriticArch> critic = CriticForMethod(opt.method);
   if (!critic.ok()) return critic.status();
   if (opt.num_envs < 1) return Status::Error("num_envs must be at least 1");
   ppo.critic = *critic;
@@ -85,8 +85,8 @@ StatusOr<std::unique_ptr<TrainingSession>> TrainingSession::Open(const SessionOp
       rollout::CriticGraphLayout::Slots(K), rollout::CriticGraphLayout::kNeighbourDim,
       FlatDim(K, spec.obs_dim, spec.state_dim), opt.seed);
   m.builder.emplace(ppo.critic, spec.episode_slots, opt.num_envs, K, spec.obs_dim, spec.state_dim,
-                    CriticView{.in_range = ppo.critic_neighbours == "in_range",
-                               .agent_specific = ppo.critic_state == "agent_specific"});
+                    CriticView{.in_range = ppo.critic_neighbours == CriticNeighbours::kInRange,
+                               .agent_specific = ppo.critic_state == CriticState::kAgentSpecific});
   Status st = m.book.Open(
       opt, PpoConfigYaml(ppo), [&](const std::string& path) { return m.learner->Load(path, "trainer"); },
       "update,episodes_done,policy_version,policy_loss,value_loss,entropy,approx_kl,"

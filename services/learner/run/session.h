@@ -103,7 +103,7 @@ StatusOr<std::unique_ptr<LearnerSession>> OpenSession(const SessionOptions& opt,
                                                       const QmixConfig& qmix);
 
 // "tag" for tag-mappo, "mlp" for mlp-mappo, error otherwise.
-StatusOr<std::string> CriticForMethod(const std::string& method);
+StatusOr<CriticArch> CriticForMethod(const std::string& method);
 
 // Refuses a setting of the other critic than ppo.critic's (it would be ignored).
 Status CheckCriticSettings(const PpoConfig& ppo);

@@ -187,7 +187,7 @@ rollout::StepRecord LateRecord(int obs_dim, int state_dim) {
 
 TEST(LateSampleTest, ALateAgentStaysAliveForTheCriticAndGivesNoLoss) {
   const int od = 5, sd = 7, T = 2;
-  RolloutBuilder builder("tag", T, 1, 2, od, sd);
+  RolloutBuilder builder(CriticArch::kTag, T, 1, 2, od, sd);
   const rollout::StepRecord rec = LateRecord(od, sd);
   for (int t = 0; t <= T; ++t) builder.AddRow(t, 0, rec);
   const Rollout& r = builder.rollout();
@@ -221,7 +221,7 @@ TEST(CriticNeighboursTest, InRangeNarrowsTheMaskToTheRangeFlag) {
   rec.neighbours[0 * nd + rollout::CriticGraphLayout::kInRange] = 1.0f;
   rec.neighbours[1 * nd + rollout::CriticGraphLayout::kInRange] = 0.0f;
   for (bool in_range : {false, true}) {
-    RolloutBuilder builder("tag", 1, 1, 2, od, sd, CriticView{.in_range = in_range});
+    RolloutBuilder builder(CriticArch::kTag, 1, 1, 2, od, sd, CriticView{.in_range = in_range});
     builder.AddRow(0, 0, rec);
     const Rollout& r = builder.rollout();
     EXPECT_EQ(r.mask[0], 1.0f);
@@ -260,7 +260,7 @@ TEST(PpoSettingsTest, CriticAndTotalEpisodesAreNotSettings) {
   EXPECT_EQ(s.Override("critic=mlp").message(), "unknown config key 'critic'");
   EXPECT_EQ(s.Override("total_episodes=100").message(), "unknown config key 'total_episodes'");
   EXPECT_TRUE(s.Override("critic_neighbours=in_range").ok());
-  EXPECT_EQ(cfg.critic_neighbours, "in_range");
+  EXPECT_EQ(cfg.critic_neighbours, CriticNeighbours::kInRange);
 }
 
 std::string ConfigOf(const std::string& method) {

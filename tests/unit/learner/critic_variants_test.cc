@@ -131,7 +131,7 @@ TEST(AgentSpecificStateTest, AgentKReadsItselfFirstAndTheOthersInTurn) {
     for (int j = 0; j < od; ++j) rec.obs[k * od + j] = 10.0f * k + j;          // 0 1 | 10 11 | 20 21
   for (int i = 0; i < sd; ++i) rec.global_state[i] = 100.0f + i;             // block k: 100 + 8k ...
   for (bool agent_specific : {false, true}) {
-    RolloutBuilder builder("mlp", 1, 1, K, od, sd, CriticView{.agent_specific = agent_specific});
+    RolloutBuilder builder(CriticArch::kMlp, 1, 1, K, od, sd, CriticView{.agent_specific = agent_specific});
     builder.AddRow(0, 0, rec);
     const Rollout& r = builder.rollout();
     ASSERT_EQ(r.flat_dim, K * od + sd + K);
@@ -190,8 +190,8 @@ Rollout FlatRollout(int flat_dim, uint64_t seed) {
 
 PpoConfig MlpAs(bool input_norm) {
   PpoConfig cfg;
-  cfg.critic = "mlp";
-  cfg.critic_state = "agent_specific";
+  cfg.critic = CriticArch::kMlp;
+  cfg.critic_state = CriticState::kAgentSpecific;
   cfg.critic_input_norm = input_norm;
   cfg.epochs = 2;
   cfg.minibatch = 16;
@@ -250,7 +250,7 @@ TEST(CriticInputNormTest, ACheckpointKeepsTheStatisticsAndNamesTheVariant) {
   EXPECT_EQ(a.Values(next), b.Values(next));
 
   PpoConfig plain;
-  plain.critic = "mlp";
+  plain.critic = CriticArch::kMlp;
   MappoLearner c(plain, 40, 11, 0, 0, 0, fd, 9);
   c.Save((dir / "plain.pt").string());
   try {
@@ -266,18 +266,18 @@ TEST(CriticInputNormTest, ACheckpointKeepsTheStatisticsAndNamesTheVariant) {
 
 TEST(CriticSettingsTest, ASettingOfTheOtherCriticIsRefusedByName) {
   PpoConfig tag;
-  tag.critic = "tag";
+  tag.critic = CriticArch::kTag;
   EXPECT_TRUE(CheckCriticSettings(tag).ok());
-  tag.critic_state = "agent_specific";
+  tag.critic_state = CriticState::kAgentSpecific;
   EXPECT_EQ(CheckCriticSettings(tag).message(),
             "ppo.critic_state=agent_specific is a setting of the MLP critic (mlp-mappo), not of "
             "tag-mappo");
   PpoConfig mlp;
-  mlp.critic = "mlp";
+  mlp.critic = CriticArch::kMlp;
   mlp.critic_input_norm = true;
-  mlp.critic_state = "agent_specific";
+  mlp.critic_state = CriticState::kAgentSpecific;
   EXPECT_TRUE(CheckCriticSettings(mlp).ok());
-  mlp.critic_pool = "mean";
+  mlp.critic_pool = CriticPool::kMean;
   EXPECT_EQ(CheckCriticSettings(mlp).message(),
             "ppo.critic_pool=mean is a setting of the TA-GAT critic (tag-mappo), not of mlp-mappo");
 }

@@ -235,10 +235,10 @@ namespace tag::learn {
 namespace {
 
 // A random rollout of T slots, E environments, K agents for either critic.
-Rollout RandomRollout(const std::string& critic, int T, int E, int K, uint64_t seed) {
+Rollout RandomRollout(CriticArch critic, int T, int E, int K, uint64_t seed) {
   Rollout r;
   r.obs_dim = 40;
-  if (critic == "tag") {
+  if (critic == CriticArch::kTag) {
     r.ego_dim = 57;
     r.slots = 4;
     r.neighbour_dim = 11;
@@ -269,8 +269,8 @@ std::vector<torch::Tensor> Params(MappoLearner& m) {
 // passes share nothing, so one thread and two give the same weights, bit for
 // bit, after several updates.
 TEST(EigenBackpropTest, TwoUpdateThreadsGiveTheSameWeightsAsOne) {
-  for (const auto& [critic, actor] : std::vector<std::pair<std::string, std::string>>{
-           {"tag", "mlp"}, {"mlp", "mlp"}, {"tag", "attention"}}) {
+  for (const auto& [critic, actor] : std::vector<std::pair<CriticArch, std::string>>{
+           {CriticArch::kTag, "mlp"}, {CriticArch::kMlp, "mlp"}, {CriticArch::kTag, "attention"}}) {
     std::vector<std::vector<torch::Tensor>> after;
     for (int threads : {1, 2}) {
       PpoConfig cfg;
@@ -286,7 +286,7 @@ TEST(EigenBackpropTest, TwoUpdateThreadsGiveTheSameWeightsAsOne) {
     ASSERT_EQ(after[0].size(), after[1].size());
     for (size_t i = 0; i < after[0].size(); ++i)
       EXPECT_TRUE(torch::equal(after[0][i], after[1][i]))
-          << critic << " critic, " << actor << " actor, parameter " << i;
+          << Name(critic) << " critic, " << actor << " actor, parameter " << i;
   }
 }
 
@@ -296,7 +296,8 @@ TEST(EigenBackpropTest, TwoUpdateThreadsGiveTheSameWeightsAsOne) {
 // thread the critic is untouched until FinishUpdate (its epochs run there).
 TEST(EigenBackpropTest, BeginUpdateGivesThePolicyAndFinishUpdateTheCritic) {
   for (const auto& [critic, threads] :
-       std::vector<std::pair<std::string, int>>{{"tag", 1}, {"tag", 2}, {"mlp", 2}}) {
+       std::vector<std::pair<CriticArch, int>>{
+           {CriticArch::kTag, 1}, {CriticArch::kTag, 2}, {CriticArch::kMlp, 2}}) {
     PpoConfig cfg;
     cfg.critic = critic;
     cfg.epochs = 3;
@@ -306,7 +307,7 @@ TEST(EigenBackpropTest, BeginUpdateGivesThePolicyAndFinishUpdateTheCritic) {
     MappoLearner whole(cfg, 40, 11, 57, 4, 11, 77, 5), halves(cfg, 40, 11, 57, 4, 11, 77, 5);
     const size_t actor_params = whole.actor()->parameters().size();
     for (int u = 0; u < 3; ++u) {
-      const std::string where = critic + " critic, " + std::to_string(threads) +
+      const std::string where = Name(critic) + " critic, " + std::to_string(threads) +
                                 " thread(s), update " + std::to_string(u);
       const Rollout r = RandomRollout(critic, 20, 2, 4, 10 + u);
       const UpdateStats want = whole.Update(r, 0.1 * u);
@@ -334,7 +335,7 @@ TEST(EigenBackpropTest, BeginUpdateGivesThePolicyAndFinishUpdateTheCritic) {
       auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
       EXPECT_TRUE(same(got.attention_entropy, want.attention_entropy)) << where;  // NaN: MLP critic
       EXPECT_TRUE(same(got.present_neighbours, want.present_neighbours)) << where;
-      EXPECT_EQ(std::isnan(got.attention_entropy), critic == "mlp") << where;
+      EXPECT_EQ(std::isnan(got.attention_entropy), critic == CriticArch::kMlp) << where;
     }
   }
 }
@@ -346,12 +347,12 @@ TEST(EigenBackpropTest, BeginUpdateGivesThePolicyAndFinishUpdateTheCritic) {
 // rounding.  The control: libtorch without the actor's ROS (fewer draws,
 // the rest shifted) ends far away.
 TEST(EigenBackpropTest, TheEnginesMakeTheSameDraws) {
-  Rollout r = RandomRollout("tag", 20, 2, 4, 10);
+  Rollout r = RandomRollout(CriticArch::kTag, 20, 2, 4, 10);
   for (size_t i = 0; i < r.obs.size(); i += r.obs_dim)  // 3 neighbours present: ROS has work
     for (int j = 0; j < 3; ++j)
       r.obs[i + PolicyArch::kNeighbourOffset + j * PolicyArch::kNeighbourSize +
             PolicyArch::kNeighbourFeatures] = 1.0f;
-  auto after = [&](const std::string& engine, bool ros_actor) {
+  auto after = [&](UpdateEngine engine, bool ros_actor) {
     PpoConfig cfg;
     cfg.engine = engine;
     cfg.epochs = 2;
@@ -366,9 +367,9 @@ TEST(EigenBackpropTest, TheEnginesMakeTheSameDraws) {
     for (size_t i = 0; i < a.size(); ++i) d = std::max(d, (a[i] - b[i]).abs().max().item<double>());
     return d;
   };
-  const std::vector<torch::Tensor> eigen = after("eigen", true);
-  const double same = max_diff(eigen, after("libtorch", true));
-  const double other = max_diff(eigen, after("libtorch", false));
+  const std::vector<torch::Tensor> eigen = after(UpdateEngine::kEigen, true);
+  const double same = max_diff(eigen, after(UpdateEngine::kLibTorch, true));
+  const double other = max_diff(eigen, after(UpdateEngine::kLibTorch, false));
   EXPECT_LT(same, 1e-5);
   EXPECT_GT(other, 1e-4);
 }
@@ -378,7 +379,7 @@ TEST(EigenBackpropTest, TheEnginesMakeTheSameDraws) {
 // LibTorch autograd its rounding-level gradient, scaled up by Adam, moves it
 // (the control that shows the check can see a move).
 TEST(EigenBackpropTest, TheEigenEngineTrainsTheAttentionActor) {
-  for (const std::string engine : {"eigen", "libtorch"}) {
+  for (const UpdateEngine engine : {UpdateEngine::kEigen, UpdateEngine::kLibTorch}) {
     PpoConfig cfg;
     cfg.actor = "attention";
     cfg.engine = engine;
@@ -386,12 +387,13 @@ TEST(EigenBackpropTest, TheEigenEngineTrainsTheAttentionActor) {
     cfg.minibatch = 64;
     MappoLearner m(cfg, 40, 11, 57, 4, 11, 77, 5);
     const std::vector<torch::Tensor> before = Params(m);
-    m.Update(RandomRollout("tag", 20, 2, 4, 10), 0.0);
+    m.Update(RandomRollout(CriticArch::kTag, 20, 2, 4, 10), 0.0);
     const std::vector<torch::Tensor> after = Params(m);
     const size_t w_k_bias = 7;  // fc0..fc2's weights and biases, then fc3.weight
     ASSERT_EQ(after[w_k_bias].sizes(), before[w_k_bias].sizes());
-    EXPECT_EQ(torch::equal(after[w_k_bias], before[w_k_bias]), engine == "eigen") << engine;
-    EXPECT_FALSE(torch::equal(after[w_k_bias - 1], before[w_k_bias - 1])) << engine << ": W_k";
+    EXPECT_EQ(torch::equal(after[w_k_bias], before[w_k_bias]), engine == UpdateEngine::kEigen)
+        << Name(engine);
+    EXPECT_FALSE(torch::equal(after[w_k_bias - 1], before[w_k_bias - 1])) << Name(engine) << ": W_k";
   }
 }
 

@@ -160,7 +160,7 @@ TEST(ValueLossTest, HuberWithThePapersDeltaTwo) {
 TEST(MappoLearnerTest, LearnsABandit) {
   // One agent, gamma 0: reward 1 for action 3, else 0.  PPO must find it.
   PpoConfig cfg;
-  cfg.critic = "mlp";
+  cfg.critic = CriticArch::kMlp;
   cfg.gamma = 0.0;
   cfg.actor_lr = 3e-3;
   cfg.entropy_start = cfg.entropy_end = 0.0;
