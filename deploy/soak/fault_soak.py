@@ -353,6 +353,7 @@ def load_each_checkpoint(launcher):
             run[run.index("--episodes") + 1] = str(episodes)
             summary = os.path.join(work, "learner.summary.json")
             run[run.index("--summary") + 1] = summary
+            run += ["--shutdown-wait", "0"]  # no envsim here to hear the run's end
             try:
                 done = subprocess.run(run, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                       timeout=30)

@@ -265,16 +265,17 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
 // The latched SHUTDOWN lives only as long as this writer: an envsim that has
 // not matched yet (it joins late: a resumed run that had already ended, a
 // slow start, a partition) would never hear it if the learner left at once.
-// So the learner stays, bounded by kShutdownWait, until `envsims` readers
+// So the learner stays, bounded by --shutdown-wait (30 s), until `envsims` readers
 // have matched and acknowledged it and then left (an envsim leaves on
 // SHUTDOWN), and says once what it did not see.
 void LearnerNode::SendShutdown(int envsims) {
-  constexpr auto kShutdownWait = std::chrono::seconds(30);
+  const auto wait = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(opt_.shutdown_wait_s));
   msg::Control c;
   c.set_command(msg::Control::SHUTDOWN);
   c.set_iteration(session_->update());
   control_writer_->Write(0, c);
-  const auto until = Clock::now() + kShutdownWait;
+  const auto until = Clock::now() + wait;
   while (control_writer_->Matched() < envsims && Clock::now() < until)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   const int matched = control_writer_->Matched();
@@ -286,8 +287,7 @@ void LearnerNode::SendShutdown(int envsims) {
   if (matched < envsims || !acked || left > 0)
     spdlog::warn("learner: after {} s, {} of {} envsims had heard the shutdown ({}acknowledged) and {} "
                  "had not left; leaving anyway",
-                 std::chrono::duration_cast<std::chrono::seconds>(kShutdownWait).count(), matched,
-                 envsims, acked ? "" : "not all ", left);
+                 opt_.shutdown_wait_s, matched, envsims, acked ? "" : "not all ", left);
 }
 
 }  // namespace tag::learn

@@ -49,6 +49,10 @@ struct LearnerOptions {
   // participant's lease ran out), then resumes from the newest checkpoint
   // of the run folder and carries on (WaitAsStandby).
   bool standby = false;
+  // After the run's SHUTDOWN, how long the learner stays at most for the
+  // envsims to hear it (LearnerNode::SendShutdown); 0: it leaves at once
+  // (a check that resumes a finished run with no envsim).
+  double shutdown_wait_s = 30.0;
 };
 
 class LearnerNode {

@@ -51,6 +51,10 @@ int main(int argc, char** argv) {
                  "DDS ownership strength of this learner's writers: of two live learners the "
                  "stronger is heard (the launcher gives each start a higher one)")
       ->check(CLI::Range(1, 1000000));
+  app.add_option("--shutdown-wait", opt.shutdown_wait_s,
+                 "after the run's end, seconds to stay at most for the envsims to hear it "
+                 "(default 30; 0: leave at once)")
+      ->check(CLI::Range(0.0, 3600.0));
   std::string summary_path;
   app.add_option("--summary", summary_path, "write the run's counters here as JSON at exit");
   CLI11_PARSE(app, argc, argv);
