@@ -39,7 +39,8 @@ build config_fuzz "$SRC/tests/fuzz/config_fuzz.cc" "$E/env/sim_config.cc" "$SRC/
 build snapshot_fuzz "$SRC/tests/fuzz/snapshot_fuzz.cc" "$E/env/snapshot.cc" "$E/env/sim_config.cc" \
   "$SRC/common/config_schema.cc" "$SRC/common/phases.cc" "$E/model/channel_model.cc" \
   "$E/model/channel_kernel.cc" "$E/model/slot_evaluator.cc" "$E/model/propulsion_model.cc" -- -lyaml-cpp
-build wire_fuzz "$SRC/tests/fuzz/wire_fuzz.cc" "$E/node/rollout_codec.cc" "$SRC/common/wire_checks.cc" \
+build wire_fuzz "$SRC/tests/fuzz/wire_fuzz.cc" "$SRC/common/rollout/rollout_codec.cc" \
+  "$SRC/common/rollout/step_record.cc" "$SRC/common/wire_checks.cc" \
   "$SRC/common/policy.cc" "$SRC/common/phases.cc" "$SRC/services/monitor/fleet_json.cc" \
   "$BUILD/generated/idl/messages.pb.cc" -- -lprotobuf
 
