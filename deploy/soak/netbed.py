@@ -36,6 +36,16 @@ import threading
 import time
 
 
+_OPEN = []  # the testbeds entered and not yet closed (close_all)
+
+
+def close_all():
+    """Closes every open testbed: for a signal handler, whatever the main
+    thread is doing."""
+    for bed in list(_OPEN):
+        bed.close()
+
+
 def _run(*cmd, check=True):
     done = subprocess.run(list(cmd), text=True, capture_output=True)
     if check and done.returncode != 0:
@@ -86,6 +96,7 @@ class Testbed:
         return f"{self.tag}-{host}"
 
     def __enter__(self):
+        _OPEN.append(self)
         try:
             self._create()
         except BaseException:
@@ -125,6 +136,8 @@ class Testbed:
         return proc
 
     def close(self):
+        if self in _OPEN:
+            _OPEN.remove(self)
         for p in self._procs:
             if p.poll() is None:
                 p.kill()

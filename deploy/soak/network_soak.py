@@ -33,6 +33,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -113,7 +114,7 @@ def one_run(a, work, name, plan=None, loss=None):
         sched = netbed.Scheduler(bed, plan, note=lambda: len(rows(metrics_csv))).start() if plan else None
         try:
             code = learner.wait(a.timeout)
-        except Exception:
+        except subprocess.TimeoutExpired:  # stalled: reported as exit None
             code = None
         span = time.monotonic() - start
         if sched:
@@ -202,6 +203,12 @@ def main():
     a = p.parse_args()
     if os.geteuid() != 0:
         sys.exit("network_soak: needs root (ip netns, iptables)")
+    # Stopped from outside (a test's timeout, Ctrl-C): the testbed stops its
+    # processes and deletes its namespaces before the exit.
+    def stop(signum, _frame):
+        netbed.close_all()
+        os._exit(128 + signum)
+    signal.signal(signal.SIGTERM, stop)
     if a.loss is not None and not 0 < a.loss <= 1:
         p.error(f"--loss {a.loss}: a share in (0, 1]")
     for c in a.cut:
