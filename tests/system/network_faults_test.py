@@ -72,7 +72,9 @@ def loss_case(tmp):
 
 
 def cut_case(tmp):
-    episodes = 64
+    # On an idle machine an episode takes about 50 ms: 160 episodes leave
+    # time after the 2 s cut's heal (64 were seen to end during the cut).
+    episodes = 160
     # The short cut once 8 episodes are written (in the second iteration),
     # the long one at 24 (in the fourth), whatever the machine's speed.
     code, clean, f = soak(os.path.join(tmp, "cut"), "--episodes", str(episodes),
