@@ -34,8 +34,16 @@ done
 for entry in "$@"; do
   method="${entry%%:*}" seed="${entry##*:}"
   echo "[lane] $(date -u +%FT%TZ) $method seed $seed: train and evaluate"
-  /usr/bin/python3 "$ROOT/deploy/study/experiments.py" run "$plan" --jobs 1 \
-    --methods "$method" --seeds "$seed" --stage train --runs-root "$runs_root" --bin-dir "$bin_dir"
+  # A non-learning baseline is only flown in the evaluation tasks: its
+  # 5000 training episodes would teach it nothing (greedy: hours at K_U = 16).
+  if PYTHONPATH="$ROOT/deploy" /usr/bin/python3 -c \
+    "import sys; from tagtools.methods import BASELINES; sys.exit(0 if sys.argv[1] in BASELINES else 1)" \
+    "$method"; then
+    echo "[lane] $method is a baseline: no training"
+  else
+    /usr/bin/python3 "$ROOT/deploy/study/experiments.py" run "$plan" --jobs 1 \
+      --methods "$method" --seeds "$seed" --stage train --runs-root "$runs_root" --bin-dir "$bin_dir"
+  fi
   /usr/bin/python3 "$ROOT/deploy/study/experiments.py" run "$plan" --jobs 1 \
     --methods "$method" --seeds "$seed" --stage evaluation --runs-root "$runs_root" --bin-dir "$bin_dir"
   /usr/bin/python3 "$ROOT/deploy/study/attribution.py" collect "$plan" \
