@@ -147,6 +147,9 @@ def one_run(a, work, name, plan=None, loss=None):
     log = open(os.path.join(folder, "envsim.log")).read() if os.path.isfile(os.path.join(folder, "envsim.log")) else ""
     out["lost_liveliness"] = re.findall(r"actor (\d+) lost liveliness", log)
     out["back"] = re.findall(r"actor (\d+) is back", log)
+    # Where a reconnected actor was heard again: [agent, first episode of that iteration, slot].
+    out["back_at"] = [[int(k), int(e), int(t)] for k, t, e in
+                      re.findall(r"actor (\d+) is back at slot (\d+) of episodes (\d+)-", log)]
     out["metrics"] = rows(os.path.join(folder, "run", "metrics.csv"))
     out["train"] = rows(os.path.join(folder, "run", "train.csv"))
     policy = os.path.join(folder, "run", "policy.tagw")
@@ -164,7 +167,7 @@ def report(run, clean):
             "round_trip_ms": run["round_trip_ms"],
             "missed_actions": env.get("missed_actions"), "slots": env.get("slots"),
             "liveliness_failures": env.get("liveliness_failures"),
-            "lost_liveliness": run["lost_liveliness"], "back": run["back"],
+            "lost_liveliness": run["lost_liveliness"], "back": run["back"], "back_at": run["back_at"],
             "alive_uavs_end_not_4": {r["episode"]: int(r["alive_uavs_end"]) for r in run["metrics"]
                                      if int(r["alive_uavs_end"]) != AGENTS},
             "faults": run["faults"],

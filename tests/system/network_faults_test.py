@@ -12,8 +12,9 @@ same run without faults:
    slot missed, actor 2 never lost. The long one fails UAV 1 exactly as a
    death does (its liveliness lost once, episodes with one UAV fewer than
    the clean run), and UAV 1 comes back when the cut heals (envsim: "actor
-   1 is back"); from two iterations after the heal on, the UAVs alive at
-   each episode's end are the clean run's again. No episode lost or
+   1 is back", in an iteration begun at or after the heal); from the
+   iteration after that one on, the UAVs alive at each episode's end are
+   the clean run's again. No episode lost or
    trained twice in either run.
 
     network_faults_test.py BUILD_DIR SOURCE_DIR
@@ -72,9 +73,11 @@ def loss_case(tmp):
 
 
 def cut_case(tmp):
-    # On an idle machine an episode takes about 50 ms: 160 episodes leave
-    # time after the 2 s cut's heal (64 were seen to end during the cut).
-    episodes = 160
+    # Episodes took 25 to 120 ms on the machines seen, and DDS found actor 1
+    # again 0.4 to 0.8 s after the heal: 240 episodes leave time after the
+    # 2 s cut's heal and the rejoin however fast the machine (at 25 ms: the
+    # heal at 104 episodes, back in the iteration of 128).
+    episodes = 240
     # The short cut once 8 episodes are written (in the second iteration),
     # the long one at 24 (in the fourth), whatever the machine's speed.
     code, clean, f = soak(os.path.join(tmp, "cut"), "--episodes", str(episodes),
@@ -98,16 +101,20 @@ def cut_case(tmp):
           f"{first}, {before} written before it)")
     check(f["lost_liveliness"] == ["1"] and f["liveliness_failures"] == 1,
           f"cuts: the long cut lost actor 1's liveliness once ({f['lost_liveliness']})")
-    check("1" in f["back"], f"cuts: actor 1 came back after the heal ({f['back']})")
     healed = long_["episodes_at_heal"]
+    # An iteration in flight at the heal began at or after the episodes written by then.
+    back = [e for k, e, _ in f["back_at"] if k == 1]
+    check(len(back) == 1 and back[0] >= healed,
+          f"cuts: actor 1 came back once, after the heal (in the iteration of episode {back}; "
+          f"{healed} written at the heal)")
     fewer = [e for e in range(episodes) if alive(f, e) == alive(clean, e) - 1]
     check(len(fewer) > 0 and all(e >= before for e in fewer),
           f"cuts: episodes from the long cut's iteration on end with one UAV fewer ({fewer})")
-    settled = (healed // ENVS + 2) * ENVS
+    settled = back[0] + ENVS if back else episodes
     later = [e for e in range(settled, episodes) if alive(f, e) != alive(clean, e)]
     check(settled < episodes and later == [],
-          f"cuts: from episode {settled} (two iterations after the heal at {healed}) the UAVs alive at "
-          f"each end are the clean run's")
+          f"cuts: from episode {settled} (the iteration after actor 1's return) to {episodes - 1} the UAVs "
+          f"alive at each end are the clean run's ({later} differ)")
 
 
 def alive(run, episode):

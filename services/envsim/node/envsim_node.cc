@@ -139,20 +139,22 @@ bool EnvSimNode::DecodeActions(const dds::Sample& sample, msg::Actions* a) {
   return true;
 }
 
-int EnvSimNode::AcceptActions(const dds::Sample& sample, uint64_t iteration, int t,
-                              uint64_t min_version, const std::vector<bool>& waiting,
-                              rollout::StepRecord* rec, uint64_t* policy_version) {
+int EnvSimNode::AcceptActions(const dds::Sample& sample, const IterationRequest& req, int t,
+                              const std::vector<bool>& waiting, rollout::StepRecord* rec,
+                              uint64_t* policy_version) {
   const int E = venv_->size(), K = venv_->spec().num_agents;
   msg::Actions a;
   if (!DecodeActions(sample, &a)) return -1;
   const int k = static_cast<int>(a.agent());
   if (!present_[k]) {
-    present_[k] = true;  // a restarted actor: it serves from the next episode
-    spdlog::info("envsim {}: actor {} is back; its UAV serves from the next episode",
-                 opt_.envsim_id, k);
+    present_[k] = true;  // a restarted (or reconnected) actor: it serves from the next iteration
+    spdlog::info("envsim {}: actor {} is back at slot {} of episodes {}-{}; its UAV serves from "
+                 "the next iteration",
+                 opt_.envsim_id, k, t, req.base_episode, req.base_episode + E - 1);
   }
-  if (a.envsim_id() != static_cast<uint32_t>(opt_.envsim_id) || a.iteration() != iteration ||
-      a.slot() != static_cast<uint32_t>(t) || a.policy_version() < min_version || !waiting[k]) {
+  if (a.envsim_id() != static_cast<uint32_t>(opt_.envsim_id) || a.iteration() != req.iteration ||
+      a.slot() != static_cast<uint32_t>(t) || a.policy_version() < req.min_policy_version ||
+      !waiting[k]) {
     ++counters_.stale_actions;
     return -1;
   }
@@ -375,7 +377,7 @@ uint64_t EnvSimNode::CollectActions(const IterationRequest& req, int t, int outs
       }
     for (const dds::Sample& sample : batch) {
       uint64_t version = 0;
-      const int k = AcceptActions(sample, req.iteration, t, req.min_policy_version, x->waiting,
+      const int k = AcceptActions(sample, req, t, x->waiting,
                                   rec, &version);
       if (k < 0) continue;
       RecordRoundTrip(k, version, std::chrono::duration<double, std::micro>(

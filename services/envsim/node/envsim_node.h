@@ -229,7 +229,7 @@ class EnvSimNode {
   // still waits for fills `rec` and returns its agent (and policy version);
   // a malformed one is counted bad, another slot's or agent's stale: -1.
   // Any valid sample marks its agent present (a restarted actor).
-  int AcceptActions(const dds::Sample& sample, uint64_t iteration, int t, uint64_t min_version,
+  int AcceptActions(const dds::Sample& sample, const IterationRequest& req, int t,
                     const std::vector<bool>& waiting, rollout::StepRecord* rec, uint64_t* policy_version);
 
   EnvSimOptions opt_;
