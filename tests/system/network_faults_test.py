@@ -105,16 +105,17 @@ def cut_case(tmp):
     # An iteration in flight at the heal began at or after the episodes written by then.
     back = [e for k, e, _ in f["back_at"] if k == 1]
     check(len(back) == 1 and back[0] >= healed,
-          f"cuts: actor 1 came back once, after the heal (in the iteration of episode {back}; "
-          f"{healed} written at the heal)")
+          f"cuts: actor 1 came back once, after the heal (heard {len(back)} time(s), first in the "
+          f"iteration of episode {back[:1]}; {healed} written at the heal)")
     fewer = [e for e in range(episodes) if alive(f, e) == alive(clean, e) - 1]
     check(len(fewer) > 0 and all(e >= before for e in fewer),
-          f"cuts: episodes from the long cut's iteration on end with one UAV fewer ({fewer})")
+          f"cuts: episodes from the long cut's iteration on end with one UAV fewer ({len(fewer)}, "
+          f"episodes {fewer[:1]} to {fewer[-1:]})")
     settled = back[0] + ENVS if back else episodes
     later = [e for e in range(settled, episodes) if alive(f, e) != alive(clean, e)]
     check(settled < episodes and later == [],
           f"cuts: from episode {settled} (the iteration after actor 1's return) to {episodes - 1} the UAVs "
-          f"alive at each end are the clean run's ({later} differ)")
+          f"alive at each end are the clean run's ({len(later)} differ, from {later[:1]})")
 
 
 def alive(run, episode):
