@@ -156,6 +156,12 @@ class EnvelopeReader::Listener : public fdds::DataReaderListener {
     else if (st.alive_count_change > 0)
       owner_->PushLiveliness({w, p, true});
   }
+  void on_subscription_matched(fdds::DataReader*,
+                               const fdds::SubscriptionMatchedStatus& st) override {
+    if (st.current_count_change == 0) return;
+    owner_->PushMatch({HandleId(st.last_publication_handle),
+                       ParticipantId(st.last_publication_handle), st.current_count_change > 0});
+  }
 
  private:
   EnvelopeReader* owner_;
@@ -219,6 +225,23 @@ void EnvelopeReader::PushLiveliness(LivelinessEvent e) {
   // them unread (every writer's match and unmatch is a liveliness change).
   std::lock_guard<std::mutex> lk(mu_);
   if (watch_liveliness_) liveliness_.push_back(e);
+}
+
+void EnvelopeReader::PushMatch(LivelinessEvent e) {
+  std::lock_guard<std::mutex> lk(mu_);
+  if (watch_matches_) matches_.push_back(e);
+}
+
+void EnvelopeReader::WatchMatches() {
+  std::lock_guard<std::mutex> lk(mu_);
+  watch_matches_ = true;
+}
+
+std::deque<LivelinessEvent> EnvelopeReader::TakeMatches() {
+  std::lock_guard<std::mutex> lk(mu_);
+  std::deque<LivelinessEvent> out;
+  out.swap(matches_);
+  return out;
 }
 
 std::optional<Sample> EnvelopeReader::Take(std::chrono::steady_clock::duration timeout) {

@@ -140,6 +140,12 @@ class EnvelopeReader {
   std::vector<Sample> TakeAtLeast(size_t want, std::chrono::steady_clock::duration timeout);
   // Liveliness changes since the last call.
   std::deque<LivelinessEvent> TakeLiveliness();
+  // From now on, keep the writers matched (alive true) and unmatched (false),
+  // for TakeMatches: a writer unmatched and matched again was out of reach
+  // for longer than its participant's lease (a partition), and what it
+  // wrote meanwhile on a volatile topic is lost.
+  void WatchMatches();
+  std::deque<LivelinessEvent> TakeMatches();
   // Wakes a waiting Take (e.g. to stop).
   void Interrupt();
   int Matched() const;
@@ -164,6 +170,7 @@ class EnvelopeReader {
   bool Drop(std::atomic<uint64_t>* counter, const std::string& why);
   void Push(Sample s);
   void PushLiveliness(LivelinessEvent e);
+  void PushMatch(LivelinessEvent e);
 
   std::string topic_;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
@@ -173,9 +180,11 @@ class EnvelopeReader {
   std::condition_variable cv_;
   std::deque<Sample> queue_;
   std::deque<LivelinessEvent> liveliness_;
+  std::deque<LivelinessEvent> matches_;
   size_t wake_at_ = 1;            // queue size that wakes the waiter
   SampleHandler handler_;         // set: samples go to it, not to the queue
   bool watch_liveliness_ = false;  // kLiveStream readers only
+  bool watch_matches_ = false;     // since WatchMatches()
   bool interrupted_ = false;
   std::mutex log_mu_;
   std::map<std::string, bool> logged_;

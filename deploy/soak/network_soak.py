@@ -159,6 +159,7 @@ def one_run(a, work, name, plan=None, loss=None):
 
 def report(run, clean):
     env = run["envsim"] or {}
+    learner = run["learner"] or {}
     episodes = len(run["metrics"])
     line = {"run": run["name"], "learner_exit": run["learner_exit"], "episodes": episodes,
             "episode_numbers_in_order": [int(r["episode"]) for r in run["metrics"]] == list(range(episodes)),
@@ -168,6 +169,8 @@ def report(run, clean):
             "missed_actions": env.get("missed_actions"), "slots": env.get("slots"),
             "liveliness_failures": env.get("liveliness_failures"),
             "lost_liveliness": run["lost_liveliness"], "back": run["back"], "back_at": run["back_at"],
+            # Iterations the learner asked an envsim to run again (steps lost to a partition).
+            "repeated_iterations": learner.get("repeated_iterations"), "rollout_gaps": learner.get("rollout_gaps"),
             "alive_uavs_end_not_4": {r["episode"]: int(r["alive_uavs_end"]) for r in run["metrics"]
                                      if int(r["alive_uavs_end"]) != AGENTS},
             "faults": run["faults"],

@@ -16,6 +16,15 @@ same run without faults:
    iteration after that one on, the UAVs alive at each episode's end are
    the clean run's again. No episode lost or
    trained twice in either run.
+3. The learner cut off from every host for 2 s (past the 1 s participant
+   lease) while envsim runs an iteration: the rollout steps written
+   meanwhile are lost (the topic is volatile); the learner asks envsim to
+   run that iteration again, which gives the same rollout: the same numbers
+   as the clean run, byte for byte.
+4. envsim cut off from every host for 2 s: the learner has it repeat the
+   iteration, every actor's liveliness is lost once (their UAVs fail) and
+   every actor comes back once the cut heals; from the iteration after the
+   last return the UAVs alive are the clean run's again.
 
     network_faults_test.py BUILD_DIR SOURCE_DIR
 """
@@ -118,6 +127,52 @@ def cut_case(tmp):
           f"alive at each end are the clean run's ({len(later)} differ, from {later[:1]})")
 
 
+def learner_cut_case(tmp):
+    episodes = 48
+    # Once 16 episodes are written, that is as envsim runs the third
+    # iteration (commanded before the second update's last half).
+    code, clean, f = soak(os.path.join(tmp, "learner-cut"), "--episodes", str(episodes),
+                          "--cut", "learner:e16:2")
+    common("learner cut", code, clean, f, episodes)
+    cut = f["faults"][0]
+    check(cut["episodes_at_apply"] == 16 and cut["episodes_at_heal"] < episodes,
+          f"learner cut: during the run ({cut['episodes_at_apply']} episodes written at it, "
+          f"{cut['episodes_at_heal']} at the heal)")
+    check(f["repeated_iterations"] == 1 and clean["repeated_iterations"] == 0,
+          f"learner cut: envsim asked to repeat one iteration (faults {f['repeated_iterations']}, "
+          f"clean {clean['repeated_iterations']})")
+    check(f["episodes_differing_from_clean"] == 0 and f["updates_differing_from_clean"] == 0
+          and f["policy_equal_to_clean"], "learner cut: metrics, updates and policy equal to the clean run's")
+    check(f["missed_actions"] == 0 and f["liveliness_failures"] == 0,
+          f"learner cut: no slot missed, no UAV failed (missed {f['missed_actions']}, "
+          f"liveliness failures {f['liveliness_failures']})")
+
+
+def envsim_cut_case(tmp):
+    episodes = 240
+    code, clean, f = soak(os.path.join(tmp, "envsim-cut"), "--episodes", str(episodes),
+                          "--cut", "envsim:e16:2")
+    common("envsim cut", code, clean, f, episodes)
+    cut = f["faults"][0]
+    check(cut["episodes_at_apply"] == 16 and cut["episodes_at_heal"] < episodes - 2 * ENVS,
+          f"envsim cut: during the run, with time after the heal ({cut['episodes_at_apply']} written at "
+          f"it, {cut['episodes_at_heal']} at the heal)")
+    check(f["repeated_iterations"] == 1, f"envsim cut: envsim asked to repeat one iteration "
+          f"({f['repeated_iterations']})")
+    check(sorted(f["lost_liveliness"]) == ["0", "1", "2", "3"] and f["liveliness_failures"] == 4,
+          f"envsim cut: every actor's liveliness lost once ({f['lost_liveliness']})")
+    back = {k: e for k, e, _ in reversed(f["back_at"])}  # the first return of each
+    check(sorted(back) == [0, 1, 2, 3] and len(f["back_at"]) == 4
+          and all(e >= cut["episodes_at_heal"] for e in back.values()),
+          f"envsim cut: every actor back once, after the heal ({f['back_at']}; "
+          f"{cut['episodes_at_heal']} written at the heal)")
+    settled = max(back.values()) + ENVS if len(back) == 4 else episodes
+    later = [e for e in range(settled, episodes) if alive(f, e) != alive(clean, e)]
+    check(settled < episodes and later == [],
+          f"envsim cut: from episode {settled} (the iteration after the last return) to {episodes - 1} "
+          f"the UAVs alive at each end are the clean run's ({len(later)} differ, from {later[:1]})")
+
+
 def alive(run, episode):
     return int(run["alive_uavs_end_not_4"].get(str(episode), 4))
 
@@ -129,6 +184,8 @@ def main():
     with tempfile.TemporaryDirectory(prefix="tag_netfaults.") as tmp:
         loss_case(tmp)
         cut_case(tmp)
+        learner_cut_case(tmp)
+        envsim_cut_case(tmp)
     print(f"{'0' if failures else '1'} passed, {len(failures)} failed")
     return 1 if failures else 0
 

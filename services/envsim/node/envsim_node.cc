@@ -352,10 +352,19 @@ uint64_t EnvSimNode::CollectActions(const IterationRequest& req, int t, int outs
       Clock::now(), std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
                         t == 0 ? opt_.first_slot_timeout_s : opt_.action_timeout_s)));
   auto next_resend = Clock::now() + kResendInterval;
+  if (outstanding == 0) {
+    // No UAV serves, so no answer is awaited; but an actor that comes back
+    // (after a partition, every actor at once) answers its probe, and must
+    // be heard: its UAV serves from the next iteration.
+    uint64_t version = 0;
+    for (const dds::Sample& sample : action_reader_->TakeAtLeast(0, Clock::duration::zero()))
+      AcceptActions(sample, req, t, x->waiting, rec, &version);
+    return oldest_version;
+  }
   while (outstanding > 0 && !stop_) {
     const auto now = Clock::now();
     if (deadline.Passed(now)) break;
-    if (req.training && SupersededBy(req.learner_instance)) return oldest_version;
+    if (req.training && SupersededBy(req)) return oldest_version;
     if (now >= next_resend) {
       // The first exchange after a peer's death was seen to vanish without
       // a trace; asking again is harmless (an actor's answer to a slot is
@@ -462,6 +471,7 @@ void EnvSimNode::EncodeRolloutStep(const IterationRequest& req, int t, const rol
   out->set_slot(t);
   out->set_policy_version(policy_version);
   out->set_learner_instance(req.learner_instance);
+  out->set_attempt(req.attempt);
   rollout::EncodeStep(rec, final, out);
 }
 
@@ -479,18 +489,19 @@ StatusOr<EnvSimNode::IterationResult> EnvSimNode::RunIteration(const IterationRe
   bool step_pending = false;  // step_msg holds a slot not yet sent
   for (int t = 0; t < T; ++t) {
     if (stop_) return result;
-    if (req.training && SupersededBy(req.learner_instance)) {
+    if (req.training && SupersededBy(req)) {
       result.superseded = true;
       return result;
     }
-    InjectDueFaults(req.base_episode, t);
+    // A repeat does not kill or restart an actor again: its faults happened.
+    if (req.attempt == 0) InjectDueFaults(req.base_episode, t);
     ReplaceWedgedActors(t);
     DrainLiveliness(nullptr);
     CaptureState(*venv_, rec);
     const auto published = Clock::now();
     const int outstanding = PublishObservations(req, t, rec, &x);
     const uint64_t oldest_version = CollectActions(req, t, outstanding, published, &x, &rec);
-    if (req.training && HeldCommandSupersedes(req.learner_instance)) {  // while it waited
+    if (req.training && HeldCommandSupersedes(req)) {  // while it waited
       result.superseded = true;
       return result;
     }
@@ -607,19 +618,33 @@ std::optional<msg::Control> EnvSimNode::NextCommand(std::chrono::milliseconds wa
   return held;
 }
 
-bool EnvSimNode::SupersededBy(uint64_t instance) {
-  // A command of this learner start mid-iteration is a repeat (the next
-  // iteration's comes after this one's rollout), which Run skips as already
-  // run: a newer one replaces it. A shutdown is kept.
-  const bool replaceable = !next_command_ || (next_command_->learner_instance() == instance &&
-                                              next_command_->command() != msg::Control::SHUTDOWN);
+bool EnvSimNode::SupersededBy(const IterationRequest& req) {
+  // A command of this learner start mid-iteration is the same command again
+  // (the next iteration's comes after this one's rollout), which Run skips
+  // as already run, or a repeat of this iteration: a newer one replaces it.
+  // A shutdown, or another start's command, is kept.
+  const bool replaceable =
+      !next_command_ || (next_command_->learner_instance() == req.learner_instance &&
+                         next_command_->command() != msg::Control::SHUTDOWN &&
+                         !HeldCommandSupersedes(req));
   if (replaceable)
     if (std::optional<msg::Control> c = TakeCommand(std::chrono::milliseconds(0))) next_command_ = c;
-  return HeldCommandSupersedes(instance);
+  return HeldCommandSupersedes(req);
 }
 
-bool EnvSimNode::HeldCommandSupersedes(uint64_t instance) const {
-  return next_command_ && next_command_->learner_instance() != instance;
+bool EnvSimNode::HeldCommandSupersedes(const IterationRequest& req) const {
+  if (!next_command_) return false;
+  return next_command_->learner_instance() != req.learner_instance ||
+         IsRepeatForMe(*next_command_, req.learner_instance, req.iteration, req.attempt);
+}
+
+bool EnvSimNode::IsRepeatForMe(const msg::Control& c, uint64_t instance, uint64_t iteration,
+                               uint32_t attempt) const {
+  const auto& listed = c.repeat_envsims();
+  return c.command() == msg::Control::RUN_ITERATION && c.learner_instance() == instance &&
+         c.iteration() == iteration && c.attempt() > attempt &&
+         std::find(listed.begin(), listed.end(), static_cast<uint32_t>(opt_.envsim_id)) !=
+             listed.end();
 }
 
 Status EnvSimNode::Run() {
@@ -627,6 +652,7 @@ Status EnvSimNode::Run() {
   spdlog::info("envsim {}: {} environments, waiting for the learner", opt_.envsim_id,
                venv_->size());
   int64_t last_iteration = -1;
+  uint32_t last_attempt = 0;  // of last_iteration's latest run here
   uint64_t last_instance = 0;
   while (!stop_) {
     std::optional<msg::Control> next = NextCommand(std::chrono::milliseconds(50));
@@ -648,7 +674,17 @@ Status EnvSimNode::Run() {
       last_instance = c.learner_instance();
       last_iteration = -1;
     }
-    if (static_cast<int64_t>(c.iteration()) <= last_iteration) continue;  // already ran
+    // Already ran (the same command again), unless the learner asks this
+    // envsim to repeat it. An envsim that has not run it yet runs a repeat
+    // meant for another, as the iteration's command.
+    const bool repeat = last_iteration >= 0 &&
+                        IsRepeatForMe(c, last_instance, static_cast<uint64_t>(last_iteration),
+                                      last_attempt);
+    if (static_cast<int64_t>(c.iteration()) <= last_iteration && !repeat) continue;
+    if (repeat)
+      spdlog::warn("envsim {}: the learner asks for iteration {} again (attempt {}): it lost part "
+                   "of this envsim's rollout",
+                   opt_.envsim_id, c.iteration(), c.attempt());
     const auto t_start = Clock::now();
     const uint64_t missed_before = counters_.missed_actions;
     IterationRequest req;
@@ -660,9 +696,16 @@ Status EnvSimNode::Run() {
     req.phase = *phase;
     req.greedy = c.greedy();
     req.learner_instance = c.learner_instance();
+    req.attempt = c.attempt();
     req.training = true;
     StatusOr<IterationResult> it = RunIteration(req);
     if (!it.ok()) return it.status();
+    if (it->superseded && next_command_ &&
+        next_command_->learner_instance() == c.learner_instance()) {
+      spdlog::warn("envsim {}: iteration {} cut off: the learner asks for it again", opt_.envsim_id,
+                   c.iteration());
+      continue;  // the repeat runs next
+    }
     if (it->superseded) {
       spdlog::warn("envsim {}: iteration {} of learner start {:x} cut off: start {:x} commands "
                    "now (the actors follow its weights)",
@@ -674,6 +717,7 @@ Status EnvSimNode::Run() {
                  c.iteration(), std::chrono::duration<double>(Clock::now() - t_start).count(),
                  counters_.missed_actions - missed_before);
     last_iteration = static_cast<int64_t>(c.iteration());
+    last_attempt = c.attempt();
   }
   return Status::Ok();
 }

@@ -149,6 +149,7 @@ class EnvSimNode {
     MobilityPhase phase = MobilityPhase::kStandard;
     bool greedy = false;              // actors choose the argmax (evaluation)
     uint64_t learner_instance = 0;    // echoed in every rollout step
+    uint32_t attempt = 0;             // of the command (a repeat: > 0), echoed too
     bool training = false;            // the final step (bootstrap + metrics) goes to the learner
   };
   struct IterationResult {
@@ -212,12 +213,17 @@ class EnvSimNode {
   // else one taken from the control topic within `wait`.
   std::optional<msg::Control> NextCommand(std::chrono::milliseconds wait);
   std::optional<msg::Control> TakeCommand(std::chrono::milliseconds wait);  // decoded, or none
-  // During a training iteration of `instance`: has a command of another
-  // learner start (restarted, resumed, a standby's) arrived? The actors
-  // follow that learner's weights and refuse the old one's observations, so
-  // the iteration cannot finish; the command is held for Run.
-  bool SupersededBy(uint64_t instance);
-  bool HeldCommandSupersedes(uint64_t instance) const;  // without taking anything
+  // During the training iteration `req`: has a command of another learner
+  // start (restarted, resumed, a standby's) arrived? The actors follow that
+  // learner's weights and refuse the old one's observations, so the
+  // iteration cannot finish. Or this learner's repeat of the iteration for
+  // this envsim (it lost part of the rollout)? The command is held for Run.
+  bool SupersededBy(const IterationRequest& req);
+  bool HeldCommandSupersedes(const IterationRequest& req) const;  // without taking anything
+  // `c` asks this envsim to run `iteration` of `instance` again (a repeat
+  // later than `attempt`, this envsim listed).
+  bool IsRepeatForMe(const msg::Control& c, uint64_t instance, uint64_t iteration,
+                     uint32_t attempt) const;
   // Agent k has no live actor: its UAV fails in every environment, and in
   // this slot's record (`rec`, if given) too.
   void FailAgent(int k, rollout::StepRecord* rec);

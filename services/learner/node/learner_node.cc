@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <map>
 #include <random>
+#include <set>
 #include <thread>
 
 #include "common/dds/topics.h"
@@ -47,6 +49,7 @@ Status LearnerNode::Activate() {
   control_writer_ = dds_.Writer(topics::kControl, dds::QosKind::kLatched, strength);
   progress_writer_ = dds_.Writer(topics::kProgress, dds::QosKind::kLatched, strength);
   rollout_reader_ = dds_.Reader(topics::kRollout, dds::QosKind::kStream);
+  rollout_reader_->WatchMatches();  // a rollout writer matched again: steps lost (Run)
   if (!policy_writer_ || !control_writer_ || !progress_writer_ || !rollout_reader_)
     return Status::Error("cannot create the learner's DDS readers and writers");
   if (session_->resumed()) {
@@ -130,16 +133,21 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
   // policy is out (minimum version = the new weights), the critic still
   // learning; asynchronous runs send the next one as soon as a rollout is
   // complete, before updating on it.
+  msg::Control command;  // the latest iteration command, as sent (a resend repeats it)
   auto send_iteration = [&](uint64_t iteration, int64_t first) {
-    msg::Control c;
-    c.set_command(msg::Control::RUN_ITERATION);
-    c.set_iteration(iteration);
-    c.set_policy_version(opt_.async ? 0 : session_->policy_version());
-    c.set_first_episode(first);
-    c.set_phase(PhaseName(PhaseForEpisode(first, opt_.sim.phase)));
-    c.set_learner_instance(instance_);
-    control_writer_->Write(0, c);
+    command.Clear();
+    command.set_command(msg::Control::RUN_ITERATION);
+    command.set_iteration(iteration);
+    command.set_policy_version(opt_.async ? 0 : session_->policy_version());
+    command.set_first_episode(first);
+    command.set_phase(PhaseName(PhaseForEpisode(first, opt_.sim.phase)));
+    command.set_learner_instance(instance_);
+    control_writer_->Write(0, command);
   };
+  // Which envsim each rollout writer is, and the writers whose match was
+  // lost (a partition past the lease, or a death): kept across iterations.
+  std::map<uint64_t, int> writer_envsim;
+  std::set<uint64_t> lost_writers;
   const int64_t episodes = opt_.session.episodes;
   bool next_sent = false;
   while (session_->episodes_done() < episodes && !stop_) {
@@ -156,8 +164,41 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
     uint64_t oldest_version = version;  // async: the oldest weights that acted
     auto last_step = Clock::now(), last_sent = Clock::now();
     bool any_step = false;
+    // A partition longer than the DDS lease drops the rollout steps an envsim
+    // writes meanwhile (the topic is volatile): seen as a gap in its slots,
+    // or as its writer matching again before its final step came. It is
+    // then asked to run the iteration again from slot 0 (the same seeds, the
+    // same weights, the actors' same answers: the same rollout), and its
+    // steps of the run given up are ignored.
+    std::vector<uint32_t> attempt_of(N, 0);      // the run of each envsim's rollout taken
+    std::vector<bool> repeat_asked(N, false);    // asked; its slot 0 not seen yet
+    std::vector<bool> final_seen(N, false);
+    uint32_t attempts = 0;
+    auto ask_repeat = [&](int id, const char* why) {
+      if (repeat_asked[id] || final_seen[id]) return;
+      repeat_asked[id] = true;
+      attempt_of[id] = ++attempts;
+      rows_seen[id] = 0;
+      command.set_attempt(attempts);
+      command.clear_repeat_envsims();
+      for (int j = 0; j < N; ++j)
+        if (repeat_asked[j]) command.add_repeat_envsims(static_cast<uint32_t>(j));
+      control_writer_->Write(0, command);
+      ++repeated_iterations_;
+      spdlog::warn("learner: {} of envsim {} in iteration {}: asking it to run the iteration "
+                   "again (attempt {})",
+                   why, id, iteration, attempts);
+    };
     while (finals < N && !stop_) {
       auto s = rollout_reader_->Take(std::chrono::milliseconds(100));
+      for (const dds::LivelinessEvent& ev : rollout_reader_->TakeMatches()) {
+        const auto w = writer_envsim.find(ev.writer);
+        if (w == writer_envsim.end()) continue;  // never heard: nothing of it to lose
+        if (!ev.alive)
+          lost_writers.insert(ev.writer);
+        else if (lost_writers.erase(ev.writer))
+          ask_repeat(w->second, "the rollout writer matched again (after a partition?)");
+      }
       if (!s && !any_step && Clock::now() - last_sent > kResendAfter) {
         // Nothing of this iteration yet: the weights and the command again.
         // A restarted learner's first ones may have been dropped by the
@@ -165,7 +206,7 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
         // the topics (exclusive ownership, equal strength); the readers
         // take a repeat once (same version, same iteration).
         PublishPolicy();
-        send_iteration(iteration, session_->episodes_done());
+        control_writer_->Write(0, command);
         last_sent = Clock::now();
         ++resent_commands_;
       }
@@ -199,18 +240,33 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
       }
       // A late step of an old iteration, or one made for a learner before a restart.
       if (step.iteration() != iteration || step.learner_instance() != instance_) continue;
-      if (!final && step.slot() == 0 && rows_seen[id] > 0 && rows[id].empty()) {
+      writer_envsim[s->writer] = id;
+      if (step.attempt() < attempt_of[id] || final_seen[id]) continue;  // of a run given up, or a duplicate
+      if (step.attempt() > attempt_of[id]) {
+        // A run of a repeat meant for another envsim (this one had not run
+        // the iteration yet: restarted, or its command came late).
+        attempt_of[id] = step.attempt();
+        rows_seen[id] = 0;
+      }
+      if (!final && step.slot() == 0 && rows_seen[id] > 0) {
         // The envsim restarted and runs this iteration again from its start:
         // its rows so far are replaced as they come.
         spdlog::warn("learner: envsim {} restarted iteration {}; taking its rollout anew", id,
                      iteration);
         rows_seen[id] = 0;
       }
-      if (step.slot() != static_cast<uint32_t>(final ? T : rows_seen[id])) {
+      const uint32_t expected = final ? T : rows_seen[id];
+      if (step.slot() > expected || (final && rows_seen[id] < T)) {
+        ++rollout_gaps_;
+        ask_repeat(id, "a gap in the rollout steps");
+        continue;
+      }
+      if (step.slot() != expected) {
         ++dropped_steps_;
         rollout_reader_->DropBadContent("rollout step out of order");
         continue;
       }
+      repeat_asked[id] = false;
       rollout::FillStep(step, &rec);
       last_step = Clock::now();
       any_step = true;
@@ -226,6 +282,7 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
       ++rows_seen[id];
       if (final) {
         for (const auto& m : step.episodes()) rows[id].push_back(rollout::DecodeEpisode(m));
+        final_seen[id] = true;
         ++finals;
       }
     }

@@ -76,6 +76,10 @@ class LearnerNode {
   // Times the weights and the iteration's command went out again (nothing
   // of the iteration came for kResendAfter).
   uint64_t resent_commands() const { return resent_commands_; }
+  // Iterations an envsim was asked to run again (part of its rollout lost
+  // to a partition), and the gaps in rollout steps that were seen.
+  uint64_t repeated_iterations() const { return repeated_iterations_; }
+  uint64_t rollout_gaps() const { return rollout_gaps_; }
   // Where this start began: the episode of the checkpoint it resumed from
   // (-1: a fresh run), and the episodes done now.
   int64_t resumed_at_episode() const { return resumed_at_episode_; }
@@ -99,6 +103,7 @@ class LearnerNode {
   std::unique_ptr<dds::EnvelopeReader> rollout_reader_;
   std::unique_ptr<dds::EnvelopeReader> standby_control_reader_;  // the active learner's commands
   uint64_t dropped_steps_ = 0, stale_slots_ = 0, resent_commands_ = 0;
+  uint64_t repeated_iterations_ = 0, rollout_gaps_ = 0;
   static constexpr std::chrono::seconds kResendAfter{1};
   uint64_t instance_ = 0;  // random per start (Control.learner_instance)
   int64_t resumed_at_episode_ = -1;

@@ -111,6 +111,8 @@ int main(int argc, char** argv) {
   summary["dropped_rollout_steps"] = node.dropped_steps();
   summary["stale_slots"] = node.stale_slots();
   summary["resent_commands"] = node.resent_commands();
+  summary["repeated_iterations"] = node.repeated_iterations();
+  summary["rollout_gaps"] = node.rollout_gaps();
   summary["error"] = s.ok() ? "" : s.message();
   node.AddDropsTo(&summary);
   if (tag::Status w = summary.Write(summary_path); !w.ok()) spdlog::error("learner: {}", w.message());
