@@ -26,7 +26,7 @@ same run without faults:
    every actor comes back once the cut heals; from the iteration after the
    last return the UAVs alive are the clean run's again.
 
-    network_faults_test.py BUILD_DIR SOURCE_DIR
+    network_faults_test.py BUILD_DIR SOURCE_DIR [CASE...]   (loss, cuts, learner-cut, envsim-cut; all by default)
 """
 import json
 import os
@@ -35,6 +35,7 @@ import sys
 import tempfile
 
 BUILD, SRC = (os.path.abspath(x) for x in sys.argv[1:3])
+CASES = sys.argv[3:]
 ENVS = 8
 failures = []
 
@@ -47,7 +48,9 @@ def check(cond, what):
 
 def soak(out, *args):
     done = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "deploy", "soak", "network_soak.py"),
-                           "--bin-dir", BUILD, "--envs", str(ENVS), "--out", out, *args],
+                           "--bin-dir", BUILD, "--envs", str(ENVS), "--out", out,
+                           # A stall is a failure within minutes (its learner exit is None).
+                           "--timeout", "300", *args],
                           text=True, capture_output=True, timeout=1200)
     path = os.path.join(out, "summary.json")
     if not os.path.isfile(path):
@@ -182,10 +185,12 @@ def main():
         print("network_faults_test: needs root (ip netns, iptables)")
         return 1
     with tempfile.TemporaryDirectory(prefix="tag_netfaults.") as tmp:
-        loss_case(tmp)
-        cut_case(tmp)
-        learner_cut_case(tmp)
-        envsim_cut_case(tmp)
+        cases = {"loss": loss_case, "cuts": cut_case, "learner-cut": learner_cut_case,
+                 "envsim-cut": envsim_cut_case}
+        for name in CASES or cases:
+            if name not in cases:
+                raise SystemExit(f"network_faults_test: no case '{name}' (cases: {', '.join(cases)})")
+            cases[name](tmp)
     print(f"{'0' if failures else '1'} passed, {len(failures)} failed")
     return 1 if failures else 0
 
