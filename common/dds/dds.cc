@@ -409,19 +409,24 @@ fdds::DataWriterQos WriterQos(QosKind kind, double lease_s, uint32_t ownership_s
     // lease), never at the 0.5 s writer lease; asserted by the actor itself,
     // it lapses one lease after the process stops.
     q.liveliness().kind = fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
-    q.liveliness().announcement_period = Duration_t(lease_s * 0.3);
+    // Ten announcements a lease: a live actor is declared dead only if all
+    // ten are lost (at 20 % loss, 0.2^10); with three (0.3 of the lease)
+    // two live actors were lost in 16 episodes at 20 % loss.
+    q.liveliness().announcement_period = Duration_t(lease_s * 0.1);
   }
   // A lost datagram of a lone sample (a slot's observation) is only noticed
-  // at the writer's next heartbeat: 3 s by default, 50 ms here.
-  q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0.05);
+  // at the writer's next heartbeat: 3 s by default, 5 ms here (a slot's
+  // round trip is about 0.3 ms). Under 5 % loss on every link a run took
+  // 5.9x its time without loss at 50 ms, 2.1x at 5 ms (docs/benchmarks.md).
+  q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0.005);
   // After sending a sample, a writer ignores the reader's NACKs of it for
   // this long (the sample may still be on its way).  With Fast DDS's default,
   // 0, the timer that ends it was armed, and the event thread woken, by
   // every sample to every reader; it then fought the writing thread for the
   // writer's lock: envsim made 17.8 context switches a slot, 4.2 since.
-  // With 50 ms one arming covers the samples of 50 ms, and a lost sample is
-  // still sent again within about two heartbeats (dds_repair_test).
-  q.reliable_writer_qos().times.nackSupressionDuration = Duration_t(0.05);
+  // With 5 ms one arming covers the samples of 5 ms (several slots), and a
+  // lost sample is sent again within about two heartbeats (dds_repair_test).
+  q.reliable_writer_qos().times.nackSupressionDuration = Duration_t(0.005);
   return q;
 }
 

@@ -40,9 +40,12 @@
         </userTransports>
         <builtin>
           <discovery_config>
-            <!-- A dead process is unmatched within about a second. -->
+            <!-- A dead process is unmatched within about a second; ten
+                 announcements a lease, so that a live one is dropped only
+                 if all ten are lost (at 20 % loss four a lease dropped live
+                 actors). -->
             <leaseDuration><sec>1</sec></leaseDuration>
-            <leaseAnnouncement><sec>0</sec><nanosec>250000000</nanosec></leaseAnnouncement>
+            <leaseAnnouncement><sec>0</sec><nanosec>100000000</nanosec></leaseAnnouncement>
           </discovery_config>
           <initialPeersList>
             <locator><udpv4><address>127.0.0.1</address></udpv4></locator>

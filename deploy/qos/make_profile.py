@@ -36,7 +36,7 @@ HEADER = """<?xml version="1.0" encoding="UTF-8" ?>
         <builtin>
           <discovery_config>
 {discovery}            <leaseDuration><sec>1</sec></leaseDuration>
-            <leaseAnnouncement><sec>0</sec><nanosec>250000000</nanosec></leaseAnnouncement>
+            <leaseAnnouncement><sec>0</sec><nanosec>100000000</nanosec></leaseAnnouncement>
           </discovery_config>
 {peers}        </builtin>
       </rtps>

@@ -159,11 +159,11 @@ TEST_F(DdsHelpersTest, LatchedTopicsHearTheStrongestLiveWriterOfAKeyOnly) {
 }
 
 // The freeze watch: the limit from the profile (deploy/qos/local.xml: lease
-// 1 s, announcements every 0.25 s: 0.75 s), nothing while the process runs
+// 1 s, announcements every 0.1 s: 0.9 s), nothing while the process runs
 // (the control), one call once the whole process was SIGSTOPped 1.2 s by a
 // child of its own.
 TEST_F(DdsHelpersTest, AFreezeLongerThanTheLeaseLessAnAnnouncementIsSeenOnce) {
-  EXPECT_EQ(dds_.freeze_limit(), std::chrono::milliseconds(750));
+  EXPECT_EQ(dds_.freeze_limit(), std::chrono::milliseconds(900));
   std::atomic<int> calls{0};
   dds_.WatchForFreezes([&calls] { ++calls; });
   std::this_thread::sleep_for(std::chrono::milliseconds(1200));

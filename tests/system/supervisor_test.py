@@ -214,7 +214,7 @@ class SupervisorTest(unittest.TestCase):
                          {name: ["exit status 3"]})
         with open(os.path.join(run, "logs", log)) as f:
             self.assertRegex(f.read(), r"this process was frozen for 1[5-9]\d\d ms, longer than "
-                                       r"the 750 ms the other participants wait")
+                                       r"the 900 ms the other participants wait")
 
     def test_a_frozen_envsim_restarts_itself_and_the_run_equals_one_without_a_death(self):
         code, out, run = self.run_and_kill("envsim-frozen", "envsim_node", freeze_s=1.5)
