@@ -203,7 +203,9 @@ void ActorNode::Tick() {
   // asserted on its alive topic, every kAssertEvery.  A handler stuck for
   // kHungAfter stops the assertions: a hung answer path is a node failure,
   // as a dead process is.
-  constexpr auto kAssertEvery = std::chrono::milliseconds(100);
+  // Ten assertions a 0.5 s lease: at 20 % loss on every link, with five,
+  // all of a lease's were lost about once in 32 episodes (a live UAV failed).
+  constexpr auto kAssertEvery = std::chrono::milliseconds(50);
   constexpr auto kHungAfter = std::chrono::milliseconds(200);
   const auto now = Clock::now();
   if (now < next_assert_) return;

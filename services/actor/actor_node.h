@@ -12,7 +12,7 @@
 // training an observation names the minimum policy version: the actor
 // answers only once it runs at least that version.  Its UAV's liveliness
 // has a writer of its own (tag/v1/actor/alive/<agent>, MANUAL_BY_TOPIC, no
-// samples): the main thread asserts it every 100 ms, unless a handler has
+// samples): the main thread asserts it every 50 ms, unless a handler has
 // been stuck for 200 ms.  So its death, or a hang, is a node failure to
 // envsim; the actions go on a plain reliable writer.
 // A process serves one UAV or several (actor --agents-range), each on a node

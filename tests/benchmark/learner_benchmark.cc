@@ -79,7 +79,7 @@ void BM_MlpCriticStep(benchmark::State& s) { CriticStep(s, "mlp"); }
 BENCHMARK(BM_TagCriticStep)->Args({256, 64})->Args({256, 32})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MlpCriticStep)->Args({256, 0})->Unit(benchmark::kMicrosecond);
 
-void PpoUpdate(benchmark::State& state, const std::string& actor) {
+void PpoUpdate(benchmark::State& state, ActorArch actor) {
   UseOneThread();
   const int e = state.range(0);
   const CriticArch kind = state.range(1) ? CriticArch::kTag : CriticArch::kMlp;
@@ -115,8 +115,8 @@ void PpoUpdate(benchmark::State& state, const std::string& actor) {
   for (auto _ : state) benchmark::DoNotOptimize(learner.Update(r, 0.0));
   state.SetItemsProcessed(state.iterations() * e);  // items/s = episodes updated per second
 }
-void BM_PpoUpdate(benchmark::State& state) { PpoUpdate(state, "mlp"); }
-void BM_PpoUpdateAttention(benchmark::State& state) { PpoUpdate(state, "attention"); }
+void BM_PpoUpdate(benchmark::State& state) { PpoUpdate(state, ActorArch::kMlp); }
+void BM_PpoUpdateAttention(benchmark::State& state) { PpoUpdate(state, ActorArch::kAttention); }
 // Args: E, critic (1 tag, 0 mlp), critic_hidden, engine (2 eigen on two threads,
 // 1 eigen, 0 libtorch).
 BENCHMARK(BM_PpoUpdateAttention)

@@ -6,6 +6,9 @@ same run without faults:
 1. 5 % loss on every link, the whole run: the same numbers byte for byte
    (metrics.csv and train.csv but their clocks, policy.tagw), no slot
    missed, no UAV failed; only slower.
+   At 20 % loss (16 episodes) the same holds: DDS repairs within about
+   10 ms (5 ms heartbeats), and an actor's liveliness, asserted ten times
+   a lease, is never lost in full, so no live UAV fails.
 2. Two cuts: actor 2's host for 0.3 s (shorter than the 0.5 s liveliness
    lease), then actor 1's for 2 s (longer). The short one changes nothing:
    every episode written before the long cut equals the clean run's, no
@@ -26,7 +29,7 @@ same run without faults:
    every actor comes back once the cut heals; from the iteration after the
    last return the UAVs alive are the clean run's again.
 
-    network_faults_test.py BUILD_DIR SOURCE_DIR [CASE...]   (loss, cuts, learner-cut, envsim-cut; all by default)
+    network_faults_test.py BUILD_DIR SOURCE_DIR [CASE...]   (loss, loss20, cuts, learner-cut, envsim-cut; all by default)
 """
 import json
 import os
@@ -82,6 +85,18 @@ def loss_case(tmp):
     print(f"     5 % loss: {f['slowdown_vs_clean']}x the clean run's time, round trip p50 "
           f"{f['round_trip_ms']['p50']} ms p99 {f['round_trip_ms']['p99']} ms "
           f"(clean {clean['round_trip_ms']['p50']} / {clean['round_trip_ms']['p99']})", flush=True)
+
+
+def loss20_case(tmp):
+    code, clean, f = soak(os.path.join(tmp, "loss20"), "--episodes", "16", "--loss", "0.2")
+    common("20 % loss", code, clean, f, 16)
+    check(f["episodes_differing_from_clean"] == 0 and f["updates_differing_from_clean"] == 0
+          and f["policy_equal_to_clean"], "20 % loss: metrics, updates and policy equal to the clean run's")
+    check(f["missed_actions"] == 0 and f["liveliness_failures"] == 0,
+          f"20 % loss: no slot missed, no live UAV failed (missed {f['missed_actions']}, "
+          f"liveliness failures {f['liveliness_failures']})")
+    print(f"     20 % loss: {f['slowdown_vs_clean']}x the clean run's time, round trip p50 "
+          f"{f['round_trip_ms']['p50']} ms p99 {f['round_trip_ms']['p99']} ms", flush=True)
 
 
 def cut_case(tmp):
@@ -185,7 +200,7 @@ def main():
         print("network_faults_test: needs root (ip netns, iptables)")
         return 1
     with tempfile.TemporaryDirectory(prefix="tag_netfaults.") as tmp:
-        cases = {"loss": loss_case, "cuts": cut_case, "learner-cut": learner_cut_case,
+        cases = {"loss": loss_case, "loss20": loss20_case, "cuts": cut_case, "learner-cut": learner_cut_case,
                  "envsim-cut": envsim_cut_case}
         for name in CASES or cases:
             if name not in cases:

@@ -183,7 +183,8 @@ MappoLearner::MappoLearner(const PpoConfig& cfg, int obs_dim, int num_actions, i
                            int slots, int neighbour_dim, int flat_dim, uint64_t seed)
     : cfg_(cfg), slots_(slots), rng_(seed) {
   torch::manual_seed(static_cast<int64_t>(seed));
-  StatusOr<PolicyArch> arch = PolicyArch::OfKind(cfg.actor, obs_dim, num_actions, cfg.actor_hidden);
+  StatusOr<PolicyArch> arch =
+      PolicyArch::OfKind(Name(cfg.actor), obs_dim, num_actions, cfg.actor_hidden);
   TORCH_CHECK(arch.ok(), arch.status().message());
   actor_ = ActorNet(*arch);
   if (cfg.critic == CriticArch::kTag) {

@@ -2,6 +2,11 @@
 
 namespace tag::learn {
 
+const EnumNames<ActorArch>& ActorArchNames() {
+  static const EnumNames<ActorArch> names{{ActorArch::kMlp, "mlp"},
+                                          {ActorArch::kAttention, "attention"}};
+  return names;
+}
 const EnumNames<CriticArch>& CriticArchNames() {
   static const EnumNames<CriticArch> names{{CriticArch::kTag, "tag"}, {CriticArch::kMlp, "mlp"}};
   return names;
@@ -36,6 +41,7 @@ std::string NameIn(const EnumNames<E>& names, E v) {
 }
 }  // namespace
 
+std::string Name(ActorArch v) { return NameIn(ActorArchNames(), v); }
 std::string Name(CriticArch v) { return NameIn(CriticArchNames(), v); }
 std::string Name(CriticNeighbours v) { return NameIn(CriticNeighboursNames(), v); }
 std::string Name(CriticPool v) { return NameIn(CriticPoolNames(), v); }
@@ -62,7 +68,7 @@ ConfigSchema PpoConfigSchema(PpoConfig& c) {
             "permutation-invariant, so this changes nothing but the draw)");
   s.AddBool("ros_actor", &c.ros_actor,
             "ROS of the present neighbour slots of the actor's observations in PPO minibatches");
-  s.AddEnum("actor", &c.actor, {"mlp", "attention"},
+  s.AddEnum("actor", &c.actor, ActorArchNames(),
             "mlp: the shared MLP; attention: masked attention pools the neighbour slots");
   s.AddBool("ego_skip", &c.ego_skip, "TA-GAT fusion keeps the ego skip W_self h_k");
   s.AddEnum("critic_neighbours", &c.critic_neighbours, CriticNeighboursNames(),

@@ -15,6 +15,7 @@ namespace tag::learn {
 
 // The switches of PpoConfig: values in code, names in YAML, `--ppo key=name`
 // and config.yaml (their tables below; Name() gives a value's).
+enum class ActorArch { kMlp, kAttention };         // the shared MLP, or masked attention over neighbour slots
 enum class CriticArch { kTag, kMlp };                // TA-GAT (TAG-MAPPO) or the MLP critic (MLP-MAPPO)
 enum class CriticNeighbours { kAll, kInRange };      // TA-GAT attends to every active node, or within R_comm
 enum class CriticPool { kAttention, kMean };         // TA-GAT pools its neighbours by attention, or by the mean
@@ -23,11 +24,13 @@ enum class UpdateEngine { kEigen, kLibTorch };       // the update's backward pa
 
 template <typename E>
 using EnumNames = std::vector<std::pair<E, std::string>>;
+const EnumNames<ActorArch>& ActorArchNames();        // mlp, attention (PolicyArch::OfKind's kinds)
 const EnumNames<CriticArch>& CriticArchNames();      // tag, mlp
 const EnumNames<CriticNeighbours>& CriticNeighboursNames();  // all, in_range
 const EnumNames<CriticPool>& CriticPoolNames();      // attention, mean
 const EnumNames<CriticState>& CriticStateNames();    // global, agent_specific
 const EnumNames<UpdateEngine>& UpdateEngineNames();  // eigen, libtorch
+std::string Name(ActorArch v);
 std::string Name(CriticArch v);
 std::string Name(CriticNeighbours v);
 std::string Name(CriticPool v);
@@ -53,7 +56,7 @@ struct PpoConfig {
   bool value_norm = true;
   bool ros = true;                 // Random Observation Shuffling of the critic's slots (TA-GAT)
   bool ros_actor = false;          // ROS of the present neighbour slots of the actor's input
-  std::string actor = "mlp";       // mlp (the paper's architecture section) or attention
+  ActorArch actor = ActorArch::kMlp;  // mlp (the paper's architecture section) or attention
   bool ego_skip = true;            // TA-GAT fusion [W_self h_k || c]; false: c alone (ablation)
   CriticNeighbours critic_neighbours = CriticNeighbours::kAll;  // V(t)\{k}, or within R_comm
   // The attribution study's critic variants (docs/results/attribution-*):

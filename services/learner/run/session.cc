@@ -78,7 +78,7 @@ StatusOr<std::unique_ptr<TrainingSession>> TrainingSession::Open(const SessionOp
   m.opt = opt;
   m.ppo = ppo;
   const int K = spec.num_agents;
-  if (Status s = PolicyArch::OfKind(ppo.actor, spec.obs_dim, spec.num_actions).status(); !s.ok())
+  if (Status s = PolicyArch::OfKind(Name(ppo.actor), spec.obs_dim, spec.num_actions).status(); !s.ok())
     return Status::Error("ppo.actor: " + s.message());
   m.learner = std::make_unique<MappoLearner>(
       ppo, spec.obs_dim, spec.num_actions, EgoDim(K, spec.obs_dim, spec.state_dim),

@@ -269,8 +269,10 @@ std::vector<torch::Tensor> Params(MappoLearner& m) {
 // passes share nothing, so one thread and two give the same weights, bit for
 // bit, after several updates.
 TEST(EigenBackpropTest, TwoUpdateThreadsGiveTheSameWeightsAsOne) {
-  for (const auto& [critic, actor] : std::vector<std::pair<CriticArch, std::string>>{
-           {CriticArch::kTag, "mlp"}, {CriticArch::kMlp, "mlp"}, {CriticArch::kTag, "attention"}}) {
+  for (const auto& [critic, actor] : std::vector<std::pair<CriticArch, ActorArch>>{
+           {CriticArch::kTag, ActorArch::kMlp},
+           {CriticArch::kMlp, ActorArch::kMlp},
+           {CriticArch::kTag, ActorArch::kAttention}}) {
     std::vector<std::vector<torch::Tensor>> after;
     for (int threads : {1, 2}) {
       PpoConfig cfg;
@@ -381,7 +383,7 @@ TEST(EigenBackpropTest, TheEnginesMakeTheSameDraws) {
 TEST(EigenBackpropTest, TheEigenEngineTrainsTheAttentionActor) {
   for (const UpdateEngine engine : {UpdateEngine::kEigen, UpdateEngine::kLibTorch}) {
     PpoConfig cfg;
-    cfg.actor = "attention";
+    cfg.actor = ActorArch::kAttention;
     cfg.engine = engine;
     cfg.epochs = 2;
     cfg.minibatch = 64;
