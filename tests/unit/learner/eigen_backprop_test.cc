@@ -288,7 +288,7 @@ TEST(EigenBackpropTest, TwoUpdateThreadsGiveTheSameWeightsAsOne) {
     ASSERT_EQ(after[0].size(), after[1].size());
     for (size_t i = 0; i < after[0].size(); ++i)
       EXPECT_TRUE(torch::equal(after[0][i], after[1][i]))
-          << Name(critic) << " critic, " << actor << " actor, parameter " << i;
+          << Name(critic) << " critic, " << Name(actor) << " actor, parameter " << i;
   }
 }
 
