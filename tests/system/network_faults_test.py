@@ -145,20 +145,27 @@ def cut_case(tmp):
           f"alive at each end are the clean run's ({len(later)} differ, from {later[:1]})")
 
 
-def learner_cut_case(tmp):
-    episodes = 48
-    # Once 16 episodes are written, that is as envsim runs the third
-    # iteration (commanded before the second update's last half).
-    code, clean, f = soak(os.path.join(tmp, "learner-cut"), "--episodes", str(episodes),
-                          "--cut", "learner:e16:2")
-    common("learner cut", code, clean, f, episodes)
+def host_cut(tmp, host, episodes, room_after):
+    """`host` cut off from every other for 2 s once 16 episodes are written
+    (as envsim runs the third iteration, commanded before the second
+    update's last half): the common checks, the cut's timing, and one
+    iteration repeated. Returns the clean run, the faulty one and the cut."""
+    name = f"{host} cut"
+    code, clean, f = soak(os.path.join(tmp, f"{host}-cut"), "--episodes", str(episodes),
+                          "--cut", f"{host}:e16:2")
+    common(name, code, clean, f, episodes)
     cut = f["faults"][0]
-    check(cut["episodes_at_apply"] == 16 and cut["episodes_at_heal"] < episodes,
-          f"learner cut: during the run ({cut['episodes_at_apply']} episodes written at it, "
+    check(cut["episodes_at_apply"] == 16 and cut["episodes_at_heal"] < episodes - room_after,
+          f"{name}: during the run ({cut['episodes_at_apply']} episodes written at it, "
           f"{cut['episodes_at_heal']} at the heal)")
     check(f["repeated_iterations"] == 1 and clean["repeated_iterations"] == 0,
-          f"learner cut: envsim asked to repeat one iteration (faults {f['repeated_iterations']}, "
+          f"{name}: envsim asked to repeat one iteration (faults {f['repeated_iterations']}, "
           f"clean {clean['repeated_iterations']})")
+    return clean, f, cut
+
+
+def learner_cut_case(tmp):
+    _, f, _ = host_cut(tmp, "learner", 48, 0)
     check(f["episodes_differing_from_clean"] == 0 and f["updates_differing_from_clean"] == 0
           and f["policy_equal_to_clean"], "learner cut: metrics, updates and policy equal to the clean run's")
     check(f["missed_actions"] == 0 and f["liveliness_failures"] == 0,
@@ -168,15 +175,7 @@ def learner_cut_case(tmp):
 
 def envsim_cut_case(tmp):
     episodes = 240
-    code, clean, f = soak(os.path.join(tmp, "envsim-cut"), "--episodes", str(episodes),
-                          "--cut", "envsim:e16:2")
-    common("envsim cut", code, clean, f, episodes)
-    cut = f["faults"][0]
-    check(cut["episodes_at_apply"] == 16 and cut["episodes_at_heal"] < episodes - 2 * ENVS,
-          f"envsim cut: during the run, with time after the heal ({cut['episodes_at_apply']} written at "
-          f"it, {cut['episodes_at_heal']} at the heal)")
-    check(f["repeated_iterations"] == 1, f"envsim cut: envsim asked to repeat one iteration "
-          f"({f['repeated_iterations']})")
+    clean, f, cut = host_cut(tmp, "envsim", episodes, 2 * ENVS)  # time to settle after the heal
     check(sorted(f["lost_liveliness"]) == ["0", "1", "2", "3"] and f["liveliness_failures"] == 4,
           f"envsim cut: every actor's liveliness lost once ({f['lost_liveliness']})")
     back = {k: e for k, e, _ in reversed(f["back_at"])}  # the first return of each

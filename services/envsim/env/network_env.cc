@@ -98,7 +98,7 @@ void UavNetworkEnv::PlanFailure() {
   const int count = FailureCount(f, active_fleet_);
   // The draws for one failure are those of the first version (whether, then
   // when), so its runs stay the same bit for bit.
-  if (f.mode == "random") {
+  if (f.mode == FailureMode::kRandom) {
     std::bernoulli_distribution happens(f.probability);
     std::uniform_int_distribution<int> slot(f.earliest_slot, f.latest_slot);
     if (!happens(fail_rng_)) return;
@@ -107,7 +107,7 @@ void UavNetworkEnv::PlanFailure() {
       for (int i = 1; i < count; ++i) slots[i] = slot(fail_rng_);
     std::sort(slots.begin(), slots.end());
     for (int s : slots) failures_.push_back({s, -1, -1, false});
-  } else if (f.mode == "scheduled") {
+  } else if (f.mode == FailureMode::kScheduled) {
     // -1: drawn among the alive at the failure slot
     for (int i = 0; i < count; ++i) failures_.push_back({f.slot, f.uav, -1, false});
   }

@@ -22,7 +22,7 @@ StatusOr<SimConfig> ScenarioPreset(const std::string& scenario) {
     return cfg;
   }
   if (scenario == "rural") {
-    cfg.users.distribution = "uniform";
+    cfg.users.distribution = UserDistribution::kUniform;
     cfg.channel.los_a = 4.88;
     cfg.channel.los_b = 0.43;
     cfg.channel.eta_los_db = 0.1;
@@ -70,7 +70,7 @@ ConfigSchema SimConfigSchema(SimConfig& c) {
   s.AddDouble("action.vertical_speed_mps", &c.action.vertical_speed_mps, 0, 100, "+-z target");
 
   s.AddInt("users.count", &c.users.count, 1, 1000000, "number of users M");
-  s.AddEnum("users.distribution", &c.users.distribution, {"clustered", "uniform"},
+  s.AddEnum("users.distribution", &c.users.distribution, UserDistributionNames(),
             "clustered: RPGM groups; uniform: Gauss-Markov");
   s.AddDouble("users.cluster_margin_m", &c.users.cluster_margin_m, 0, 1e5,
               "cluster centres uniform in [margin, size - margin]^2");
@@ -132,7 +132,7 @@ ConfigSchema SimConfigSchema(SimConfig& c) {
   s.AddInt("episode.slots", &c.episode.slots, 1, 1000000, "slots per episode T");
   s.AddDouble("episode.slot_s", &c.episode.slot_s, 1e-3, 3600, "slot length dt");
 
-  s.AddEnum("failure.mode", &c.failure.mode, {"none", "random", "scheduled"},
+  s.AddEnum("failure.mode", &c.failure.mode, FailureModeNames(),
             "how UAVs fail during an episode");
   s.AddDouble("failure.probability", &c.failure.probability, 0, 1,
               "random: chance that one UAV fails in an episode");
@@ -156,6 +156,19 @@ ConfigSchema SimConfigSchema(SimConfig& c) {
   s.AddInt("phase.evacuation_from_episode", &c.phase.evacuation_from_episode, 0, 100000000,
            "first episode of the evacuation phase");
   return s;
+}
+
+const std::vector<std::pair<FailureMode, std::string>>& FailureModeNames() {
+  static const std::vector<std::pair<FailureMode, std::string>> names{
+      {FailureMode::kNone, "none"}, {FailureMode::kRandom, "random"},
+      {FailureMode::kScheduled, "scheduled"}};
+  return names;
+}
+
+const std::vector<std::pair<UserDistribution, std::string>>& UserDistributionNames() {
+  static const std::vector<std::pair<UserDistribution, std::string>> names{
+      {UserDistribution::kClustered, "clustered"}, {UserDistribution::kUniform, "uniform"}};
+  return names;
 }
 
 int FailureCount(const FailureConfig& f, int num_uavs) {
@@ -191,7 +204,7 @@ Status ValidateSimConfig(const SimConfig& cfg) {
                std::to_string(cfg.uav.count) + ")");
   if (cfg.failure.uav >= 0 && FailureCount(cfg.failure, cfg.uav.count) > 1)
     return err("failure.uav names one UAV: with more than one failure they are drawn (failure.uav -1)");
-  if (cfg.failure.staggered && cfg.failure.mode != "random")
+  if (cfg.failure.staggered && cfg.failure.mode != FailureMode::kRandom)
     return err("failure.staggered needs failure.mode random (a window to draw the slots in)");
   if (cfg.phase.merging_from_episode > cfg.phase.evacuation_from_episode)
     return err("phase.merging_from_episode must not exceed phase.evacuation_from_episode");

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/config_schema.h"
@@ -69,6 +70,12 @@ struct EpisodeConfig {
   double slot_s = 1.0;      // dt
 };
 
+enum class FailureMode { kNone, kRandom, kScheduled };
+// Each mode with its spelling in YAML, --set and config.yaml: none, random, scheduled.
+const std::vector<std::pair<FailureMode, std::string>>& FailureModeNames();
+// The same for the users' distribution: clustered, uniform.
+const std::vector<std::pair<UserDistribution, std::string>>& UserDistributionNames();
+
 struct FailureConfig {
   // none: no failure; random: with `probability` an episode has failures, at
   // a slot uniform in [earliest_slot, latest_slot] (`staggered`: each failure
@@ -80,7 +87,7 @@ struct FailureConfig {
   // comes back that many slots later, where it stopped, at rest (a restarted
   // actor process); a UAV fails at most once an episode.  README, "Model
   // choices".
-  std::string mode = "random";
+  FailureMode mode = FailureMode::kRandom;
   double probability = 0.5;
   int earliest_slot = 50;
   int latest_slot = 150;

@@ -11,7 +11,7 @@ UserMobility::UserMobility(const UserConfig& users, int uav_count, double area_s
     : cfg_(users),
       size_m_(area_size_m),
       slot_s_(slot_s),
-      clustered_(users.distribution == "clustered"),
+      clustered_(users.distribution == UserDistribution::kClustered),
       group_count_(uav_count + 1) {
   pos_.x_m.resize(users.count);
   pos_.y_m.resize(users.count);

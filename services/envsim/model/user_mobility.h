@@ -20,10 +20,12 @@
 
 namespace tag::envsim {
 
+enum class UserDistribution { kClustered, kUniform };  // RPGM groups, or Gauss-Markov
+
 // The users' parameters: the scenario's `users:` section.
 struct UserConfig {
   int count = 140;                    // M
-  std::string distribution = "clustered";  // clustered (RPGM) or uniform (Gauss-Markov)
+  UserDistribution distribution = UserDistribution::kClustered;
   double cluster_margin_m = 100.0;    // cluster centres uniform in [margin, size - margin]^2
   double cluster_sigma_m = 50.0;      // sigma_c
   double group_speed_mps = 10.0;      // RPGM centre speed (standard phase)

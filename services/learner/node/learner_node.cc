@@ -124,186 +124,207 @@ void LearnerNode::PublishProgress(const TrainReport& rep) {
   progress_writer_->Write(0, p);
 }
 
-Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update) {
-  const int N = opt_.num_envsims, Ee = opt_.envs_per_envsim, E = N * Ee;
-  const int K = spec_.num_agents, T = spec_.episode_slots;
+void LearnerNode::SendIteration(uint64_t iteration, int64_t first) {
+  command_.Clear();
+  command_.set_command(msg::Control::RUN_ITERATION);
+  command_.set_iteration(iteration);
+  command_.set_policy_version(opt_.async ? 0 : session_->policy_version());
+  command_.set_first_episode(first);
+  command_.set_phase(PhaseName(PhaseForEpisode(first, opt_.sim.phase)));
+  command_.set_learner_instance(instance_);
+  control_writer_->Write(0, command_);
+}
+
+// One iteration's rollout as it arrives, envsim by envsim.
+struct LearnerNode::Collection {
+  Collection(int n, uint64_t iteration_, uint64_t version_)
+      : iteration(iteration_), version(version_), oldest_version(version_), rows_seen(n, 0),
+        rows(n), attempt_of(n, 0), repeat_asked(n, false), final_seen(n, false) {}
+  uint64_t iteration, version;
+  uint64_t oldest_version;  // async: the oldest weights that acted
+  std::vector<int> rows_seen;
+  std::vector<std::vector<rollout::EpisodeRow>> rows;
+  int finals = 0;
+  Clock::time_point last_step = Clock::now(), last_sent = Clock::now();
+  bool any_step = false;
+  // A partition longer than the DDS lease drops the rollout steps an envsim
+  // writes meanwhile (the topic is volatile): seen as a gap in its slots,
+  // or as its writer matching again before its final step came. It is
+  // then asked to run the iteration again from slot 0 (the same seeds, the
+  // same weights, the actors' same answers: the same rollout), and its
+  // steps of the run given up are ignored.
+  std::vector<uint32_t> attempt_of;  // the run of each envsim's rollout taken
+  std::vector<bool> repeat_asked;    // asked; its slot 0 not seen yet
+  std::vector<bool> final_seen;
+  uint32_t attempts = 0;
   rollout::StepRecord rec;
+};
+
+void LearnerNode::AskRepeat(Collection* c, int id, const char* why) {
+  if (c->repeat_asked[id] || c->final_seen[id]) return;
+  c->repeat_asked[id] = true;
+  c->attempt_of[id] = ++c->attempts;
+  c->rows_seen[id] = 0;
+  command_.set_attempt(c->attempts);
+  command_.clear_repeat_envsims();
+  for (int j = 0; j < opt_.num_envsims; ++j)
+    if (c->repeat_asked[j]) command_.add_repeat_envsims(static_cast<uint32_t>(j));
+  control_writer_->Write(0, command_);
+  ++repeated_iterations_;
+  spdlog::warn("learner: {} of envsim {} in iteration {}: asking it to run the iteration again "
+               "(attempt {})",
+               why, id, c->iteration, c->attempts);
+}
+
+void LearnerNode::WatchRolloutWriters(Collection* c) {
+  for (const dds::LivelinessEvent& ev : rollout_reader_->TakeMatches()) {
+    const auto w = writer_envsim_.find(ev.writer);
+    if (w == writer_envsim_.end()) continue;  // never heard: nothing of it to lose
+    if (!ev.alive)
+      lost_writers_.insert(ev.writer);
+    else if (lost_writers_.erase(ev.writer))
+      AskRepeat(c, w->second, "the rollout writer matched again (after a partition?)");
+  }
+}
+
+void LearnerNode::TakeStep(const dds::Sample& s, Collection* c) {
+  const int N = opt_.num_envsims, Ee = opt_.envs_per_envsim;
+  const int K = spec_.num_agents, T = spec_.episode_slots;
+  msg::RolloutStep step;
+  if (!rollout_reader_->Decode(s, &step)) {
+    ++dropped_steps_;
+    return;
+  }
+  // Content first, whatever the step's iteration: every malformed step
+  // is counted, not only those of the current iteration.
+  const int id = static_cast<int>(step.envsim_id());
+  const bool final = step.final();
+  auto validate = [&]() -> Status {
+    if (id < 0 || id >= N || s.key != step.envsim_id())
+      return Status::Error("rollout step of an unknown envsim");
+    if (final && step.episodes_size() != Ee)
+      return Status::Error("final rollout step without its episodes");
+    return wire::CheckRolloutStep(step, Ee, K, spec_.obs_dim, spec_.state_dim,
+                                  rollout::CriticGraphLayout::kNeighbourDim);
+  };
+  if (Status valid = validate(); !valid.ok()) {
+    ++dropped_steps_;
+    rollout_reader_->DropBadContent(valid.message());
+    return;
+  }
+  // A late step of an old iteration, or one made for a learner before a restart.
+  if (step.iteration() != c->iteration || step.learner_instance() != instance_) return;
+  writer_envsim_[s.writer] = id;
+  // Of a run given up, or a duplicate.
+  if (step.attempt() < c->attempt_of[id] || c->final_seen[id]) return;
+  if (step.attempt() > c->attempt_of[id]) {
+    // A run of a repeat meant for another envsim (this one had not run the
+    // iteration yet: restarted, or its command came late).
+    c->attempt_of[id] = step.attempt();
+    c->rows_seen[id] = 0;
+  }
+  if (!final && step.slot() == 0 && c->rows_seen[id] > 0) {
+    // The envsim restarted and runs this iteration again from its start:
+    // its rows so far are replaced as they come.
+    spdlog::warn("learner: envsim {} restarted iteration {}; taking its rollout anew", id,
+                 c->iteration);
+    c->rows_seen[id] = 0;
+  }
+  const uint32_t expected = final ? T : c->rows_seen[id];
+  if (step.slot() > expected || (final && c->rows_seen[id] < T)) {
+    ++rollout_gaps_;
+    AskRepeat(c, id, "a gap in the rollout steps");
+    return;
+  }
+  if (step.slot() != expected) {
+    ++dropped_steps_;
+    rollout_reader_->DropBadContent("rollout step out of order");
+    return;
+  }
+  c->repeat_asked[id] = false;
+  rollout::FillStep(step, &c->rec);
+  c->last_step = Clock::now();
+  c->any_step = true;
+  if (!final) c->oldest_version = std::min<uint64_t>(c->oldest_version, step.policy_version());
+  if (opt_.async && !final &&
+      step.policy_version() + static_cast<uint64_t>(opt_.max_policy_lag) < c->version) {
+    // Acted with weights too old: keep the slot out of the losses (the UAVs
+    // did not fail: GAE's chain and the critic's view stay whole).
+    std::fill(c->rec.acted.begin(), c->rec.acted.end(), 0);
+    ++stale_slots_;
+  }
+  session_->AddRow(static_cast<int>(step.slot()), id * Ee, c->rec);
+  ++c->rows_seen[id];
+  if (final) {
+    for (const auto& m : step.episodes()) c->rows[id].push_back(rollout::DecodeEpisode(m));
+    c->final_seen[id] = true;
+    ++c->finals;
+  }
+}
+
+Status LearnerNode::CollectRollout(Collection* c) {
+  while (c->finals < opt_.num_envsims && !stop_) {
+    std::optional<dds::Sample> s = rollout_reader_->Take(std::chrono::milliseconds(100));
+    WatchRolloutWriters(c);
+    if (!s && !c->any_step && Clock::now() - c->last_sent > kResendAfter) {
+      // Nothing of this iteration yet: the weights and the command again.
+      // A restarted learner's first ones may have been dropped by the
+      // readers while the dead learner, not yet unmatched, still owned the
+      // topics (exclusive ownership, equal strength); the readers take a
+      // repeat once (same version, same iteration).
+      PublishPolicy();
+      control_writer_->Write(0, command_);
+      c->last_sent = Clock::now();
+      ++resent_commands_;
+    }
+    if (s) {
+      TakeStep(*s, c);
+    } else if (Clock::now() - c->last_step >
+               std::chrono::duration<double>(opt_.iteration_timeout_s)) {
+      return Status::Error("no rollout step for " + std::to_string(opt_.iteration_timeout_s) +
+                           " s");
+    }
+  }
+  return Status::Ok();
+}
+
+Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update) {
+  const int E = opt_.num_envsims * opt_.envs_per_envsim;
   PublishPolicy();
   // Iteration commands: synchronous runs send each one once the update's
   // policy is out (minimum version = the new weights), the critic still
   // learning; asynchronous runs send the next one as soon as a rollout is
   // complete, before updating on it.
-  msg::Control command;  // the latest iteration command, as sent (a resend repeats it)
-  auto send_iteration = [&](uint64_t iteration, int64_t first) {
-    command.Clear();
-    command.set_command(msg::Control::RUN_ITERATION);
-    command.set_iteration(iteration);
-    command.set_policy_version(opt_.async ? 0 : session_->policy_version());
-    command.set_first_episode(first);
-    command.set_phase(PhaseName(PhaseForEpisode(first, opt_.sim.phase)));
-    command.set_learner_instance(instance_);
-    control_writer_->Write(0, command);
-  };
-  // Which envsim each rollout writer is, and the writers whose match was
-  // lost (a partition past the lease, or a death): kept across iterations.
-  std::map<uint64_t, int> writer_envsim;
-  std::set<uint64_t> lost_writers;
   const int64_t episodes = opt_.session.episodes;
   bool next_sent = false;
   while (session_->episodes_done() < episodes && !stop_) {
     const auto t0 = Clock::now();
     const uint64_t iteration = static_cast<uint64_t>(session_->update());
     const uint64_t version = session_->policy_version();
-    if (!next_sent) send_iteration(iteration, session_->episodes_done());
+    if (!next_sent) SendIteration(iteration, session_->episodes_done());
     next_sent = false;
 
     session_->BeginRollout();
-    std::vector<int> rows_seen(N, 0);
-    std::vector<std::vector<rollout::EpisodeRow>> rows(N);
-    int finals = 0;
-    uint64_t oldest_version = version;  // async: the oldest weights that acted
-    auto last_step = Clock::now(), last_sent = Clock::now();
-    bool any_step = false;
-    // A partition longer than the DDS lease drops the rollout steps an envsim
-    // writes meanwhile (the topic is volatile): seen as a gap in its slots,
-    // or as its writer matching again before its final step came. It is
-    // then asked to run the iteration again from slot 0 (the same seeds, the
-    // same weights, the actors' same answers: the same rollout), and its
-    // steps of the run given up are ignored.
-    std::vector<uint32_t> attempt_of(N, 0);      // the run of each envsim's rollout taken
-    std::vector<bool> repeat_asked(N, false);    // asked; its slot 0 not seen yet
-    std::vector<bool> final_seen(N, false);
-    uint32_t attempts = 0;
-    auto ask_repeat = [&](int id, const char* why) {
-      if (repeat_asked[id] || final_seen[id]) return;
-      repeat_asked[id] = true;
-      attempt_of[id] = ++attempts;
-      rows_seen[id] = 0;
-      command.set_attempt(attempts);
-      command.clear_repeat_envsims();
-      for (int j = 0; j < N; ++j)
-        if (repeat_asked[j]) command.add_repeat_envsims(static_cast<uint32_t>(j));
-      control_writer_->Write(0, command);
-      ++repeated_iterations_;
-      spdlog::warn("learner: {} of envsim {} in iteration {}: asking it to run the iteration "
-                   "again (attempt {})",
-                   why, id, iteration, attempts);
-    };
-    while (finals < N && !stop_) {
-      auto s = rollout_reader_->Take(std::chrono::milliseconds(100));
-      for (const dds::LivelinessEvent& ev : rollout_reader_->TakeMatches()) {
-        const auto w = writer_envsim.find(ev.writer);
-        if (w == writer_envsim.end()) continue;  // never heard: nothing of it to lose
-        if (!ev.alive)
-          lost_writers.insert(ev.writer);
-        else if (lost_writers.erase(ev.writer))
-          ask_repeat(w->second, "the rollout writer matched again (after a partition?)");
-      }
-      if (!s && !any_step && Clock::now() - last_sent > kResendAfter) {
-        // Nothing of this iteration yet: the weights and the command again.
-        // A restarted learner's first ones may have been dropped by the
-        // readers while the dead learner, not yet unmatched, still owned
-        // the topics (exclusive ownership, equal strength); the readers
-        // take a repeat once (same version, same iteration).
-        PublishPolicy();
-        control_writer_->Write(0, command);
-        last_sent = Clock::now();
-        ++resent_commands_;
-      }
-      if (!s) {
-        if (Clock::now() - last_step > std::chrono::duration<double>(opt_.iteration_timeout_s))
-          return Status::Error("no rollout step for " +
-                               std::to_string(opt_.iteration_timeout_s) + " s");
-        continue;
-      }
-      msg::RolloutStep step;
-      if (!rollout_reader_->Decode(*s, &step)) {
-        ++dropped_steps_;
-        continue;
-      }
-      // Content first, whatever the step's iteration: every malformed step
-      // is counted, not only those of the current iteration.
-      const int id = static_cast<int>(step.envsim_id());
-      const bool final = step.final();
-      auto validate = [&]() -> Status {
-        if (id < 0 || id >= N || s->key != step.envsim_id())
-          return Status::Error("rollout step of an unknown envsim");
-        if (final && step.episodes_size() != Ee)
-          return Status::Error("final rollout step without its episodes");
-        return wire::CheckRolloutStep(step, Ee, K, spec_.obs_dim, spec_.state_dim,
-                                      rollout::CriticGraphLayout::kNeighbourDim);
-      };
-      if (Status valid = validate(); !valid.ok()) {
-        ++dropped_steps_;
-        rollout_reader_->DropBadContent(valid.message());
-        continue;
-      }
-      // A late step of an old iteration, or one made for a learner before a restart.
-      if (step.iteration() != iteration || step.learner_instance() != instance_) continue;
-      writer_envsim[s->writer] = id;
-      if (step.attempt() < attempt_of[id] || final_seen[id]) continue;  // of a run given up, or a duplicate
-      if (step.attempt() > attempt_of[id]) {
-        // A run of a repeat meant for another envsim (this one had not run
-        // the iteration yet: restarted, or its command came late).
-        attempt_of[id] = step.attempt();
-        rows_seen[id] = 0;
-      }
-      if (!final && step.slot() == 0 && rows_seen[id] > 0) {
-        // The envsim restarted and runs this iteration again from its start:
-        // its rows so far are replaced as they come.
-        spdlog::warn("learner: envsim {} restarted iteration {}; taking its rollout anew", id,
-                     iteration);
-        rows_seen[id] = 0;
-      }
-      const uint32_t expected = final ? T : rows_seen[id];
-      if (step.slot() > expected || (final && rows_seen[id] < T)) {
-        ++rollout_gaps_;
-        ask_repeat(id, "a gap in the rollout steps");
-        continue;
-      }
-      if (step.slot() != expected) {
-        ++dropped_steps_;
-        rollout_reader_->DropBadContent("rollout step out of order");
-        continue;
-      }
-      repeat_asked[id] = false;
-      rollout::FillStep(step, &rec);
-      last_step = Clock::now();
-      any_step = true;
-      if (!final) oldest_version = std::min<uint64_t>(oldest_version, step.policy_version());
-      if (opt_.async && !final &&
-          step.policy_version() + static_cast<uint64_t>(opt_.max_policy_lag) < version) {
-        // Acted with weights too old: keep the slot out of the losses (the
-        // UAVs did not fail: GAE's chain and the critic's view stay whole).
-        std::fill(rec.acted.begin(), rec.acted.end(), 0);
-        ++stale_slots_;
-      }
-      session_->AddRow(static_cast<int>(step.slot()), id * Ee, rec);
-      ++rows_seen[id];
-      if (final) {
-        for (const auto& m : step.episodes()) rows[id].push_back(rollout::DecodeEpisode(m));
-        final_seen[id] = true;
-        ++finals;
-      }
-    }
+    Collection c(opt_.num_envsims, iteration, version);
+    if (Status s = CollectRollout(&c); !s.ok()) return s;
     if (stop_) break;
     const int64_t next_first = session_->episodes_done() + E;
     if (opt_.async && next_first < episodes) {  // collect the next rollout meanwhile
-      send_iteration(iteration + 1, next_first);
+      SendIteration(iteration + 1, next_first);
       next_sent = true;
     }
     std::vector<rollout::EpisodeRow> all;
-    for (auto& r : rows) all.insert(all.end(), r.begin(), r.end());
+    for (auto& r : c.rows) all.insert(all.end(), r.begin(), r.end());
     const double rollout_s = std::chrono::duration<double>(Clock::now() - t0).count();
     StatusOr<TrainReport> rep =
-        session_->BeginUpdate(std::move(all), opt_.async ? oldest_version : version, rollout_s);
+        session_->BeginUpdate(std::move(all), opt_.async ? c.oldest_version : version, rollout_s);
     if (!rep.ok()) return rep.status();
     PublishPolicy();
     // Synchronous: the next rollout starts on the new policy while the
     // critic's epochs finish here (they read only this rollout; the next
     // one's steps wait in the reader until FinishUpdate returns).
     if (!opt_.async && !next_sent && session_->episodes_done() < episodes && !stop_) {
-      send_iteration(session_->update(), session_->episodes_done());
+      SendIteration(session_->update(), session_->episodes_done());
       next_sent = true;
     }
     if (Status s = session_->FinishUpdate(&*rep); !s.ok()) return s;
@@ -315,7 +336,7 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
                  session_->episodes_done());
     return session_->Checkpoint();
   }
-  SendShutdown(N);
+  SendShutdown(opt_.num_envsims);
   return Status::Ok();
 }
 

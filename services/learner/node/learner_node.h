@@ -15,11 +15,14 @@
 #include <atomic>
 #include <chrono>
 #include <functional>
+#include <map>
 #include <memory>
+#include <set>
 #include <string>
 
 #include "common/dds/dds.h"
 #include "common/status.h"
+#include "messages.pb.h"
 #include "services/envsim/env/sim_config.h"
 #include "services/learner/run/session.h"
 
@@ -93,6 +96,17 @@ class LearnerNode {
   void PublishProgress(const TrainReport& rep);  // for the monitor (tag/v1/learner/progress)
   // The end of a run: SHUTDOWN, and the wait (bounded) until `envsims` have heard it.
   void SendShutdown(int envsims);
+  // RUN_ITERATION `iteration` from episode `first` (command_, kept for a resend).
+  void SendIteration(uint64_t iteration, int64_t first);
+  struct Collection;
+  // Gathers one iteration's rollout from every envsim into the session
+  // (resending the command while nothing comes; asking an envsim that lost
+  // steps to a partition to repeat it); an error only if no step came for
+  // iteration_timeout_s.
+  Status CollectRollout(Collection* c);
+  void TakeStep(const dds::Sample& s, Collection* c);  // one rollout step, checked
+  void WatchRolloutWriters(Collection* c);  // a writer matched again: its steps were lost
+  void AskRepeat(Collection* c, int envsim, const char* why);
 
   LearnerOptions opt_;
   rollout::EnvSpec spec_;
@@ -106,6 +120,11 @@ class LearnerNode {
   uint64_t repeated_iterations_ = 0, rollout_gaps_ = 0;
   static constexpr std::chrono::seconds kResendAfter{1};
   uint64_t instance_ = 0;  // random per start (Control.learner_instance)
+  msg::Control command_;   // the latest iteration command, as sent
+  // Which envsim each rollout writer is, and the writers whose match was
+  // lost (a partition past the lease, or a death): kept across iterations.
+  std::map<uint64_t, int> writer_envsim_;
+  std::set<uint64_t> lost_writers_;
   int64_t resumed_at_episode_ = -1;
 };
 

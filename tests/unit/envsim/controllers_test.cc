@@ -36,7 +36,7 @@ TEST(ControllersTest, KMeansCoversFarMoreThanHoverAndRandom) {
 
 TEST(ControllersTest, KMeansReclustersIntoOneGroupFewerAfterAFailure) {
   SimConfig cfg = *ScenarioPreset("urban");
-  cfg.failure.mode = "scheduled";
+  cfg.failure.mode = FailureMode::kScheduled;
   cfg.failure.uav = 1;
   cfg.failure.slot = 20;
   UavNetworkEnv env(cfg);

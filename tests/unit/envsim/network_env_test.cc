@@ -100,7 +100,7 @@ TEST(NetworkEnvTest, TakeOffNearTheGbs) {
 
 TEST(NetworkEnvTest, ScheduledFailureAtSlot100) {
   SimConfig cfg = *ScenarioPreset("urban");
-  cfg.failure.mode = "scheduled";
+  cfg.failure.mode = FailureMode::kScheduled;
   cfg.failure.uav = 2;
   cfg.failure.slot = 100;
   UavNetworkEnv env(cfg);
@@ -193,7 +193,7 @@ TEST(NetworkEnvTest, HalfOfSixteenStaggered) {
 // Urban, UAV 1 down from slot 50 and back at slot 80 (the failure plan).
 SimConfig UavOneDownFrom50To80() {
   SimConfig cfg = *ScenarioPreset("urban");
-  cfg.failure.mode = "scheduled";
+  cfg.failure.mode = FailureMode::kScheduled;
   cfg.failure.uav = 1;
   cfg.failure.slot = 50;
   cfg.failure.recover_after_slots = 30;
@@ -231,7 +231,7 @@ TEST(NetworkEnvTest, AFailedUavComesBackWhereItStopped) {
 TEST(NetworkEnvTest, ExternalFailAndRecoverEqualThePlannedOnes) {
   const SimConfig planned_cfg = UavOneDownFrom50To80();
   SimConfig external_cfg = planned_cfg;
-  external_cfg.failure.mode = "none";
+  external_cfg.failure.mode = FailureMode::kNone;
   UavNetworkEnv planned(planned_cfg), external(external_cfg);
   planned.Reset(7);
   external.Reset(7);
@@ -254,7 +254,7 @@ TEST(NetworkEnvTest, ExternalFailAndRecoverEqualThePlannedOnes) {
   SimConfig varied = *ScenarioPreset("urban");
   varied.uav.count = 8;
   varied.uav.active_min = 4;
-  varied.failure.mode = "none";
+  varied.failure.mode = FailureMode::kNone;
   UavNetworkEnv env(varied);
   uint64_t seed = 1;
   while (env.Reset(seed), env.active_fleet() == 8) ++seed;
@@ -283,7 +283,7 @@ TEST(NetworkEnvTest, VariedFleetSizesGroundTheRest) {
   SimConfig cfg = *ScenarioPreset("urban");
   cfg.uav.count = 8;
   cfg.uav.active_min = 4;
-  cfg.failure.mode = "none";
+  cfg.failure.mode = FailureMode::kNone;
   UavNetworkEnv env(cfg);
   std::vector<int> seen(9, 0);
   for (uint64_t seed = 1; seed <= 40; ++seed) {
@@ -304,7 +304,7 @@ TEST(NetworkEnvTest, VariedFleetSizesGroundTheRest) {
   for (int size = 4; size <= 8; ++size) EXPECT_GT(seen[size], 0) << size;  // every size drawn
   EXPECT_EQ(seen[0] + seen[1] + seen[2] + seen[3], 0);
   // With a share of failures, the share is of the flying fleet: 0.5 of it.
-  cfg.failure.mode = "random";
+  cfg.failure.mode = FailureMode::kRandom;
   cfg.failure.probability = 1.0;
   cfg.failure.share = 0.5;
   UavNetworkEnv failing(cfg);
@@ -364,7 +364,7 @@ TEST(NetworkEnvTest, RandomFailuresFollowTheSpec) {
 
 TEST(NetworkEnvTest, ExternalFailureZeroesObservationAndRemovesNeighbour) {
   SimConfig cfg = *ScenarioPreset("urban");
-  cfg.failure.mode = "none";
+  cfg.failure.mode = FailureMode::kNone;
   UavNetworkEnv env(cfg);
   env.Reset(4);
   const int dim = env.spec().obs_dim;
@@ -391,7 +391,7 @@ TEST(NetworkEnvTest, ExternalFailureZeroesObservationAndRemovesNeighbour) {
 
 TEST(NetworkEnvTest, ObservationFollowsTheSpecLayout) {
   SimConfig cfg = *ScenarioPreset("urban");
-  cfg.failure.mode = "none";
+  cfg.failure.mode = FailureMode::kNone;
   UavNetworkEnv env(cfg);
   env.Reset(8);
   std::vector<int> actions = {5, 6, 9, 0};
@@ -428,7 +428,7 @@ TEST(NetworkEnvTest, ObservationUserCuesCountEachCellAndTheServedCentroid) {
   // rest, in chunks of 256 users.
   for (int users_count : {140, 143, 301}) {
     SimConfig cfg = *ScenarioPreset("urban");
-    cfg.failure.mode = "none";
+    cfg.failure.mode = FailureMode::kNone;
     cfg.users.count = users_count;
     UavNetworkEnv env(cfg);
     env.Reset(5);
@@ -511,7 +511,7 @@ TEST(VectorEnvTest, BatchEqualsIndividualEnvironments) {
 // mean over the K_U UAVs of |p(t+1) - p(t)|, a failed UAV counting 0.
 TEST(NetworkEnvTest, FlownDistanceIsTheMeanOverUavsOfEachMove) {
   SimConfig cfg = *ScenarioPreset("urban");
-  cfg.failure.mode = "scheduled";
+  cfg.failure.mode = FailureMode::kScheduled;
   cfg.failure.uav = 1;
   cfg.failure.slot = 5;
   UavNetworkEnv env(cfg);

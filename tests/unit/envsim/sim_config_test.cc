@@ -47,7 +47,7 @@ TEST(SimConfigTest, ScenarioPresetsOfTheSpec) {
   EXPECT_EQ(s.channel.los_b, 0.16);
   EXPECT_EQ(s.users.cluster_sigma_m, 100.0);
   const SimConfig r = *ScenarioPreset("rural");
-  EXPECT_EQ(r.users.distribution, "uniform");
+  EXPECT_EQ(r.users.distribution, UserDistribution::kUniform);
   EXPECT_EQ(r.channel.eta_nlos_db, 21.0);
   EXPECT_FALSE(ScenarioPreset("desert").ok());
 }
@@ -58,7 +58,7 @@ TEST(SimConfigTest, FileScenarioSelectsPresetAndKeysOverride) {
   ASSERT_TRUE(cfg.ok()) << cfg.status().message();
   EXPECT_EQ(cfg->channel.los_a, 4.88);
   EXPECT_EQ(cfg->channel.eta_los_db, 0.5);
-  EXPECT_EQ(cfg->users.distribution, "uniform");
+  EXPECT_EQ(cfg->users.distribution, UserDistribution::kUniform);
 }
 
 TEST(SimConfigTest, OverridesApplyLast) {

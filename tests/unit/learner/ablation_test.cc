@@ -263,6 +263,22 @@ TEST(PpoSettingsTest, CriticAndTotalEpisodesAreNotSettings) {
   EXPECT_EQ(cfg.critic_neighbours, CriticNeighbours::kInRange);
 }
 
+// The actor's architecture is read by name into an enum once; an unknown
+// name is refused with the allowed ones, and the field keeps its value.
+TEST(PpoSettingsTest, TheActorIsReadByNameIntoAnEnum) {
+  PpoConfig cfg;
+  ConfigSchema s = PpoConfigSchema(cfg);
+  EXPECT_EQ(cfg.actor, ActorArch::kMlp);
+  ASSERT_TRUE(s.Override("actor=attention").ok());
+  EXPECT_EQ(cfg.actor, ActorArch::kAttention);
+  EXPECT_EQ(s.Override("actor=transformer").message(),
+            "config key 'actor': 'transformer' is not one of {mlp, attention}");
+  EXPECT_EQ(cfg.actor, ActorArch::kAttention);
+  ASSERT_TRUE(s.Override("actor=mlp").ok());
+  EXPECT_EQ(cfg.actor, ActorArch::kMlp);
+  EXPECT_EQ(Name(ActorArch::kAttention), "attention");
+}
+
 std::string ConfigOf(const std::string& method) {
   const fs::path dir =
       fs::temp_directory_path() / ("tag_cfg_" + std::to_string(::getpid()) + "_" + method);

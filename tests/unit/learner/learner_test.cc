@@ -331,7 +331,7 @@ envsim::SimConfig CriticTestSetting(const fs::path& dir) {
   TrainTiny("tag-mappo", dir, -1);
   envsim::SimConfig sim = *envsim::ScenarioPreset("urban");
   sim.episode.slots = 20;
-  sim.failure.mode = "random";
+  sim.failure.mode = envsim::FailureMode::kRandom;
   sim.failure.probability = 1;
   sim.failure.earliest_slot = 5;
   sim.failure.latest_slot = 10;
