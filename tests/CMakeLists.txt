@@ -11,7 +11,7 @@ tag_cc_test(NAME policy_test LABELS unit
 tag_cc_test(NAME learner_test LABELS unit TIMEOUT 300
   SRCS unit/learner/learner_test.cc unit/learner/qmix_test.cc unit/learner/ablation_test.cc
        unit/learner/eigen_backprop_test.cc unit/learner/critic_variants_test.cc
-       unit/learner/presets_test.cc
+       unit/learner/presets_test.cc unit/learner/run_fence_test.cc
   DEPS tag::learn tag::training_flags)
 
 tag_cc_test(NAME envsim_test LABELS unit

@@ -21,9 +21,9 @@ target_compile_options(tag_learn_core PUBLIC ${TORCH_CXX_FLAGS})
 # the in-process trainer and the critic test (these two run the simulator
 # in-process, so this room still links envsim_core).
 tag_cc_library(NAME learn
-  HDRS run/checkpoint_files.h run/run_book.h run/session.h run/qmix_session.h run/trainer.h
+  HDRS run/checkpoint_files.h run/run_book.h run/run_fence.h run/session.h run/qmix_session.h run/trainer.h
        run/critic_test.h
-  SRCS run/checkpoint_files.cc run/run_book.cc run/session.cc run/qmix_session.cc run/trainer.cc
+  SRCS run/checkpoint_files.cc run/run_book.cc run/run_fence.cc run/session.cc run/qmix_session.cc run/trainer.cc
        run/critic_test.cc
   DEPS tag::learn_core tag::envsim_core)
 

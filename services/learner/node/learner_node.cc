@@ -262,9 +262,25 @@ void LearnerNode::TakeStep(const dds::Sample& s, Collection* c) {
   }
 }
 
+// A session's write refused because the run folder is another learner's
+// now is a takeover, not a fault of this run.
+Status LearnerNode::Failed(Status s) {
+  if (!s.ok()) (void)CheckFence(true);
+  return s;
+}
+
+Status LearnerNode::CheckFence(bool now) {
+  if (!now && Clock::now() - fence_checked_ < kFenceEvery) return Status::Ok();
+  fence_checked_ = Clock::now();
+  Status held = session_->StillHoldsRunFolder();
+  superseded_ |= !held.ok();
+  return held;
+}
+
 Status LearnerNode::CollectRollout(Collection* c) {
   while (c->finals < opt_.num_envsims && !stop_) {
     std::optional<dds::Sample> s = rollout_reader_->Take(std::chrono::milliseconds(100));
+    if (Status f = CheckFence(false); !f.ok()) return f;
     WatchRolloutWriters(c);
     if (!s && !c->any_step && Clock::now() - c->last_sent > kResendAfter) {
       // Nothing of this iteration yet: the weights and the command again.
@@ -318,7 +334,7 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
     const double rollout_s = std::chrono::duration<double>(Clock::now() - t0).count();
     StatusOr<TrainReport> rep =
         session_->BeginUpdate(std::move(all), opt_.async ? c.oldest_version : version, rollout_s);
-    if (!rep.ok()) return rep.status();
+    if (!rep.ok()) return Failed(rep.status());
     PublishPolicy();
     // Synchronous: the next rollout starts on the new policy while the
     // critic's epochs finish here (they read only this rollout; the next
@@ -327,14 +343,14 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
       SendIteration(session_->update(), session_->episodes_done());
       next_sent = true;
     }
-    if (Status s = session_->FinishUpdate(&*rep); !s.ok()) return s;
+    if (Status s = session_->FinishUpdate(&*rep); !s.ok()) return Failed(s);
     PublishProgress(*rep);
     if (on_update) on_update(*rep);
   }
   if (stop_) {
     spdlog::info("learner: stopping; writing a final checkpoint at episode {}",
                  session_->episodes_done());
-    return session_->Checkpoint();
+    return Failed(session_->Checkpoint());
   }
   SendShutdown(opt_.num_envsims);
   return Status::Ok();

@@ -58,6 +58,10 @@ struct LearnerOptions {
   double shutdown_wait_s = 30.0;
 };
 
+// The exit status of a learner that stopped because a later learner (its
+// standby, after a partition cut it off) took over its run folder.
+inline constexpr int kExitSuperseded = 4;
+
 class LearnerNode {
  public:
   Status Configure(const LearnerOptions& opt);
@@ -72,6 +76,10 @@ class LearnerNode {
   // Stopped because this process was frozen past its DDS lease: it must
   // exit with dds::kExitFrozen (DdsContext::WatchForFreezes).
   bool frozen() const { return dds_.frozen(); }
+  // Run (or WaitAsStandby's takeover) ended because another learner holds
+  // the run folder now: this one wrote nothing after it lost it and must
+  // exit with kExitSuperseded.
+  bool superseded() const { return superseded_; }
   uint64_t dropped_steps() const { return dropped_steps_; }
   std::vector<std::string> DropReport() const { return dds_.DropReport(); }
   void AddDropsTo(RunSummary* summary) const { dds_.AddDropsTo(summary); }
@@ -126,6 +134,13 @@ class LearnerNode {
   std::map<uint64_t, int> writer_envsim_;
   std::set<uint64_t> lost_writers_;
   int64_t resumed_at_episode_ = -1;
+  bool superseded_ = false;
+  // Checks the run folder's fence at most every kFenceEvery while waiting
+  // for a rollout: a learner cut off from envsim sees a takeover there.
+  Status CheckFence(bool now);
+  Status Failed(Status s);  // `s`, noting a takeover if that is why it failed
+  std::chrono::steady_clock::time_point fence_checked_{};
+  static constexpr std::chrono::milliseconds kFenceEvery{200};
 };
 
 }  // namespace tag::learn

@@ -1,6 +1,7 @@
 #include "services/learner/run/qmix_session.h"
 
 #include <chrono>
+#include <sstream>
 
 #include "services/learner/qmix/qmix.h"
 #include "services/learner/run/run_book.h"
@@ -72,6 +73,7 @@ Status QmixSession::Save(bool with_replay) {
 }
 
 Status QmixSession::Checkpoint() { return Save(/*with_replay=*/true); }
+Status QmixSession::StillHoldsRunFolder() const { return impl_->book.StillHeld(); }
 
 StatusOr<TrainReport> QmixSession::Update(std::vector<rollout::EpisodeRow> rows,
                                           uint64_t behaviour_version, double rollout_s) {
@@ -92,11 +94,12 @@ StatusOr<TrainReport> QmixSession::Update(std::vector<rollout::EpisodeRow> rows,
   rep.seconds_per_episode = n ? (rollout_s + update_s) / n : 0;
   rep.env_steps_per_s = static_cast<double>(m.T) * n * m.K / (rollout_s + update_s);
   rep.wall_time_s = m.book.Wall();
-  m.book.train_csv() << rep.update << ',' << rep.episodes_done << ',' << rep.policy_version << ','
+  std::ostringstream row;
+  row << rep.update << ',' << rep.episodes_done << ',' << rep.policy_version << ','
                      << st.loss << ',' << st.q_tot << ',' << st.grad_norm << ',' << epsilon << ','
                      << st.steps << ',' << m.learner->replay().episodes() << ','
-                     << rep.env_steps_per_s << ',' << rep.wall_time_s << '\n'
-                     << std::flush;
+                     << rep.env_steps_per_s << ',' << rep.wall_time_s << '\n';
+  if (Status s = m.book.WriteTrainRow(row.str()); !s.ok()) return s;
   if (m.book.SnapshotDue())
     if (Status s = m.book.WriteSnapshot(m.learner->ExportPolicy()); !s.ok()) return s;
   // A finished run is never resumed: its last checkpoint needs no replay.

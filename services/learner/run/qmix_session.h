@@ -34,6 +34,7 @@ class QmixSession : public LearnerSession {
   StatusOr<TrainReport> Update(std::vector<rollout::EpisodeRow> rows, uint64_t behaviour_version,
                                double rollout_s) override;
   Status Checkpoint() override;
+  Status StillHoldsRunFolder() const override;
 
  private:
   QmixSession();

@@ -59,6 +59,9 @@ Status RunBook::Open(const SessionOptions& opt, const std::string& learner_yaml,
   checkpoint_every_ = opt.checkpoint_every;
   snapshots_ = opt.snapshots;
   if (run_dir_.empty()) return Status::Error("a run folder is needed");
+  StatusOr<RunFence> fence = RunFence::Claim(run_dir_);
+  if (!fence.ok()) return fence.status();
+  fence_.emplace(std::move(*fence));
   // Resume from the newest readable checkpoint; an unreadable one (never
   // ours: checkpoints are renamed into place) is set aside, not deleted.
   for (const fs::path& p : CheckpointsNewestFirst(fs::path(run_dir_) / "checkpoints")) {
@@ -96,6 +99,22 @@ Status RunBook::Open(const SessionOptions& opt, const std::string& learner_yaml,
   return Status::Ok();
 }
 
+RunBook::~RunBook() {
+  if (fence_) fence_->Release();
+}
+
+Status RunBook::StillHeld() const {
+  if (!fence_) return Status::Error("the run folder is not open");
+  return fence_->Check();
+}
+
+Status RunBook::WriteTrainRow(const std::string& line) {
+  if (Status s = StillHeld(); !s.ok()) return s;
+  train_csv_ << line << std::flush;
+  if (!train_csv_) return Status::Error("cannot write '" + run_dir_ + "/train.csv'");
+  return Status::Ok();
+}
+
 double RunBook::Wall() const {
   return wall_offset_ +
          std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
@@ -103,6 +122,7 @@ double RunBook::Wall() const {
 
 Status RunBook::RecordUpdate(std::vector<rollout::EpisodeRow>& rows, uint64_t behaviour_version,
                              TrainReport* rep) {
+  if (Status s = StillHeld(); !s.ok()) return s;
   const int n = static_cast<int>(rows.size());
   for (int e = 0; e < n; ++e) {
     rollout::EpisodeRow& row = rows[e];
@@ -140,6 +160,7 @@ bool RunBook::SnapshotDue() const {
 }
 
 Status RunBook::WriteSnapshot(const PolicyWeights& policy) const {
+  if (Status s = StillHeld(); !s.ok()) return s;
   const fs::path dir = fs::path(run_dir_) / "policies";
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -151,6 +172,7 @@ Status RunBook::WriteSnapshot(const PolicyWeights& policy) const {
 Status RunBook::Checkpoint(
     const std::function<void(const std::string& path, const std::string& json)>& save,
     size_t keep, const PolicyWeights& policy) {
+  if (Status s = StillHeld(); !s.ok()) return s;
   const fs::path dir = fs::path(run_dir_) / "checkpoints";
   std::error_code ec;
   fs::create_directories(dir, ec);

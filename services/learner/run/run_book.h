@@ -3,7 +3,9 @@
 // metrics.csv cut back to the checkpoint, train.csv), the episode counter,
 // the wall clock across restarts, the rows stamped into metrics.csv, and the
 // checkpoint files with policy.tagw.  The learner's own state is saved and
-// loaded by the callbacks.
+// loaded by the callbacks.  The folder is claimed first (RunFence): every
+// write checks that it is still this learner's, and writes nothing if a
+// later learner (a standby that took over) holds it.
 #ifndef SERVICES_LEARNER_RUN_RUN_BOOK_H_
 #define SERVICES_LEARNER_RUN_RUN_BOOK_H_
 
@@ -19,6 +21,7 @@
 #include "common/policy.h"
 #include "common/status.h"
 #include "services/envsim/run/run_record.h"
+#include "services/learner/run/run_fence.h"
 
 namespace tag::learn {
 
@@ -27,7 +30,13 @@ struct TrainReport;
 
 class RunBook {
  public:
-  // Loads the newest checkpoint that `load` reads (it returns the JSON the
+  RunBook() = default;
+  RunBook(const RunBook&) = delete;
+  RunBook& operator=(const RunBook&) = delete;
+  ~RunBook();  // releases the folder (a clean end): the next learner need not wait
+
+  // Claims the run folder (waiting RunFence::kTakeoverGrace when taking it
+  // from a learner that did not release it), loads the newest checkpoint that `load` reads (it returns the JSON the
   // checkpoint was saved with; an unreadable file is set aside), opens the
   // run folder and train.csv (with `train_header` when new).  A fresh run's
   // config.yaml is opt.config_yaml followed by `learner_yaml`, the learner's
@@ -40,7 +49,10 @@ class RunBook {
   int64_t update() const { return update_; }
   bool resumed() const { return resumed_; }
   double Wall() const;
-  std::ofstream& train_csv() { return train_csv_; }
+  // Ok while the run folder is still this learner's (RunFence::Check).
+  Status StillHeld() const;
+  // Appends one line (with its newline) to train.csv.
+  Status WriteTrainRow(const std::string& line);
 
   // Numbers `rows` from episodes_done, stamps method, scenario, seed,
   // behaviour version and wall time, appends them, adds their mean reward
@@ -69,6 +81,7 @@ class RunBook {
   int64_t total_episodes_ = 0, checkpoint_every_ = 1;
   int snapshots_ = 0;
   int64_t episodes_before_update_ = 0;  // episodes_done_ before the update just recorded
+  std::optional<RunFence> fence_;
   std::optional<envsim::RunFolder> folder_;
   std::ofstream train_csv_;
   int64_t episodes_done_ = 0, update_ = 0;

@@ -113,6 +113,8 @@ Status TrainingSession::Checkpoint() {
       3, m.learner->ExportPolicy());
 }
 
+Status TrainingSession::StillHoldsRunFolder() const { return impl_->book.StillHeld(); }
+
 void TrainingSession::BeginRollout() { impl_->builder->Reset(); }
 
 void TrainingSession::AddRow(int t, int first_env, const rollout::StepRecord& rec) {
@@ -171,7 +173,8 @@ Status TrainingSession::FinishUpdate(TrainReport* rep) {
     if (!std::isnan(v)) os << v;
     return os.str();
   };
-  m.book.train_csv() << rep->update << ',' << rep->episodes_done << ',' << rep->policy_version
+  std::ostringstream row;
+  row << rep->update << ',' << rep->episodes_done << ',' << rep->policy_version
                      << ',' << st.policy_loss << ',' << st.value_loss << ',' << st.entropy << ','
                      << st.approx_kl << ',' << st.clip_fraction << ',' << st.entropy_coef << ','
                      << st.actor_lr << ',' << st.samples << ',' << st.late_samples << ','
@@ -181,8 +184,8 @@ Status TrainingSession::FinishUpdate(TrainReport* rep) {
                      << opt_num(st.explained_variance_mc_after_failure) << ','
                      << opt_num(st.attention_entropy) << ',' << opt_num(st.present_neighbours)
                      << ',' << st.hover_share << ',' << rep->env_steps_per_s << ','
-                     << rep->wall_time_s << '\n'
-                     << std::flush;
+                     << rep->wall_time_s << '\n';
+  if (Status s = m.book.WriteTrainRow(row.str()); !s.ok()) return s;
   if (m.book.SnapshotDue())
     if (Status s = m.book.WriteSnapshot(m.learner->ExportPolicy()); !s.ok()) return s;
   if (m.book.CheckpointDue())

@@ -94,6 +94,9 @@ class LearnerSession {
   virtual Status FinishUpdate(TrainReport* /*rep*/) { return Status::Ok(); }
   // Writes a checkpoint now (a clean shutdown).
   virtual Status Checkpoint() = 0;
+  // Ok while the run folder is still this session's: an error once a later
+  // learner claimed it (run_fence.h); every write above then fails so.
+  virtual Status StillHoldsRunFolder() const = 0;
 };
 
 // A session of opt.method (`ppo` for the MAPPO methods, `qmix` for QMIX).
@@ -130,6 +133,7 @@ class TrainingSession : public LearnerSession {
                                     uint64_t behaviour_version, double rollout_s) override;
   Status FinishUpdate(TrainReport* rep) override;
   Status Checkpoint() override;
+  Status StillHoldsRunFolder() const override;
 
  private:
   TrainingSession();

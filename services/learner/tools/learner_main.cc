@@ -114,8 +114,15 @@ int main(int argc, char** argv) {
   summary["repeated_iterations"] = node.repeated_iterations();
   summary["rollout_gaps"] = node.rollout_gaps();
   summary["error"] = s.ok() ? "" : s.message();
+  summary["superseded"] = node.superseded();
   node.AddDropsTo(&summary);
   if (tag::Status w = summary.Write(summary_path); !w.ok()) spdlog::error("learner: {}", w.message());
+  if (node.superseded()) {
+    // Cut off (not dead) long enough for the standby to take over: it owns
+    // the run now, and this learner wrote nothing after losing it.
+    spdlog::warn("learner: stepping down: {}", s.message());
+    return tag::learn::kExitSuperseded;
+  }
   if (!s.ok()) {
     spdlog::error("learner: {}", s.message());
     return EXIT_FAILURE;
