@@ -4,11 +4,13 @@ without them.
 
     deploy/soak/network_soak.py [--bin-dir build] [--episodes 64] [--envs 8] [--seed 7]
         [--loss 0.05] [--cut actor2:AT_S:DURATION_S[:oneway]]... [--plan-seed N --faults 20]
-        [--no-clean] [--out DIR] [--set key=value]...
+        [--standby] [--no-clean] [--out DIR] [--set key=value]...
 
 The hosts are network namespaces on one bridge (deploy/soak/netbed.py):
 `learner`, `envsim` and `actor0` .. `actor3` (one UAV's actor each, as a
-Kubernetes pod is), discovery by
+Kubernetes pod is), with --standby a seventh, `standby`, running a standby
+learner (`--standby`, a higher ownership strength) on the same run
+folder, as the Kubernetes manifests do; discovery by
 unicast initial peers (deploy/qos/make_profile.py --peers), the learner and
 envsim in synchronous mode. Faults:
   --loss RATE        that share of every packet between any two hosts
@@ -50,6 +52,10 @@ AGENTS = 4
 HOSTS = ["learner", "envsim"] + [f"actor{k}" for k in range(AGENTS)]
 
 
+def hosts(a):
+    return HOSTS + (["standby"] if a.standby else [])
+
+
 def parse_cut(text):
     """HOST:AT:DURATION_S[:oneway]; AT in seconds from the start, or eN: once
     N episodes are written (a cut that falls in the same iteration on a
@@ -84,7 +90,7 @@ def one_run(a, work, name, plan=None, loss=None):
     """Runs the service on a fresh testbed; returns what it measured."""
     folder = os.path.join(work, name)
     os.makedirs(folder)
-    bed = netbed.Testbed(HOSTS, subnet="10.238.0", tag=f"ns{os.getpid() % 100000}")
+    bed = netbed.Testbed(hosts(a), subnet="10.238.0", tag=f"ns{os.getpid() % 100000}")
     sim = sum((["--set", s] for s in a.set), [])
     with bed:
         profile = os.path.join(folder, "profile.xml")
@@ -97,11 +103,17 @@ def one_run(a, work, name, plan=None, loss=None):
             for host in bed.hosts:  # on every link: each host drops that share of what reaches it
                 faults.append(bed.loss(host, loss, direction="in"))
         start = time.monotonic()
-        learner = bed.popen("learner", [tp.binary(a.bin_dir, "learner"), "--run-dir",
-                                        os.path.join(folder, "run"), "--episodes", str(a.episodes),
-                                        "--envs", str(a.envs), "--seed", str(a.seed),
-                                        "--summary", os.path.join(folder, "learner.json")] + sim + dds,
-                            os.path.join(folder, "learner.log"))
+
+        def learner_on(host, extra):
+            return bed.popen(host, [tp.binary(a.bin_dir, "learner"), "--run-dir",
+                                    os.path.join(folder, "run"), "--episodes", str(a.episodes),
+                                    "--envs", str(a.envs), "--seed", str(a.seed),
+                                    "--summary", os.path.join(folder, f"{host}.json")] + extra + sim + dds,
+                             os.path.join(folder, f"{host}.log"))
+        learner = learner_on("learner", ["--ownership-strength", "1"])
+        # The standby follows the learner over DDS and takes over the run
+        # folder once the learner's writers are unmatched.
+        standby = learner_on("standby", ["--standby", "--ownership-strength", "2"]) if a.standby else None
         timeout = ["--action-timeout", str(a.action_timeout)] if a.action_timeout is not None else []
         envsim = bed.popen("envsim", [tp.binary(a.bin_dir, "envsim_node"), "--envs", str(a.envs)] + timeout + [
                                       "--summary", os.path.join(folder, "envsim.json"),
@@ -112,32 +124,38 @@ def one_run(a, work, name, plan=None, loss=None):
                   for k in range(AGENTS)]
         metrics_csv = os.path.join(folder, "run", "metrics.csv")
         sched = netbed.Scheduler(bed, plan, note=lambda: len(rows(metrics_csv))).start() if plan else None
-        try:
-            code = learner.wait(a.timeout)
-        except subprocess.TimeoutExpired:  # stalled: reported as exit None
-            code = None
+        deadline = time.monotonic() + a.timeout
+
+        def wait(p):
+            try:
+                return p.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:  # stalled: reported as exit None
+                return None
+        code = wait(learner)
+        standby_code = wait(standby) if standby else None
         span = time.monotonic() - start
         if sched:
             sched.stop()
             faults += sched.happened
         for f in faults:
             bed.remove(f)
-        for p in [envsim] + actors:
+        rest = [envsim] + actors + [p for p in (learner, standby) if p is not None]
+        for p in rest:
             if p.poll() is None:
                 p.terminate()
-        for p in [envsim] + actors:
+        for p in rest:
             try:
                 p.wait(15)
             except Exception:
                 p.kill()
         left_rules = {h: bed.fault_rules(h) for h in bed.hosts}
-    out = {"name": name, "learner_exit": code, "span_s": round(span, 2),
+    out = {"name": name, "learner_exit": code, "standby_exit": standby_code, "span_s": round(span, 2),
            "faults": [{"fault": f.description, "applied_at_s": f.applied_at_s, "removed_at_s": f.removed_at_s,
                        "episodes_at_apply": f.note_at_apply, "episodes_at_heal": f.note_at_heal,
                        "rules": f.rules} for f in faults],
            "fault_rules_left": {h: r for h, r in left_rules.items() if r},
            "namespaces_left": bed.leftovers()}
-    for side in ("envsim", "learner"):
+    for side in ("envsim", "learner", "standby"):
         path = os.path.join(folder, f"{side}.json")
         out[side] = json.load(open(path)) if os.path.isfile(path) else None
     trips = [int(x) for x in open(os.path.join(folder, "round_trips.txt")).read().split()] \
@@ -171,6 +189,11 @@ def report(run, clean):
             "lost_liveliness": run["lost_liveliness"], "back": run["back"], "back_at": run["back_at"],
             # Iterations the learner asked an envsim to run again (steps lost to a partition).
             "repeated_iterations": learner.get("repeated_iterations"), "rollout_gaps": learner.get("rollout_gaps"),
+            # With --standby: it took over (learner exit 4: superseded, it wrote nothing more).
+            "standby_exit": run["standby_exit"],
+            "learner_superseded": learner.get("superseded"),
+            "standby_took_over": (run["standby"] or {}).get("took_over"),
+            "standby_resumed_at_episode": (run["standby"] or {}).get("resumed_at_episode"),
             "alive_uavs_end_not_4": {r["episode"]: int(r["alive_uavs_end"]) for r in run["metrics"]
                                      if int(r["alive_uavs_end"]) != AGENTS},
             "faults": run["faults"],
@@ -201,6 +224,8 @@ def main():
     p.add_argument("--plan-seed", type=int, help="a seeded mix of faults (with --faults, --span)")
     p.add_argument("--faults", type=int, default=10)
     p.add_argument("--span", type=float, default=60.0, help="seconds the seeded plan spreads over")
+    p.add_argument("--standby", action="store_true",
+                   help="a standby learner on a seventh host, `standby` (in both runs)")
     p.add_argument("--no-clean", action="store_true", help="no reference run without faults")
     p.add_argument("--action-timeout", type=float, metavar="S",
                    help="envsim's deadline for a slot's actions (default: envsim's, 1 s)")
@@ -218,13 +243,13 @@ def main():
     if a.loss is not None and not 0 < a.loss <= 1:
         p.error(f"--loss {a.loss}: a share in (0, 1]")
     for c in a.cut:
-        if c.hosts[0] not in HOSTS:
-            p.error(f"--cut {c.hosts[0]}: one of the hosts {', '.join(HOSTS)}")
+        if c.hosts[0] not in hosts(a):
+            p.error(f"--cut {c.hosts[0]}: one of the hosts {', '.join(hosts(a))}")
     if a.out and os.path.exists(a.out) and os.listdir(a.out):
         sys.exit(f"network_soak: {a.out} is not empty; give a new --out")
     plan = list(a.cut)
     if a.plan_seed is not None:
-        plan += netbed.seeded_plan(a.plan_seed, a.span, HOSTS, a.faults)
+        plan += netbed.seeded_plan(a.plan_seed, a.span, hosts(a), a.faults)
     work = a.out or tempfile.mkdtemp(prefix="tag_netsoak.")
     os.makedirs(work, exist_ok=True)
     try:
@@ -237,7 +262,9 @@ def main():
             json.dump({"args": {k: v for k, v in vars(a).items() if k != "cut"},
                        "cuts": [vars(c) for c in a.cut], "plan": [vars(f) for f in plan],
                        "runs": lines}, f, indent=1)
-        bad = faulty["learner_exit"] != 0 or faulty["fault_rules_left"] or faulty["namespaces_left"]
+        # With a standby, the run is done when one of the two finished it.
+        finished = faulty["learner_exit"] == 0 or (a.standby and faulty["standby_exit"] == 0)
+        bad = not finished or faulty["fault_rules_left"] or faulty["namespaces_left"]
         return 1 if bad else 0
     finally:
         if not a.out:

@@ -28,8 +28,14 @@ same run without faults:
    iteration, every actor's liveliness is lost once (their UAVs fail) and
    every actor comes back once the cut heals; from the iteration after the
    last return the UAVs alive are the clean run's again.
+5. The learner cut off for 2 s with a standby learner on a seventh host:
+   the standby takes over from the newest checkpoint (episode 80), the
+   cut-off learner, alive all along, finds the run folder taken
+   (learner.fence) and steps down (exit 4) without writing; the run
+   equals the clean run (with the same standby, not needed) byte for byte.
 
-    network_faults_test.py BUILD_DIR SOURCE_DIR [CASE...]   (loss, loss20, cuts, learner-cut, envsim-cut; all by default)
+    network_faults_test.py BUILD_DIR SOURCE_DIR [CASE...]
+        (loss, loss20, cuts, learner-cut, envsim-cut, standby-cut; all by default)
 """
 import json
 import os
@@ -190,6 +196,31 @@ def envsim_cut_case(tmp):
           f"the UAVs alive at each end are the clean run's ({len(later)} differ, from {later[:1]})")
 
 
+def standby_cut_case(tmp):
+    # Cut once 96 episodes are written: after update 10's checkpoint (8
+    # episodes an update, a checkpoint every 10), so the standby resumes.
+    episodes = 128
+    code, clean, f = soak(os.path.join(tmp, "standby-cut"), "--episodes", str(episodes), "--standby",
+                          "--cut", "learner:e96:2")
+    check(code == 0 and clean["learner_exit"] == 0 and clean["standby_exit"] == 0
+          and clean["standby_took_over"] is False and clean["learner_superseded"] is False,
+          "standby cut: the clean run finished by the learner, its standby not needed (both exit 0)")
+    check(f["learner_exit"] == 4 and f["learner_superseded"] is True,
+          f"standby cut: the cut-off learner stepped down, superseded (exit {f['learner_exit']})")
+    check(f["standby_exit"] == 0 and f["standby_took_over"] is True and f["standby_resumed_at_episode"] == 80,
+          f"standby cut: the standby took over from the checkpoint at episode 80 and finished the run "
+          f"(exit {f['standby_exit']}, resumed at {f['standby_resumed_at_episode']})")
+    cut = f["faults"][0]
+    check(cut["episodes_at_apply"] == 96 and "cut learner" in cut["fault"],
+          f"standby cut: the learner cut off once 96 episodes were written ({cut['episodes_at_apply']})")
+    check(clean["episodes"] == f["episodes"] == episodes and f["episode_numbers_in_order"],
+          f"standby cut: {episodes} episodes, numbered 0..{episodes - 1} once")
+    check(f["episodes_differing_from_clean"] == 0 and f["updates_differing_from_clean"] == 0
+          and f["policy_equal_to_clean"], "standby cut: metrics, updates and policy equal to the clean run's")
+    check(f["fault_rules_left"] == {} and f["namespaces_left"] == [],
+          "standby cut: no fault rule and no namespace left")
+
+
 def alive(run, episode):
     return int(run["alive_uavs_end_not_4"].get(str(episode), 4))
 
@@ -200,7 +231,7 @@ def main():
         return 1
     with tempfile.TemporaryDirectory(prefix="tag_netfaults.") as tmp:
         cases = {"loss": loss_case, "loss20": loss20_case, "cuts": cut_case, "learner-cut": learner_cut_case,
-                 "envsim-cut": envsim_cut_case}
+                 "envsim-cut": envsim_cut_case, "standby-cut": standby_cut_case}
         for name in CASES or cases:
             if name not in cases:
                 raise SystemExit(f"network_faults_test: no case '{name}' (cases: {', '.join(cases)})")
