@@ -2,7 +2,9 @@
 # folder on one volume. Bare pods, as the run is one job: a learner that
 # crashes is not restarted in place (restartPolicy Never) because its
 # standby has then already taken over (about 1 s after the lease ran out)
-# and two learners must never write one run folder. The standby follows the
+# and two learners must never write one run folder (learner.fence: a
+# learner that was only cut off while the standby took over finds the
+# standby's claim there, writes nothing more and exits 4). The standby follows the
 # active learner over DDS and writes nothing until it takes over; it leaves
 # when the run is finished. With ReadWriteOnce storage both pods must share
 # a node (the affinity below): the standby then covers a learner's crash,
