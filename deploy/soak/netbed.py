@@ -89,6 +89,10 @@ class Testbed:
         """Times from now on (e.g. from the service's start)."""
         self._t0 = time.monotonic()
 
+    def elapsed(self):
+        """Seconds since the clock started, as fault times are given."""
+        return round(time.monotonic() - self._t0, 3)
+
     # ------------------------------------------------------------ hosts
     def ns(self, host):
         if host not in self.addresses:
@@ -125,10 +129,11 @@ class Testbed:
             _run("ip", "netns", "exec", ns, "ip", "addr", "add", f"{self.addresses[host]}/24", "dev", "eth0")
             _run("ip", "netns", "exec", ns, "ip", "link", "set", "eth0", "up")
 
-    def popen(self, host, cmd, log_path, env=None):
-        """Starts `cmd` on `host`, its output to `log_path`; the Testbed stops
-        it (SIGKILL, by its own PID) when it closes if it still runs."""
-        log = open(log_path, "w")
+    def popen(self, host, cmd, log_path, env=None, append=False):
+        """Starts `cmd` on `host`, its output to `log_path` (after what it
+        holds, with `append`: a restart); the Testbed stops it (SIGKILL, by
+        its own PID) when it closes if it still runs."""
+        log = open(log_path, "a" if append else "w")
         proc = subprocess.Popen(["ip", "netns", "exec", self.ns(host)] + list(cmd),
                                 stdout=log, stderr=subprocess.STDOUT, env=env)
         log.close()

@@ -4,15 +4,18 @@ without them.
 
     deploy/soak/network_soak.py [--bin-dir build] [--episodes 64] [--envs 8] [--seed 7]
         [--loss 0.05] [--cut actor2:AT_S:DURATION_S[:oneway]]... [--plan-seed N --faults 20]
-        [--standby] [--no-clean] [--out DIR] [--set key=value]...
+        [--standby] [--discovery-server] [--restart actor2:eN]...
+        [--no-clean] [--out DIR] [--set key=value]...
 
 The hosts are network namespaces on one bridge (deploy/soak/netbed.py):
 `learner`, `envsim` and `actor0` .. `actor3` (one UAV's actor each, as a
 Kubernetes pod is), with --standby a seventh, `standby`, running a standby
 learner (`--standby`, a higher ownership strength) on the same run
 folder, as the Kubernetes manifests do; discovery by
-unicast initial peers (deploy/qos/make_profile.py --peers), the learner and
-envsim in synchronous mode. Faults:
+unicast initial peers (deploy/qos/make_profile.py --peers) or, with
+--discovery-server, through a Fast DDS Discovery Server on a host of its
+own, `discovery` (as the containers and Kubernetes find each other); the
+learner and envsim in synchronous mode. Faults:
   --loss RATE        that share of every packet between any two hosts
                      dropped at random, the whole run long;
   --cut ...          HOST cut off from the others AT seconds after the
@@ -20,12 +23,15 @@ envsim in synchronous mode. Faults:
                      for DURATION_S (one-way: HOST's packets do not reach the
                      others); repeatable;
   --plan-seed N      a seeded mix of --faults losses and cuts over the run
-                     (netbed.seeded_plan; the span is --span seconds).
+                     (netbed.seeded_plan; the span is --span seconds);
+  --restart HOST:eN  the process on HOST SIGKILLed once N episodes are
+                     written and started again at once, as a supervisor
+                     does (only in the run with faults); repeatable.
 Unless --no-clean, the same run is made first without faults (the
 reference). The summary (printed, and summary.json in --out) lists each
 fault as it happened, then: the run's span and time per episode, envsim's
 counters (missed actions, liveliness failures, round trips p50/p99), the
-UAVs alive at each episode's end where they differ from 4, and how many
+UAVs alive at each episode's end where fewer than the fleet, and how many
 episodes differ from the reference (metrics.csv and train.csv but their
 clock columns; policy.tagw byte for byte). Root only.
 """
@@ -39,6 +45,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -48,12 +55,67 @@ import netbed  # noqa: E402
 from tagtools import paths as tp  # noqa: E402
 
 CLOCKS = {"wall_time_s", "env_steps_per_s"}
-AGENTS = 4
-HOSTS = ["learner", "envsim"] + [f"actor{k}" for k in range(AGENTS)]
+AGENTS = 4  # the default fleet; --agents with a fleet's --config for others
+
+
+def actor_hosts(a):
+    return [f"actor{k}" for k in range(a.agents)]
+
+
+DISCOVERY_PORT = 11811
 
 
 def hosts(a):
-    return HOSTS + (["standby"] if a.standby else [])
+    return (["learner", "envsim"] + actor_hosts(a) + (["standby"] if a.standby else [])
+            + (["discovery"] if a.discovery_server else []))
+
+
+def parse_restart(text):
+    """HOST:eN -> (HOST, N)."""
+    m = re.fullmatch(r"([a-z0-9]+):e(\d+)", text)
+    if not m:
+        raise argparse.ArgumentTypeError(f"--restart {text!r}: HOST:eN (once N episodes are written), "
+                                         "e.g. actor2:e16")
+    return m.group(1), int(m.group(2))
+
+
+class Restarts:
+    """Kills the process of a host once so many episodes are written and
+    starts it again at once with the same command, its log continued."""
+
+    def __init__(self, bed, planned, written):
+        self.bed, self.pending, self.written = bed, sorted(planned, key=lambda r: r[1]), written
+        self.procs, self.happened = {}, []
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._loop, daemon=True)
+
+    def launch(self, host, cmd, log):
+        self.procs[host] = (cmd, log, self.bed.popen(host, cmd, log))
+        return self.procs[host][2]
+
+    def current(self, host):
+        return self.procs[host][2]
+
+    def start(self):
+        self._thread.start()
+        return self
+
+    def stop(self):
+        self._stop.set()
+        self._thread.join(10)
+
+    def _loop(self):
+        while self.pending and not self._stop.wait(0.05):
+            written = self.written()
+            while self.pending and written >= self.pending[0][1]:
+                host, at = self.pending.pop(0)
+                cmd, log, proc = self.procs[host]
+                killed = self.bed.elapsed()
+                proc.kill()
+                proc.wait()
+                self.procs[host] = (cmd, log, self.bed.popen(host, cmd, log, append=True))
+                self.happened.append({"host": host, "at_episodes": at, "episodes_at_kill": written,
+                                      "killed_at_s": killed, "restarted_at_s": self.bed.elapsed()})
 
 
 def parse_cut(text):
@@ -91,11 +153,16 @@ def one_run(a, work, name, plan=None, loss=None):
     folder = os.path.join(work, name)
     os.makedirs(folder)
     bed = netbed.Testbed(hosts(a), subnet="10.238.0", tag=f"ns{os.getpid() % 100000}")
-    sim = sum((["--set", s] for s in a.set), [])
+    sim = sum((["--set", s] for s in a.set), []) + (["--config", a.config] if a.config else [])
     with bed:
         profile = os.path.join(folder, "profile.xml")
-        subprocess.run(["/usr/bin/python3", os.path.join(tp.ROOT, "deploy", "qos", "make_profile.py"),
-                        "--peers", ",".join(bed.addresses.values()), "-o", profile], check=True)
+        discovery = (["--discovery-server", f"{bed.addresses['discovery']}:{DISCOVERY_PORT}"]
+                     if a.discovery_server else ["--peers", ",".join(bed.addresses.values())])
+        subprocess.run(["/usr/bin/python3", os.path.join(tp.ROOT, "deploy", "qos", "make_profile.py")]
+                       + discovery + ["-o", profile], check=True)
+        if a.discovery_server:
+            bed.popen("discovery", ["fast-discovery-server", "-i", "0", "-l", bed.addresses["discovery"],
+                                    "-p", str(DISCOVERY_PORT)], os.path.join(folder, "discovery.log"))
         dds = ["--domain", "7", "--profile", profile]
         faults = []
         bed.start_clock()  # fault times from the service's start
@@ -119,10 +186,12 @@ def one_run(a, work, name, plan=None, loss=None):
                                       "--summary", os.path.join(folder, "envsim.json"),
                                       "--round-trip-log", os.path.join(folder, "round_trips.txt")]
                            + sim + dds, os.path.join(folder, "envsim.log"))
-        actors = [bed.popen(f"actor{k}", [tp.binary(a.bin_dir, "actor"), "--agent", str(k), "--agents",
-                                       str(AGENTS)] + dds, os.path.join(folder, f"actor{k}.log"))
-                  for k in range(AGENTS)]
         metrics_csv = os.path.join(folder, "run", "metrics.csv")
+        restarts = Restarts(bed, a.restart if plan is not None else [], lambda: len(rows(metrics_csv)))
+        for k in range(a.agents):
+            restarts.launch(f"actor{k}", [tp.binary(a.bin_dir, "actor"), "--agent", str(k), "--agents",
+                                          str(a.agents)] + dds, os.path.join(folder, f"actor{k}.log"))
+        restarts.start()
         sched = netbed.Scheduler(bed, plan, note=lambda: len(rows(metrics_csv))).start() if plan else None
         deadline = time.monotonic() + a.timeout
 
@@ -134,9 +203,11 @@ def one_run(a, work, name, plan=None, loss=None):
         code = wait(learner)
         standby_code = wait(standby) if standby else None
         span = time.monotonic() - start
+        restarts.stop()
         if sched:
             sched.stop()
             faults += sched.happened
+        actors = [restarts.current(h) for h in actor_hosts(a)]
         for f in faults:
             bed.remove(f)
         rest = [envsim] + actors + [p for p in (learner, standby) if p is not None]
@@ -153,6 +224,7 @@ def one_run(a, work, name, plan=None, loss=None):
            "faults": [{"fault": f.description, "applied_at_s": f.applied_at_s, "removed_at_s": f.removed_at_s,
                        "episodes_at_apply": f.note_at_apply, "episodes_at_heal": f.note_at_heal,
                        "rules": f.rules} for f in faults],
+           "restarts": restarts.happened,
            "fault_rules_left": {h: r for h, r in left_rules.items() if r},
            "namespaces_left": bed.leftovers()}
     for side in ("envsim", "learner", "standby"):
@@ -175,7 +247,7 @@ def one_run(a, work, name, plan=None, loss=None):
     return out
 
 
-def report(run, clean):
+def report(run, clean, agents):
     env = run["envsim"] or {}
     learner = run["learner"] or {}
     episodes = len(run["metrics"])
@@ -194,9 +266,9 @@ def report(run, clean):
             "learner_superseded": learner.get("superseded"),
             "standby_took_over": (run["standby"] or {}).get("took_over"),
             "standby_resumed_at_episode": (run["standby"] or {}).get("resumed_at_episode"),
-            "alive_uavs_end_not_4": {r["episode"]: int(r["alive_uavs_end"]) for r in run["metrics"]
-                                     if int(r["alive_uavs_end"]) != AGENTS},
-            "faults": run["faults"],
+            "alive_uavs_end_not_all": {r["episode"]: int(r["alive_uavs_end"]) for r in run["metrics"]
+                                     if int(r["alive_uavs_end"]) != agents},
+            "faults": run["faults"], "restarts": run["restarts"],
             "fault_rules_left": run["fault_rules_left"], "namespaces_left": run["namespaces_left"]}
     if clean is not None:
         differ = [i for i, (x, y) in enumerate(zip(run["metrics"], clean["metrics"])) if x != y]
@@ -219,6 +291,9 @@ def main():
     p.add_argument("--envs", type=int, default=8)
     p.add_argument("--seed", type=int, default=7)
     p.add_argument("--set", action="append", default=[], help="simulator key=value, for both sides")
+    p.add_argument("--config", help="a simulator YAML for both sides (a fleet: deploy/configs/fleets/k16.yaml)")
+    p.add_argument("--agents", type=int, default=AGENTS,
+                   help=f"UAVs, one actor host each (default {AGENTS}; the fleet's uav.count)")
     p.add_argument("--loss", type=float, help="share of every packet between hosts dropped")
     p.add_argument("--cut", type=parse_cut, action="append", default=[])
     p.add_argument("--plan-seed", type=int, help="a seeded mix of faults (with --faults, --span)")
@@ -226,6 +301,10 @@ def main():
     p.add_argument("--span", type=float, default=60.0, help="seconds the seeded plan spreads over")
     p.add_argument("--standby", action="store_true",
                    help="a standby learner on a seventh host, `standby` (in both runs)")
+    p.add_argument("--discovery-server", action="store_true",
+                   help="discovery through a Fast DDS Discovery Server on a host of its own, `discovery`")
+    p.add_argument("--restart", type=parse_restart, action="append", default=[],
+                   help="HOST:eN: SIGKILL the process on HOST once N episodes are written, then start it again")
     p.add_argument("--no-clean", action="store_true", help="no reference run without faults")
     p.add_argument("--action-timeout", type=float, metavar="S",
                    help="envsim's deadline for a slot's actions (default: envsim's, 1 s)")
@@ -247,6 +326,9 @@ def main():
             p.error(f"--cut {c.hosts[0]}: one of the hosts {', '.join(hosts(a))}")
     if a.out and os.path.exists(a.out) and os.listdir(a.out):
         sys.exit(f"network_soak: {a.out} is not empty; give a new --out")
+    for host, _ in a.restart:
+        if host not in actor_hosts(a):
+            p.error(f"--restart {host}: an actor's host, actor0 .. actor{a.agents - 1}")
     plan = list(a.cut)
     if a.plan_seed is not None:
         plan += netbed.seeded_plan(a.plan_seed, a.span, hosts(a), a.faults)
@@ -255,7 +337,7 @@ def main():
     try:
         clean = None if a.no_clean else one_run(a, work, "clean")
         faulty = one_run(a, work, "faults", plan=plan, loss=a.loss)
-        lines = ([report(clean, None)] if clean else []) + [report(faulty, clean)]
+        lines = ([report(clean, None, a.agents)] if clean else []) + [report(faulty, clean, a.agents)]
         for line in lines:
             print(json.dumps(line), flush=True)
         with open(os.path.join(work, "summary.json"), "w") as f:

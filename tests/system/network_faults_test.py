@@ -34,8 +34,16 @@ same run without faults:
    (learner.fence) and steps down (exit 4) without writing; the run
    equals the clean run (with the same standby, not needed) byte for byte.
 
+6. Discovery through a Discovery Server on a host of its own, the server
+   cut off for 3 s while actor 2 is killed and started again: the
+   processes that were running keep their matches (no slot missed but the
+   dead actor's, no other UAV failed, every episode before the kill equals
+   the clean run's); the new actor 2 finds nobody until the server is
+   back, then comes back once, after the heal; from the iteration after
+   its return the UAVs alive are the clean run's again.
+
     network_faults_test.py BUILD_DIR SOURCE_DIR [CASE...]
-        (loss, loss20, cuts, learner-cut, envsim-cut, standby-cut; all by default)
+        (loss, loss20, cuts, learner-cut, envsim-cut, standby-cut, discovery-cut; all by default)
 """
 import json
 import os
@@ -221,8 +229,39 @@ def standby_cut_case(tmp):
           "standby cut: no fault rule and no namespace left")
 
 
+def discovery_cut_case(tmp):
+    # 8 episodes an iteration took 0.2 s (CI) to 2.4 s (loaded): the kill at
+    # 24 falls within the 3 s cut begun at 16 either way (checked below),
+    # and 400 episodes leave time after the heal for the rejoin.
+    episodes = 400
+    code, clean, f = soak(os.path.join(tmp, "discovery-cut"), "--episodes", str(episodes),
+                          "--discovery-server", "--cut", "discovery:e16:3", "--restart", "actor2:e24")
+    common("discovery cut", code, clean, f, episodes)
+    cut, restarts = f["faults"][0], f["restarts"]
+    check("cut discovery" in cut["fault"] and cut["episodes_at_apply"] == 16,
+          f"discovery cut: the server cut off once 16 episodes were written ({cut['episodes_at_apply']})")
+    check(len(restarts) == 1 and restarts[0]["host"] == "actor2"
+          and cut["applied_at_s"] < restarts[0]["killed_at_s"] < cut["removed_at_s"],
+          f"discovery cut: actor 2 killed and started again during the cut ({restarts}; cut "
+          f"{cut['applied_at_s']}-{cut['removed_at_s']} s)")
+    check(f["lost_liveliness"] == ["2"] and f["liveliness_failures"] == 1,
+          f"discovery cut: only the killed actor's liveliness lost, once ({f['lost_liveliness']})")
+    first = f["first_differing_episode"]
+    check(first is not None and first >= 24,
+          f"discovery cut: every episode before the kill equals the clean run's (first differing: {first})")
+    back = [e for k, e, _ in f["back_at"] if k == 2]
+    check(len(back) == 1 and back[0] >= cut["episodes_at_heal"],
+          f"discovery cut: actor 2 back once, after the server's return (in the iteration of episode "
+          f"{back[:1]}; {cut['episodes_at_heal']} written at the heal)")
+    settled = back[0] + ENVS if back else episodes
+    later = [e for e in range(settled, episodes) if alive(f, e) != alive(clean, e)]
+    check(settled < episodes and later == [],
+          f"discovery cut: from episode {settled} (the iteration after actor 2's return) the UAVs alive at "
+          f"each end are the clean run's ({len(later)} differ, from {later[:1]})")
+
+
 def alive(run, episode):
-    return int(run["alive_uavs_end_not_4"].get(str(episode), 4))
+    return int(run["alive_uavs_end_not_all"].get(str(episode), 4))
 
 
 def main():
@@ -231,7 +270,8 @@ def main():
         return 1
     with tempfile.TemporaryDirectory(prefix="tag_netfaults.") as tmp:
         cases = {"loss": loss_case, "loss20": loss20_case, "cuts": cut_case, "learner-cut": learner_cut_case,
-                 "envsim-cut": envsim_cut_case, "standby-cut": standby_cut_case}
+                 "envsim-cut": envsim_cut_case, "standby-cut": standby_cut_case,
+                 "discovery-cut": discovery_cut_case}
         for name in CASES or cases:
             if name not in cases:
                 raise SystemExit(f"network_faults_test: no case '{name}' (cases: {', '.join(cases)})")
