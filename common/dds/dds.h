@@ -33,6 +33,8 @@
 #include <vector>
 
 #include "common/run_summary.h"
+#include "common/dds/qos_kind.h"
+#include "common/dds/topics.h"
 #include "common/status.h"
 
 namespace eprosima::fastdds::dds {
@@ -50,24 +52,6 @@ namespace tag::dds {
 
 // Bumped whenever idl/ changes incompatibly.
 inline constexpr uint32_t kSchemaVersion = 1;
-
-enum class QosKind {
-  kStream,     // reliable, volatile, keep-all (rollout)
-  kLatched,    // reliable, transient-local, keep-last-1, exclusive ownership (the
-               // learner's policy, control and progress): of several learners (a
-               // standby that took over, a stopped one continued) readers take the
-               // strongest live writer's samples of a key only
-  kLiveStream, // kStream plus liveliness with the context's lease (an actor's alive
-               // topic): the writer offers MANUAL_BY_TOPIC and its owner calls
-               // AssertLiveliness()
-  kLatest,     // reliable, volatile, keep-last-1 (obs): each sample supersedes the key's
-               // last, so a reader that stops acking (a killed process, until its
-               // participant's lease ends) never fills the writer's history and
-               // blocks its writes (seen: keep-all with 400 unacked samples per key
-               // refused the observation of a slot after an actor's replacement)
-  kSnapshot,   // best effort, volatile, keep-last-1 (the live view): never blocks or
-               // queues for a slow reader, a lost sample is simply superseded
-};
 
 // The QoS of DdsContext::Writer and Reader for `kind` (`lease_s`: the
 // liveliness lease of kLiveStream).
@@ -204,8 +188,17 @@ class DdsContext {
   // and creates a participant named `name` on `domain`.
   Status Init(int domain, const std::string& profile_file, const std::string& name,
               double liveliness_lease_s = 0.5);
+  // An endpoint of one of the wire contract's topics, with the QoS that
+  // topics.h gives it: what the services use.
   // `ownership_strength` ranks the writers of a kLatched key (DDS exclusive
   // ownership): the strongest live one is heard.
+  std::unique_ptr<EnvelopeWriter> Writer(const topics::Topic& topic, uint32_t ownership_strength = 0) {
+    return Writer(topic.name, topic.writer_qos, ownership_strength);
+  }
+  std::unique_ptr<EnvelopeReader> Reader(const topics::Topic& topic, SampleHandler handler = {}) {
+    return Reader(topic.name, topic.reader_qos, std::move(handler));
+  }
+  // Any topic with a QoS of the caller's (the tests of the QoS kinds).
   std::unique_ptr<EnvelopeWriter> Writer(const std::string& topic, QosKind kind,
                                          uint32_t ownership_strength = 0);
   // Samples are queued for Take, or, with a `handler`, handed to it on the

@@ -18,6 +18,8 @@
 
 #include <string>
 
+#include "common/dds/qos_kind.h"
+
 namespace tag::topics {
 
 inline constexpr const char* kObservationsPrefix = "tag/v1/env/obs/";  // + agent: envsim -> actor
@@ -38,6 +40,36 @@ inline std::string ObservationTopic(int agent) {
 
 // The liveliness topic of agent k's actor.
 inline std::string ActorAliveTopic(int agent) { return kActorAlivePrefix + std::to_string(agent); }
+
+// A topic with the QoS of its writers and of its readers, chosen here by
+// what the topic carries; the services create their endpoints from these
+// alone (DdsContext::Writer / Reader of a Topic), so no call site picks a QoS.
+struct Topic {
+  std::string name;
+  dds::QosKind writer_qos, reader_qos;
+};
+
+// envsim -> actor k, a slot's observation. Written keep-last-1 (a reader
+// that stops acking never blocks envsim's writes); read keep-all, so an
+// actor's handler sees every slot's observation that arrives.
+inline Topic Observations(int agent) {
+  return {ObservationTopic(agent), dds::QosKind::kLatest, dds::QosKind::kStream};
+}
+// actor -> envsim, each answer counts.
+inline Topic Actions() { return {kActions, dds::QosKind::kStream, dds::QosKind::kStream}; }
+// actor k's liveliness: no sample, only its lease.
+inline Topic ActorAlive(int agent) {
+  return {ActorAliveTopic(agent), dds::QosKind::kLiveStream, dds::QosKind::kLiveStream};
+}
+// envsim -> learner, every step of a rollout, in order.
+inline Topic Rollout() { return {kRollout, dds::QosKind::kStream, dds::QosKind::kStream}; }
+// learner -> actors, envsims, monitor: the newest weights, commands and
+// progress, kept for late joiners, the strongest learner's only.
+inline Topic Policy() { return {kPolicy, dds::QosKind::kLatched, dds::QosKind::kLatched}; }
+inline Topic Control() { return {kControl, dds::QosKind::kLatched, dds::QosKind::kLatched}; }
+inline Topic Progress() { return {kProgress, dds::QosKind::kLatched, dds::QosKind::kLatched}; }
+// envsim -> monitor, the live view: best effort, a lost frame is superseded.
+inline Topic Monitor() { return {kMonitor, dds::QosKind::kSnapshot, dds::QosKind::kSnapshot}; }
 
 }  // namespace tag::topics
 

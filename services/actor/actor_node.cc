@@ -55,19 +55,19 @@ Status ActorNode::Configure(const ActorOptions& opt, dds::DdsContext* dds) {
   }
   // The writer first: the readers' handlers answer on it from the moment
   // they exist.
-  action_writer_ = dds->Writer(topics::kActions, dds::QosKind::kStream);
-  alive_writer_ = dds->Writer(topics::ActorAliveTopic(opt.agent), dds::QosKind::kLiveStream);
+  action_writer_ = dds->Writer(topics::Actions());
+  alive_writer_ = dds->Writer(topics::ActorAlive(opt.agent));
   if (!action_writer_ || !alive_writer_)
     return Status::Error("cannot create the actor's action and liveliness writers");
   alive_writer_->AssertLiveliness();  // envsim knows the UAV's actor from now on
   last_assert_ = Clock::now().time_since_epoch().count();
-  policy_reader_ = dds->Reader(topics::kPolicy, dds::QosKind::kLatched,
+  policy_reader_ = dds->Reader(topics::Policy(),
                                [this](dds::EnvelopeReader& r, dds::Sample s) {
                                  std::lock_guard<std::mutex> lk(mu_);
                                  BusyMark busy(&handler_busy_since_);
                                  HandlePolicy(r, s);
                                });
-  obs_reader_ = dds->Reader(topics::ObservationTopic(opt.agent), dds::QosKind::kStream,
+  obs_reader_ = dds->Reader(topics::Observations(opt.agent),
                             [this](dds::EnvelopeReader& r, dds::Sample s) {
                               std::lock_guard<std::mutex> lk(mu_);
                               BusyMark busy(&handler_busy_since_);

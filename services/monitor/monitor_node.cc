@@ -29,10 +29,10 @@ Status MonitorNode::Configure(const MonitorOptions& opt) {
 Status MonitorNode::JoinDds() {
   dds_ = std::make_unique<dds::DdsContext>();
   if (Status s = dds_->Init(opt_.domain, opt_.profile_file, "tag-monitor"); !s.ok()) return s;
-  frame_reader_ = dds_->Reader(topics::kMonitor, dds::QosKind::kSnapshot,
+  frame_reader_ = dds_->Reader(topics::Monitor(),
                                [this](dds::EnvelopeReader& r, dds::Sample s) { OnFrame(r, s); });
   progress_reader_ =
-      dds_->Reader(topics::kProgress, dds::QosKind::kLatched,
+      dds_->Reader(topics::Progress(),
                    [this](dds::EnvelopeReader& r, dds::Sample s) { OnProgress(r, s); });
   if (!frame_reader_ || !progress_reader_)
     return Status::Error("cannot create the monitor's DDS readers");

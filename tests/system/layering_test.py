@@ -130,6 +130,22 @@ def include_violations(source):
     return bad, seen
 
 
+def qos_choices(source):
+    """Files under services/ that pick a DDS QoS themselves (name a QosKind)
+    rather than take their topic's from common/dds/topics.h; and how many
+    topics.h itself names (the control: the search finds them)."""
+    pattern = re.compile(r"\bQosKind\b")
+    found = []
+    for root, _, files in os.walk(os.path.join(source, "services")):
+        for name in sorted(files):
+            if name.endswith((".h", ".cc")):
+                path = os.path.join(root, name)
+                if pattern.search(open(path, errors="replace").read()):
+                    found.append(os.path.relpath(path, source))
+    in_table = len(pattern.findall(open(os.path.join(source, "common", "dds", "topics.h")).read()))
+    return found, in_table
+
+
 def graph(source, work):
     build = os.path.join(work, "build")
     dot = os.path.join(work, "deps.dot")
@@ -188,6 +204,13 @@ def main():
             failed += 1
         else:
             print(f"ok   {lib} reaches {pattern} (positive control)")
+    picked, in_table = qos_choices(source)
+    if picked or in_table == 0:
+        print(f"FAIL QoS by topic: {', '.join(picked) or 'common/dds/topics.h names no QosKind'}"
+              + (" choose a QosKind themselves" if picked else ""))
+        failed += 1
+    else:
+        print(f"ok   QoS by topic: no file under services/ names a QosKind; topics.h names {in_table}")
     violations, seen = include_violations(source)
     stale = sorted(set(DEBT) - seen)
     for v in violations:
@@ -199,7 +222,7 @@ def main():
           f"{len(violations)} includes against the rules, {len(seen)} listed as debt:")
     for (path, header), why in sorted(DEBT.items()):
         print(f"       {path} -> {header}: {why}")
-    checks = len(RULES) + len(REQUIRED) + 1
+    checks = len(RULES) + len(REQUIRED) + 2
     failed += 0 if includes_ok else 1
     print(f"{checks - failed} passed, {failed} failed")
     return 1 if failed else 0

@@ -65,23 +65,23 @@ Status EnvSimNode::Configure(const EnvSimOptions& opt) {
   dds_.WatchForFreezes([this] { Stop(); });
   obs_writers_.clear();
   for (int k = 0; k < opt.sim.uav.count; ++k) {
-    obs_writers_.push_back(dds_.Writer(topics::ObservationTopic(k), dds::QosKind::kLatest));
+    obs_writers_.push_back(dds_.Writer(topics::Observations(k)));
     if (!obs_writers_.back()) return Status::Error("cannot create the observation writer of agent " +
                                                    std::to_string(k));
   }
-  rollout_writer_ = dds_.Writer(topics::kRollout, dds::QosKind::kStream);
+  rollout_writer_ = dds_.Writer(topics::Rollout());
   health_.assign(opt.sim.uav.count, AgentHealth{});
   if (opt.envsim_id == 0) {
-    monitor_writer_ = dds_.Writer(topics::kMonitor, dds::QosKind::kSnapshot);
+    monitor_writer_ = dds_.Writer(topics::Monitor());
     if (!monitor_writer_) return Status::Error("cannot create the envsim's monitor writer");
   }
-  action_reader_ = dds_.Reader(topics::kActions, dds::QosKind::kStream);
-  control_reader_ = dds_.Reader(topics::kControl, dds::QosKind::kLatched);
+  action_reader_ = dds_.Reader(topics::Actions());
+  control_reader_ = dds_.Reader(topics::Control());
   if (!rollout_writer_ || !action_reader_ || !control_reader_)
     return Status::Error("cannot create the envsim's DDS readers and writers");
   alive_readers_.clear();
   for (int k = 0; k < opt.sim.uav.count; ++k) {
-    alive_readers_.push_back(dds_.Reader(topics::ActorAliveTopic(k), dds::QosKind::kLiveStream));
+    alive_readers_.push_back(dds_.Reader(topics::ActorAlive(k)));
     if (!alive_readers_.back())
       return Status::Error("cannot create the liveliness reader of agent " + std::to_string(k));
   }

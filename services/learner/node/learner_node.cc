@@ -32,7 +32,7 @@ Status LearnerNode::Configure(const LearnerOptions& opt) {
   dds_.WatchForFreezes([this] { Stop(); });
   instance_ = std::random_device{}() * 4294967296ULL + std::random_device{}() + 1;
   if (opt.standby) {
-    standby_control_reader_ = dds_.Reader(topics::kControl, dds::QosKind::kLatched);
+    standby_control_reader_ = dds_.Reader(topics::Control());
     if (!standby_control_reader_) return Status::Error("cannot create the standby's DDS reader");
     return Status::Ok();
   }
@@ -45,10 +45,10 @@ Status LearnerNode::Activate() {
   if (!s.ok()) return s.status();
   session_ = std::move(*s);
   const uint32_t strength = opt_.ownership_strength;
-  policy_writer_ = dds_.Writer(topics::kPolicy, dds::QosKind::kLatched, strength);
-  control_writer_ = dds_.Writer(topics::kControl, dds::QosKind::kLatched, strength);
-  progress_writer_ = dds_.Writer(topics::kProgress, dds::QosKind::kLatched, strength);
-  rollout_reader_ = dds_.Reader(topics::kRollout, dds::QosKind::kStream);
+  policy_writer_ = dds_.Writer(topics::Policy(), strength);
+  control_writer_ = dds_.Writer(topics::Control(), strength);
+  progress_writer_ = dds_.Writer(topics::Progress(), strength);
+  rollout_reader_ = dds_.Reader(topics::Rollout());
   rollout_reader_->WatchMatches();  // a rollout writer matched again: steps lost (Run)
   if (!policy_writer_ || !control_writer_ || !progress_writer_ || !rollout_reader_)
     return Status::Error("cannot create the learner's DDS readers and writers");
