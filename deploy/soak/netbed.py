@@ -31,6 +31,7 @@ fault as it happened. Root only (ip netns, iptables).
 import dataclasses
 import os
 import random
+import signal
 import subprocess
 import threading
 import time
@@ -41,9 +42,27 @@ _OPEN = []  # the testbeds entered and not yet closed (close_all)
 
 def close_all():
     """Closes every open testbed: for a signal handler, whatever the main
-    thread is doing."""
-    for bed in list(_OPEN):
-        bed.close()
+    thread is doing. Further SIGTERM, SIGINT and SIGHUP wait until it is
+    done (a second signal, as `timeout` forwards one beside the sender's,
+    must not cut the cleanup short and leave namespaces behind)."""
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM, signal.SIGINT, signal.SIGHUP})
+    try:
+        for bed in list(_OPEN):
+            bed.close()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+
+
+def exit_cleanly_on_signals():
+    """On SIGTERM or SIGINT (a test's timeout, Ctrl-C): every open testbed
+    stops its processes and deletes its namespaces, then the process
+    exits with 128 + the signal."""
+    def stop(signum, _frame):
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM, signal.SIGINT, signal.SIGHUP})
+        close_all()
+        os._exit(128 + signum)
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
 
 
 def _run(*cmd, check=True):

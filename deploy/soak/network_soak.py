@@ -41,7 +41,6 @@ import json
 import os
 import re
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
@@ -315,10 +314,7 @@ def main():
         sys.exit("network_soak: needs root (ip netns, iptables)")
     # Stopped from outside (a test's timeout, Ctrl-C): the testbed stops its
     # processes and deletes its namespaces before the exit.
-    def stop(signum, _frame):
-        netbed.close_all()
-        os._exit(128 + signum)
-    signal.signal(signal.SIGTERM, stop)
+    netbed.exit_cleanly_on_signals()
     if a.loss is not None and not 0 < a.loss <= 1:
         p.error(f"--loss {a.loss}: a share in (0, 1]")
     for c in a.cut:

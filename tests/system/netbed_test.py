@@ -14,7 +14,8 @@ import subprocess
 import sys
 import time
 
-sys.path.insert(0, os.path.join(os.path.abspath(sys.argv[1]), "deploy", "soak"))
+SRC = os.path.abspath(sys.argv[1])
+sys.path.insert(0, os.path.join(SRC, "deploy", "soak"))
 import netbed  # noqa: E402
 
 N = 400
@@ -42,6 +43,19 @@ for i in range(int(sys.argv[3])):
     s.sendto(b"x", (sys.argv[1], int(sys.argv[2])))
     time.sleep(0.0005)
 """
+# A process that holds a testbed with a process on a host and waits, as
+# network_soak.py does while a run goes on.
+HOLDER = r"""
+import sys, time
+sys.path.insert(0, sys.argv[1])
+import netbed
+netbed.exit_cleanly_on_signals()
+bed = netbed.Testbed(["a", "b", "c"], subnet="10.236.0", tag=sys.argv[2])
+with bed:
+    bed.popen("a", ["sleep", "60"], "/dev/null")
+    print("ready", flush=True)
+    time.sleep(60)
+"""
 failures = []
 
 
@@ -60,6 +74,30 @@ def delivered(bed, src, dst, port):
                     bed.addresses[dst], str(port), str(N)], check=True)
     out, _ = rx.communicate(timeout=30)
     return int(out.split()[-1])
+
+
+def namespaces(tag):
+    out = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout
+    return sorted(line.split()[0] for line in out.splitlines() if line.startswith(tag + "-"))
+
+
+def signals_case():
+    """SIGTERM three times in a row (a test's timeout and `timeout` both
+    forward one) to a process holding a testbed: it still deletes every
+    namespace before it exits 143."""
+    tag = f"nbsig{os.getpid() % 100000}"
+    holder = subprocess.Popen(["/usr/bin/python3", "-c", HOLDER, os.path.join(SRC, "deploy", "soak"), tag],
+                              stdout=subprocess.PIPE, text=True)
+    ready = holder.stdout.readline().strip() == "ready"
+    check(ready and len(namespaces(tag)) == 4, f"signals: the holder's 4 namespaces are there ({namespaces(tag)})")
+    for _ in range(3):
+        holder.send_signal(15)
+        time.sleep(0.01)
+    code = holder.wait(30)
+    left = namespaces(tag)
+    check(code == 143 and left == [], f"signals: after 3 SIGTERMs it exited {code} and left {left or 'no namespace'}")
+    for ns in left:
+        subprocess.run(["ip", "netns", "del", ns], check=False)
 
 
 def main():
@@ -110,6 +148,7 @@ def main():
               "a seeded plan: the same seed the same plan, another seed another")
         check(len(bed.leftovers()) == 4, f"before the end: the 4 namespaces are there ({bed.leftovers()})")
     check(bed.leftovers() == [], "after the end: no namespace of the testbed left")
+    signals_case()
     print(f"{'0' if failures else '1'} passed, {len(failures)} failed")
     return 1 if failures else 0
 
