@@ -356,32 +356,36 @@ Status LearnerNode::Run(const std::function<void(const TrainReport&)>& on_update
   return Status::Ok();
 }
 
-// The latched SHUTDOWN lives only as long as this writer: an envsim that has
-// not matched yet (it joins late: a resumed run that had already ended, a
-// slow start, a partition) would never hear it if the learner left at once.
-// So the learner stays, bounded by --shutdown-wait (30 s), until `envsims` readers
-// have matched and acknowledged it and then left (an envsim leaves on
-// SHUTDOWN), and says once what it did not see.
+// The latched SHUTDOWN lives only as long as this writer: an envsim that
+// has not matched yet (it joins late: a resumed run that had already ended,
+// a slow start, a partition) would never hear it if the learner left at
+// once. So the learner stays, bounded by --shutdown-wait (30 s), until
+// `envsims` envsims have left after it was written (an envsim leaves on
+// SHUTDOWN: its rollout writer unmatches), and says once what it did not see.
+// It counts departures, not the control writer's matches: an envsim that
+// hears the command and leaves before the learner first looks (a quiet,
+// fast machine) was never seen matched at all, and the learner waited out
+// the whole bound for it.
 void LearnerNode::SendShutdown(int envsims) {
   const auto wait = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(opt_.shutdown_wait_s));
+  rollout_reader_->TakeMatches();  // the run's: only departures from now on count
   msg::Control c;
   c.set_command(msg::Control::SHUTDOWN);
   c.set_iteration(session_->update());
   control_writer_->Write(0, c);
   const auto until = Clock::now() + wait;
-  while (control_writer_->Matched() < envsims && Clock::now() < until)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  const int matched = control_writer_->Matched();
-  const bool acked = control_writer_->WaitForAcknowledgments(
-      std::max(Clock::duration::zero(), until - Clock::now()));
-  while (control_writer_->Matched() > 0 && Clock::now() < until)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  const int left = control_writer_->Matched();
-  if (matched < envsims || !acked || left > 0)
-    spdlog::warn("learner: after {} s, {} of {} envsims had heard the shutdown ({}acknowledged) and {} "
-                 "had not left; leaving anyway",
-                 opt_.shutdown_wait_s, matched, envsims, acked ? "" : "not all ", left);
+  std::set<uint64_t> left;
+  while (static_cast<int>(left.size()) < envsims && Clock::now() < until) {
+    for (const dds::LivelinessEvent& ev : rollout_reader_->TakeMatches())
+      if (!ev.alive) left.insert(ev.writer);
+    if (static_cast<int>(left.size()) < envsims)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (static_cast<int>(left.size()) < envsims)
+    spdlog::warn("learner: after {} s, {} of {} envsims had left on the shutdown ({} matched to the "
+                 "command now); leaving anyway",
+                 opt_.shutdown_wait_s, left.size(), envsims, control_writer_->Matched());
 }
 
 }  // namespace tag::learn
