@@ -427,6 +427,8 @@ fdds::DataWriterQos WriterQos(QosKind kind, double lease_s, uint32_t ownership_s
   // With 5 ms one arming covers the samples of 5 ms (several slots), and a
   // lost sample is sent again within about two heartbeats (dds_repair_test).
   q.reliable_writer_qos().times.nackSupressionDuration = Duration_t(0.005);
+  // A NACK is answered at once (Fast DDS waits 5 ms to batch the repairs).
+  q.reliable_writer_qos().times.nackResponseDelay = Duration_t(0.0);
   return q;
 }
 
@@ -439,6 +441,9 @@ fdds::DataReaderQos ReaderQos(QosKind kind, double lease_s) {
   // stray or hostile publisher; seen in the garbage test) replaced the
   // learner's command before it was taken, and the run stalled.
   if (kind == QosKind::kLatched) q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+  // A heartbeat that shows a gap is answered with a NACK at once (Fast
+  // DDS waits 5 ms).
+  q.reliable_reader_qos().times.heartbeatResponseDelay = Duration_t(0.0);
   return q;
 }
 

@@ -1,7 +1,7 @@
 // A sample lost on the wire is sent again within 0.25 s, a quarter of
 // envsim's action deadline (1 s), with the writers' and readers' QoS of tag::dds (WriterQos,
 // ReaderQos): heartbeats every 5 ms, NACKs of a sample ignored for 5 ms
-// after it is sent.  Two participants of this process on loopback UDP, with
+// after it is sent, heartbeats and NACKs answered at once.  Two participants of this process on loopback UDP, with
 // intraprocess delivery off so every sample crosses the transport; the
 // writer's is Fast DDS's test transport, which here drops the first
 // transmission of each sample.
