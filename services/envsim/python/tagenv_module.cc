@@ -153,10 +153,9 @@ py::tuple BatchArrays(const BatchedEnv& b) {
                         Copy(b.episodes().data(), {n}));
 }
 
-}  // namespace
-
-PYBIND11_MODULE(_core, m) {
-  m.doc() = "The TAG-MAPPO network simulator (envsim_core) and actor policy, from C++";
+// The module's constants: the action space, the phases, scenarios and
+// batch metrics by name.
+void DefineConstants(py::module_& m) {
   m.attr("num_actions") = kNumActions;
   m.attr("hover_action") = kHoverAction;
   m.attr("phases") = std::vector<std::string>{"standard", "merging", "evacuation"};
@@ -164,7 +163,10 @@ PYBIND11_MODULE(_core, m) {
   std::vector<std::string> metric_names;
   for (int i = 0; i < kNumBatchMetrics; ++i) metric_names.push_back(BatchMetricName(i));
   m.attr("metric_names") = metric_names;
+}
 
+// Config and what reads it: loading, seeds, phases, the observation layout.
+void DefineConfig(py::module_& m) {
   py::class_<SimConfig>(m, "Config", "A validated simulator configuration (SimConfig)")
       .def_readonly("scenario", &SimConfig::scenario)
       .def_property_readonly("num_agents", [](const SimConfig& c) { return c.uav.count; })
@@ -200,7 +202,10 @@ PYBIND11_MODULE(_core, m) {
     d["size"] = ObservationLayout::Size(num_agents);
     return d;
   });
+}
 
+// Env: one environment with its episode's sums (the PettingZoo env's core).
+void DefineEnv(py::module_& m) {
   py::class_<Env>(m, "Env", "One environment (UavNetworkEnv) with its episode's sums")
       .def(py::init<const SimConfig&>(), py::arg("config"))
       .def("reset",
@@ -251,7 +256,10 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("planned_failure", [](const Env& e) {
         return py::make_tuple(e.env.planned_failure_agent(), e.env.planned_failure_slot());
       });
+}
 
+// The built-in controllers (kmeans, hover, random, policy).
+void DefineControllers(py::module_& m) {
   py::class_<Controller>(m, "Controller", "A built-in controller (kmeans, hover, random, policy)")
       .def_property_readonly("name", &Controller::name)
       .def("reset", [](Controller& c, const Env& e, uint64_t run_seed, int64_t episode) {
@@ -264,7 +272,10 @@ PYBIND11_MODULE(_core, m) {
       }, py::arg("env"));
   m.def("make_controller",
         [](const std::string& name) { return ValueOrRaise(MakeController(name)); }, py::arg("name"));
+}
 
+// A trained policy file, as an actor runs it.
+void DefinePolicy(py::module_& m) {
   py::class_<ActorPolicy>(m, "Policy", "A trained policy file (policy.tagw), as an actor runs it")
       .def(py::init([](const std::string& path, const SimConfig& cfg, const std::string& arch, int hidden) {
              rollout::EnvSpec spec;
@@ -307,7 +318,10 @@ PYBIND11_MODULE(_core, m) {
            py::arg("episode") = 0, py::arg("slot") = 0,
            "actions of n agents: the most probable (greedy), or drawn as an actor draws "
            "(ChoiceRandom of run seed, episode, slot, agent)");
+}
 
+// BatchedEnv: N environments stepped in C++ (the Gymnasium vector env's core).
+void DefineBatchedEnv(py::module_& m) {
   py::class_<BatchedEnv>(m, "BatchedEnv", "N environments stepped in C++ (services/envsim/python/batched_env.h)")
       .def(py::init([](const SimConfig& cfg, int num_envs, uint64_t seed, int num_threads, const std::string& phase) {
              if (num_envs < 1) throw py::value_error("num_envs must be at least 1");
@@ -363,4 +377,16 @@ PYBIND11_MODULE(_core, m) {
         for (const rollout::EpisodeRow& r : b.finished_episodes()) out.append(EpisodeDict(r));
         return out;
       });
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "The TAG-MAPPO network simulator (envsim_core) and actor policy, from C++";
+  DefineConstants(m);
+  DefineConfig(m);
+  DefineEnv(m);
+  DefineControllers(m);
+  DefinePolicy(m);
+  DefineBatchedEnv(m);
 }
