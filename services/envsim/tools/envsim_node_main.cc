@@ -9,6 +9,65 @@
 #include "common/signals.h"
 #include "services/envsim/node/envsim_node.h"
 
+namespace {
+
+// At exit, whatever the outcome: the counters in the log and in
+// summary.json, and every round trip for a benchmark to pool.
+void Report(const tag::envsim::EnvSimNode& node, const tag::envsim::EnvSimOptions& opt,
+            const std::string& summary_path, const std::string& round_trip_log) {
+  const auto& c = node.counters();
+  spdlog::info("envsim {}: {} slots, {} missed actions, {} stale, {} bad, {} liveliness failures, "
+               "{} never heard, {} re-sent observation rounds; obs->action round trip p50 {:.0f} us, p99 {:.0f} us",
+               opt.envsim_id, c.slots, c.missed_actions, c.stale_actions, c.bad_actions,
+               c.liveliness_failures, c.never_heard_failures, c.resent_observations,
+               c.RoundTripQuantileUs(0.5),
+               c.RoundTripQuantileUs(0.99));
+  for (const std::string& line : node.DropReport())
+    spdlog::info("envsim {}: {}", opt.envsim_id, line);
+  tag::RunSummary summary("envsim");
+  summary["envsim_id"] = opt.envsim_id;
+  summary["slots"] = c.slots;
+  summary["missed_actions"] = c.missed_actions;
+  summary["stale_actions"] = c.stale_actions;
+  summary["bad_actions"] = c.bad_actions;
+  summary["liveliness_failures"] = c.liveliness_failures;  // actor deaths seen
+  summary["never_heard_failures"] = c.never_heard_failures;  // no actor known at a deadline
+  summary["resent_observation_rounds"] = c.resent_observations;
+  summary["unsent_observations"] = c.unsent_observations;
+  summary["faults_announced"] = c.faults_announced;
+  summary["restarts_announced"] = c.restarts_announced;
+  summary["restarts_served"] = c.restarts_served;
+  summary["wedged_actors"] = c.wedged_actors;
+  summary["wedged_healed"] = c.wedged_healed;
+  summary["round_trip_us"] = {{"count", c.round_trip_us.size()},
+                              {"p50", c.RoundTripQuantileUs(0.5)},
+                              {"p99", c.RoundTripQuantileUs(0.99)}};
+  node.AddDropsTo(&summary);
+  if (tag::Status w = summary.Write(summary_path); !w.ok()) spdlog::error("envsim_node: {}", w.message());
+  if (!round_trip_log.empty()) {
+    std::ofstream out(round_trip_log);
+    for (double us : c.round_trip_us) out << static_cast<long long>(us) << '\n';
+    if (!out) spdlog::error("envsim_node: cannot write the round trips to '{}'", round_trip_log);
+  }
+}
+
+// The scenario and the scripted faults, read into `opt`.
+tag::Status LoadOptions(const std::string& config_path, const std::vector<std::string>& overrides,
+                        const std::string& scenario, const std::vector<std::string>& faults,
+                        tag::envsim::EnvSimOptions* opt) {
+  auto sim = tag::envsim::LoadSimConfig(config_path, overrides, scenario);
+  if (!sim.ok()) return sim.status();
+  opt->sim = *sim;
+  for (const auto& f : faults) {
+    auto spec = tag::envsim::ParseFaultSpec(f);
+    if (!spec.ok()) return spec.status();
+    opt->faults.push_back(*spec);
+  }
+  return tag::Status::Ok();
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"envsim_node: E environments in lockstep over DDS"};
   tag::envsim::EnvSimOptions opt;
@@ -61,19 +120,9 @@ int main(int argc, char** argv) {
     return EXIT_FAILURE;
   }
   spdlog::flush_on(spdlog::level::info);  // logs are read live (launcher, tests)
-  auto sim = tag::envsim::LoadSimConfig(config_path, overrides, scenario);
-  if (!sim.ok()) {
-    spdlog::error("envsim_node: {}", sim.status().message());
+  if (tag::Status l = LoadOptions(config_path, overrides, scenario, faults, &opt); !l.ok()) {
+    spdlog::error("envsim_node: {}", l.message());
     return EXIT_FAILURE;
-  }
-  opt.sim = *sim;
-  for (const auto& f : faults) {
-    auto spec = tag::envsim::ParseFaultSpec(f);
-    if (!spec.ok()) {
-      spdlog::error("envsim_node: {}", spec.status().message());
-      return EXIT_FAILURE;
-    }
-    opt.faults.push_back(*spec);
   }
   tag::envsim::EnvSimNode node;
   if (tag::Status s = node.Configure(opt); !s.ok()) {
@@ -82,41 +131,7 @@ int main(int argc, char** argv) {
   }
   tag::StopOnSignals(&node);
   tag::Status s = node.Run();
-  const auto& c = node.counters();
-  spdlog::info("envsim {}: {} slots, {} missed actions, {} stale, {} bad, {} liveliness failures, "
-               "{} never heard, {} re-sent observation rounds; obs->action round trip p50 {:.0f} us, p99 {:.0f} us",
-               opt.envsim_id, c.slots, c.missed_actions, c.stale_actions, c.bad_actions,
-               c.liveliness_failures, c.never_heard_failures, c.resent_observations,
-               c.RoundTripQuantileUs(0.5),
-               c.RoundTripQuantileUs(0.99));
-  for (const std::string& line : node.DropReport())
-    spdlog::info("envsim {}: {}", opt.envsim_id, line);
-  tag::RunSummary summary("envsim");
-  summary["envsim_id"] = opt.envsim_id;
-  summary["slots"] = c.slots;
-  summary["missed_actions"] = c.missed_actions;
-  summary["stale_actions"] = c.stale_actions;
-  summary["bad_actions"] = c.bad_actions;
-  summary["liveliness_failures"] = c.liveliness_failures;  // actor deaths seen
-  summary["never_heard_failures"] = c.never_heard_failures;  // no actor known at a deadline
-  summary["resent_observation_rounds"] = c.resent_observations;
-  summary["unsent_observations"] = c.unsent_observations;
-  summary["faults_announced"] = c.faults_announced;
-  summary["restarts_announced"] = c.restarts_announced;
-  summary["restarts_served"] = c.restarts_served;
-  summary["wedged_actors"] = c.wedged_actors;
-  summary["wedged_healed"] = c.wedged_healed;
-  summary["round_trip_us"] = {{"count", c.round_trip_us.size()},
-                              {"p50", c.RoundTripQuantileUs(0.5)},
-                              {"p99", c.RoundTripQuantileUs(0.99)}};
-  node.AddDropsTo(&summary);
-  if (tag::Status w = summary.Write(summary_path); !w.ok()) spdlog::error("envsim_node: {}", w.message());
-  if (!round_trip_log.empty()) {
-    // Written at exit, whatever the outcome: a benchmark pools these.
-    std::ofstream out(round_trip_log);
-    for (double us : c.round_trip_us) out << static_cast<long long>(us) << '\n';
-    if (!out) spdlog::error("envsim_node: cannot write the round trips to '{}'", round_trip_log);
-  }
+  Report(node, opt, summary_path, round_trip_log);
   if (!s.ok()) {
     spdlog::error("envsim_node: {}", s.message());
     return EXIT_FAILURE;
