@@ -42,8 +42,13 @@ same run without faults:
    back, then comes back once, after the heal; from the iteration after
    its return the UAVs alive are the clean run's again.
 
+7. A one-way cut of actor 1 for 2 s (its packets do not reach the others,
+   theirs reach it): its UAV fails once and comes back after the heal, as
+   with a cut both ways; every episode before the cut equals the clean run's.
+
     network_faults_test.py BUILD_DIR SOURCE_DIR [CASE...]
-        (loss, loss20, cuts, learner-cut, envsim-cut, standby-cut, discovery-cut; all by default)
+        (loss, loss20, cuts, learner-cut, envsim-cut, standby-cut, discovery-cut, oneway-cut;
+         all by default)
 """
 import json
 import os
@@ -260,6 +265,30 @@ def discovery_cut_case(tmp):
           f"each end are the clean run's ({len(later)} differ, from {later[:1]})")
 
 
+def oneway_cut_case(tmp):
+    episodes = 240  # as the cuts case: time after the heal for the rejoin on any machine
+    code, clean, f = soak(os.path.join(tmp, "oneway-cut"), "--episodes", str(episodes),
+                          "--cut", "actor1:e24:2:oneway")
+    common("one-way cut", code, clean, f, episodes)
+    cut = f["faults"][0]
+    check("actor1 ->" in cut["fault"] and cut["episodes_at_apply"] == 24,
+          f"one-way cut: actor 1's outgoing packets cut once 24 episodes were written ({cut['fault']})")
+    first = f["first_differing_episode"]
+    check(first is not None and first >= 24,
+          f"one-way cut: every episode before it equals the clean run's (first differing: {first})")
+    check(f["lost_liveliness"] == ["1"] and f["liveliness_failures"] == 1,
+          f"one-way cut: actor 1's liveliness lost once ({f['lost_liveliness']})")
+    back = [e for k, e, _ in f["back_at"] if k == 1]
+    check(len(back) == 1 and back[0] >= cut["episodes_at_heal"],
+          f"one-way cut: actor 1 back once, after the heal (in the iteration of episode {back[:1]}; "
+          f"{cut['episodes_at_heal']} written at the heal)")
+    settled = back[0] + ENVS if back else episodes
+    later = [e for e in range(settled, episodes) if alive(f, e) != alive(clean, e)]
+    check(settled < episodes and later == [],
+          f"one-way cut: from episode {settled} the UAVs alive at each end are the clean run's "
+          f"({len(later)} differ, from {later[:1]})")
+
+
 def alive(run, episode):
     return int(run["alive_uavs_end_not_all"].get(str(episode), 4))
 
@@ -271,7 +300,7 @@ def main():
     with tempfile.TemporaryDirectory(prefix="tag_netfaults.") as tmp:
         cases = {"loss": loss_case, "loss20": loss20_case, "cuts": cut_case, "learner-cut": learner_cut_case,
                  "envsim-cut": envsim_cut_case, "standby-cut": standby_cut_case,
-                 "discovery-cut": discovery_cut_case}
+                 "discovery-cut": discovery_cut_case, "oneway-cut": oneway_cut_case}
         for name in CASES or cases:
             if name not in cases:
                 raise SystemExit(f"network_faults_test: no case '{name}' (cases: {', '.join(cases)})")
