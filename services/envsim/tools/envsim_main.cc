@@ -22,6 +22,72 @@ int Fail(const std::string& message) {
   return 2;
 }
 
+// --policy against --controller, --method and --sample: a trained policy
+// is loaded into `opt`, or the flags that need one are refused.
+Status TakePolicyFlags(const std::string& policy_path, bool controller_given,
+                       const std::string& policy_arch, int policy_hidden, const SimConfig& cfg,
+                       BaselineRunOptions* opt) {
+  if (policy_path.empty()) {
+    if (opt->sample) return Status::Error("--sample is for a --policy");
+    if (!opt->method.empty()) return Status::Error("--method is for --policy runs");
+    return Status::Ok();
+  }
+  if (controller_given) return Status::Error("give --controller or --policy, not both");
+  if (opt->method.empty()) return Status::Error("--policy needs --method (tag-mappo, mlp-mappo or qmix)");
+  if (opt->sample && opt->method == "qmix")
+    return Status::Error("--sample draws from a policy's softmax; QMIX's outputs are Q-values");
+  StatusOr<tag::PolicyWeights> w =
+      ReadPolicyFile(policy_path, UavNetworkEnv(cfg).spec(), policy_arch, policy_hidden);
+  if (!w.ok()) return w.status();
+  opt->controller = "policy";
+  opt->policy = std::move(*w);
+  return Status::Ok();
+}
+
+// The run itself: its folder and config.yaml, a line a slot (unless
+// quiet) and one an episode, metrics.csv and trace.csv.
+int RunAndRecord(const SimConfig& cfg, BaselineRunOptions opt, std::string run_dir,
+                 const std::string& runs_root, bool quiet, bool no_trace) {
+  const std::string method = opt.method.empty() ? opt.controller : opt.method;
+  if (run_dir.empty())
+    run_dir = (std::filesystem::path(runs_root) /
+               DefaultRunName(method, cfg.scenario, opt.seed)).string();
+  StatusOr<RunFolder> folder = RunFolder::Open(run_dir);
+  if (!folder.ok()) return Fail(folder.status().message());
+  if (Status s = folder->WriteConfig(SimConfigToYaml(cfg)); !s.ok()) return Fail(s.message());
+  std::printf("envsim run: %s on %s, %d episode(s), seed %llu -> %s\n", method.c_str(),
+              cfg.scenario.c_str(), opt.episodes, static_cast<unsigned long long>(opt.seed),
+              run_dir.c_str());
+  if (!quiet)
+    std::printf("%7s %4s %8s %6s %11s %10s %4s %10s %5s %7s\n", "episode", "slot", "coverage",
+                "jain", "sum_Mbps", "min_Mbps", "ho", "EE_Mb/J", "alive", "reward");
+  auto on_slot = [&](int64_t ep, const StepResult& r, const UavNetworkEnv&) {
+    if (quiet) return;
+    const SlotMetrics& m = r.metrics;
+    std::printf("%7lld %4d %8.3f %6.3f %11.2f %10.3f %4d %10.3f %5d %7.3f\n",
+                static_cast<long long>(ep), r.slot, m.coverage, m.jain, m.sum_rate_bps / 1e6,
+                m.min_rate_bps / 1e6, m.handoffs, m.energy_efficiency_bps_per_w / 1e6,
+                m.alive_uavs, m.reward);
+  };
+  auto on_episode = [&](const tag::rollout::EpisodeRow& row) {
+    std::printf(
+        "episode %lld (%s): reward %.2f coverage %.3f jain %.3f handoffs %lld EE %.3f Mbit/J "
+        "sum %.1f Mbit/s min %.3f Mbit/s alive_end %d\n",
+        static_cast<long long>(row.episode), row.phase.c_str(), row.reward, row.coverage,
+        row.jain, static_cast<long long>(row.handoffs), row.energy_efficiency_bps_per_w / 1e6,
+        row.sum_rate_bps / 1e6, row.min_rate_bps / 1e6, row.alive_uavs_end);
+    std::fflush(stdout);
+  };
+  opt.write_trace = !no_trace;
+  Status s = RunBaseline(cfg, opt, *folder, on_slot, on_episode);
+  if (!s.ok()) return Fail(s.message());
+  if (no_trace)
+    std::printf("wrote %s/metrics.csv\n", run_dir.c_str());
+  else
+    std::printf("wrote %s/metrics.csv and %s/trace.csv\n", run_dir.c_str(), run_dir.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -91,57 +157,9 @@ int main(int argc, char** argv) {
     return 0;
   }
 
-  if (!policy_path.empty()) {
-    if (run->count("--controller")) return Fail("give --controller or --policy, not both");
-    if (opt.method.empty()) return Fail("--policy needs --method (tag-mappo, mlp-mappo or qmix)");
-    if (opt.sample && opt.method == "qmix")
-      return Fail("--sample draws from a policy's softmax; QMIX's outputs are Q-values");
-    StatusOr<tag::PolicyWeights> w = ReadPolicyFile(policy_path, UavNetworkEnv(*cfg).spec(),
-                                                    policy_arch, policy_hidden);
-    if (!w.ok()) return Fail(w.status().message());
-    opt.controller = "policy";
-    opt.policy = std::move(*w);
-  } else if (opt.sample) {
-    return Fail("--sample is for a --policy");
-  } else if (!opt.method.empty()) {
-    return Fail("--method is for --policy runs");
-  }
-  const std::string method = opt.method.empty() ? opt.controller : opt.method;
-  if (run_dir.empty())
-    run_dir = (std::filesystem::path(runs_root) /
-               DefaultRunName(method, cfg->scenario, opt.seed)).string();
-  StatusOr<RunFolder> folder = RunFolder::Open(run_dir);
-  if (!folder.ok()) return Fail(folder.status().message());
-  if (Status s = folder->WriteConfig(SimConfigToYaml(*cfg)); !s.ok()) return Fail(s.message());
-  std::printf("envsim run: %s on %s, %d episode(s), seed %llu -> %s\n", method.c_str(),
-              cfg->scenario.c_str(), opt.episodes, static_cast<unsigned long long>(opt.seed),
-              run_dir.c_str());
-  if (!quiet)
-    std::printf("%7s %4s %8s %6s %11s %10s %4s %10s %5s %7s\n", "episode", "slot", "coverage",
-                "jain", "sum_Mbps", "min_Mbps", "ho", "EE_Mb/J", "alive", "reward");
-  auto on_slot = [&](int64_t ep, const StepResult& r, const UavNetworkEnv&) {
-    if (quiet) return;
-    const SlotMetrics& m = r.metrics;
-    std::printf("%7lld %4d %8.3f %6.3f %11.2f %10.3f %4d %10.3f %5d %7.3f\n",
-                static_cast<long long>(ep), r.slot, m.coverage, m.jain, m.sum_rate_bps / 1e6,
-                m.min_rate_bps / 1e6, m.handoffs, m.energy_efficiency_bps_per_w / 1e6,
-                m.alive_uavs, m.reward);
-  };
-  auto on_episode = [&](const tag::rollout::EpisodeRow& row) {
-    std::printf(
-        "episode %lld (%s): reward %.2f coverage %.3f jain %.3f handoffs %lld EE %.3f Mbit/J "
-        "sum %.1f Mbit/s min %.3f Mbit/s alive_end %d\n",
-        static_cast<long long>(row.episode), row.phase.c_str(), row.reward, row.coverage,
-        row.jain, static_cast<long long>(row.handoffs), row.energy_efficiency_bps_per_w / 1e6,
-        row.sum_rate_bps / 1e6, row.min_rate_bps / 1e6, row.alive_uavs_end);
-    std::fflush(stdout);
-  };
-  opt.write_trace = !no_trace;
-  Status s = RunBaseline(*cfg, opt, *folder, on_slot, on_episode);
-  if (!s.ok()) return Fail(s.message());
-  if (no_trace)
-    std::printf("wrote %s/metrics.csv\n", run_dir.c_str());
-  else
-    std::printf("wrote %s/metrics.csv and %s/trace.csv\n", run_dir.c_str(), run_dir.c_str());
-  return 0;
+  if (Status p = TakePolicyFlags(policy_path, run->count("--controller") > 0, policy_arch,
+                                 policy_hidden, *cfg, &opt);
+      !p.ok())
+    return Fail(p.message());
+  return RunAndRecord(*cfg, std::move(opt), run_dir, runs_root, quiet, no_trace);
 }
