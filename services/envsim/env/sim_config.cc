@@ -32,18 +32,26 @@ StatusOr<SimConfig> ScenarioPreset(const std::string& scenario) {
   return Status::Error("unknown scenario '" + scenario + "' (expected urban, suburban or rural)");
 }
 
-ConfigSchema SimConfigSchema(SimConfig& c) {
-  ConfigSchema s;
+namespace {
+
+// The scenario and the area.
+void AddScenarioKeys(SimConfig& c, ConfigSchema& s) {
   s.AddEnum("scenario", &c.scenario, ScenarioNames(), "preset the other keys override");
   s.AddDouble("area.size_m", &c.area.size_m, 100, 1e5, "side of the square area D [0, size]^2");
+}
 
+// The ground base station.
+void AddGbsKeys(SimConfig& c, ConfigSchema& s) {
   s.AddDouble("gbs.x_m", &c.gbs.x_m, 0, 1e5, "GBS x");
   s.AddDouble("gbs.y_m", &c.gbs.y_m, 0, 1e5, "GBS y");
   s.AddDouble("gbs.height_m", &c.gbs.height_m, 0, 500, "GBS antenna height");
   s.AddDouble("gbs.tx_power_dbm", &c.gbs.tx_power_dbm, -30, 80, "GBS transmit power");
   s.AddDouble("gbs.antenna_gain_dbi", &c.gbs.antenna_gain_dbi, -30, 40, "GBS antenna gain");
   s.AddDouble("gbs.power_w", &c.gbs.power_w, 0, 1e5, "GBS constant power P_GBS");
+}
 
+// The UAVs: fleet, corridor, radio, kinematics.
+void AddUavKeys(SimConfig& c, ConfigSchema& s) {
   s.AddInt("uav.count", &c.uav.count, 1, 1024, "number of UAVs K_U");
   s.AddInt("uav.active_min", &c.uav.active_min, 0, 1024,
            "> 0: an episode flies a fleet of a size drawn in [active_min, count]; 0: all");
@@ -64,11 +72,17 @@ ConfigSchema SimConfigSchema(SimConfig& c) {
               "mechanical noise std per axis");
   s.AddDouble("uav.safety_distance_m", &c.uav.safety_distance_m, 0, 1000, "d_safe");
   s.AddDouble("uav.comm_range_m", &c.uav.comm_range_m, 0, 1e6, "R_comm between UAVs");
+}
 
+// The actions' target speeds.
+void AddActionKeys(SimConfig& c, ConfigSchema& s) {
   s.AddDouble("action.slow_speed_mps", &c.action.slow_speed_mps, 0, 200, "+-x/+-y slow target");
   s.AddDouble("action.fast_speed_mps", &c.action.fast_speed_mps, 0, 200, "+-x/+-y fast target");
   s.AddDouble("action.vertical_speed_mps", &c.action.vertical_speed_mps, 0, 100, "+-z target");
+}
 
+// The users and their mobility.
+void AddUserKeys(SimConfig& c, ConfigSchema& s) {
   s.AddInt("users.count", &c.users.count, 1, 1000000, "number of users M");
   s.AddEnum("users.distribution", &c.users.distribution, UserDistributionNames(),
             "clustered: RPGM groups; uniform: Gauss-Markov");
@@ -90,7 +104,10 @@ ConfigSchema SimConfigSchema(SimConfig& c) {
               "merging phase: toward the map centre");
   s.AddDouble("users.evacuation_speed_mps", &c.users.evacuation_speed_mps, 0, 200,
               "evacuation phase: away from the map centre");
+}
 
+// The channels.
+void AddChannelKeys(SimConfig& c, ConfigSchema& s) {
   s.AddDouble("channel.carrier_hz", &c.channel.carrier_hz, 1e6, 1e12, "f_c");
   s.AddDouble("channel.light_speed_mps", &c.channel.light_speed_mps, 1e8, 1e9, "c");
   s.AddDouble("channel.bandwidth_hz", &c.channel.bandwidth_hz, 1e3, 1e11, "B");
@@ -104,7 +121,10 @@ ConfigSchema SimConfigSchema(SimConfig& c) {
   s.AddDouble("channel.los_b", &c.channel.los_b, 0.001, 10, "Al-Hourani b");
   s.AddDouble("channel.eta_los_db", &c.channel.eta_los_db, 0, 100, "LoS excess loss");
   s.AddDouble("channel.eta_nlos_db", &c.channel.eta_nlos_db, 0, 100, "NLoS excess loss");
+}
 
+// Rotary-wing propulsion power.
+void AddPropulsionKeys(SimConfig& c, ConfigSchema& s) {
   auto& p = c.propulsion;
   s.AddDouble("propulsion.blade_profile_power_w", &p.blade_profile_power_w, 0, 1e5, "P0");
   s.AddDouble("propulsion.induced_power_w", &p.induced_power_w, 0, 1e5, "P_i");
@@ -114,7 +134,10 @@ ConfigSchema SimConfigSchema(SimConfig& c) {
   s.AddDouble("propulsion.air_density_kg_m3", &p.air_density_kg_m3, 0, 10, "rho");
   s.AddDouble("propulsion.rotor_solidity", &p.rotor_solidity, 0, 1, "s");
   s.AddDouble("propulsion.rotor_disc_area_m2", &p.rotor_disc_area_m2, 0, 100, "A");
+}
 
+// The reward's weights and norms.
+void AddRewardKeys(SimConfig& c, ConfigSchema& s) {
   auto& r = c.reward;
   s.AddDouble("reward.coverage_weight", &r.coverage_weight, -100, 100, "lambda_cov");
   s.AddDouble("reward.energy_efficiency_weight", &r.energy_efficiency_weight, -100, 100,
@@ -128,10 +151,16 @@ ConfigSchema SimConfigSchema(SimConfig& c) {
   s.AddDouble("reward.rate_threshold_bps", &r.rate_threshold_bps, 1, 1e12, "R_th");
   s.AddDouble("reward.ee_norm_bps_per_w", &r.ee_norm_bps_per_w, 1, 1e12,
               "EE_n = min(E_ee / this, 1)");
+}
 
+// The episode's slots.
+void AddEpisodeKeys(SimConfig& c, ConfigSchema& s) {
   s.AddInt("episode.slots", &c.episode.slots, 1, 1000000, "slots per episode T");
   s.AddDouble("episode.slot_s", &c.episode.slot_s, 1e-3, 3600, "slot length dt");
+}
 
+// Node failures.
+void AddFailureKeys(SimConfig& c, ConfigSchema& s) {
   s.AddEnum("failure.mode", &c.failure.mode, FailureModeNames(),
             "how UAVs fail during an episode");
   s.AddDouble("failure.probability", &c.failure.probability, 0, 1,
@@ -150,11 +179,32 @@ ConfigSchema SimConfigSchema(SimConfig& c) {
             "random: each failure at its own slot in the window (else all at one)");
   s.AddInt("failure.recover_after_slots", &c.failure.recover_after_slots, 0, 1000000,
            "a failed UAV comes back this many slots later (0: never)");
+}
 
+// The mobility phases' schedule.
+void AddPhaseKeys(SimConfig& c, ConfigSchema& s) {
   s.AddInt("phase.merging_from_episode", &c.phase.merging_from_episode, 0, 100000000,
            "first episode of the merging phase");
   s.AddInt("phase.evacuation_from_episode", &c.phase.evacuation_from_episode, 0, 100000000,
            "first episode of the evacuation phase");
+}
+
+}  // namespace
+
+// Every key, section by section, in the order config.yaml lists them.
+ConfigSchema SimConfigSchema(SimConfig& c) {
+  ConfigSchema s;
+  AddScenarioKeys(c, s);
+  AddGbsKeys(c, s);
+  AddUavKeys(c, s);
+  AddActionKeys(c, s);
+  AddUserKeys(c, s);
+  AddChannelKeys(c, s);
+  AddPropulsionKeys(c, s);
+  AddRewardKeys(c, s);
+  AddEpisodeKeys(c, s);
+  AddFailureKeys(c, s);
+  AddPhaseKeys(c, s);
   return s;
 }
 
